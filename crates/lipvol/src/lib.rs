@@ -6,10 +6,32 @@
 //! steps ([`traversal`]) and end in one exact cell test ([`cell`]) shared by every method, so
 //! that all methods find the same first hit as the cell-by-cell reference.
 //!
+//! A [`Scene`] holds a volume and its hierarchy; [`Scene::prepare`] readies a [`Method`] for
+//! one threshold; [`render::render`] and [`render::trace`] cast the rays.
 //! The map from modules to the math is in `docs/ARCHITECTURE.md`.
 
+pub mod bounds;
+pub mod camera;
+pub mod cell;
 pub mod error;
+pub mod field;
+pub mod generate;
+pub mod hierarchy;
+pub mod method;
+pub mod ray;
+pub mod render;
+pub mod scene;
+pub mod shading;
+pub mod stats;
+pub mod traversal;
 pub mod volume;
 
+pub use camera::{Camera, Projection};
 pub use error::{Error, Result};
+pub use method::Method;
+pub use ray::Ray;
+pub use render::{Control, Frame};
+pub use scene::{Prepared, Scene};
+pub use shading::Shading;
+pub use stats::RenderStats;
 pub use volume::{AnyVolume, DType, Grid, Volume, Voxel};

@@ -1,0 +1,184 @@
+//! Cameras: which world ray passes through each pixel.
+//!
+//! Pixel `(px, py)` (row 0 at the top) is sampled at its centre. For a perspective camera
+//! with vertical field of view `fov`, the ray leaves the eye towards
+//! `forward + x_ndc * tan(fov/2) * aspect * right + y_ndc * tan(fov/2) * up`; an
+//! orthographic camera shoots parallel rays along `forward` from a plane through the eye
+//! that is `height` world units tall.
+
+use crate::error::{Error, Result};
+use crate::ray::Ray;
+use crate::volume::Grid;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Vertical field of view in degrees, in `(0, 180)`.
+    Perspective { fov_deg: f64 },
+    /// Height of the view in world units, `> 0`.
+    Orthographic { height: f64 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: [f64; 3],
+    pub forward: [f64; 3],
+    pub right: [f64; 3],
+    pub up: [f64; 3],
+    pub projection: Projection,
+}
+
+/// Default vertical field of view (degrees).
+pub const DEFAULT_FOV: f64 = 30.0;
+
+impl Camera {
+    /// A camera at `eye` looking at `target`, with `up` giving the roll.
+    pub fn look_at(eye: [f64; 3], target: [f64; 3], up: [f64; 3], projection: Projection) -> Result<Camera> {
+        if eye.iter().chain(&target).chain(&up).any(|v| !v.is_finite()) {
+            return Err(Error::BadCamera("eye, target and up must be finite".into()));
+        }
+        match projection {
+            Projection::Perspective { fov_deg } if !(fov_deg > 0.0 && fov_deg < 180.0) => {
+                return Err(Error::BadCamera(format!(
+                    "field of view {fov_deg} degrees is outside (0, 180)"
+                )));
+            }
+            Projection::Orthographic { height } if !(height.is_finite() && height > 0.0) => {
+                return Err(Error::BadCamera(format!(
+                    "orthographic view height {height} must be finite and > 0"
+                )));
+            }
+            _ => {}
+        }
+        let forward = normalize(sub(target, eye))
+            .ok_or_else(|| Error::BadCamera("eye and look-at point coincide".into()))?;
+        let parallel = || Error::BadCamera("up vector is zero or parallel to the viewing direction".into());
+        let up_unit = normalize(up).ok_or_else(parallel)?;
+        let side = cross(forward, up_unit);
+        if norm(side) < 1e-9 {
+            return Err(parallel());
+        }
+        let right = normalize(side).ok_or_else(parallel)?;
+        let up = cross(right, forward);
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up,
+            projection,
+        })
+    }
+
+    /// A camera orbiting the volume's centre: `azimuth` degrees around the z axis from +x
+    /// towards +y, `elevation` degrees above the xy plane, at `distance` (default: far
+    /// enough that the volume's bounding sphere fills the view), `up` = +z.
+    pub fn orbit(
+        grid: &Grid,
+        azimuth_deg: f64,
+        elevation_deg: f64,
+        distance: Option<f64>,
+        projection: Projection,
+    ) -> Result<Camera> {
+        if !(azimuth_deg.is_finite() && elevation_deg.is_finite()) {
+            return Err(Error::BadCamera("azimuth and elevation must be finite".into()));
+        }
+        let (lo, hi) = grid.world_bounds();
+        let centre = [
+            0.5 * (lo[0] + hi[0]),
+            0.5 * (lo[1] + hi[1]),
+            0.5 * (lo[2] + hi[2]),
+        ];
+        let radius = 0.5 * norm(sub(hi, lo));
+        let distance = match distance {
+            Some(d) if !(d.is_finite() && d > 0.0) => {
+                return Err(Error::BadCamera(format!("distance {d} must be finite and > 0")));
+            }
+            Some(d) => d,
+            None => match projection {
+                Projection::Perspective { fov_deg } => {
+                    1.02 * radius / (0.5 * fov_deg.to_radians()).sin().max(1e-6)
+                }
+                Projection::Orthographic { .. } => 3.0 * radius,
+            },
+        };
+        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+        let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
+        let eye = [
+            centre[0] + distance * dir[0],
+            centre[1] + distance * dir[1],
+            centre[2] + distance * dir[2],
+        ];
+        // Looking straight down or up the z axis, +z cannot be the up vector: use +y then.
+        let up = if el.cos().abs() < 1e-9 { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
+        Camera::look_at(eye, centre, up, projection)
+    }
+
+    /// The orthographic view height that frames the volume (its bounding-sphere diameter).
+    pub fn framing_height(grid: &Grid) -> f64 {
+        let (lo, hi) = grid.world_bounds();
+        1.02 * norm(sub(hi, lo))
+    }
+
+    /// The world ray through the centre of pixel `(px, py)` of a `width x height` image.
+    #[inline]
+    pub fn ray(&self, px: usize, py: usize, width: usize, height: usize) -> Ray {
+        let aspect = width as f64 / height as f64;
+        let x = 2.0 * (px as f64 + 0.5) / width as f64 - 1.0;
+        let y = 1.0 - 2.0 * (py as f64 + 0.5) / height as f64;
+        match self.projection {
+            Projection::Perspective { fov_deg } => {
+                let h = (0.5 * fov_deg.to_radians()).tan();
+                let (sx, sy) = (x * h * aspect, y * h);
+                let d = [
+                    self.forward[0] + sx * self.right[0] + sy * self.up[0],
+                    self.forward[1] + sx * self.right[1] + sy * self.up[1],
+                    self.forward[2] + sx * self.right[2] + sy * self.up[2],
+                ];
+                let n = norm(d);
+                Ray {
+                    origin: self.eye,
+                    dir: [d[0] / n, d[1] / n, d[2] / n],
+                }
+            }
+            Projection::Orthographic { height } => {
+                let (sx, sy) = (0.5 * x * height * aspect, 0.5 * y * height);
+                Ray {
+                    origin: [
+                        self.eye[0] + sx * self.right[0] + sy * self.up[0],
+                        self.eye[1] + sx * self.right[1] + sy * self.up[1],
+                        self.eye[2] + sx * self.right[2] + sy * self.up[2],
+                    ],
+                    dir: self.forward,
+                }
+            }
+        }
+    }
+}
+
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+pub(crate) fn normalize(a: [f64; 3]) -> Option<[f64; 3]> {
+    let n = norm(a);
+    if n.is_finite() && n > 1e-300 {
+        Some([a[0] / n, a[1] / n, a[2] / n])
+    } else {
+        None
+    }
+}

@@ -1,0 +1,249 @@
+//! The exact ray-cell intersection shared by every method (NOTES.md section 6).
+//!
+//! Along the segment of a ray inside one cell, with `s = t - t_in`, the local coordinates
+//! are linear, `u(s) = u0 + s du` (likewise `v`, `w`), so `F(s) = f(x(s)) - iso` is a cubic
+//! `c0 + c1 s + c2 s^2 + c3 s^3`. Its first root in `[0, S]` is found by splitting `[0, S]`
+//! at the roots of `F'` (a quadratic) into monotone pieces, taking the first piece whose far
+//! end leaves the side of `iso` the ray started on, and refining the root there by
+//! safeguarded regula falsi (Illinois). A piece whose ends lie on the same side holds no
+//! sign change (a tangent touch is not a hit).
+//!
+//! "The side the ray started on" is the sign of `f - iso` where the ray entered the volume.
+//! Tracking it, rather than looking for a sign change inside each cell alone, makes a
+//! crossing that falls exactly on a shared face (where two cells' cubics may round to
+//! opposite sides) a hit at the entry of the second cell instead of a hole.
+
+use crate::bounds::CellBounds;
+use crate::field::Field;
+use crate::ray::IndexRay;
+use crate::volume::Voxel;
+
+/// Which side of the iso-value the ray started on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StartSide {
+    above: bool,
+}
+
+impl StartSide {
+    /// The side of `value` relative to `iso`; `None` when `value == iso` (a hit right there).
+    #[inline(always)]
+    pub fn of(value: f64, iso: f64) -> Option<StartSide> {
+        if value == iso {
+            None
+        } else {
+            Some(StartSide { above: value > iso })
+        }
+    }
+
+    /// Whether `F = f - iso` has left the starting side (is zero or across).
+    #[inline(always)]
+    pub fn crossed(self, f_minus_iso: f64) -> bool {
+        if self.above {
+            f_minus_iso <= 0.0
+        } else {
+            f_minus_iso >= 0.0
+        }
+    }
+}
+
+/// The cubic `F(s) = f(x(s)) - iso` of a ray segment in a cell, `s` from the segment start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentCubic {
+    pub c: [f64; 4],
+}
+
+impl SegmentCubic {
+    /// Builds the cubic for corners `v` (indexed `a + 2b + 4c`), the local coordinates `p0`
+    /// of the segment start, and the index-space direction `d`.
+    #[inline(always)]
+    pub fn new(v: &[f64; 8], p0: [f64; 3], d: [f64; 3], iso: f64) -> SegmentCubic {
+        let [u0, v0, w0] = p0;
+        let [du, dv, dw] = d;
+        // Along x: four edges e(s) = e0 + e1 s.
+        let ex = |lo: f64, hi: f64| {
+            let diff = hi - lo;
+            (lo + diff * u0, diff * du)
+        };
+        let e00 = ex(v[0], v[1]);
+        let e10 = ex(v[2], v[3]);
+        let e01 = ex(v[4], v[5]);
+        let e11 = ex(v[6], v[7]);
+        // Along y: two quadratics g(s) = e_lo + (e_hi - e_lo) (v0 + s dv).
+        let gy = |lo: (f64, f64), hi: (f64, f64)| {
+            let (d0, d1) = (hi.0 - lo.0, hi.1 - lo.1);
+            [lo.0 + d0 * v0, lo.1 + d0 * dv + d1 * v0, d1 * dv]
+        };
+        let g0 = gy(e00, e10);
+        let g1 = gy(e01, e11);
+        // Along z: the cubic f(s) = g0 + (g1 - g0) (w0 + s dw).
+        let q = [g1[0] - g0[0], g1[1] - g0[1], g1[2] - g0[2]];
+        SegmentCubic {
+            c: [
+                g0[0] + q[0] * w0 - iso,
+                g0[1] + q[0] * dw + q[1] * w0,
+                g0[2] + q[1] * dw + q[2] * w0,
+                q[2] * dw,
+            ],
+        }
+    }
+
+    #[inline(always)]
+    pub fn eval(&self, s: f64) -> f64 {
+        let c = &self.c;
+        ((c[3] * s + c[2]) * s + c[1]) * s + c[0]
+    }
+
+    /// Roots of `F'(s) = c1 + 2 c2 s + 3 c3 s^2` strictly inside `(0, len)`, ascending.
+    #[inline]
+    pub fn critical_points(&self, len: f64) -> ([f64; 2], usize) {
+        let (a, b, c) = (3.0 * self.c[3], 2.0 * self.c[2], self.c[1]);
+        let mut out = [0.0; 2];
+        let mut n = 0;
+        let mut push = |r: f64| {
+            if r > 0.0 && r < len {
+                out[n] = r;
+                n += 1;
+            }
+        };
+        if a == 0.0 {
+            if b != 0.0 {
+                push(-c / b);
+            }
+        } else {
+            let disc = b * b - 4.0 * a * c;
+            if disc >= 0.0 {
+                // Numerically stable pair of roots.
+                let sq = disc.sqrt();
+                let qq = -0.5 * (b + b.signum() * sq);
+                if qq == 0.0 {
+                    push(0.0);
+                } else {
+                    let (r1, r2) = (qq / a, c / qq);
+                    let (lo, hi) = if r1 <= r2 { (r1, r2) } else { (r2, r1) };
+                    push(lo);
+                    if hi != lo {
+                        push(hi);
+                    }
+                }
+            }
+        }
+        (out, n)
+    }
+
+    /// First `s` in `[0, len]` where `F` leaves `side`, or `None`.
+    pub fn first_crossing(&self, len: f64, side: StartSide) -> Option<f64> {
+        if side.crossed(self.c[0]) {
+            return Some(0.0);
+        }
+        if len <= 0.0 {
+            return None;
+        }
+        let (crit, n) = self.critical_points(len);
+        let mut a = 0.0;
+        let mut fa = self.c[0];
+        for i in 0..=n {
+            let b = if i < n { crit[i] } else { len };
+            let fb = self.eval(b);
+            if side.crossed(fb) {
+                return Some(self.refine(a, fa, b, fb, side));
+            }
+            a = b;
+            fa = fb;
+        }
+        None
+    }
+
+    /// Root of `F` in `(a, b]`, with `F(a)` on the starting side and `F(b)` across it.
+    /// Illinois-modified regula falsi: converges superlinearly on a monotone piece and
+    /// never leaves the bracket.
+    fn refine(&self, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64, side: StartSide) -> f64 {
+        if fb == 0.0 {
+            return b;
+        }
+        let tol = 1e-13 * b.abs().max(1e-300) + 1e-15;
+        let mut last = 0i8;
+        for _ in 0..100 {
+            if b - a <= tol {
+                break;
+            }
+            let mut m = b - fb * (b - a) / (fb - fa);
+            if !(m > a && m < b) {
+                m = 0.5 * (a + b);
+            }
+            let fm = self.eval(m);
+            if fm == 0.0 {
+                return m;
+            }
+            if side.crossed(fm) {
+                b = m;
+                fb = fm;
+                if last == 1 {
+                    fa *= 0.5;
+                }
+                last = 1;
+            } else {
+                a = m;
+                fa = fm;
+                if last == -1 {
+                    fb *= 0.5;
+                }
+                last = -1;
+            }
+        }
+        // The bracket is [a, b] with b across: report its midpoint-free upper end, the
+        // first point known to be on the far side, so the result never precedes the root
+        // by more than the tolerance.
+        if (b - a) <= tol { b } else { 0.5 * (a + b) }
+    }
+}
+
+/// Result of testing one cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CellTest {
+    /// The cell's range excludes the iso-value.
+    Empty,
+    /// The segment crosses no surface.
+    Miss,
+    /// First crossing at this ray parameter.
+    Hit(f64),
+}
+
+/// Tests the ray's segment inside cell `c` for the first crossing of `iso`, with the
+/// cell's corners already read. The segment is always the full `[t_in, t_out]` of the cell
+/// clipped to the ray, computed by [`IndexRay::box_interval`], so every method that tests a
+/// cell gets the same answer.
+#[inline]
+pub fn test_cell_with_corners(
+    ray: &IndexRay,
+    c: [i64; 3],
+    corners: &[f64; 8],
+    bounds: &CellBounds,
+    iso: f64,
+    side: StartSide,
+) -> CellTest {
+    if !bounds.may_contain(iso) {
+        return CellTest::Empty;
+    }
+    let (t_in, t_out) = ray.box_interval(c, [c[0] + 1, c[1] + 1, c[2] + 1]);
+    let p = ray.at(t_in);
+    let local = [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64];
+    let cubic = SegmentCubic::new(corners, local, ray.d, iso);
+    match cubic.first_crossing((t_out - t_in).max(0.0), side) {
+        Some(s) => CellTest::Hit(t_in + s),
+        None => CellTest::Miss,
+    }
+}
+
+/// [`test_cell_with_corners`], reading the corners.
+#[inline]
+pub fn test_cell<T: Voxel>(
+    field: &Field<'_, T>,
+    ray: &IndexRay,
+    c: [i64; 3],
+    iso: f64,
+    side: StartSide,
+) -> CellTest {
+    let corners = field.corners([c[0] as usize, c[1] as usize, c[2] as usize]);
+    let bounds = CellBounds::from_corners(&corners);
+    test_cell_with_corners(ray, c, &corners, &bounds, iso, side)
+}

@@ -1,0 +1,182 @@
+//! The continuous field: trilinear interpolation of the lattice (paper eq. 5).
+//!
+//! Positions here are in *index space*: the point `p = (x, y, z)` is the world point
+//! `origin + (x*sx, y*sy, z*sz)`, so samples sit at integer coordinates and cell
+//! `(i, j, k)` is the unit cube `[i, i+1] x [j, j+1] x [k, k+1]`. Inside that cell, with
+//! `(u, v, w) = p - (i, j, k)`,
+//!
+//! ```text
+//! f(u,v,w) = sum_{a,b,c in {0,1}} (1-u)^(1-a) u^a (1-v)^(1-b) v^b (1-w)^(1-c) w^c V[i+a, j+b, k+c]
+//! ```
+//!
+//! Corners of a cell are returned as `[f64; 8]` indexed `a + 2b + 4c`.
+
+use crate::volume::{Grid, Volume, Voxel};
+
+/// A borrowed, typed view of a volume for the hot loops: the samples and the strides.
+#[derive(Clone, Copy, Debug)]
+pub struct Field<'a, T: Voxel> {
+    samples: &'a [T],
+    dims: [usize; 3],
+    cells: [usize; 3],
+    stride_y: usize,
+    stride_z: usize,
+    spacing: [f64; 3],
+}
+
+impl<'a, T: Voxel> Field<'a, T> {
+    pub fn new(volume: &'a Volume<T>) -> Self {
+        Self::from_parts(volume.grid(), volume.samples())
+    }
+
+    pub fn from_parts(grid: &Grid, samples: &'a [T]) -> Self {
+        assert_eq!(samples.len(), grid.sample_count());
+        let d = grid.dims;
+        Field {
+            samples,
+            dims: d,
+            cells: [d[0] - 1, d[1] - 1, d[2] - 1],
+            stride_y: d[0],
+            stride_z: d[0] * d[1],
+            spacing: grid.spacing,
+        }
+    }
+
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    pub fn cell_dims(&self) -> [usize; 3] {
+        self.cells
+    }
+
+    pub fn spacing(&self) -> [f64; 3] {
+        self.spacing
+    }
+
+    /// Sample `(i, j, k)`; indices must be inside the lattice.
+    #[inline(always)]
+    pub fn at(&self, i: usize, j: usize, k: usize) -> f64 {
+        self.samples[i + self.stride_y * j + self.stride_z * k].to_f64()
+    }
+
+    /// The 8 corner samples of cell `c` (each index `< dims - 1`), indexed `a + 2b + 4c`.
+    #[inline(always)]
+    pub fn corners(&self, c: [usize; 3]) -> [f64; 8] {
+        debug_assert!(c[0] < self.cells[0] && c[1] < self.cells[1] && c[2] < self.cells[2]);
+        let base = c[0] + self.stride_y * c[1] + self.stride_z * c[2];
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        // One bounds check covers all eight reads: `base + sy + sz + 1` is the largest.
+        let s = &self.samples[base..=base + sy + sz + 1];
+        [
+            s[0].to_f64(),
+            s[1].to_f64(),
+            s[sy].to_f64(),
+            s[sy + 1].to_f64(),
+            s[sz].to_f64(),
+            s[sz + 1].to_f64(),
+            s[sy + sz].to_f64(),
+            s[sy + sz + 1].to_f64(),
+        ]
+    }
+
+    /// The cell holding index-space point `p`, clamped to the lattice (a point on the far
+    /// face of the volume belongs to the last cell).
+    #[inline]
+    pub fn cell_of(&self, p: [f64; 3]) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let f = p[a].floor();
+            c[a] = if f <= 0.0 {
+                0
+            } else {
+                (f as usize).min(self.cells[a] - 1)
+            };
+        }
+        c
+    }
+
+    /// Field value at index-space point `p` (clamped into the volume).
+    pub fn value(&self, p: [f64; 3]) -> f64 {
+        let c = self.cell_of(p);
+        let local = local_coords(p, c);
+        trilinear(&self.corners(c), local)
+    }
+
+    /// Exact gradient of the trilinear interpolant in index units (`df/dx` per cell),
+    /// evaluated in the cell holding `p`. Not continuous across cell faces.
+    pub fn analytic_gradient(&self, p: [f64; 3]) -> [f64; 3] {
+        let c = self.cell_of(p);
+        trilinear_gradient(&self.corners(c), local_coords(p, c))
+    }
+
+    /// Central-difference gradient at sample `(i, j, k)` in world units (one-sided at the
+    /// volume's faces).
+    #[inline]
+    pub fn sample_gradient(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
+        let idx = [i, j, k];
+        let mut g = [0.0; 3];
+        for a in 0..3 {
+            let n = self.dims[a];
+            let (lo, hi) = (idx[a].saturating_sub(1), (idx[a] + 1).min(n - 1));
+            let mut plo = idx;
+            let mut phi = idx;
+            plo[a] = lo;
+            phi[a] = hi;
+            let diff = self.at(phi[0], phi[1], phi[2]) - self.at(plo[0], plo[1], plo[2]);
+            g[a] = diff / ((hi - lo) as f64 * self.spacing[a]);
+        }
+        g
+    }
+
+    /// The shading gradient: central-difference gradients at the 8 corners of the cell
+    /// holding `p`, trilinearly interpolated, in world units. Smooth across faces, unlike
+    /// [`Field::analytic_gradient`].
+    pub fn smooth_gradient(&self, p: [f64; 3]) -> [f64; 3] {
+        let c = self.cell_of(p);
+        let [u, v, w] = local_coords(p, c);
+        let mut g = [0.0; 3];
+        for corner in 0..8 {
+            let (a, b, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+            let wt = (if a == 1 { u } else { 1.0 - u })
+                * (if b == 1 { v } else { 1.0 - v })
+                * (if cc == 1 { w } else { 1.0 - w });
+            let gs = self.sample_gradient(c[0] + a, c[1] + b, c[2] + cc);
+            for k in 0..3 {
+                g[k] += wt * gs[k];
+            }
+        }
+        g
+    }
+}
+
+/// `p - c`: coordinates of `p` local to cell `c` (in `[0,1]` when `p` is inside it).
+#[inline(always)]
+pub fn local_coords(p: [f64; 3], c: [usize; 3]) -> [f64; 3] {
+    [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64]
+}
+
+/// Trilinear interpolation of corners `v` (indexed `a + 2b + 4c`) at local `(u, v, w)`.
+#[inline(always)]
+pub fn trilinear(v: &[f64; 8], [u, vv, w]: [f64; 3]) -> f64 {
+    let x00 = v[0] + u * (v[1] - v[0]);
+    let x10 = v[2] + u * (v[3] - v[2]);
+    let x01 = v[4] + u * (v[5] - v[4]);
+    let x11 = v[6] + u * (v[7] - v[6]);
+    let y0 = x00 + vv * (x10 - x00);
+    let y1 = x01 + vv * (x11 - x01);
+    y0 + w * (y1 - y0)
+}
+
+/// Gradient of [`trilinear`] with respect to `(u, v, w)`.
+pub fn trilinear_gradient(v: &[f64; 8], [u, vv, w]: [f64; 3]) -> [f64; 3] {
+    let lerp = |a: f64, b: f64, t: f64| a + t * (b - a);
+    // d/du: differences along x, interpolated in v and w.
+    let dx = [v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]];
+    let du = lerp(lerp(dx[0], dx[1], vv), lerp(dx[2], dx[3], vv), w);
+    let dy = [v[2] - v[0], v[3] - v[1], v[6] - v[4], v[7] - v[5]];
+    let dv = lerp(lerp(dy[0], dy[1], u), lerp(dy[2], dy[3], u), w);
+    let dz = [v[4] - v[0], v[5] - v[1], v[6] - v[2], v[7] - v[3]];
+    let dw = lerp(lerp(dz[0], dz[1], u), lerp(dz[2], dz[3], u), vv);
+    [du, dv, dw]
+}

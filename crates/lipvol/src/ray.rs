@@ -1,0 +1,147 @@
+//! Rays in world space, and their form in the volume's index space, clipped to its box.
+//!
+//! A world ray `x(t) = o + t d` has a unit direction `d`, so `t` is world distance. In index
+//! space (see [`crate::field`]) the same ray is `p(t) = o' + t d'` with
+//! `o' = (o - origin) / s` and `d' = d / s` per axis: the parameter `t` is unchanged, so
+//! every method reports world distances while walking integer cell boundaries.
+
+use crate::volume::Grid;
+
+/// A world-space ray with a unit direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    pub origin: [f64; 3],
+    pub dir: [f64; 3],
+}
+
+impl Ray {
+    /// A ray through `origin` along `dir` (normalised here). `None` if `dir` has zero or
+    /// non-finite length or `origin` is not finite.
+    pub fn new(origin: [f64; 3], dir: [f64; 3]) -> Option<Ray> {
+        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        if !(len.is_finite() && len > 0.0) || origin.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        Some(Ray {
+            origin,
+            dir: [dir[0] / len, dir[1] / len, dir[2] / len],
+        })
+    }
+
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        [
+            self.origin[0] + t * self.dir[0],
+            self.origin[1] + t * self.dir[1],
+            self.origin[2] + t * self.dir[2],
+        ]
+    }
+}
+
+/// A ray in index space, clipped to the volume box `[0, n-1]^3`, ready for traversal.
+#[derive(Clone, Copy, Debug)]
+pub struct IndexRay {
+    /// Index-space origin `o'`.
+    pub o: [f64; 3],
+    /// Index-space direction `d'` (cells per unit of world distance, per axis).
+    pub d: [f64; 3],
+    /// `1 / d'` per axis (infinite on axes the ray does not move along).
+    pub inv_d: [f64; 3],
+    /// `|d'|` per axis, for directional bounds.
+    pub abs_d: [f64; 3],
+    /// Parameter where the ray enters the box (`>= 0`: rays start at their origin).
+    pub t_min: f64,
+    /// Parameter where the ray leaves the box.
+    pub t_max: f64,
+    /// Length of `d'`: cells of index-space distance per unit of `t`.
+    pub cells_per_t: f64,
+}
+
+impl IndexRay {
+    /// Transforms and clips `ray` to the grid's box. `None` when the ray misses the box.
+    pub fn new(grid: &Grid, ray: &Ray) -> Option<IndexRay> {
+        let mut o = [0.0; 3];
+        let mut d = [0.0; 3];
+        let mut inv_d = [0.0; 3];
+        let mut abs_d = [0.0; 3];
+        let mut t_min: f64 = 0.0;
+        let mut t_max = f64::INFINITY;
+        for a in 0..3 {
+            o[a] = (ray.origin[a] - grid.origin[a]) / grid.spacing[a];
+            d[a] = ray.dir[a] / grid.spacing[a];
+            inv_d[a] = 1.0 / d[a];
+            abs_d[a] = d[a].abs();
+            let hi = (grid.dims[a] - 1) as f64;
+            if d[a] == 0.0 {
+                if o[a] < 0.0 || o[a] > hi {
+                    return None;
+                }
+            } else {
+                let t0 = (0.0 - o[a]) * inv_d[a];
+                let t1 = (hi - o[a]) * inv_d[a];
+                let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+                t_min = t_min.max(near);
+                t_max = t_max.min(far);
+            }
+        }
+        if t_min > t_max || !t_max.is_finite() {
+            return None;
+        }
+        let cells_per_t = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        Some(IndexRay {
+            o,
+            d,
+            inv_d,
+            abs_d,
+            t_min,
+            t_max,
+            cells_per_t,
+        })
+    }
+
+    /// Index-space point at parameter `t`.
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        [
+            self.o[0] + t * self.d[0],
+            self.o[1] + t * self.d[1],
+            self.o[2] + t * self.d[2],
+        ]
+    }
+
+    /// The cell holding `p(t)` for a ray moving along `d'`: on a boundary, the cell the
+    /// ray is entering (so that a ray never sticks on a face), clamped into the grid.
+    #[inline]
+    pub fn cell_at(&self, t: f64, cell_dims: [usize; 3]) -> [i64; 3] {
+        let p = self.at(t);
+        let mut c = [0i64; 3];
+        for a in 0..3 {
+            let v = if self.d[a] < 0.0 {
+                p[a].ceil() - 1.0
+            } else {
+                p[a].floor()
+            };
+            c[a] = (v.max(0.0) as i64).min(cell_dims[a] as i64 - 1);
+        }
+        c
+    }
+
+    /// Parameter interval `[t_in, t_out]` of the ray inside the box of cells
+    /// `lo..hi` (exclusive `hi`) per axis, clipped to `[t_min, t_max]`.
+    /// This single formula is used for every cell test and node exit, so that every
+    /// method sees the same segment for the same cell.
+    #[inline(always)]
+    pub fn box_interval(&self, lo: [i64; 3], hi: [i64; 3]) -> (f64, f64) {
+        let mut t_in = self.t_min;
+        let mut t_out = self.t_max;
+        for a in 0..3 {
+            if self.d[a] != 0.0 {
+                let t0 = (lo[a] as f64 - self.o[a]) * self.inv_d[a];
+                let t1 = (hi[a] as f64 - self.o[a]) * self.inv_d[a];
+                let (near, far) = if self.d[a] > 0.0 { (t0, t1) } else { (t1, t0) };
+                t_in = t_in.max(near);
+                t_out = t_out.min(far);
+            }
+        }
+        (t_in, t_out)
+    }
+}

@@ -1,0 +1,225 @@
+//! The render loop: one primary ray per pixel, over image tiles in parallel (rayon), and
+//! the batch tracer for explicit rays.
+//!
+//! Nothing is allocated per ray: each tile owns its output rows and its statistics, and the
+//! traversals keep their state on the stack.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::ray::{IndexRay, Ray};
+use crate::scene::Prepared;
+use crate::shading::Shading;
+use crate::stats::{RayLog, RenderStats};
+
+/// Tile side in pixels.
+pub const TILE: usize = 32;
+
+/// Largest image side accepted (keeps buffers well inside memory).
+pub const MAX_IMAGE_SIDE: usize = 32768;
+
+/// A rendered image and what it cost.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    /// Row-major RGBA, row 0 at the top.
+    pub rgba: Vec<u8>,
+    /// Ray parameter of the hit (world distance from the eye or image plane), +inf where
+    /// the ray found nothing.
+    pub depth: Vec<f32>,
+    /// Field samples per pixel.
+    pub work: Vec<u32>,
+    pub stats: RenderStats,
+    pub render_seconds: f64,
+}
+
+/// Hooks for a long render: progress (tiles done out of a total) and cancellation.
+#[derive(Default)]
+pub struct Control<'a> {
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+/// Checks an image size before any buffer is allocated.
+pub fn check_image_size(width: usize, height: usize) -> Result<()> {
+    let bad = |problem: &str| Error::BadImageSize {
+        width,
+        height,
+        problem: problem.to_string(),
+    };
+    if width == 0 || height == 0 {
+        return Err(bad("width and height must be at least 1"));
+    }
+    if width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
+        return Err(bad(&format!("each side must be at most {MAX_IMAGE_SIDE}")));
+    }
+    Ok(())
+}
+
+struct TileOut {
+    x0: usize,
+    y0: usize,
+    w: usize,
+    h: usize,
+    rgba: Vec<u8>,
+    depth: Vec<f32>,
+    work: Vec<u32>,
+    stats: RenderStats,
+}
+
+/// Casts one ray: its hit parameter (if any), the samples it took, and its statistics.
+#[inline]
+pub fn cast(prepared: &Prepared<'_>, ray: &Ray, stats: &mut RenderStats) -> (Option<(f64, IndexRay)>, u32) {
+    match IndexRay::new(&prepared.grid, ray) {
+        None => {
+            stats.add(&RayLog::new(), false, false, 0.0);
+            (None, 0)
+        }
+        Some(iray) => {
+            let mut log = RayLog::new();
+            let hit = prepared.first_hit(&iray, &mut log);
+            stats.add(&log, true, hit.is_some(), iray.cells_per_t);
+            (hit.map(|t| (t, iray)), log.samples)
+        }
+    }
+}
+
+/// Renders `width x height` pixels.
+pub fn render(
+    prepared: &Prepared<'_>,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    shading: &Shading,
+    control: &Control<'_>,
+) -> Result<Frame> {
+    check_image_size(width, height)?;
+    let start = Instant::now();
+    let tiles_x = width.div_ceil(TILE);
+    let tiles_y = height.div_ceil(TILE);
+    let total = tiles_x * tiles_y;
+    let done = AtomicUsize::new(0);
+    let cancelled = || control.cancel.map(|c| c.load(Ordering::Relaxed)).unwrap_or(false);
+
+    let tiles: Vec<Option<TileOut>> = (0..total)
+        .into_par_iter()
+        .map(|tile| {
+            if cancelled() {
+                return None;
+            }
+            let (x0, y0) = ((tile % tiles_x) * TILE, (tile / tiles_x) * TILE);
+            let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
+            let mut out = TileOut {
+                x0,
+                y0,
+                w,
+                h,
+                rgba: vec![0; w * h * 4],
+                depth: vec![f32::INFINITY; w * h],
+                work: vec![0; w * h],
+                stats: RenderStats::default(),
+            };
+            for y in 0..h {
+                for x in 0..w {
+                    let ray = camera.ray(x0 + x, y0 + y, width, height);
+                    let (hit, samples) = cast(prepared, &ray, &mut out.stats);
+                    let i = y * w + x;
+                    out.work[i] = samples;
+                    let px = match hit {
+                        Some((t, iray)) => {
+                            out.depth[i] = t as f32;
+                            shading.shade(prepared.gradient(iray.at(t)), ray.dir)
+                        }
+                        None => shading.background,
+                    };
+                    out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                }
+            }
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = control.progress {
+                p(n, total);
+            }
+            Some(out)
+        })
+        .collect();
+    if cancelled() {
+        return Err(Error::Interrupted);
+    }
+
+    let mut frame = Frame {
+        width,
+        height,
+        rgba: vec![0; width * height * 4],
+        depth: vec![f32::INFINITY; width * height],
+        work: vec![0; width * height],
+        stats: RenderStats::default(),
+        render_seconds: 0.0,
+    };
+    for t in tiles.into_iter().flatten() {
+        for y in 0..t.h {
+            let dst = (t.y0 + y) * width + t.x0;
+            let src = y * t.w;
+            frame.rgba[4 * dst..4 * (dst + t.w)].copy_from_slice(&t.rgba[4 * src..4 * (src + t.w)]);
+            frame.depth[dst..dst + t.w].copy_from_slice(&t.depth[src..src + t.w]);
+            frame.work[dst..dst + t.w].copy_from_slice(&t.work[src..src + t.w]);
+        }
+        frame.stats.merge(&t.stats);
+    }
+    frame.render_seconds = start.elapsed().as_secs_f64();
+    Ok(frame)
+}
+
+/// Validates explicit rays given as `(origin, direction)` rows; zero-length or non-finite
+/// rows are refused with their index.
+pub fn rays_from_rows(rows: &[[f64; 6]]) -> Result<Vec<Ray>> {
+    rows.iter()
+        .enumerate()
+        .map(|(index, r)| {
+            if r.iter().any(|v| !v.is_finite()) {
+                return Err(Error::BadRay {
+                    index,
+                    problem: "origin or direction is not finite".into(),
+                });
+            }
+            Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]]).ok_or(Error::BadRay {
+                index,
+                problem: "direction has zero length".into(),
+            })
+        })
+        .collect()
+}
+
+/// First-hit distances of explicit rays (`+inf` for a miss), in parallel.
+pub fn trace(prepared: &Prepared<'_>, rays: &[Ray], control: &Control<'_>) -> Result<(Vec<f64>, RenderStats)> {
+    const CHUNK: usize = 4096;
+    let cancelled = || control.cancel.map(|c| c.load(Ordering::Relaxed)).unwrap_or(false);
+    let parts: Vec<(Vec<f64>, RenderStats)> = rays
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut stats = RenderStats::default();
+            if cancelled() {
+                return (Vec::new(), stats);
+            }
+            let t = chunk
+                .iter()
+                .map(|r| cast(prepared, r, &mut stats).0.map(|(t, _)| t).unwrap_or(f64::INFINITY))
+                .collect();
+            (t, stats)
+        })
+        .collect();
+    if cancelled() {
+        return Err(Error::Interrupted);
+    }
+    let mut out = Vec::with_capacity(rays.len());
+    let mut stats = RenderStats::default();
+    for (t, s) in parts {
+        out.extend(t);
+        stats.merge(&s);
+    }
+    Ok((out, stats))
+}

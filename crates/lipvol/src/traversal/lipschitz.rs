@@ -1,0 +1,164 @@
+//! `lipschitz`: the hierarchical traversal of the paper's Fig. 5, as corrected in
+//! NOTES.md section 5.
+//!
+//! ```text
+//! x = entry point; m = M (top level)
+//! loop until hit or exit:
+//!     d = 0
+//!     while m >= 0:
+//!         l = distance from x to the exit of the level-m node holding x
+//!         if d > l: break                  # B: the coarser step d leaves this node
+//!         dm = |f(x) - T| / L_m(x)
+//!         d = min(dm, l)
+//!         if dm > l: break                 # A: safe to this node's boundary
+//!         m = m - 1                        # C: try the finer node
+//!     # D: at the cell level with d <= l_0: solve the cell exactly, or step to its exit
+//!     x = x + d dir;  m = min(m + 1, M)
+//! ```
+//!
+//! Levels here are the cell level (index 0, bounds derived from the corners) followed by the
+//! hierarchy's stored levels. The same loop serves two bound rules:
+//! - `lipschitz` (the paper): the isotropic bound `L`, no range test;
+//! - `lipschitz+` (issue 5): nodes whose value range excludes `T` are skipped to their exit
+//!   unsampled, and the step uses the smaller of the directional bound
+//!   `|d'x| Lx + |d'y| Ly + |d'z| Lz` and the isotropic one.
+
+use super::{Entry, Probe, Traversal, Walker, enter};
+use crate::bounds::{CellBounds, directional_bound, safe_step};
+use crate::cell::{CellTest, test_cell_with_corners};
+use crate::field::Field;
+use crate::hierarchy::Hierarchy;
+use crate::ray::IndexRay;
+use crate::stats::RayLog;
+use crate::volume::Voxel;
+
+/// The paper's rule: isotropic bounds only.
+pub type Lipschitz<'a, T> = HierarchicalLipschitz<'a, T, false>;
+
+pub struct HierarchicalLipschitz<'a, T: Voxel, const PLUS: bool> {
+    pub field: Field<'a, T>,
+    pub hierarchy: &'a Hierarchy,
+    pub iso: f64,
+    inv_spacing: [f64; 3],
+}
+
+impl<'a, T: Voxel, const PLUS: bool> HierarchicalLipschitz<'a, T, PLUS> {
+    pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, iso: f64) -> Self {
+        let s = field.spacing();
+        HierarchicalLipschitz {
+            field,
+            hierarchy,
+            iso,
+            inv_spacing: [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]],
+        }
+    }
+
+    /// Node side (log2, in cells) of level index `k` (0 = cell).
+    #[inline(always)]
+    fn shift(&self, k: usize) -> u32 {
+        if k == 0 { 0 } else { self.hierarchy.levels[k - 1].shift }
+    }
+
+    /// The bound of the cell from its corners, under this rule.
+    #[inline(always)]
+    fn cell_bound(&self, b: &CellBounds, ray: &IndexRay) -> f64 {
+        let iso = b.isotropic(self.inv_spacing);
+        if PLUS {
+            directional_bound(b.axis, ray.abs_d).min(iso)
+        } else {
+            iso
+        }
+    }
+}
+
+enum Action {
+    /// Case B: step `d` staying inside the node of level index `k`.
+    StepWithin(usize, f64),
+    /// Case A (or a range skip): go to the exit of the node of level index `k`.
+    Exit(usize),
+    /// Case D: solve the current cell.
+    Solve,
+}
+
+impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS> {
+    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
+        let iso = self.iso;
+        let top = self.hierarchy.levels.len();
+        let mut w = Walker::start(ray, self.field.cell_dims());
+        let (side, first) = match enter(&self.field, ray, &w, iso, log) {
+            Entry::Hit(t) => return Some(t),
+            Entry::Side(s, p) => (s, p),
+        };
+        // The probe at the walker's current position, if already read.
+        let mut probe = Some(first);
+        let mut m = top;
+        loop {
+            let mut d = 0.0;
+            let mut k = m;
+            let action = loop {
+                // Clamped at 0: rounding may leave `t` a hair past a node's exit.
+                let l = (w.node_exit(ray, self.shift(k)) - w.t).max(0.0);
+                if d > l {
+                    break Action::StepWithin(k + 1, d);
+                }
+                let bound = if k == 0 {
+                    let p = *probe.get_or_insert_with(|| Probe::take(&self.field, ray, &w, log));
+                    let b = p.bounds();
+                    if PLUS && !b.may_contain(iso) {
+                        break Action::Exit(0);
+                    }
+                    self.cell_bound(&b, ray)
+                } else {
+                    let node = self.hierarchy.levels[k - 1].node_of_cell(w.cell_usize());
+                    if PLUS && !node.may_contain(iso) {
+                        break Action::Exit(k);
+                    }
+                    let iso_bound = node.iso as f64;
+                    if PLUS {
+                        directional_bound(node.axis_f64(), ray.abs_d).min(iso_bound)
+                    } else {
+                        iso_bound
+                    }
+                };
+                let value = probe
+                    .get_or_insert_with(|| Probe::take(&self.field, ray, &w, log))
+                    .value;
+                let dm = safe_step((value - iso).abs(), bound);
+                if dm > l {
+                    break Action::Exit(k);
+                }
+                d = dm;
+                if k == 0 {
+                    break Action::Solve;
+                }
+                k -= 1;
+            };
+            let moved = match action {
+                Action::StepWithin(k, d) => {
+                    w.advance_within(ray, w.t + d, self.shift(k));
+                    m = k;
+                    true
+                }
+                Action::Exit(k) => {
+                    m = (k + 1).min(top);
+                    w.leave_node(ray, self.shift(k))
+                }
+                Action::Solve => {
+                    let p = probe.expect("sampled at the cell level");
+                    if let CellTest::Hit(t) =
+                        test_cell_with_corners(ray, w.cell, &p.corners, &p.bounds(), iso, side)
+                    {
+                        return Some(t);
+                    }
+                    m = 0;
+                    w.leave_node(ray, 0)
+                }
+            };
+            if !moved {
+                log.exit(ray.t_max);
+                return None;
+            }
+            probe = None;
+        }
+    }
+}

@@ -1,0 +1,79 @@
+//! Traversal methods: how a ray finds its first hit.
+//!
+//! Every method walks the ray with a [`Walker`] and ends in the same exact cell test
+//! ([`crate::cell`]); the methods differ only in which cells they may skip and how they
+//! prove it. Each reports the ray parameter of the first crossing, or `None`.
+//!
+//! | method | skips by | per-threshold build |
+//! | --- | --- | --- |
+//! | [`dda`] | nothing (every cell in order; the exact reference) | none |
+//! | [`global`] | one global Lipschitz bound (paper section 4.1) | none |
+//! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none |
+
+pub mod dda;
+pub mod global;
+pub mod lipschitz;
+pub mod walker;
+
+use crate::bounds::CellBounds;
+use crate::cell::StartSide;
+use crate::field::{Field, trilinear};
+use crate::ray::IndexRay;
+use crate::stats::RayLog;
+use crate::volume::Voxel;
+pub use walker::Walker;
+
+/// A way of finding a ray's first crossing of an iso-value, prepared for one threshold.
+pub trait Traversal: Sync {
+    /// The ray parameter of the first point where `f` crosses `iso` on the clipped ray,
+    /// or `None`. Field samples and steps are recorded in `log`.
+    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64>;
+}
+
+/// The corners of the walker's current cell and the field value at its position, read
+/// once per position (one field sample).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Probe {
+    pub corners: [f64; 8],
+    pub value: f64,
+}
+
+impl Probe {
+    /// Reads the field at the walker's position and records the sample.
+    #[inline(always)]
+    pub fn take<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker, log: &mut RayLog) -> Probe {
+        log.sample(w.t);
+        let corners = field.corners(w.cell_usize());
+        let p = ray.at(w.t);
+        let local = [
+            p[0] - w.cell[0] as f64,
+            p[1] - w.cell[1] as f64,
+            p[2] - w.cell[2] as f64,
+        ];
+        Probe {
+            corners,
+            value: trilinear(&corners, local),
+        }
+    }
+
+    #[inline(always)]
+    pub fn bounds(&self) -> CellBounds {
+        CellBounds::from_corners(&self.corners)
+    }
+}
+
+/// The first sample of every method: the side of `iso` at the ray's entry, or a hit right
+/// there when the entry point lies on the surface.
+pub(crate) enum Entry {
+    Hit(f64),
+    Side(StartSide, Probe),
+}
+
+#[inline(always)]
+pub(crate) fn enter<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker, iso: f64, log: &mut RayLog) -> Entry {
+    let probe = Probe::take(field, ray, w, log);
+    match StartSide::of(probe.value, iso) {
+        None => Entry::Hit(w.t),
+        Some(side) => Entry::Side(side, probe),
+    }
+}

@@ -1,0 +1,147 @@
+//! The walker: a ray's position as a parameter `t` plus the integer cell that holds it.
+//!
+//! This is the one piece every traversal moves with (in the manner of OpenVDB's DDA and
+//! hierarchical DDA). The cell is kept as integers, never re-derived by rounding a point
+//! alone, because a point that lands exactly on a face must belong to the cell the ray
+//! enters next (NOTES.md section 5): leaving a node moves the exit axes past the node by
+//! integer arithmetic, so a ray never sticks on a boundary and never visits a cell twice.
+//!
+//! A *node of shift `s`* is the box of cells `(c >> s) << s .. ((c >> s) + 1) << s`, clipped
+//! to the grid: shift 0 is the cell itself, shift `m` a level-`m` octree node.
+
+use crate::ray::IndexRay;
+
+#[derive(Clone, Copy, Debug)]
+pub struct Walker {
+    /// Current ray parameter.
+    pub t: f64,
+    /// The cell holding `p(t)` (on a face: the one being entered).
+    pub cell: [i64; 3],
+    cell_dims: [i64; 3],
+}
+
+impl Walker {
+    /// A walker at the ray's entry into the volume.
+    #[inline]
+    pub fn start(ray: &IndexRay, cell_dims: [usize; 3]) -> Walker {
+        Walker {
+            t: ray.t_min,
+            cell: ray.cell_at(ray.t_min, cell_dims),
+            cell_dims: [cell_dims[0] as i64, cell_dims[1] as i64, cell_dims[2] as i64],
+        }
+    }
+
+    #[inline(always)]
+    pub fn cell_usize(&self) -> [usize; 3] {
+        [self.cell[0] as usize, self.cell[1] as usize, self.cell[2] as usize]
+    }
+
+    /// Cell box `[lo, hi)` of the node of shift `s` holding the current cell.
+    #[inline(always)]
+    pub fn node_box(&self, s: u32) -> ([i64; 3], [i64; 3]) {
+        let mut lo = [0; 3];
+        let mut hi = [0; 3];
+        for a in 0..3 {
+            lo[a] = (self.cell[a] >> s) << s;
+            hi[a] = (lo[a] + (1 << s)).min(self.cell_dims[a]);
+        }
+        (lo, hi)
+    }
+
+    /// Ray parameter where the ray leaves the node of shift `s` (or the volume, if sooner).
+    #[inline(always)]
+    pub fn node_exit(&self, ray: &IndexRay, s: u32) -> f64 {
+        let (lo, hi) = self.node_box(s);
+        ray.box_interval(lo, hi).1
+    }
+
+    /// Moves to `t_new`, which lies inside the node of shift `s` holding the current cell
+    /// (or on its boundary). The new cell comes from the point, kept inside that node and
+    /// never behind the old cell along the ray.
+    #[inline]
+    pub fn advance_within(&mut self, ray: &IndexRay, t_new: f64, s: u32) {
+        let (lo, hi) = self.node_box(s);
+        let c = ray.cell_at(t_new, [
+            self.cell_dims[0] as usize,
+            self.cell_dims[1] as usize,
+            self.cell_dims[2] as usize,
+        ]);
+        for a in 0..3 {
+            self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]).clamp(lo[a], hi[a] - 1);
+        }
+        self.t = self.t.max(t_new);
+    }
+
+    /// Moves anywhere ahead along the ray (for global-bound steps). Returns `false` when
+    /// `t_new` is past the volume's exit.
+    #[inline]
+    pub fn advance_to(&mut self, ray: &IndexRay, t_new: f64) -> bool {
+        if t_new >= ray.t_max {
+            return false;
+        }
+        let c = ray.cell_at(t_new, [
+            self.cell_dims[0] as usize,
+            self.cell_dims[1] as usize,
+            self.cell_dims[2] as usize,
+        ]);
+        for a in 0..3 {
+            self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]);
+        }
+        self.t = self.t.max(t_new);
+        true
+    }
+
+    /// Moves to where the ray leaves the node of shift `s`: the axes whose face is hit
+    /// step past the node, the others follow the point (inside the node's extent).
+    /// Returns `false` when that exit is the ray's exit from the volume.
+    #[inline]
+    pub fn leave_node(&mut self, ray: &IndexRay, s: u32) -> bool {
+        let (lo, hi) = self.node_box(s);
+        let mut axis_t = [f64::INFINITY; 3];
+        let mut t_exit = f64::INFINITY;
+        for a in 0..3 {
+            if ray.d[a] > 0.0 {
+                axis_t[a] = (hi[a] as f64 - ray.o[a]) * ray.inv_d[a];
+            } else if ray.d[a] < 0.0 {
+                axis_t[a] = (lo[a] as f64 - ray.o[a]) * ray.inv_d[a];
+            }
+            t_exit = t_exit.min(axis_t[a]);
+        }
+        if t_exit >= ray.t_max {
+            return false;
+        }
+        let follow = if s > 0 {
+            Some(ray.cell_at(t_exit, [
+                self.cell_dims[0] as usize,
+                self.cell_dims[1] as usize,
+                self.cell_dims[2] as usize,
+            ]))
+        } else {
+            None
+        };
+        for a in 0..3 {
+            if axis_t[a] == t_exit {
+                self.cell[a] = if ray.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
+                if self.cell[a] < 0 || self.cell[a] >= self.cell_dims[a] {
+                    return false;
+                }
+            } else if let Some(c) = follow {
+                self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]).clamp(lo[a], hi[a] - 1);
+            }
+        }
+        self.t = self.t.max(t_exit);
+        true
+    }
+}
+
+/// `new` along an axis the ray moves along, but never behind `old`.
+#[inline(always)]
+fn monotone(d: f64, old: i64, new: i64) -> i64 {
+    if d > 0.0 {
+        old.max(new)
+    } else if d < 0.0 {
+        old.min(new)
+    } else {
+        old
+    }
+}
