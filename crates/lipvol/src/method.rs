@@ -8,16 +8,27 @@ pub enum Method {
     Dda,
     Global,
     Lipschitz,
+    /// The hybrid: range skips plus directional Lipschitz steps on one octree (issue 5).
+    LipschitzPlus,
 }
 
 impl Method {
-    pub const ALL: &'static [Method] = &[Method::Dda, Method::Global, Method::Lipschitz];
+    pub const ALL: &'static [Method] = &[
+        Method::Dda,
+        Method::Global,
+        Method::Lipschitz,
+        Method::LipschitzPlus,
+    ];
+
+    /// The method used when none is named.
+    pub const DEFAULT: Method = Method::LipschitzPlus;
 
     pub fn name(self) -> &'static str {
         match self {
             Method::Dda => "dda",
             Method::Global => "global",
             Method::Lipschitz => "lipschitz",
+            Method::LipschitzPlus => "lipschitz+",
         }
     }
 

@@ -16,7 +16,7 @@ use crate::stats::RayLog;
 use crate::traversal::Traversal;
 use crate::traversal::dda::Dda;
 use crate::traversal::global::Global;
-use crate::traversal::lipschitz::Lipschitz;
+use crate::traversal::lipschitz::{Lipschitz, LipschitzPlus};
 use crate::volume::{AnyVolume, Grid, Voxel};
 use crate::with_volume;
 
@@ -82,6 +82,7 @@ fn make_traversal<'a, T: Voxel>(
             bound: hierarchy.global_isotropic(),
         }),
         Method::Lipschitz => Box::new(Lipschitz::new(field, hierarchy, iso)),
+        Method::LipschitzPlus => Box::new(LipschitzPlus::new(field, hierarchy, iso)),
     }
 }
 

@@ -34,6 +34,8 @@ use crate::volume::Voxel;
 
 /// The paper's rule: isotropic bounds only.
 pub type Lipschitz<'a, T> = HierarchicalLipschitz<'a, T, false>;
+/// Range skips plus the smaller of the directional and isotropic bounds.
+pub type LipschitzPlus<'a, T> = HierarchicalLipschitz<'a, T, true>;
 
 pub struct HierarchicalLipschitz<'a, T: Voxel, const PLUS: bool> {
     pub field: Field<'a, T>,

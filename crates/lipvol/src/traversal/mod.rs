@@ -9,6 +9,7 @@
 //! | [`dda`] | nothing (every cell in order; the exact reference) | none |
 //! | [`global`] | one global Lipschitz bound (paper section 4.1) | none |
 //! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none |
+//! | `lipschitz+` ([`lipschitz::LipschitzPlus`]) | the same octree: value-range skips, then directional Lipschitz steps | none |
 
 pub mod dda;
 pub mod global;
