@@ -29,6 +29,12 @@ pub struct Camera {
 
 /// Default vertical field of view (degrees).
 pub const DEFAULT_FOV: f64 = 30.0;
+/// Default orbit azimuth (degrees, around +z from +x towards +y).
+pub const DEFAULT_AZIMUTH: f64 = -60.0;
+/// Default orbit elevation (degrees above the xy plane).
+pub const DEFAULT_ELEVATION: f64 = 40.0;
+/// Default image side in pixels.
+pub const DEFAULT_IMAGE_SIZE: usize = 512;
 
 impl Camera {
     /// A camera at `eye` looking at `target`, with `up` giving the roll.
