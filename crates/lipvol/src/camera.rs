@@ -30,9 +30,9 @@ pub struct Camera {
 /// Default vertical field of view (degrees).
 pub const DEFAULT_FOV: f64 = 30.0;
 /// Default orbit azimuth (degrees, around +z from +x towards +y).
-pub const DEFAULT_AZIMUTH: f64 = -60.0;
+pub const DEFAULT_AZIMUTH: f64 = -90.0;
 /// Default orbit elevation (degrees above the xy plane).
-pub const DEFAULT_ELEVATION: f64 = 40.0;
+pub const DEFAULT_ELEVATION: f64 = 55.0;
 /// Default image side in pixels.
 pub const DEFAULT_IMAGE_SIZE: usize = 512;
 
@@ -75,8 +75,9 @@ impl Camera {
     }
 
     /// A camera orbiting the volume's centre: `azimuth` degrees around the z axis from +x
-    /// towards +y, `elevation` degrees above the xy plane, at `distance` (default: far
-    /// enough that the volume's bounding sphere fills the view), `up` = +z.
+    /// towards +y, `elevation` degrees above the xy plane, at `distance` (default: the
+    /// closest distance at which all eight corners of the volume's box are in a square
+    /// view, plus 3%), `up` = +z.
     pub fn orbit(
         grid: &Grid,
         azimuth_deg: f64,
@@ -93,28 +94,45 @@ impl Camera {
             0.5 * (lo[1] + hi[1]),
             0.5 * (lo[2] + hi[2]),
         ];
-        let radius = 0.5 * norm(sub(hi, lo));
+        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+        let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
+        // Looking straight down or up the z axis, +z cannot be the up vector: use +y then.
+        let up = if el.cos().abs() < 1e-9 { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
         let distance = match distance {
             Some(d) if !(d.is_finite() && d > 0.0) => {
                 return Err(Error::BadCamera(format!("distance {d} must be finite and > 0")));
             }
             Some(d) => d,
-            None => match projection {
-                Projection::Perspective { fov_deg } => {
-                    1.02 * radius / (0.5 * fov_deg.to_radians()).sin().max(1e-6)
+            None => {
+                // Orient a provisional camera to get the view axes, then find the distance
+                // at which every box corner projects inside the view.
+                let probe = Camera::look_at(add(centre, dir), centre, up, projection)?;
+                let tan_half = match projection {
+                    Projection::Perspective { fov_deg } => (0.5 * fov_deg.to_radians()).tan(),
+                    Projection::Orthographic { .. } => 1.0,
+                };
+                let mut need: f64 = 0.0;
+                for corner in 0..8 {
+                    let c = [
+                        if corner & 1 == 1 { hi[0] } else { lo[0] },
+                        if corner & 2 == 2 { hi[1] } else { lo[1] },
+                        if corner & 4 == 4 { hi[2] } else { lo[2] },
+                    ];
+                    let r = sub(c, centre);
+                    let lateral = dot(r, probe.right).abs().max(dot(r, probe.up).abs());
+                    need = need.max(dot(r, dir) + lateral / tan_half);
                 }
-                Projection::Orthographic { .. } => 3.0 * radius,
-            },
+                match projection {
+                    Projection::Perspective { .. } => 1.03 * need,
+                    Projection::Orthographic { .. } => 2.0 * need,
+                }
+            }
         };
-        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-        let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
         let eye = [
             centre[0] + distance * dir[0],
             centre[1] + distance * dir[1],
             centre[2] + distance * dir[2],
         ];
-        // Looking straight down or up the z axis, +z cannot be the up vector: use +y then.
-        let up = if el.cos().abs() < 1e-9 { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
         Camera::look_at(eye, centre, up, projection)
     }
 
@@ -158,6 +176,10 @@ impl Camera {
             }
         }
     }
+}
+
+pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

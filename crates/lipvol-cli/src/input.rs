@@ -1,0 +1,112 @@
+//! Reading the volume named on the command line: format options, placement overrides, and
+//! the NaN policy, with every error naming the file.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use lipvol::{AnyVolume, DType, Scene};
+use lipvol_io::{Endian, RawOptions, ReadOptions, ReadVolume};
+
+use crate::args;
+use crate::error::CliError;
+
+#[derive(Args, Clone, Debug)]
+pub struct VolumeArgs {
+    /// Volume file: .nrrd, .nhdr, .npy, or raw data with --dims and --dtype.
+    pub volume: PathBuf,
+    /// Sample spacing sx,sy,sz in world units (overrides the file's).
+    #[arg(long, value_parser = args::triple, value_name = "SX,SY,SZ")]
+    pub spacing: Option<[f64; 3]>,
+    /// World position of sample (0,0,0) (overrides the file's).
+    #[arg(long, value_parser = args::triple, value_name = "X,Y,Z")]
+    pub origin: Option<[f64; 3]>,
+    /// Raw data: samples along x,y,z (x fastest in the file).
+    #[arg(long, value_parser = args::dims, value_name = "NX,NY,NZ", help_heading = "Raw data")]
+    pub dims: Option<[usize; 3]>,
+    /// Raw data: sample type (uint8, int8, uint16, int16, uint32, int32, float32, float64).
+    #[arg(long, value_parser = parse_dtype, help_heading = "Raw data")]
+    pub dtype: Option<DType>,
+    /// Raw data: byte order.
+    #[arg(long, value_parser = ["little", "big"], default_value = "little", help_heading = "Raw data")]
+    pub endian: String,
+    /// Raw data: bytes to skip at the start of the file.
+    #[arg(long, default_value_t = 0, help_heading = "Raw data")]
+    pub header_skip: usize,
+    /// Replace NaN/Inf samples by this value instead of refusing the volume.
+    #[arg(long, value_parser = args::finite, value_name = "VALUE")]
+    pub replace_nan: Option<f64>,
+}
+
+fn parse_dtype(s: &str) -> Result<DType, String> {
+    DType::parse(s).ok_or_else(|| {
+        format!("unknown sample type '{s}' (use uint8, int8, uint16, int16, uint32, int32, float32 or float64)")
+    })
+}
+
+/// A volume read and checked, with what the file said.
+pub struct Loaded {
+    pub read: ReadVolume,
+    pub name: String,
+}
+
+impl VolumeArgs {
+    pub fn name(&self) -> String {
+        self.volume.display().to_string()
+    }
+
+    fn read_options(&self) -> Result<ReadOptions, CliError> {
+        let raw = match (self.dims, self.dtype) {
+            (Some(dims), Some(dtype)) => Some(RawOptions {
+                dims,
+                dtype,
+                endian: if self.endian == "big" { Endian::Big } else { Endian::Little },
+                header_skip: self.header_skip,
+            }),
+            (None, None) => None,
+            _ => {
+                return Err(CliError::input(
+                    "raw data needs both --dims NX,NY,NZ and --dtype TYPE",
+                ));
+            }
+        };
+        Ok(ReadOptions {
+            raw,
+            spacing: self.spacing,
+            origin: self.origin,
+            ..ReadOptions::default()
+        })
+    }
+
+    /// Reads the volume and applies the NaN policy.
+    pub fn load(&self) -> Result<Loaded, CliError> {
+        let mut read = lipvol_io::read_volume(&self.volume, &self.read_options()?)?;
+        let name = self.name();
+        if let Some((count, first)) = read.volume.non_finite() {
+            match self.replace_nan {
+                Some(v) => {
+                    read.volume = read.volume.replace_non_finite(v);
+                    read.notes
+                        .push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
+                }
+                None => {
+                    return Err(CliError::core(&name, lipvol::Error::NonFinite { count, first }));
+                }
+            }
+        }
+        Ok(Loaded { read, name })
+    }
+}
+
+impl Loaded {
+    pub fn volume(&self) -> &AnyVolume {
+        &self.read.volume
+    }
+
+    /// Builds the scene (the threshold-independent hierarchy), timing it.
+    pub fn scene(&self) -> Result<(Scene, f64), CliError> {
+        let start = Instant::now();
+        let scene = Scene::new(self.read.volume.clone()).map_err(|e| CliError::core(&self.name, e))?;
+        Ok((scene, start.elapsed().as_secs_f64()))
+    }
+}

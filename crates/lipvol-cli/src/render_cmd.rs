@@ -1,0 +1,196 @@
+//! `lipvol render`: one image of the iso-surface.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use clap::Args;
+use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::render::{self, Control};
+use lipvol::{Camera, Grid, Method, Projection, Shading};
+use serde::Serialize;
+
+use crate::args;
+use crate::error::CliError;
+use crate::input::VolumeArgs;
+use crate::output::{check_writable, write_json, write_png};
+use crate::progress::Progress;
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub input: VolumeArgs,
+    /// Iso-value T of the surface f(x) = T.
+    #[arg(long, allow_hyphen_values = true, value_parser = args::finite)]
+    pub iso: f64,
+    /// Output PNG (8-bit RGBA).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Traversal method.
+    #[arg(long, default_value_t = Method::DEFAULT, value_parser = parse_method)]
+    pub method: Method,
+    /// Image size WxH (or N for N x N).
+    #[arg(long, value_parser = args::image_size, default_value = "512x512")]
+    pub size: (usize, usize),
+    #[command(flatten)]
+    pub camera: CameraArgs,
+    /// Background colour (#rrggbb[aa] or r,g,b[,a]).
+    #[arg(long, value_parser = args::color, default_value = "0,0,0,255")]
+    pub background: [u8; 4],
+    /// Surface colour (#rrggbb or r,g,b).
+    #[arg(long, value_parser = args::color)]
+    pub color: Option<[u8; 4]>,
+    /// Also write the depth (float32 H x W of t, +inf for background) as .npy.
+    #[arg(long)]
+    pub depth: Option<PathBuf>,
+    /// Also write render statistics as JSON.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// No progress bar and no summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+pub fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse()
+}
+
+/// Camera choice: an explicit eye/look-at, or an orbit around the volume's centre.
+#[derive(Args, Debug, Clone)]
+pub struct CameraArgs {
+    /// Eye position x,y,z (world units); with --look-at.
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    pub eye: Option<[f64; 3]>,
+    /// Point the camera looks at (default: the volume's centre).
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    pub look_at: Option<[f64; 3]>,
+    /// Up vector for --eye (default 0,0,1).
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    pub up: Option<[f64; 3]>,
+    /// Vertical field of view in degrees (perspective).
+    #[arg(long, default_value_t = DEFAULT_FOV, help_heading = "Camera")]
+    pub fov: f64,
+    /// Orbit: degrees around the z axis, from +x towards +y.
+    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_AZIMUTH, help_heading = "Camera")]
+    pub azimuth: f64,
+    /// Orbit: degrees above the xy plane.
+    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_ELEVATION, help_heading = "Camera")]
+    pub elevation: f64,
+    /// Orbit: distance from the centre (default: frames the whole volume).
+    #[arg(long, help_heading = "Camera")]
+    pub distance: Option<f64>,
+    /// Orthographic projection instead of perspective.
+    #[arg(long, help_heading = "Camera")]
+    pub ortho: bool,
+    /// Orthographic view height in world units (default: frames the volume).
+    #[arg(long, help_heading = "Camera")]
+    pub ortho_height: Option<f64>,
+}
+
+impl CameraArgs {
+    pub fn camera(&self, grid: &Grid) -> Result<Camera, CliError> {
+        let projection = if self.ortho {
+            Projection::Orthographic {
+                height: self.ortho_height.unwrap_or_else(|| Camera::framing_height(grid)),
+            }
+        } else {
+            Projection::Perspective { fov_deg: self.fov }
+        };
+        let cam = match self.eye {
+            Some(eye) => {
+                let (lo, hi) = grid.world_bounds();
+                let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+                Camera::look_at(eye, self.look_at.unwrap_or(centre), self.up.unwrap_or([0.0, 0.0, 1.0]), projection)
+            }
+            None => {
+                if self.look_at.is_some() || self.up.is_some() {
+                    return Err(CliError::input("--look-at and --up need --eye"));
+                }
+                Camera::orbit(grid, self.azimuth, self.elevation, self.distance, projection)
+            }
+        };
+        cam.map_err(|e| CliError::core("", e))
+    }
+}
+
+/// The `--stats` record of one render.
+#[derive(Serialize)]
+pub struct RenderRecord {
+    pub volume: String,
+    pub dims: [usize; 3],
+    pub dtype: String,
+    pub iso: f64,
+    pub method: String,
+    pub width: usize,
+    pub height: usize,
+    pub threads: usize,
+    pub build_once_ms: f64,
+    pub build_per_iso_ms: f64,
+    pub render_ms: f64,
+    #[serde(flatten)]
+    pub stats: lipvol::stats::StatsSummary,
+}
+
+pub fn run(a: RenderArgs) -> Result<(), CliError> {
+    let (width, height) = a.size;
+    render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
+    check_writable(&a.output)?;
+    for p in a.depth.iter().chain(&a.stats) {
+        check_writable(p)?;
+    }
+    let loaded = a.input.load()?;
+    let grid = *loaded.volume().grid();
+    let camera = a.camera.camera(&grid)?;
+    let mut shading = Shading {
+        background: a.background,
+        ..Shading::default()
+    };
+    if let Some(c) = a.color {
+        shading.base = [c[0] as f64 / 255.0, c[1] as f64 / 255.0, c[2] as f64 / 255.0];
+    }
+    let (scene, build_once) = loaded.scene()?;
+    let prepared = scene.prepare(a.method, a.iso).map_err(|e| CliError::core("--iso", e))?;
+    let progress = Progress::new("rendering", a.quiet);
+    let report = |done: usize, total: usize| progress.update(done, total);
+    let cancel = AtomicBool::new(false);
+    let frame = render::render(&prepared, &camera, width, height, &shading, &Control {
+        progress: Some(&report),
+        cancel: Some(&cancel),
+    })
+    .map_err(|e| CliError::core(&loaded.name, e))?;
+    progress.finish();
+
+    write_png(&a.output, width, height, &frame.rgba)?;
+    if let Some(p) = &a.depth {
+        lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;
+    }
+    let record = RenderRecord {
+        volume: loaded.name.clone(),
+        dims: grid.dims,
+        dtype: loaded.volume().dtype().name().to_string(),
+        iso: a.iso,
+        method: a.method.name().to_string(),
+        width,
+        height,
+        threads: rayon::current_num_threads(),
+        build_once_ms: 1e3 * build_once,
+        build_per_iso_ms: 1e3 * prepared.build_seconds,
+        render_ms: 1e3 * frame.render_seconds,
+        stats: frame.stats.summary(),
+    };
+    if let Some(p) = &a.stats {
+        write_json(p, &record)?;
+    }
+    if !a.quiet {
+        eprintln!(
+            "{}: {} iso {} {}x{} in {:.1} ms: {}",
+            a.output.display(),
+            a.method,
+            a.iso,
+            width,
+            height,
+            record.render_ms,
+            frame.stats.line()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,94 @@
+//! `lipvol trace`: explicit rays in, first-hit distances out (for verification and scripts).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use lipvol::Method;
+use lipvol::render::{self, Control};
+
+use crate::args;
+use crate::error::CliError;
+use crate::input::VolumeArgs;
+use crate::output::{check_writable, write_json};
+use crate::render_cmd::parse_method;
+
+#[derive(Args, Debug)]
+pub struct TraceArgs {
+    #[command(flatten)]
+    pub input: VolumeArgs,
+    /// Iso-value T.
+    #[arg(long, allow_hyphen_values = true, value_parser = args::finite)]
+    pub iso: f64,
+    /// Rays: .npy of shape (N, 6), float32 or float64: origin xyz then direction xyz (world
+    /// coordinates; directions need not be unit length).
+    #[arg(long)]
+    pub rays: PathBuf,
+    /// Output .npy of shape (N,): distance t along the unit direction to the first hit,
+    /// +inf for a miss.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Traversal method.
+    #[arg(long, default_value_t = Method::DEFAULT, value_parser = parse_method)]
+    pub method: Method,
+    /// Element type of the output.
+    #[arg(long, value_parser = ["float64", "float32"], default_value = "float64")]
+    pub out_dtype: String,
+    /// Also write statistics as JSON.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// No summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+pub fn run(a: TraceArgs) -> Result<(), CliError> {
+    check_writable(&a.out)?;
+    if let Some(p) = &a.stats {
+        check_writable(p)?;
+    }
+    let (shape, values) = lipvol_io::read_npy_array_f64(&a.rays)?;
+    let rays_name = a.rays.display().to_string();
+    if shape.len() != 2 || shape[1] != 6 {
+        return Err(CliError::input(format!(
+            "{rays_name}: rays must have shape (N, 6) (origin xyz, direction xyz), found {shape:?}"
+        )));
+    }
+    let rows: Vec<[f64; 6]> = values
+        .chunks_exact(6)
+        .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
+        .collect();
+    let rays = render::rays_from_rows(&rows).map_err(|e| CliError::core(&rays_name, e))?;
+    let loaded = a.input.load()?;
+    let (scene, build_once) = loaded.scene()?;
+    let prepared = scene.prepare(a.method, a.iso).map_err(|e| CliError::core("--iso", e))?;
+    let start = std::time::Instant::now();
+    let (t, stats) = render::trace(&prepared, &rays, &Control::default())
+        .map_err(|e| CliError::core(&loaded.name, e))?;
+    let trace_ms = 1e3 * start.elapsed().as_secs_f64();
+    if a.out_dtype == "float32" {
+        let t32: Vec<f32> = t.iter().map(|&x| x as f32).collect();
+        lipvol_io::write_npy_f32(&a.out, &[t.len()], &t32)?;
+    } else {
+        lipvol_io::write_npy_f64(&a.out, &[t.len()], &t)?;
+    }
+    if let Some(p) = &a.stats {
+        write_json(
+            p,
+            &serde_json::json!({
+                "volume": loaded.name,
+                "dims": scene.grid().dims,
+                "iso": a.iso,
+                "method": a.method.name(),
+                "build_once_ms": 1e3 * build_once,
+                "build_per_iso_ms": 1e3 * prepared.build_seconds,
+                "trace_ms": trace_ms,
+                "threads": rayon::current_num_threads(),
+                "stats": stats.summary(),
+            }),
+        )?;
+    }
+    if !a.quiet {
+        eprintln!("{}: {} iso {}: {}", a.out.display(), a.method, a.iso, stats.line());
+    }
+    Ok(())
+}
