@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::ray::{IndexRay, Ray};
 use crate::scene::Prepared;
 use crate::shading::Shading;
-use crate::stats::{RayLog, RenderStats};
+use crate::stats::{RayLog, RenderStats, StepHistogram};
 
 /// Tile side in pixels.
 pub const TILE: usize = 32;
@@ -35,14 +35,18 @@ pub struct Frame {
     /// Field samples per pixel.
     pub work: Vec<u32>,
     pub stats: RenderStats,
+    /// Step lengths of every ray, when [`Control::step_histogram`] asked for them.
+    pub steps: Option<StepHistogram>,
     pub render_seconds: f64,
 }
 
-/// Hooks for a long render: progress (tiles done out of a total) and cancellation.
+/// Hooks for a long render: progress (tiles done out of a total), cancellation, and
+/// whether to collect a histogram of step lengths (slightly slower).
 #[derive(Default)]
 pub struct Control<'a> {
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
     pub cancel: Option<&'a AtomicBool>,
+    pub step_histogram: bool,
 }
 
 /// Checks an image size before any buffer is allocated.
@@ -70,18 +74,28 @@ struct TileOut {
     depth: Vec<f32>,
     work: Vec<u32>,
     stats: RenderStats,
+    steps: Option<StepHistogram>,
 }
 
-/// Casts one ray: its hit parameter (if any), the samples it took, and its statistics.
+/// Casts one ray: its hit parameter (if any), the samples it took, and its statistics
+/// (and its steps, into `steps` when given).
 #[inline]
-pub fn cast(prepared: &Prepared<'_>, ray: &Ray, stats: &mut RenderStats) -> (Option<(f64, IndexRay)>, u32) {
+pub fn cast(
+    prepared: &Prepared<'_>,
+    ray: &Ray,
+    stats: &mut RenderStats,
+    steps: Option<&mut StepHistogram>,
+) -> (Option<(f64, IndexRay)>, u32) {
     match IndexRay::new(&prepared.grid, ray) {
         None => {
             stats.add(&RayLog::new(), false, false, 0.0);
             (None, 0)
         }
         Some(iray) => {
-            let mut log = RayLog::new();
+            let mut log = match steps {
+                Some(h) => RayLog::with_histogram(h, iray.cells_per_t),
+                None => RayLog::new(),
+            };
             let hit = prepared.first_hit(&iray, &mut log);
             stats.add(&log, true, hit.is_some(), iray.cells_per_t);
             (hit.map(|t| (t, iray)), log.samples)
@@ -123,11 +137,12 @@ pub fn render(
                 depth: vec![f32::INFINITY; w * h],
                 work: vec![0; w * h],
                 stats: RenderStats::default(),
+                steps: control.step_histogram.then(StepHistogram::default),
             };
             for y in 0..h {
                 for x in 0..w {
                     let ray = camera.ray(x0 + x, y0 + y, width, height);
-                    let (hit, samples) = cast(prepared, &ray, &mut out.stats);
+                    let (hit, samples) = cast(prepared, &ray, &mut out.stats, out.steps.as_mut());
                     let i = y * w + x;
                     out.work[i] = samples;
                     let px = match hit {
@@ -158,6 +173,7 @@ pub fn render(
         depth: vec![f32::INFINITY; width * height],
         work: vec![0; width * height],
         stats: RenderStats::default(),
+        steps: control.step_histogram.then(StepHistogram::default),
         render_seconds: 0.0,
     };
     for t in tiles.into_iter().flatten() {
@@ -169,6 +185,9 @@ pub fn render(
             frame.work[dst..dst + t.w].copy_from_slice(&t.work[src..src + t.w]);
         }
         frame.stats.merge(&t.stats);
+        if let (Some(all), Some(part)) = (frame.steps.as_mut(), t.steps.as_ref()) {
+            all.merge(part);
+        }
     }
     frame.render_seconds = start.elapsed().as_secs_f64();
     Ok(frame)
@@ -207,7 +226,12 @@ pub fn trace(prepared: &Prepared<'_>, rays: &[Ray], control: &Control<'_>) -> Re
             }
             let t = chunk
                 .iter()
-                .map(|r| cast(prepared, r, &mut stats).0.map(|(t, _)| t).unwrap_or(f64::INFINITY))
+                .map(|r| {
+                    cast(prepared, r, &mut stats, None)
+                        .0
+                        .map(|(t, _)| t)
+                        .unwrap_or(f64::INFINITY)
+                })
                 .collect();
             (t, stats)
         })

@@ -11,19 +11,37 @@
 use serde::Serialize;
 
 /// What one ray did; filled in by a traversal.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RayLog {
+#[derive(Debug, Default)]
+pub struct RayLog<'h> {
     pub samples: u32,
     /// Steps between samples (and, for a miss, the last one to the exit).
     pub steps: u32,
     /// Sum of step lengths, in units of the ray parameter `t`.
     pub distance_t: f64,
     last_t: f64,
+    /// Where each step's length goes when a histogram is collected, with the ray's
+    /// cells per unit `t`.
+    histogram: Option<(&'h mut StepHistogram, f64)>,
 }
 
-impl RayLog {
+impl<'h> RayLog<'h> {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A log that also counts every step, in cells, into `histogram`.
+    pub fn with_histogram(histogram: &'h mut StepHistogram, cells_per_t: f64) -> Self {
+        RayLog {
+            histogram: Some((histogram, cells_per_t)),
+            ..Default::default()
+        }
+    }
+
+    #[inline(always)]
+    fn count_step(&mut self, step_t: f64) {
+        if let Some((h, scale)) = &mut self.histogram {
+            h.add(step_t * *scale);
+        }
     }
 
     /// Records a field sample at parameter `t`; returns the step length in `t` (0 for the
@@ -34,6 +52,7 @@ impl RayLog {
             let s = (t - self.last_t).max(0.0);
             self.steps += 1;
             self.distance_t += s;
+            self.count_step(s);
             s
         } else {
             0.0
@@ -52,6 +71,7 @@ impl RayLog {
         let s = (t_exit - self.last_t).max(0.0);
         self.steps += 1;
         self.distance_t += s;
+        self.count_step(s);
         self.last_t = t_exit;
         s
     }
@@ -79,7 +99,7 @@ pub struct RenderStats {
 impl RenderStats {
     /// Adds one ray (`in_volume` false for rays that miss the box; then `log` is empty).
     #[inline]
-    pub fn add(&mut self, log: &RayLog, in_volume: bool, hit: bool, cells_per_t: f64) {
+    pub fn add(&mut self, log: &RayLog<'_>, in_volume: bool, hit: bool, cells_per_t: f64) {
         self.rays += 1;
         if !in_volume {
             return;
@@ -163,4 +183,54 @@ pub struct StatsSummary {
 
 fn ratio(a: f64, b: f64) -> f64 {
     if b > 0.0 { a / b } else { 0.0 }
+}
+
+/// Counts of step lengths (in cells) in logarithmic bins: [`StepHistogram::BINS_PER_OCTAVE`]
+/// bins per factor of two, from `2^MIN_EXP` cells (everything shorter, zero-length steps
+/// included, goes in bin 0) to `2^MAX_EXP` (everything longer goes in the last bin).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepHistogram {
+    pub counts: Vec<u64>,
+}
+
+impl Default for StepHistogram {
+    fn default() -> Self {
+        StepHistogram {
+            counts: vec![0; Self::BINS],
+        }
+    }
+}
+
+impl StepHistogram {
+    pub const BINS_PER_OCTAVE: usize = 4;
+    pub const MIN_EXP: i32 = -8;
+    pub const MAX_EXP: i32 = 12;
+    pub const BINS: usize = (Self::MAX_EXP - Self::MIN_EXP) as usize * Self::BINS_PER_OCTAVE;
+
+    #[inline]
+    pub fn add(&mut self, cells: f64) {
+        let b = if cells > 0.0 {
+            let x = (cells.log2() - Self::MIN_EXP as f64) * Self::BINS_PER_OCTAVE as f64;
+            (x.max(0.0) as usize).min(Self::BINS - 1)
+        } else {
+            0
+        };
+        self.counts[b] += 1;
+    }
+
+    /// `[lo, hi)` bounds of bin `b`, in cells.
+    pub fn bin_range(b: usize) -> (f64, f64) {
+        let e = |i: usize| 2f64.powf(Self::MIN_EXP as f64 + i as f64 / Self::BINS_PER_OCTAVE as f64);
+        (e(b), e(b + 1))
+    }
+
+    pub fn merge(&mut self, o: &StepHistogram) {
+        for (a, b) in self.counts.iter_mut().zip(&o.counts) {
+            *a += b;
+        }
+    }
+
+    pub fn total(&self) -> u64 {
+        self.counts.iter().sum()
+    }
 }
