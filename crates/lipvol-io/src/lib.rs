@@ -16,13 +16,15 @@
 //! - Every error names the file ([`IoError`]); no input, however broken, makes a reader
 //!   panic.
 //! - Writers ([`write_nrrd`], [`write_npy_f32`], [`write_npy_f64`]) write a temporary file
-//!   beside the target and rename it into place, so no half-written file is ever left.
+//!   beside the target and rename it into place, so no half-written file is ever left;
+//!   [`write_atomically`] offers the same to other outputs.
 
 mod atomic;
 pub mod error;
 mod limits;
 pub mod npy;
 pub mod nrrd;
+mod png_image;
 pub mod raw;
 mod samples;
 
@@ -30,10 +32,12 @@ use std::path::Path;
 
 use lipvol::{AnyVolume, Grid, Volume};
 
+pub use atomic::write_atomically;
 pub use error::IoError;
 pub use limits::{FALLBACK_MAX_BYTES, default_max_bytes};
 pub use npy::{read_npy_array_f64, write_npy_f32, write_npy_f64};
 pub use nrrd::write_nrrd;
+pub use png_image::{encode_png_rgba, write_png_rgba};
 pub use raw::RawOptions;
 pub use samples::Endian;
 
@@ -220,7 +224,10 @@ pub(crate) fn short_read_error(
         ),
         ShortRead::BadText { index, token } => IoError::format(
             path,
-            format!("{what}, but text value number {} ('{token}') is not such a number", index + 1),
+            format!(
+                "{what}, but text value number {} ('{token}') is not such a number",
+                index + 1
+            ),
         ),
     }
 }

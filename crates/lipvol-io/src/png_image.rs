@@ -7,12 +7,21 @@ use crate::atomic::write_atomically;
 use crate::error::IoError;
 
 /// Writes a row-major RGBA image (row 0 at the top) as an 8-bit RGBA PNG.
-pub fn write_png_rgba(path: impl AsRef<Path>, width: usize, height: usize, rgba: &[u8]) -> Result<(), IoError> {
+pub fn write_png_rgba(
+    path: impl AsRef<Path>,
+    width: usize,
+    height: usize,
+    rgba: &[u8],
+) -> Result<(), IoError> {
     let path = path.as_ref();
     if rgba.len() != width * height * 4 || width == 0 || height == 0 {
         return Err(IoError::Format {
             path: path.to_path_buf(),
-            problem: format!("image of {width} x {height} pixels needs {} bytes of RGBA, got {}", width * height * 4, rgba.len()),
+            problem: format!(
+                "image of {width} x {height} pixels needs {} bytes of RGBA, got {}",
+                width * height * 4,
+                rgba.len()
+            ),
         });
     }
     let (w, h) = (
@@ -36,7 +45,10 @@ pub fn encode_png_rgba(width: usize, height: usize, rgba: &[u8]) -> Result<Vec<u
         u32::try_from(height).map_err(|e| e.to_string())?,
     );
     if rgba.len() != width * height * 4 {
-        return Err(format!("image of {width} x {height} pixels needs {} bytes of RGBA", width * height * 4));
+        return Err(format!(
+            "image of {width} x {height} pixels needs {} bytes of RGBA",
+            width * height * 4
+        ));
     }
     let mut buf = Vec::new();
     {

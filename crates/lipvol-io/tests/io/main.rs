@@ -1,0 +1,9 @@
+//! Integration tests of lipvol-io (one test binary; modules by format).
+
+mod common;
+mod dispatch;
+mod npy;
+mod nrrd;
+mod raw;
+mod real_data;
+mod robustness;
