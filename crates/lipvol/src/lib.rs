@@ -10,6 +10,10 @@
 //! one threshold; [`render::render`] and [`render::trace`] cast the rays.
 //! The map from modules to the math is in `docs/ARCHITECTURE.md`.
 
+// Per-axis loops `for a in 0..3` index several arrays at once (origin, direction, spacing);
+// the index reads closer to the math than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 pub mod bounds;
 pub mod camera;
 pub mod cell;
