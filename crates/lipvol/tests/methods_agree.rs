@@ -30,7 +30,7 @@ fn check_all(name: &str, volume: AnyVolume, isos: &[f64], rays: &[Ray]) -> usize
     for &iso in isos {
         let reference = hits(&scene, Method::Dda, iso, rays);
         hit_count += reference.iter().filter(|h| h.is_some()).count();
-        for &m in Method::ALL {
+        for &m in Method::ALL.iter().filter(|m| m.is_exact()) {
             let got = hits(&scene, m, iso, rays);
             for (i, (a, b)) in reference.iter().zip(&got).enumerate() {
                 let scale = IndexRay::new(&g, &rays[i]).map(|r| r.cells_per_t).unwrap_or(1.0);

@@ -1,19 +1,31 @@
 //! Traversal methods: how a ray finds its first hit.
 //!
-//! Every method walks the ray with a [`Walker`] and ends in the same exact cell test
+//! Every exact method walks the ray with a [`Walker`] and ends in the same exact cell test
 //! ([`crate::cell`]); the methods differ only in which cells they may skip and how they
-//! prove it. Each reports the ray parameter of the first crossing, or `None`.
+//! prove it. Each reports the ray parameter of the first crossing, or `None`. The two
+//! sampling methods (`march`, `macrocell`) are the inexact baselines: they decide where to
+//! look from point samples, so they can miss features thinner than their step.
 //!
-//! | method | skips by | per-threshold build |
-//! | --- | --- | --- |
-//! | [`dda`] | nothing (every cell in order; the exact reference) | none |
-//! | [`global`] | one global Lipschitz bound (paper section 4.1) | none |
-//! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none |
-//! | `lipschitz+` ([`lipschitz::LipschitzPlus`]) | the same octree: value-range skips, then directional Lipschitz steps | none |
+//! | method | skips by | per-threshold build | exact |
+//! | --- | --- | --- | --- |
+//! | [`dda`] | nothing (every cell in order; the exact reference) | none | yes |
+//! | [`global`] | one global Lipschitz bound (paper section 4.1) | none | yes |
+//! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none | yes |
+//! | `lipschitz+` ([`lipschitz::LipschitzPlus`]) | the same octree: value-range skips, then directional Lipschitz steps | none | yes |
+//! | [`march`] | nothing: uniform samples every `step` cells, cells solved exactly only between samples on opposite sides (the paper's ray-marching baseline) | none | no |
+//! | [`minmax`] | the same octree's value ranges only: min-max octree, top-down hierarchical DDA (Wilhelms & Van Gelder 1992; paper section 2.1.2) | none | yes |
+//! | [`levoy`] | a binary pyramid of occupied cells (Levoy 1990; paper section 2.1.1) | the occupancy pyramid | yes |
+//! | [`distance`] | leaps of a per-cell Chebyshev distance to the nearest occupied cell (Zuiderveld et al. 1992; paper section 2.1.3) | the distance map | yes |
+//! | [`macrocell`] | value ranges of 8^3-cell blocks, one level; samples every `step` cells plus bisection inside active blocks (Open VKL, OpenVDB) | none (the block grid is built once per scene) | no |
 
 pub mod dda;
+pub mod distance;
 pub mod global;
+pub mod levoy;
 pub mod lipschitz;
+pub mod macrocell;
+pub mod march;
+pub mod minmax;
 pub mod walker;
 
 use crate::bounds::CellBounds;

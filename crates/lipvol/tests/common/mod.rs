@@ -115,3 +115,68 @@ pub fn brute_force<T: Voxel>(field: &Field<'_, T>, g: &Grid, ray: &Ray, iso: f64
     }
     None
 }
+
+/// Rays along the lattice's faces, edges and face diagonals (through cell edges and
+/// corners), in both directions, plus rays along the far faces and the main diagonal.
+pub fn face_and_edge_rays(g: &Grid) -> Vec<Ray> {
+    let far = [
+        (g.dims[0] - 1) as f64,
+        (g.dims[1] - 1) as f64,
+        (g.dims[2] - 1) as f64,
+    ];
+    let world =
+        |p: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| g.origin[i] + p[i] * g.spacing[i]) };
+    let mut rays = Vec::new();
+    for a in 0..3 {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for &u in &[0.0, 1.0, 0.5 * far[b], far[b]] {
+            for &w in &[0.0, 1.0, far[c]] {
+                let mut o = [0.0; 3];
+                o[a] = -2.0;
+                o[b] = u;
+                o[c] = w;
+                let mut d = [0.0; 3];
+                d[a] = 1.0;
+                let mut o2 = o;
+                o2[a] = far[a] + 3.0;
+                let mut diag = d;
+                diag[b] = 1.0;
+                let (ow, o2w) = (world(o), world(o2));
+                rays.push(Ray::new(ow, d).unwrap());
+                rays.push(Ray::new(o2w, [-d[0], -d[1], -d[2]]).unwrap());
+                // A face diagonal in index space is a world direction scaled by the spacing.
+                let dw: [f64; 3] = std::array::from_fn(|i| diag[i] * g.spacing[i]);
+                rays.push(Ray::new(ow, dw).unwrap());
+            }
+        }
+    }
+    rays.push(Ray::new(world([-1.0, far[1], far[2]]), [1.0, 0.0, 0.0]).unwrap());
+    rays.push(Ray::new(world([far[0], -1.0, 0.0]), [0.0, 1.0, 0.0]).unwrap());
+    let d: [f64; 3] = std::array::from_fn(|i| g.spacing[i]);
+    rays.push(Ray::new(world([-1.0, -1.0, -1.0]), d).unwrap());
+    rays
+}
+
+/// Rays that start inside the volume: axis-parallel ones (both senses) and random
+/// directions, from random lattice points and random interior points.
+pub fn inside_rays(g: &Grid, rng: &mut Rng, n: usize) -> Vec<Ray> {
+    let (lo, hi) = g.world_bounds();
+    (0..n)
+        .map(|i| {
+            let origin: [f64; 3] = if i % 3 == 0 {
+                // On a lattice point: on cell faces, edges and corners at once.
+                std::array::from_fn(|a| g.origin[a] + rng.below(g.dims[a]) as f64 * g.spacing[a])
+            } else {
+                std::array::from_fn(|a| rng.range(lo[a], hi[a]))
+            };
+            let dir: [f64; 3] = if i % 2 == 0 {
+                let mut d = [0.0; 3];
+                d[rng.below(3)] = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+                d
+            } else {
+                std::array::from_fn(|_| rng.range(-1.0, 1.0))
+            };
+            Ray::new(origin, dir).unwrap_or(Ray::new(origin, [0.0, 0.0, 1.0]).unwrap())
+        })
+        .collect()
+}

@@ -1,0 +1,407 @@
+//! `distance`: distance coding (Zuiderveld, Koning & Viergever 1992; paper section 2.1.3,
+//! NOTES.md section 8), rebuilt for every threshold.
+//!
+//! For threshold `T` a cell is *occupied* when its corner range contains `T` (the exact
+//! cell test's own inclusive test; NOTES.md section 2). The distance map stores, for every
+//! cell `c`, the Chebyshev (L-infinity, chessboard) distance in cells to the nearest
+//! occupied cell,
+//!
+//! ```text
+//! D(c) = min over occupied q of max(|c_x - q_x|, |c_y - q_y|, |c_z - q_z|)
+//! ```
+//!
+//! capped at 255 and stored as a `u8` per cell (255 means "at least 255").
+//!
+//! Zuiderveld et al. store a pseudo-Euclidean (chamfer) distance and leap that far along
+//! the ray. The Chebyshev distance is used here because its empty region is a box of whole
+//! cells, which the integer walker can leave exactly (below), where a Euclidean ball would
+//! be left by a point step rounded back to a cell. It never exceeds the Euclidean
+//! distance, but leaving the box (rather than stepping `k` cells) recovers much of the
+//! difference on oblique rays, which cross the box corner to corner.
+//!
+//! **Transform: an exact two-pass chamfer.** `D` is the length of the shortest path of
+//! 26-neighbour moves (each move changes every coordinate by -1, 0 or +1, and `D` such
+//! moves reach any cell at Chebyshev distance `D`). The classic two raster passes with
+//! unit weights (Rosenfeld & Pfaltz 1966, in 3-D with the 26-neighbourhood; Borgefors
+//! 1984) compute it exactly:
+//!
+//! ```text
+//! forward  (z, y, x ascending):  D(c) = min(D(c), D(c - m) + 1)  for the 13 moves m > 0
+//! backward (z, y, x descending): D(c) = min(D(c), D(c + m) + 1)  for the same 13 moves
+//! ```
+//!
+//! where `m > 0` means lexicographically positive in `(z, y, x)`, so that `c - m` is
+//! finished before `c`. Why two passes suffice: a shortest path from an occupied `q` to `c`
+//! can use, per axis, moves of one sign only, and its moves may then be taken in any
+//! order without leaving the box spanned by `q` and `c`; taking all lexicographically
+//! positive moves first, the forward pass carries the distance along the first part and
+//! the backward pass along the rest. Each update is a path length, so no value falls
+//! below the true distance. With saturating `u8` arithmetic every value is
+//! `min(D, 255)`, since `min` and `+1` are monotone.
+//!
+//! The backward pass is the forward pass on the reversed array (reversing the linear
+//! index reverses x, y and z at once). Within the forward pass, the 9 neighbours in the
+//! previous plane are one 3 x 3 min-filter of that plane, the 3 in the previous row one
+//! 3-wide min of that row (both vectorisable), leaving a sequential scan along x for the
+//! last neighbour. The passes run on one thread: every plane depends on the previous one.
+//!
+//! **Traversal.** At a cell with distance `k > 0` every cell within Chebyshev distance
+//! `k - 1` is empty, so the cube of side `2k - 1` cells centred on the current cell (clipped
+//! to the grid) holds no surface. The ray is still inside that cube (it holds the current
+//! cell, and a box is convex), so it leaps to the cube's exit: the walker leaves the box
+//! exactly as [`crate::traversal::Walker::leave_node`] leaves a node (the exit axes step
+//! past the box by integer arithmetic, the others follow the point, kept inside the box and
+//! never behind the old cell), so no cell is skipped that the ray crosses outside the box.
+//! At distance 0 the cell is solved exactly (NOTES.md section 6) and left if it holds no
+//! hit. Every cell the ray crosses is therefore either proven empty or tested exactly,
+//! which is why the hits equal `dda`'s.
+//!
+//! Field samples: one per distance-map look-up position (each leap or cell step starts at
+//! a new position and reads the map there, the method's unit of work as in Zuiderveld et
+//! al.); the corners of a distance-0 cell are read at that same position and are not
+//! counted again, nor is the first look-up at the entry, where the entry sample was taken.
+
+use rayon::prelude::*;
+
+use super::levoy::RowOccupancy;
+use super::{Entry, Traversal, Walker, enter};
+use crate::cell::{CellTest, test_cell_with_corners};
+use crate::field::Field;
+use crate::ray::IndexRay;
+use crate::stats::RayLog;
+use crate::volume::Voxel;
+
+/// Largest stored distance.
+pub const CAP: u8 = 255;
+
+/// The per-threshold Chebyshev distance map, one byte per cell, x fastest.
+#[derive(Clone, Debug)]
+pub struct DistanceMap {
+    pub iso: f64,
+    /// Cells per axis.
+    pub dims: [usize; 3],
+    dist: Vec<u8>,
+}
+
+impl DistanceMap {
+    /// Builds the map of distances to the cells whose corner range contains `iso`.
+    pub fn build<T: Voxel>(field: &Field<'_, T>, iso: f64) -> DistanceMap {
+        let dims = field.cell_dims();
+        let plane = dims[0] * dims[1];
+        let mut dist = vec![CAP; plane * dims[2]];
+        // Occupancy: 0 where the cell may hold the surface.
+        dist.par_chunks_mut(plane).enumerate().for_each_init(
+            || RowOccupancy::new(field.dims()),
+            |occ, (z, p)| {
+                for (y, row) in p.chunks_mut(dims[0]).enumerate() {
+                    occ.row(field, iso, y, z);
+                    for (d, &o) in row.iter_mut().zip(&occ.occupied) {
+                        if o {
+                            *d = 0;
+                        }
+                    }
+                }
+            },
+        );
+        chessboard_transform(&mut dist, dims);
+        DistanceMap { iso, dims, dist }
+    }
+
+    /// Distance of cell `c` (inside the grid).
+    #[inline(always)]
+    pub fn get(&self, c: [usize; 3]) -> u8 {
+        self.dist[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])]
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.dist.len()
+    }
+}
+
+/// Turns `d` (0 at occupied cells, [`CAP`] elsewhere; x fastest, `dims` cells) into the
+/// capped Chebyshev distance to the nearest 0, in place (the two-pass chamfer above).
+pub fn chessboard_transform(d: &mut [u8], dims: [usize; 3]) {
+    debug_assert_eq!(d.len(), dims[0] * dims[1] * dims[2]);
+    if d.is_empty() {
+        return;
+    }
+    let mut scratch = Scratch::new(dims);
+    forward_pass(d, dims, &mut scratch);
+    d.reverse();
+    forward_pass(d, dims, &mut scratch);
+    d.reverse();
+}
+
+/// Buffers of one pass: the min-filtered previous plane, one row, one filtered row.
+struct Scratch {
+    below: Vec<u8>,
+    row: Vec<u8>,
+    rows: Vec<u8>,
+}
+
+impl Scratch {
+    fn new(dims: [usize; 3]) -> Scratch {
+        Scratch {
+            below: vec![CAP; dims[0] * dims[1]],
+            row: vec![CAP; dims[0]],
+            rows: vec![CAP; dims[0] * dims[1]],
+        }
+    }
+}
+
+/// `out[x] = min(src[x - 1], src[x], src[x + 1])` over the indices that exist.
+#[inline]
+fn min3(src: &[u8], out: &mut [u8]) {
+    let n = src.len();
+    out[0] = src[0].min(src[n.min(2) - 1]);
+    for x in 1..n.saturating_sub(1) {
+        out[x] = src[x - 1].min(src[x]).min(src[x + 1]);
+    }
+    if n > 1 {
+        out[n - 1] = src[n - 2].min(src[n - 1]);
+    }
+}
+
+/// The forward raster pass: each cell from its 13 lexicographically smaller neighbours.
+fn forward_pass(d: &mut [u8], dims: [usize; 3], sc: &mut Scratch) {
+    let [nx, ny, _] = dims;
+    let plane = nx * ny;
+    sc.below.fill(CAP);
+    for cur in d.chunks_mut(plane) {
+        for y in 0..ny {
+            let (done, rest) = cur.split_at_mut(y * nx);
+            let row = &mut rest[..nx];
+            // The previous row's three neighbours, then the previous plane's nine.
+            if y > 0 {
+                min3(&done[(y - 1) * nx..], &mut sc.row);
+            } else {
+                sc.row.fill(CAP);
+            }
+            let below = &sc.below[y * nx..(y + 1) * nx];
+            for (m, &b) in sc.row.iter_mut().zip(below) {
+                *m = (*m).min(b).saturating_add(1);
+            }
+            // The neighbour before it in the row: sequential.
+            let mut left = CAP;
+            for (v, &m) in row.iter_mut().zip(&sc.row) {
+                *v = (*v).min(m).min(left.saturating_add(1));
+                left = *v;
+            }
+        }
+        // 3 x 3 min-filter of this (finished) plane, for the next one.
+        for (src, out) in cur.chunks(nx).zip(sc.rows.chunks_mut(nx)) {
+            min3(src, out);
+        }
+        for y in 0..ny {
+            let out = &mut sc.below[y * nx..(y + 1) * nx];
+            out.copy_from_slice(&sc.rows[y * nx..(y + 1) * nx]);
+            if y > 0 {
+                for (o, &r) in out.iter_mut().zip(&sc.rows[(y - 1) * nx..y * nx]) {
+                    *o = (*o).min(r);
+                }
+            }
+            if y + 1 < ny {
+                for (o, &r) in out.iter_mut().zip(&sc.rows[(y + 1) * nx..(y + 2) * nx]) {
+                    *o = (*o).min(r);
+                }
+            }
+        }
+    }
+}
+
+pub struct Distance<'a, T: Voxel> {
+    field: Field<'a, T>,
+    map: DistanceMap,
+}
+
+impl<'a, T: Voxel> Distance<'a, T> {
+    /// Builds the distance map for `iso` (the per-threshold cost).
+    pub fn new(field: Field<'a, T>, iso: f64) -> Self {
+        Distance {
+            map: DistanceMap::build(&field, iso),
+            field,
+        }
+    }
+
+    pub fn map(&self) -> &DistanceMap {
+        &self.map
+    }
+}
+
+impl<T: Voxel> Traversal for Distance<'_, T> {
+    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
+        let iso = self.map.iso;
+        let dims = self.map.dims;
+        let mut w = Walker::start(ray, dims);
+        let (side, first) = match enter(&self.field, ray, &w, iso, log) {
+            Entry::Hit(t) => return Some(t),
+            Entry::Side(s, p) => (s, p),
+        };
+        // Corners read by the entry sample, valid until the walker moves.
+        let mut entry = Some(first);
+        loop {
+            let k = self.map.get(w.cell_usize());
+            let moved = if k == 0 {
+                let corners = match entry {
+                    Some(p) => p.corners,
+                    None => self.field.corners(w.cell_usize()),
+                };
+                let bounds = crate::bounds::CellBounds::from_corners(&corners);
+                if let CellTest::Hit(t) =
+                    test_cell_with_corners(ray, w.cell, &corners, &bounds, iso, side)
+                {
+                    return Some(t);
+                }
+                w.leave_node(ray, 0)
+            } else {
+                let r = k as i64 - 1;
+                let mut lo = [0i64; 3];
+                let mut hi = [0i64; 3];
+                for a in 0..3 {
+                    lo[a] = (w.cell[a] - r).max(0);
+                    hi[a] = (w.cell[a] + r + 1).min(dims[a] as i64);
+                }
+                leave_box(&mut w, ray, lo, hi, dims)
+            };
+            if !moved {
+                log.exit(ray.t_max);
+                return None;
+            }
+            entry = None;
+            log.sample(w.t);
+        }
+    }
+}
+
+/// Moves `w` to where the ray leaves the box of cells `lo..hi` (which holds `w.cell`):
+/// [`Walker::leave_node`] for an unaligned box. Returns `false` when that exit is the
+/// ray's exit from the volume.
+#[inline]
+fn leave_box(w: &mut Walker, ray: &IndexRay, lo: [i64; 3], hi: [i64; 3], dims: [usize; 3]) -> bool {
+    let mut axis_t = [f64::INFINITY; 3];
+    let mut t_exit = f64::INFINITY;
+    for a in 0..3 {
+        if ray.d[a] > 0.0 {
+            axis_t[a] = (hi[a] as f64 - ray.o[a]) * ray.inv_d[a];
+        } else if ray.d[a] < 0.0 {
+            axis_t[a] = (lo[a] as f64 - ray.o[a]) * ray.inv_d[a];
+        }
+        t_exit = t_exit.min(axis_t[a]);
+    }
+    if t_exit >= ray.t_max {
+        return false;
+    }
+    let follow = ray.cell_at(t_exit, dims);
+    let mut cell = w.cell;
+    for a in 0..3 {
+        if axis_t[a] == t_exit {
+            cell[a] = if ray.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
+            if cell[a] < 0 || cell[a] >= dims[a] as i64 {
+                return false;
+            }
+        } else if ray.d[a] > 0.0 {
+            cell[a] = cell[a].max(follow[a]).clamp(lo[a], hi[a] - 1);
+        } else if ray.d[a] < 0.0 {
+            cell[a] = cell[a].min(follow[a]).clamp(lo[a], hi[a] - 1);
+        }
+    }
+    w.cell = cell;
+    w.t = w.t.max(t_exit);
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+    }
+
+    #[test]
+    fn transform_matches_brute_force() {
+        let mut rng = Rng(77);
+        for case in 0..400 {
+            let dims = [
+                1 + (rng.next() % 12) as usize,
+                1 + (rng.next() % 9) as usize,
+                1 + (rng.next() % 10) as usize,
+            ];
+            let n = dims[0] * dims[1] * dims[2];
+            let density = [0u64, 1, 3, 10, 40][case % 5];
+            let occ: Vec<bool> = (0..n).map(|_| rng.next() % 100 < density).collect();
+            let mut d: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+            chessboard_transform(&mut d, dims);
+            let at = |i: usize| {
+                [
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                ]
+            };
+            for (i, &got) in d.iter().enumerate() {
+                let c = at(i);
+                let want = (0..n)
+                    .filter(|&j| occ[j])
+                    .map(|j| {
+                        let q = at(j);
+                        (0..3).map(|a| c[a].abs_diff(q[a])).max().unwrap()
+                    })
+                    .min()
+                    .unwrap_or(255)
+                    .min(255);
+                assert_eq!(got as usize, want, "dims {dims:?} cell {c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn cap_is_exact_far_from_few_occupied_cells() {
+        let dims = [270usize, 5, 265];
+        let occupied = [[3usize, 1, 2], [269, 4, 140]];
+        let n = dims[0] * dims[1] * dims[2];
+        let idx = |c: [usize; 3]| c[0] + dims[0] * (c[1] + dims[1] * c[2]);
+        let mut d = vec![CAP; n];
+        for c in occupied {
+            d[idx(c)] = 0;
+        }
+        chessboard_transform(&mut d, dims);
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    let c = [x, y, z];
+                    let want = occupied
+                        .iter()
+                        .map(|q| (0..3).map(|a| c[a].abs_diff(q[a])).max().unwrap())
+                        .min()
+                        .unwrap()
+                        .min(255);
+                    assert_eq!(d[idx(c)] as usize, want, "cell {c:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cap_is_exact_on_long_rows() {
+        // One occupied cell at the start of a 600-cell row: distances saturate at 255.
+        let mut d = vec![CAP; 600];
+        d[0] = 0;
+        chessboard_transform(&mut d, [600, 1, 1]);
+        for (x, &v) in d.iter().enumerate() {
+            assert_eq!(v as usize, x.min(255));
+        }
+        let mut d = vec![CAP; 600];
+        d[0] = 0;
+        chessboard_transform(&mut d, [1, 1, 600]);
+        for (z, &v) in d.iter().enumerate() {
+            assert_eq!(v as usize, z.min(255));
+        }
+    }
+}
