@@ -68,6 +68,12 @@ impl IndexRay {
         for a in 0..3 {
             o[a] = (ray.origin[a] - grid.origin[a]) / grid.spacing[a];
             d[a] = ray.dir[a] / grid.spacing[a];
+            if !(1.0 / d[a]).is_finite() {
+                // A subnormal component moves the ray by far less than one ulp of any cell
+                // coordinate over the whole volume; treat it as 0 so that `0 * inf` never
+                // turns a slab bound into NaN.
+                d[a] = 0.0;
+            }
             inv_d[a] = 1.0 / d[a];
             abs_d[a] = d[a].abs();
             let hi = (grid.dims[a] - 1) as f64;

@@ -1358,7 +1358,6 @@ fn index_ray_clips_to_the_box() {
 /// gets `t0 = (0 - o') * inv_d = 0 * inf = NaN` in `IndexRay::new` and is reported as missing
 /// the box, although the same ray with that component 0 (or 1e-300) is clipped to [1, 4].
 #[test]
-#[ignore = "IndexRay::new: 0 * inf = NaN for a subnormal direction component on a face"]
 fn index_ray_subnormal_direction_on_a_face() {
     let g = Grid::new([4, 4, 4], [1.0; 3], [0.0; 3]).unwrap();
     for dx in [0.0, 1e-300, 1e-310] {
