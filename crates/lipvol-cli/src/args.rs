@@ -4,11 +4,15 @@
 pub fn triple(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
-        return Err(format!("expected three comma-separated numbers like 1,1,1.4, got '{s}'"));
+        return Err(format!(
+            "expected three comma-separated numbers like 1,1,1.4, got '{s}'"
+        ));
     }
     let mut out = [0.0; 3];
     for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse::<f64>().map_err(|_| format!("'{p}' is not a number"))?;
+        *o = p
+            .parse::<f64>()
+            .map_err(|_| format!("'{p}' is not a number"))?;
         if !o.is_finite() {
             return Err(format!("'{p}' is not a finite number"));
         }
@@ -20,11 +24,15 @@ pub fn triple(s: &str) -> Result<[f64; 3], String> {
 pub fn dims(s: &str) -> Result<[usize; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
-        return Err(format!("expected three comma-separated sizes like 256,256,128, got '{s}'"));
+        return Err(format!(
+            "expected three comma-separated sizes like 256,256,128, got '{s}'"
+        ));
     }
     let mut out = [0usize; 3];
     for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse::<usize>().map_err(|_| format!("'{p}' is not a whole number"))?;
+        *o = p
+            .parse::<usize>()
+            .map_err(|_| format!("'{p}' is not a whole number"))?;
     }
     Ok(out)
 }
@@ -69,7 +77,10 @@ pub fn color(s: &str) -> Result<[u8; 4], String> {
 
 /// Parses a finite number (for `--iso` and friends).
 pub fn finite(s: &str) -> Result<f64, String> {
-    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
     if v.is_finite() {
         Ok(v)
     } else {

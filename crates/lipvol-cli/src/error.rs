@@ -29,10 +29,18 @@ impl CliError {
     /// A library error about `what` (a file name or an option), always the input's fault
     /// except for an interrupted run.
     pub fn core(what: &str, e: lipvol::Error) -> CliError {
-        let code = if matches!(e, lipvol::Error::Interrupted) { 1 } else { 2 };
+        let code = if matches!(e, lipvol::Error::Interrupted) {
+            1
+        } else {
+            2
+        };
         CliError {
             code,
-            message: if what.is_empty() { e.to_string() } else { format!("{what}: {e}") },
+            message: if what.is_empty() {
+                e.to_string()
+            } else {
+                format!("{what}: {e}")
+            },
         }
     }
 }

@@ -36,7 +36,10 @@ pub struct GenArgs {
 pub fn run(a: GenArgs) -> Result<(), CliError> {
     check_writable(&a.output)?;
     if a.size > 2048 {
-        return Err(CliError::input(format!("--size {} is too large (at most 2048)", a.size)));
+        return Err(CliError::input(format!(
+            "--size {} is too large (at most 2048)",
+            a.size
+        )));
     }
     let v = match a.kind {
         Kind::Sphere => generate::sphere(a.size),

@@ -57,14 +57,26 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         notes: loaded.read.notes.clone(),
     };
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&info).expect("plain data"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&info).expect("plain data")
+        );
         return Ok(());
     }
     println!("file        {} ({})", info.file, info.format);
-    println!("dims        {} x {} x {} samples (x y z)", g.dims[0], g.dims[1], g.dims[2]);
+    println!(
+        "dims        {} x {} x {} samples (x y z)",
+        g.dims[0], g.dims[1], g.dims[2]
+    );
     println!("type        {}", info.dtype);
-    println!("spacing     {} {} {}", g.spacing[0], g.spacing[1], g.spacing[2]);
-    println!("origin      {} {} {}", g.origin[0], g.origin[1], g.origin[2]);
+    println!(
+        "spacing     {} {} {}",
+        g.spacing[0], g.spacing[1], g.spacing[2]
+    );
+    println!(
+        "origin      {} {} {}",
+        g.origin[0], g.origin[1], g.origin[2]
+    );
     println!("value range {lo} .. {hi}");
     println!("volume      {} bytes", info.volume_bytes);
     println!(
@@ -76,9 +88,14 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         info.hierarchy_build_ms
     );
     if let Some(m) = info.orientation {
-        println!("orientation non-diagonal space directions (columns = axis directions), rendered axis-aligned:");
+        println!(
+            "orientation non-diagonal space directions (columns = axis directions), rendered axis-aligned:"
+        );
         for row in m {
-            println!("            {:>10.5} {:>10.5} {:>10.5}", row[0], row[1], row[2]);
+            println!(
+                "            {:>10.5} {:>10.5} {:>10.5}",
+                row[0], row[1], row[2]
+            );
         }
     }
     for n in &info.notes {

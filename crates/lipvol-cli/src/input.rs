@@ -60,7 +60,11 @@ impl VolumeArgs {
             (Some(dims), Some(dtype)) => Some(RawOptions {
                 dims,
                 dtype,
-                endian: if self.endian == "big" { Endian::Big } else { Endian::Little },
+                endian: if self.endian == "big" {
+                    Endian::Big
+                } else {
+                    Endian::Little
+                },
                 header_skip: self.header_skip,
             }),
             (None, None) => None,
@@ -90,7 +94,10 @@ impl VolumeArgs {
                         .push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
                 }
                 None => {
-                    return Err(CliError::core(&name, lipvol::Error::NonFinite { count, first }));
+                    return Err(CliError::core(
+                        &name,
+                        lipvol::Error::NonFinite { count, first },
+                    ));
                 }
             }
         }
@@ -106,7 +113,8 @@ impl Loaded {
     /// Builds the scene (the threshold-independent hierarchy), timing it.
     pub fn scene(&self) -> Result<(Scene, f64), CliError> {
         let start = Instant::now();
-        let scene = Scene::new(self.read.volume.clone()).map_err(|e| CliError::core(&self.name, e))?;
+        let scene =
+            Scene::new(self.read.volume.clone()).map_err(|e| CliError::core(&self.name, e))?;
         Ok((scene, start.elapsed().as_secs_f64()))
     }
 }

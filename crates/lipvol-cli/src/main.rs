@@ -4,6 +4,7 @@
 //! errors into messages and exit codes: 2 for bad input or usage, 1 for anything else.
 
 mod args;
+mod bench_cmd;
 mod error;
 mod gen_cmd;
 mod info;
@@ -32,6 +33,8 @@ struct Cli {
     command: Command,
 }
 
+// Parsed once per process: the size difference between variants costs nothing worth boxing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Render the iso-surface to a PNG image.
@@ -42,6 +45,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Generate synthetic volumes (the paper's spheres, smooth test fields).
     Gen(gen_cmd::GenArgs),
+    /// Time every method on the same rays: volumes x thresholds x views.
+    Bench(bench_cmd::BenchArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -50,6 +55,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Trace(a) => trace_cmd::run(a),
         Command::Info(a) => info::run(a),
         Command::Gen(a) => gen_cmd::run(a),
+        Command::Bench(a) => bench_cmd::run(a),
     }
 }
 

@@ -37,7 +37,10 @@ pub fn check_writable(path: &Path) -> Result<(), CliError> {
         )));
     }
     if path.is_dir() {
-        return Err(CliError::input(format!("{}: is a directory, not a file name", path.display())));
+        return Err(CliError::input(format!(
+            "{}: is a directory, not a file name",
+            path.display()
+        )));
     }
     Ok(())
 }

@@ -45,6 +45,12 @@ pub struct RenderArgs {
     /// Also write render statistics as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Also write the work image: field samples per pixel, colour-mapped (paper Fig. 8).
+    #[arg(long)]
+    pub work_image: Option<PathBuf>,
+    /// Also write the histogram of step lengths (paper Fig. 7) as PNG, and as CSV beside it.
+    #[arg(long)]
+    pub step_histogram: Option<PathBuf>,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
@@ -90,7 +96,9 @@ impl CameraArgs {
     pub fn camera(&self, grid: &Grid) -> Result<Camera, CliError> {
         let projection = if self.ortho {
             Projection::Orthographic {
-                height: self.ortho_height.unwrap_or_else(|| Camera::framing_height(grid)),
+                height: self
+                    .ortho_height
+                    .unwrap_or_else(|| Camera::framing_height(grid)),
             }
         } else {
             Projection::Perspective { fov_deg: self.fov }
@@ -98,14 +106,29 @@ impl CameraArgs {
         let cam = match self.eye {
             Some(eye) => {
                 let (lo, hi) = grid.world_bounds();
-                let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
-                Camera::look_at(eye, self.look_at.unwrap_or(centre), self.up.unwrap_or([0.0, 0.0, 1.0]), projection)
+                let centre = [
+                    0.5 * (lo[0] + hi[0]),
+                    0.5 * (lo[1] + hi[1]),
+                    0.5 * (lo[2] + hi[2]),
+                ];
+                Camera::look_at(
+                    eye,
+                    self.look_at.unwrap_or(centre),
+                    self.up.unwrap_or([0.0, 0.0, 1.0]),
+                    projection,
+                )
             }
             None => {
                 if self.look_at.is_some() || self.up.is_some() {
                     return Err(CliError::input("--look-at and --up need --eye"));
                 }
-                Camera::orbit(grid, self.azimuth, self.elevation, self.distance, projection)
+                Camera::orbit(
+                    grid,
+                    self.azimuth,
+                    self.elevation,
+                    self.distance,
+                    projection,
+                )
             }
         };
         cam.map_err(|e| CliError::core("", e))
@@ -134,7 +157,13 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (width, height) = a.size;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
     check_writable(&a.output)?;
-    for p in a.depth.iter().chain(&a.stats) {
+    for p in a
+        .depth
+        .iter()
+        .chain(&a.stats)
+        .chain(&a.work_image)
+        .chain(&a.step_histogram)
+    {
         check_writable(p)?;
     }
     let loaded = a.input.load()?;
@@ -145,23 +174,47 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         ..Shading::default()
     };
     if let Some(c) = a.color {
-        shading.base = [c[0] as f64 / 255.0, c[1] as f64 / 255.0, c[2] as f64 / 255.0];
+        shading.base = [
+            c[0] as f64 / 255.0,
+            c[1] as f64 / 255.0,
+            c[2] as f64 / 255.0,
+        ];
     }
     let (scene, build_once) = loaded.scene()?;
-    let prepared = scene.prepare(a.method, a.iso).map_err(|e| CliError::core("--iso", e))?;
+    let prepared = scene
+        .prepare(a.method, a.iso)
+        .map_err(|e| CliError::core("--iso", e))?;
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);
-    let frame = render::render(&prepared, &camera, width, height, &shading, &Control {
-        progress: Some(&report),
-        cancel: Some(&cancel),
-    })
+    let frame = render::render(
+        &prepared,
+        &camera,
+        width,
+        height,
+        &shading,
+        &Control {
+            progress: Some(&report),
+            cancel: Some(&cancel),
+            step_histogram: a.step_histogram.is_some(),
+        },
+    )
     .map_err(|e| CliError::core(&loaded.name, e))?;
     progress.finish();
 
     write_png(&a.output, width, height, &frame.rgba)?;
     if let Some(p) = &a.depth {
         lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;
+    }
+    let title = format!("{} iso {} ({})", loaded.name, a.iso, a.method);
+    let plot_failed = |e: lipvol_plot::PlotError| CliError::failure(e.to_string());
+    if let Some(p) = &a.work_image {
+        lipvol_plot::work_image(p, width, height, &frame.work, &title).map_err(plot_failed)?;
+    }
+    if let (Some(p), Some(h)) = (&a.step_histogram, &frame.steps) {
+        let series = [(a.method.name(), h)];
+        lipvol_plot::step_histogram(p, &series, &title).map_err(plot_failed)?;
+        lipvol_plot::step_histogram_csv(&p.with_extension("csv"), &series).map_err(plot_failed)?;
     }
     let record = RenderRecord {
         volume: loaded.name.clone(),

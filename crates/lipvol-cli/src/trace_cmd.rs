@@ -60,7 +60,9 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let rays = render::rays_from_rows(&rows).map_err(|e| CliError::core(&rays_name, e))?;
     let loaded = a.input.load()?;
     let (scene, build_once) = loaded.scene()?;
-    let prepared = scene.prepare(a.method, a.iso).map_err(|e| CliError::core("--iso", e))?;
+    let prepared = scene
+        .prepare(a.method, a.iso)
+        .map_err(|e| CliError::core("--iso", e))?;
     let start = std::time::Instant::now();
     let (t, stats) = render::trace(&prepared, &rays, &Control::default())
         .map_err(|e| CliError::core(&loaded.name, e))?;
@@ -88,7 +90,13 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
         )?;
     }
     if !a.quiet {
-        eprintln!("{}: {} iso {}: {}", a.out.display(), a.method, a.iso, stats.line());
+        eprintln!(
+            "{}: {} iso {}: {}",
+            a.out.display(),
+            a.method,
+            a.iso,
+            stats.line()
+        );
     }
     Ok(())
 }

@@ -18,7 +18,12 @@ fn stderr(o: &Output) -> String {
 /// Asserts exit code 2 and that stderr mentions every one of `needles`.
 fn refused(o: &Output, needles: &[&str]) {
     let err = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "expected exit 2, got {:?}; stderr: {err}", o.status);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "expected exit 2, got {:?}; stderr: {err}",
+        o.status
+    );
     for n in needles {
         assert!(err.contains(n), "stderr should mention {n:?}: {err}");
     }
@@ -29,7 +34,14 @@ fn refused(o: &Output, needles: &[&str]) {
 fn npy_bytes(descr: &str, shape: &[usize], fortran: bool, data: &[u8]) -> Vec<u8> {
     let shape_txt = match shape.len() {
         1 => format!("({},)", shape[0]),
-        _ => format!("({})", shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     };
     let mut header = format!(
         "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape_txt}, }}",
@@ -97,24 +109,52 @@ fn render_refused(volume: &Path, extra: &[&str], needles: &[&str]) {
     args.extend_from_slice(extra);
     refused(&lipvol(&args), needles);
     assert!(!out.exists(), "no output may be left behind");
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary files either");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no temporary files either"
+    );
 }
 
 #[test]
 fn renders_and_writes_depth_and_stats() {
     let dir = tempfile::tempdir().unwrap();
     let vol = sphere_npy(dir.path());
-    let (png, depth, stats) = (dir.path().join("a.png"), dir.path().join("d.npy"), dir.path().join("s.json"));
+    let (png, depth, stats) = (
+        dir.path().join("a.png"),
+        dir.path().join("d.npy"),
+        dir.path().join("s.json"),
+    );
     let o = lipvol(&[
-        "render", s(&vol), "--iso", "6", "-o", s(&png), "--size", "40x30", "--depth", s(&depth), "--stats", s(&stats), "-q",
+        "render",
+        s(&vol),
+        "--iso",
+        "6",
+        "-o",
+        s(&png),
+        "--size",
+        "40x30",
+        "--depth",
+        s(&depth),
+        "--stats",
+        s(&stats),
+        "-q",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let png_bytes = std::fs::read(&png).unwrap();
     assert_eq!(&png_bytes[1..4], b"PNG");
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
     for key in [
-        "rays", "hit_rays", "samples_per_ray_hit", "samples_per_ray_miss", "avg_step_hit", "avg_step_miss", "render_ms",
-        "build_once_ms", "method", "iso",
+        "rays",
+        "hit_rays",
+        "samples_per_ray_hit",
+        "samples_per_ray_miss",
+        "avg_step_hit",
+        "avg_step_miss",
+        "render_ms",
+        "build_once_ms",
+        "method",
+        "iso",
     ] {
         assert!(json.get(key).is_some(), "stats lack {key}: {json}");
     }
@@ -124,14 +164,21 @@ fn renders_and_writes_depth_and_stats() {
     let d = std::fs::read(&depth).unwrap();
     assert_eq!(d.len() % 4, 0);
     let header_len = u16::from_le_bytes([d[8], d[9]]) as usize + 10;
-    let vals: Vec<f32> = d[header_len..].chunks(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
+    let vals: Vec<f32> = d[header_len..]
+        .chunks(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
     assert_eq!(vals.len(), 1200);
     assert!(vals.iter().any(|v| v.is_infinite()) && vals.iter().any(|v| v.is_finite()));
 }
 
 #[test]
 fn missing_file() {
-    render_refused(Path::new("/nonexistent/vol.nrrd"), &[], &["/nonexistent/vol.nrrd"]);
+    render_refused(
+        Path::new("/nonexistent/vol.nrrd"),
+        &[],
+        &["/nonexistent/vol.nrrd"],
+    );
 }
 
 #[test]
@@ -139,7 +186,11 @@ fn empty_garbage_and_truncated_files() {
     let dir = tempfile::tempdir().unwrap();
     let empty = write(dir.path(), "empty.nrrd", b"");
     render_refused(&empty, &[], &["empty.nrrd"]);
-    let garbage = write(dir.path(), "garbage.nrrd", b"\x00\x01hello this is not a volume");
+    let garbage = write(
+        dir.path(),
+        "garbage.nrrd",
+        b"\x00\x01hello this is not a volume",
+    );
     render_refused(&garbage, &[], &["garbage.nrrd"]);
     let npy_garbage = write(dir.path(), "garbage.npy", b"not numpy at all");
     render_refused(&npy_garbage, &[], &["garbage.npy"]);
@@ -147,14 +198,20 @@ fn empty_garbage_and_truncated_files() {
     let short = write(
         dir.path(),
         "short.nrrd",
-        &nrrd("type: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n", &[1u8; 10]),
+        &nrrd(
+            "type: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n",
+            &[1u8; 10],
+        ),
     );
     render_refused(&short, &[], &["short.nrrd", "64"]);
     // Truncated gzip stream.
     let gz = write(
         dir.path(),
         "trunc.nrrd",
-        &nrrd("type: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\n", &[0x1f, 0x8b, 8, 0, 0, 0]),
+        &nrrd(
+            "type: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\n",
+            &[0x1f, 0x8b, 8, 0, 0, 0],
+        ),
     );
     render_refused(&gz, &[], &["trunc.nrrd"]);
 }
@@ -164,9 +221,21 @@ fn bad_headers() {
     let dir = tempfile::tempdir().unwrap();
     let data = [7u8; 64];
     let cases: &[(&str, &str, &[&str])] = &[
-        ("type.nrrd", "type: complex\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n", &["type.nrrd", "complex"]),
-        ("dim2.nrrd", "type: uint8\ndimension: 2\nsizes: 8 8\nencoding: raw\n", &["dim2.nrrd", "3"]),
-        ("size1.nrrd", "type: uint8\ndimension: 3\nsizes: 1 8 8\nencoding: raw\n", &["size1.nrrd", "at least 2"]),
+        (
+            "type.nrrd",
+            "type: complex\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n",
+            &["type.nrrd", "complex"],
+        ),
+        (
+            "dim2.nrrd",
+            "type: uint8\ndimension: 2\nsizes: 8 8\nencoding: raw\n",
+            &["dim2.nrrd", "3"],
+        ),
+        (
+            "size1.nrrd",
+            "type: uint8\ndimension: 3\nsizes: 1 8 8\nencoding: raw\n",
+            &["size1.nrrd", "at least 2"],
+        ),
         (
             "overflow.nrrd",
             "type: uint8\ndimension: 3\nsizes: 18446744073709551615 4 4\nencoding: raw\n",
@@ -177,9 +246,21 @@ fn bad_headers() {
             "type: float\ndimension: 3\nsizes: 100000 100000 100000\nendian: little\nencoding: raw\n",
             &["huge.nrrd", "bytes"],
         ),
-        ("spacing0.nrrd", "type: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 0 1\nencoding: raw\n", &["spacing0.nrrd", "spacing"]),
-        ("spacingneg.nrrd", "type: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 1 -2\nencoding: raw\n", &["spacingneg.nrrd", "spacing"]),
-        ("spacingnan.nrrd", "type: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: nan 1 1\nencoding: raw\n", &["spacingnan.nrrd", "spacing"]),
+        (
+            "spacing0.nrrd",
+            "type: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 0 1\nencoding: raw\n",
+            &["spacing0.nrrd", "spacing"],
+        ),
+        (
+            "spacingneg.nrrd",
+            "type: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 1 -2\nencoding: raw\n",
+            &["spacingneg.nrrd", "spacing"],
+        ),
+        (
+            "spacingnan.nrrd",
+            "type: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: nan 1 1\nencoding: raw\n",
+            &["spacingnan.nrrd", "spacing"],
+        ),
         (
             "detached.nhdr",
             "type: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: nowhere.raw\n",
@@ -187,10 +268,17 @@ fn bad_headers() {
         ),
     ];
     for (name, header, needles) in cases {
-        let p = write(dir.path(), name, &nrrd(header, if name.ends_with(".nhdr") { &[] } else { &data }));
+        let p = write(
+            dir.path(),
+            name,
+            &nrrd(header, if name.ends_with(".nhdr") { &[] } else { &data }),
+        );
         let out_dir = tempfile::tempdir().unwrap();
         let out = out_dir.path().join("o.png");
-        refused(&lipvol(&["render", s(&p), "--iso", "5", "-o", s(&out), "-q"]), needles);
+        refused(
+            &lipvol(&["render", s(&p), "--iso", "5", "-o", s(&out), "-q"]),
+            needles,
+        );
         assert!(!out.exists());
     }
 }
@@ -209,11 +297,31 @@ fn nan_voxels_refused_unless_replaced() {
     let mut v = vec![1.0f32; 2 * 3 * 4];
     v[5] = f32::NAN;
     v[7] = f32::INFINITY;
-    let p = write(dir.path(), "nan.npy", &npy_bytes("<f4", &[2, 3, 4], false, &f32_bytes(&v)));
+    let p = write(
+        dir.path(),
+        "nan.npy",
+        &npy_bytes("<f4", &[2, 3, 4], false, &f32_bytes(&v)),
+    );
     // Index 5 with nx=4, ny=3 is (x, y, z) = (1, 1, 0).
-    render_refused(&p, &[], &["nan.npy", "2 sample", "[1, 1, 0]", "--replace-nan"]);
+    render_refused(
+        &p,
+        &[],
+        &["nan.npy", "2 sample", "[1, 1, 0]", "--replace-nan"],
+    );
     let out = dir.path().join("ok.png");
-    let o = lipvol(&["render", s(&p), "--iso", "0.5", "-o", s(&out), "-q", "--replace-nan", "0", "--size", "8"]);
+    let o = lipvol(&[
+        "render",
+        s(&p),
+        "--iso",
+        "0.5",
+        "-o",
+        s(&out),
+        "-q",
+        "--replace-nan",
+        "0",
+        "--size",
+        "8",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.exists());
 }
@@ -226,10 +334,22 @@ fn non_finite_iso_zero_image_and_degenerate_camera() {
     render_refused(&vol, &["--iso", "inf"], &["inf"]);
     render_refused(&vol, &["--size", "0x10"], &["0 x 10"]);
     render_refused(&vol, &["--size", "100000x10"], &["at most"]);
-    render_refused(&vol, &["--eye", "3.5,3,2.5", "--look-at", "3.5,3,2.5"], &["camera", "coincide"]);
-    render_refused(&vol, &["--eye", "0,0,10", "--look-at", "0,0,0", "--up", "0,0,1"], &["camera", "parallel"]);
+    render_refused(
+        &vol,
+        &["--eye", "3.5,3,2.5", "--look-at", "3.5,3,2.5"],
+        &["camera", "coincide"],
+    );
+    render_refused(
+        &vol,
+        &["--eye", "0,0,10", "--look-at", "0,0,0", "--up", "0,0,1"],
+        &["camera", "parallel"],
+    );
     render_refused(&vol, &["--fov", "0"], &["camera", "field of view"]);
-    render_refused(&vol, &["--method", "magic"], &["unknown method", "lipschitz+"]);
+    render_refused(
+        &vol,
+        &["--method", "magic"],
+        &["unknown method", "lipschitz+"],
+    );
 }
 
 #[test]
@@ -237,18 +357,52 @@ fn rays_files_are_checked() {
     let dir = tempfile::tempdir().unwrap();
     let vol = sphere_npy(dir.path());
     let out = dir.path().join("t.npy");
-    let trace = |rays: &Path| lipvol(&["trace", s(&vol), "--iso", "6", "--rays", s(rays), "--out", s(&out), "-q"]);
-    let wrong = write(dir.path(), "wrong.npy", &npy_bytes("<f8", &[2, 5], false, &f64_bytes(&[0.0; 10])));
+    let trace = |rays: &Path| {
+        lipvol(&[
+            "trace",
+            s(&vol),
+            "--iso",
+            "6",
+            "--rays",
+            s(rays),
+            "--out",
+            s(&out),
+            "-q",
+        ])
+    };
+    let wrong = write(
+        dir.path(),
+        "wrong.npy",
+        &npy_bytes("<f8", &[2, 5], false, &f64_bytes(&[0.0; 10])),
+    );
     refused(&trace(&wrong), &["wrong.npy", "(N, 6)"]);
-    let nan = write(dir.path(), "nanray.npy", &npy_bytes("<f8", &[1, 6], false, &f64_bytes(&[0.0, f64::NAN, 0.0, 1.0, 0.0, 0.0])));
+    let nan = write(
+        dir.path(),
+        "nanray.npy",
+        &npy_bytes(
+            "<f8",
+            &[1, 6],
+            false,
+            &f64_bytes(&[0.0, f64::NAN, 0.0, 1.0, 0.0, 0.0]),
+        ),
+    );
     refused(&trace(&nan), &["nanray.npy", "ray 0", "finite"]);
     let zero = write(
         dir.path(),
         "zero.npy",
-        &npy_bytes("<f8", &[2, 6], false, &f64_bytes(&[-5.0, 3.0, 2.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])),
+        &npy_bytes(
+            "<f8",
+            &[2, 6],
+            false,
+            &f64_bytes(&[-5.0, 3.0, 2.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ),
     );
     refused(&trace(&zero), &["zero.npy", "ray 1", "zero length"]);
-    let ints = write(dir.path(), "ints.npy", &npy_bytes("<c16", &[1, 6], false, &[0u8; 96]));
+    let ints = write(
+        dir.path(),
+        "ints.npy",
+        &npy_bytes("<c16", &[1, 6], false, &[0u8; 96]),
+    );
     refused(&trace(&ints), &["ints.npy"]);
     assert!(!out.exists());
 }
@@ -261,15 +415,37 @@ fn trace_writes_distances_that_match_the_sphere() {
     let rays = write(
         dir.path(),
         "rays.npy",
-        &npy_bytes("<f4", &[2, 6], false, &f32_bytes(&[-10.0, 3.0, 2.5, 2.0, 0.0, 0.0, -10.0, 100.0, 2.5, 1.0, 0.0, 0.0])),
+        &npy_bytes(
+            "<f4",
+            &[2, 6],
+            false,
+            &f32_bytes(&[
+                -10.0, 3.0, 2.5, 2.0, 0.0, 0.0, -10.0, 100.0, 2.5, 1.0, 0.0, 0.0,
+            ]),
+        ),
     );
     for method in ["dda", "global", "lipschitz", "lipschitz+"] {
         let out = dir.path().join(format!("t-{method}.npy"));
-        let o = lipvol(&["trace", s(&vol), "--iso", "6.25", "--rays", s(&rays), "--out", s(&out), "--method", method, "-q"]);
+        let o = lipvol(&[
+            "trace",
+            s(&vol),
+            "--iso",
+            "6.25",
+            "--rays",
+            s(&rays),
+            "--out",
+            s(&out),
+            "--method",
+            method,
+            "-q",
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
         let d = std::fs::read(&out).unwrap();
         let h = u16::from_le_bytes([d[8], d[9]]) as usize + 10;
-        let t: Vec<f64> = d[h..].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let t: Vec<f64> = d[h..]
+            .chunks(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         assert_eq!(t.len(), 2);
         // The samples are at integers; trilinear along the row is piecewise linear between
         // V(1)=6.5 and V(2)=2.5 (plus 0.25): first crossing of 6.25 at x = 1 + 0.25/4.
@@ -292,7 +468,11 @@ fn valid_variants_big_endian_fortran_detached() {
             }
         }
     }
-    let npy = write(dir.path(), "be.npy", &npy_bytes(">u2", &[nz, ny, nx], true, &be));
+    let npy = write(
+        dir.path(),
+        "be.npy",
+        &npy_bytes(">u2", &[nz, ny, nx], true, &be),
+    );
     // The same volume as a detached little-endian NRRD.
     let mut le = Vec::new();
     for k in 0..nz {
@@ -311,7 +491,17 @@ fn valid_variants_big_endian_fortran_detached() {
     let mut outputs = Vec::new();
     for (name, vol) in [("npy", &npy), ("nhdr", &nhdr)] {
         let out = dir.path().join(format!("{name}.png"));
-        let o = lipvol(&["render", s(vol), "--iso", "222", "-o", s(&out), "--size", "24", "-q"]);
+        let o = lipvol(&[
+            "render",
+            s(vol),
+            "--iso",
+            "222",
+            "-o",
+            s(&out),
+            "--size",
+            "24",
+            "-q",
+        ]);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         outputs.push(std::fs::read(&out).unwrap());
         let info = lipvol(&["info", s(vol), "--json"]);
@@ -320,7 +510,10 @@ fn valid_variants_big_endian_fortran_detached() {
         assert_eq!(j["dims"], serde_json::json!([5, 4, 3]));
         assert_eq!(j["value_range"], serde_json::json!([0.0, 432.0]));
     }
-    assert_eq!(outputs[0], outputs[1], "the same volume through two formats renders the same");
+    assert_eq!(
+        outputs[0], outputs[1],
+        "the same volume through two formats renders the same"
+    );
 }
 
 #[test]
@@ -329,15 +522,37 @@ fn raw_needs_dims_and_dtype() {
     let raw = write(dir.path(), "v.raw", &[3u8; 60]);
     render_refused(&raw, &[], &["v.raw"]);
     render_refused(&raw, &["--dims", "5,4,3"], &["--dtype"]);
-    render_refused(&raw, &["--dims", "5,4,4", "--dtype", "uint8"], &["v.raw", "80"]);
+    render_refused(
+        &raw,
+        &["--dims", "5,4,4", "--dtype", "uint8"],
+        &["v.raw", "80"],
+    );
     let out = dir.path().join("raw.png");
-    let o = lipvol(&["render", s(&raw), "--dims", "5,4,3", "--dtype", "u8", "--iso", "2", "-o", s(&out), "-q", "--size", "8"]);
+    let o = lipvol(&[
+        "render",
+        s(&raw),
+        "--dims",
+        "5,4,3",
+        "--dtype",
+        "u8",
+        "--iso",
+        "2",
+        "-o",
+        s(&out),
+        "-q",
+        "--size",
+        "8",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
 fn info_reports_hierarchy() {
-    let o = lipvol(&["info", concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/lobster.nrrd"), "--json"]);
+    let o = lipvol(&[
+        "info",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/lobster.nrrd"),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["dims"], serde_json::json!([301, 324, 56]));

@@ -38,7 +38,12 @@ pub const DEFAULT_IMAGE_SIZE: usize = 512;
 
 impl Camera {
     /// A camera at `eye` looking at `target`, with `up` giving the roll.
-    pub fn look_at(eye: [f64; 3], target: [f64; 3], up: [f64; 3], projection: Projection) -> Result<Camera> {
+    pub fn look_at(
+        eye: [f64; 3],
+        target: [f64; 3],
+        up: [f64; 3],
+        projection: Projection,
+    ) -> Result<Camera> {
         if eye.iter().chain(&target).chain(&up).any(|v| !v.is_finite()) {
             return Err(Error::BadCamera("eye, target and up must be finite".into()));
         }
@@ -57,7 +62,8 @@ impl Camera {
         }
         let forward = normalize(sub(target, eye))
             .ok_or_else(|| Error::BadCamera("eye and look-at point coincide".into()))?;
-        let parallel = || Error::BadCamera("up vector is zero or parallel to the viewing direction".into());
+        let parallel =
+            || Error::BadCamera("up vector is zero or parallel to the viewing direction".into());
         let up_unit = normalize(up).ok_or_else(parallel)?;
         let side = cross(forward, up_unit);
         if norm(side) < 1e-9 {
@@ -86,7 +92,9 @@ impl Camera {
         projection: Projection,
     ) -> Result<Camera> {
         if !(azimuth_deg.is_finite() && elevation_deg.is_finite()) {
-            return Err(Error::BadCamera("azimuth and elevation must be finite".into()));
+            return Err(Error::BadCamera(
+                "azimuth and elevation must be finite".into(),
+            ));
         }
         let (lo, hi) = grid.world_bounds();
         let centre = [
@@ -97,10 +105,16 @@ impl Camera {
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
         // Looking straight down or up the z axis, +z cannot be the up vector: use +y then.
-        let up = if el.cos().abs() < 1e-9 { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
+        let up = if el.cos().abs() < 1e-9 {
+            [0.0, 1.0, 0.0]
+        } else {
+            [0.0, 0.0, 1.0]
+        };
         let distance = match distance {
             Some(d) if !(d.is_finite() && d > 0.0) => {
-                return Err(Error::BadCamera(format!("distance {d} must be finite and > 0")));
+                return Err(Error::BadCamera(format!(
+                    "distance {d} must be finite and > 0"
+                )));
             }
             Some(d) => d,
             None => {

@@ -26,7 +26,14 @@ pub fn blobs_u8(dims: [usize; 3], seed: u64) -> Result<AnyVolume> {
         (rng >> 11) as f64 / (1u64 << 53) as f64
     };
     let waves: Vec<[f64; 4]> = (0..6)
-        .map(|_| [next() * 0.25 + 0.02, next() * 0.25 + 0.02, next() * 0.25 + 0.02, next() * std::f64::consts::TAU])
+        .map(|_| {
+            [
+                next() * 0.25 + 0.02,
+                next() * 0.25 + 0.02,
+                next() * 0.25 + 0.02,
+                next() * std::f64::consts::TAU,
+            ]
+        })
         .collect();
     let [nx, ny, nz] = dims;
     let mut data = Vec::with_capacity(grid.sample_count());

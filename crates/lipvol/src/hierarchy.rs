@@ -53,7 +53,11 @@ impl Node {
 
     #[inline(always)]
     pub fn axis_f64(&self) -> [f64; 3] {
-        [self.axis[0] as f64, self.axis[1] as f64, self.axis[2] as f64]
+        [
+            self.axis[0] as f64,
+            self.axis[1] as f64,
+            self.axis[2] as f64,
+        ]
     }
 
     fn merge(&mut self, o: &Node) {
@@ -130,23 +134,26 @@ impl Hierarchy {
         let dims = halve(cell_dims, first_shift);
         let plane = dims[0] * dims[1];
         let mut nodes = vec![Node::EMPTY; plane * dims[2]];
-        nodes.par_chunks_mut(plane).enumerate().for_each(|(z, row)| {
-            let side = 1usize << first_shift;
-            for y in 0..dims[1] {
-                for x in 0..dims[0] {
-                    let mut n = Node::EMPTY;
-                    for ck in (z * side)..((z + 1) * side).min(cell_dims[2]) {
-                        for cj in (y * side)..((y + 1) * side).min(cell_dims[1]) {
-                            for ci in (x * side)..((x + 1) * side).min(cell_dims[0]) {
-                                let b = CellBounds::from_corners(&field.corners([ci, cj, ck]));
-                                n.merge(&Node::from_cell(&b, inv_spacing));
+        nodes
+            .par_chunks_mut(plane)
+            .enumerate()
+            .for_each(|(z, row)| {
+                let side = 1usize << first_shift;
+                for y in 0..dims[1] {
+                    for x in 0..dims[0] {
+                        let mut n = Node::EMPTY;
+                        for ck in (z * side)..((z + 1) * side).min(cell_dims[2]) {
+                            for cj in (y * side)..((y + 1) * side).min(cell_dims[1]) {
+                                for ci in (x * side)..((x + 1) * side).min(cell_dims[0]) {
+                                    let b = CellBounds::from_corners(&field.corners([ci, cj, ck]));
+                                    n.merge(&Node::from_cell(&b, inv_spacing));
+                                }
                             }
                         }
+                        row[x + dims[0] * y] = n;
                     }
-                    row[x + dims[0] * y] = n;
                 }
-            }
-        });
+            });
         levels.push(Level {
             shift: first_shift,
             dims,
@@ -158,21 +165,24 @@ impl Hierarchy {
             let dims = halve(child.dims, 1);
             let plane = dims[0] * dims[1];
             let mut nodes = vec![Node::EMPTY; plane * dims[2]];
-            nodes.par_chunks_mut(plane).enumerate().for_each(|(z, row)| {
-                for y in 0..dims[1] {
-                    for x in 0..dims[0] {
-                        let mut n = Node::EMPTY;
-                        for cz in (2 * z)..(2 * z + 2).min(child.dims[2]) {
-                            for cy in (2 * y)..(2 * y + 2).min(child.dims[1]) {
-                                for cx in (2 * x)..(2 * x + 2).min(child.dims[0]) {
-                                    n.merge(child.node(cx, cy, cz));
+            nodes
+                .par_chunks_mut(plane)
+                .enumerate()
+                .for_each(|(z, row)| {
+                    for y in 0..dims[1] {
+                        for x in 0..dims[0] {
+                            let mut n = Node::EMPTY;
+                            for cz in (2 * z)..(2 * z + 2).min(child.dims[2]) {
+                                for cy in (2 * y)..(2 * y + 2).min(child.dims[1]) {
+                                    for cx in (2 * x)..(2 * x + 2).min(child.dims[0]) {
+                                        n.merge(child.node(cx, cy, cz));
+                                    }
                                 }
                             }
+                            row[x + dims[0] * y] = n;
                         }
-                        row[x + dims[0] * y] = n;
                     }
-                }
-            });
+                });
             let shift = child.shift + 1;
             levels.push(Level { shift, dims, nodes });
         }
@@ -222,7 +232,11 @@ impl Hierarchy {
 /// `ceil(n / 2^shift)` per axis.
 pub fn halve(n: [usize; 3], shift: u32) -> [usize; 3] {
     let side = 1usize << shift;
-    [n[0].div_ceil(side), n[1].div_ceil(side), n[2].div_ceil(side)]
+    [
+        n[0].div_ceil(side),
+        n[1].div_ceil(side),
+        n[2].div_ceil(side),
+    ]
 }
 
 pub fn inv(s: [f64; 3]) -> [f64; 3] {

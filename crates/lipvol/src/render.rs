@@ -118,7 +118,12 @@ pub fn render(
     let tiles_y = height.div_ceil(TILE);
     let total = tiles_x * tiles_y;
     let done = AtomicUsize::new(0);
-    let cancelled = || control.cancel.map(|c| c.load(Ordering::Relaxed)).unwrap_or(false);
+    let cancelled = || {
+        control
+            .cancel
+            .map(|c| c.load(Ordering::Relaxed))
+            .unwrap_or(false)
+    };
 
     let tiles: Vec<Option<TileOut>> = (0..total)
         .into_par_iter()
@@ -214,9 +219,18 @@ pub fn rays_from_rows(rows: &[[f64; 6]]) -> Result<Vec<Ray>> {
 }
 
 /// First-hit distances of explicit rays (`+inf` for a miss), in parallel.
-pub fn trace(prepared: &Prepared<'_>, rays: &[Ray], control: &Control<'_>) -> Result<(Vec<f64>, RenderStats)> {
+pub fn trace(
+    prepared: &Prepared<'_>,
+    rays: &[Ray],
+    control: &Control<'_>,
+) -> Result<(Vec<f64>, RenderStats)> {
     const CHUNK: usize = 4096;
-    let cancelled = || control.cancel.map(|c| c.load(Ordering::Relaxed)).unwrap_or(false);
+    let cancelled = || {
+        control
+            .cancel
+            .map(|c| c.load(Ordering::Relaxed))
+            .unwrap_or(false)
+    };
     let parts: Vec<(Vec<f64>, RenderStats)> = rays
         .par_chunks(CHUNK)
         .map(|chunk| {

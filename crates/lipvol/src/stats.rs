@@ -220,7 +220,8 @@ impl StepHistogram {
 
     /// `[lo, hi)` bounds of bin `b`, in cells.
     pub fn bin_range(b: usize) -> (f64, f64) {
-        let e = |i: usize| 2f64.powf(Self::MIN_EXP as f64 + i as f64 / Self::BINS_PER_OCTAVE as f64);
+        let e =
+            |i: usize| 2f64.powf(Self::MIN_EXP as f64 + i as f64 / Self::BINS_PER_OCTAVE as f64);
         (e(b), e(b + 1))
     }
 

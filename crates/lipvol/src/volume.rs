@@ -280,7 +280,11 @@ impl<T: Voxel> Volume<T> {
     }
 
     /// Sets new spacing/origin without touching the samples.
-    pub fn with_grid_placement(mut self, spacing: [f64; 3], origin: [f64; 3]) -> Result<Self, Error> {
+    pub fn with_grid_placement(
+        mut self,
+        spacing: [f64; 3],
+        origin: [f64; 3],
+    ) -> Result<Self, Error> {
         self.grid = Grid::new(self.grid.dims, spacing, origin)?;
         Ok(self)
     }
@@ -420,7 +424,11 @@ impl AnyVolume {
         with_volume!(self, v => v.replace_non_finite(value).into_any())
     }
 
-    pub fn with_grid_placement(self, spacing: [f64; 3], origin: [f64; 3]) -> Result<AnyVolume, Error> {
+    pub fn with_grid_placement(
+        self,
+        spacing: [f64; 3],
+        origin: [f64; 3],
+    ) -> Result<AnyVolume, Error> {
         Ok(with_volume!(self, v => v.with_grid_placement(spacing, origin)?.into_any()))
     }
 

@@ -33,11 +33,16 @@ fn check_all(name: &str, volume: AnyVolume, isos: &[f64], rays: &[Ray]) -> usize
         for &m in Method::ALL.iter().filter(|m| m.is_exact()) {
             let got = hits(&scene, m, iso, rays);
             for (i, (a, b)) in reference.iter().zip(&got).enumerate() {
-                let scale = IndexRay::new(&g, &rays[i]).map(|r| r.cells_per_t).unwrap_or(1.0);
+                let scale = IndexRay::new(&g, &rays[i])
+                    .map(|r| r.cells_per_t)
+                    .unwrap_or(1.0);
                 match (a, b) {
                     (None, None) => {}
                     (Some(x), Some(y)) if ((x - y) * scale).abs() <= TOL_CELLS => {}
-                    _ => panic!("{name}: method {m} iso {iso} ray {i} {:?}: dda {a:?} vs {b:?}", rays[i]),
+                    _ => panic!(
+                        "{name}: method {m} iso {iso} ray {i} {:?}: dda {a:?} vs {b:?}",
+                        rays[i]
+                    ),
                 }
             }
         }
@@ -56,7 +61,12 @@ fn spheres_all_methods_match_dda() {
         let v = lipvol::generate::sphere(n).unwrap();
         let r = (n as f64 - 1.0) / 2.0;
         let rays = rays_for(v.grid(), 400, seed);
-        let hits = check_all("sphere", v, &[0.25 * r * r, 0.8 * r * r, 0.0, 3.0 * r * r], &rays);
+        let hits = check_all(
+            "sphere",
+            v,
+            &[0.25 * r * r, 0.8 * r * r, 0.0, 3.0 * r * r],
+            &rays,
+        );
         assert!(hits > 100, "too few hits ({hits}) to mean anything");
     }
 }
@@ -105,7 +115,9 @@ fn constant_volume_and_out_of_range_isos() {
 
 #[test]
 fn data_min_and_max_as_threshold() {
-    let v = volume_f32([12, 12, 12], [1.0; 3], |x, y, z| (x - 5.5).powi(2) + (y - 5.5).powi(2) + (z - 5.5).powi(2));
+    let v = volume_f32([12, 12, 12], [1.0; 3], |x, y, z| {
+        (x - 5.5).powi(2) + (y - 5.5).powi(2) + (z - 5.5).powi(2)
+    });
     let (lo, hi) = v.value_range();
     let rays = rays_for(v.grid(), 400, 21);
     check_all("minmax-iso", v, &[lo, hi], &rays);
@@ -113,7 +125,9 @@ fn data_min_and_max_as_threshold() {
 
 #[test]
 fn rays_along_faces_and_edges() {
-    let v = volume_f32([10, 9, 8], [1.0, 1.0, 1.0], |x, y, z| (x * 0.7 + y * 0.3).sin() + 0.2 * z);
+    let v = volume_f32([10, 9, 8], [1.0, 1.0, 1.0], |x, y, z| {
+        (x * 0.7 + y * 0.3).sin() + 0.2 * z
+    });
     let g = *v.grid();
     let mut rays = Vec::new();
     for a in 0..3 {
@@ -138,7 +152,11 @@ fn rays_along_faces_and_edges() {
         }
     }
     // Along the far faces and edges of the box.
-    let far = [(g.dims[0] - 1) as f64, (g.dims[1] - 1) as f64, (g.dims[2] - 1) as f64];
+    let far = [
+        (g.dims[0] - 1) as f64,
+        (g.dims[1] - 1) as f64,
+        (g.dims[2] - 1) as f64,
+    ];
     rays.push(Ray::new([-1.0, far[1], far[2]], [1.0, 0.0, 0.0]).unwrap());
     rays.push(Ray::new([far[0], -1.0, 0.0], [0.0, 1.0, 0.0]).unwrap());
     rays.push(Ray::new([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]).unwrap());
@@ -151,7 +169,9 @@ fn dda_agrees_with_brute_force_sampling() {
     let cases: Vec<(AnyVolume, Vec<f64>)> = vec![
         (lipvol::generate::sphere(12).unwrap(), vec![9.0, 20.0]),
         (
-            volume_f32([14, 11, 9], [1.0, 0.5, 1.7], |x, y, z| (0.5 * x).sin() + (0.7 * y).cos() * (0.3 * z).sin()),
+            volume_f32([14, 11, 9], [1.0, 0.5, 1.7], |x, y, z| {
+                (0.5 * x).sin() + (0.7 * y).cos() * (0.3 * z).sin()
+            }),
             vec![0.1, -0.5],
         ),
         (noise_u8([9, 8, 7], &mut rng), vec![100.5, 180.0]),

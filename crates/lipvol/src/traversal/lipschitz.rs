@@ -58,7 +58,11 @@ impl<'a, T: Voxel, const PLUS: bool> HierarchicalLipschitz<'a, T, PLUS> {
     /// Node side (log2, in cells) of level index `k` (0 = cell).
     #[inline(always)]
     fn shift(&self, k: usize) -> u32 {
-        if k == 0 { 0 } else { self.hierarchy.levels[k - 1].shift }
+        if k == 0 {
+            0
+        } else {
+            self.hierarchy.levels[k - 1].shift
+        }
     }
 
     /// The bound of the cell from its corners, under this rule.

@@ -54,7 +54,12 @@ pub(crate) struct Probe {
 impl Probe {
     /// Reads the field at the walker's position and records the sample.
     #[inline(always)]
-    pub fn take<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker, log: &mut RayLog) -> Probe {
+    pub fn take<T: Voxel>(
+        field: &Field<'_, T>,
+        ray: &IndexRay,
+        w: &Walker,
+        log: &mut RayLog,
+    ) -> Probe {
         log.sample(w.t);
         let corners = field.corners(w.cell_usize());
         let p = ray.at(w.t);
@@ -83,7 +88,13 @@ pub(crate) enum Entry {
 }
 
 #[inline(always)]
-pub(crate) fn enter<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker, iso: f64, log: &mut RayLog) -> Entry {
+pub(crate) fn enter<T: Voxel>(
+    field: &Field<'_, T>,
+    ray: &IndexRay,
+    w: &Walker,
+    iso: f64,
+    log: &mut RayLog,
+) -> Entry {
     let probe = Probe::take(field, ray, w, log);
     match StartSide::of(probe.value, iso) {
         None => Entry::Hit(w.t),

@@ -27,13 +27,21 @@ impl Walker {
         Walker {
             t: ray.t_min,
             cell: ray.cell_at(ray.t_min, cell_dims),
-            cell_dims: [cell_dims[0] as i64, cell_dims[1] as i64, cell_dims[2] as i64],
+            cell_dims: [
+                cell_dims[0] as i64,
+                cell_dims[1] as i64,
+                cell_dims[2] as i64,
+            ],
         }
     }
 
     #[inline(always)]
     pub fn cell_usize(&self) -> [usize; 3] {
-        [self.cell[0] as usize, self.cell[1] as usize, self.cell[2] as usize]
+        [
+            self.cell[0] as usize,
+            self.cell[1] as usize,
+            self.cell[2] as usize,
+        ]
     }
 
     /// Cell box `[lo, hi)` of the node of shift `s` holding the current cell.
@@ -61,11 +69,14 @@ impl Walker {
     #[inline]
     pub fn advance_within(&mut self, ray: &IndexRay, t_new: f64, s: u32) {
         let (lo, hi) = self.node_box(s);
-        let c = ray.cell_at(t_new, [
-            self.cell_dims[0] as usize,
-            self.cell_dims[1] as usize,
-            self.cell_dims[2] as usize,
-        ]);
+        let c = ray.cell_at(
+            t_new,
+            [
+                self.cell_dims[0] as usize,
+                self.cell_dims[1] as usize,
+                self.cell_dims[2] as usize,
+            ],
+        );
         for a in 0..3 {
             self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]).clamp(lo[a], hi[a] - 1);
         }
@@ -79,11 +90,14 @@ impl Walker {
         if t_new >= ray.t_max {
             return false;
         }
-        let c = ray.cell_at(t_new, [
-            self.cell_dims[0] as usize,
-            self.cell_dims[1] as usize,
-            self.cell_dims[2] as usize,
-        ]);
+        let c = ray.cell_at(
+            t_new,
+            [
+                self.cell_dims[0] as usize,
+                self.cell_dims[1] as usize,
+                self.cell_dims[2] as usize,
+            ],
+        );
         for a in 0..3 {
             self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]);
         }
@@ -111,11 +125,14 @@ impl Walker {
             return false;
         }
         let follow = if s > 0 {
-            Some(ray.cell_at(t_exit, [
-                self.cell_dims[0] as usize,
-                self.cell_dims[1] as usize,
-                self.cell_dims[2] as usize,
-            ]))
+            Some(ray.cell_at(
+                t_exit,
+                [
+                    self.cell_dims[0] as usize,
+                    self.cell_dims[1] as usize,
+                    self.cell_dims[2] as usize,
+                ],
+            ))
         } else {
             None
         };

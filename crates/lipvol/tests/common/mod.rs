@@ -33,13 +33,21 @@ pub fn grid(dims: [usize; 3], spacing: [f64; 3]) -> Grid {
     Grid::new(dims, spacing, [0.0; 3]).unwrap()
 }
 
-pub fn volume_f32(dims: [usize; 3], spacing: [f64; 3], f: impl Fn(f64, f64, f64) -> f64) -> AnyVolume {
-    AnyVolume::from_fn_f32(grid(dims, spacing), |i, j, k| f(i as f64, j as f64, k as f64) as f32)
+pub fn volume_f32(
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    f: impl Fn(f64, f64, f64) -> f64,
+) -> AnyVolume {
+    AnyVolume::from_fn_f32(grid(dims, spacing), |i, j, k| {
+        f(i as f64, j as f64, k as f64) as f32
+    })
 }
 
 pub fn noise_u8(dims: [usize; 3], rng: &mut Rng) -> AnyVolume {
     let g = grid(dims, [1.0; 3]);
-    let data = (0..g.sample_count()).map(|_| rng.below(256) as u8).collect();
+    let data = (0..g.sample_count())
+        .map(|_| rng.below(256) as u8)
+        .collect();
     AnyVolume::U8(Volume::new(g, data).unwrap())
 }
 
@@ -65,7 +73,11 @@ pub fn random_ray(g: &Grid, rng: &mut Rng) -> Ray {
         }
     });
     let target: [f64; 3] = std::array::from_fn(|a| rng.range(lo[a], hi[a]));
-    let mut dir = [target[0] - origin[0], target[1] - origin[1], target[2] - origin[2]];
+    let mut dir = [
+        target[0] - origin[0],
+        target[1] - origin[1],
+        target[2] - origin[2],
+    ];
     if rng.unit() < 0.15 {
         // Axis-parallel.
         let keep = rng.below(3);
@@ -84,7 +96,13 @@ pub fn random_ray(g: &Grid, rng: &mut Rng) -> Ray {
 /// Brute-force first hit: samples the field on the clipped ray every `1/per_cell` cells,
 /// finds the first sample whose side of `iso` differs from the entry's (or equals it),
 /// and bisects between it and the previous sample. Uses only [`Field::value`].
-pub fn brute_force<T: Voxel>(field: &Field<'_, T>, g: &Grid, ray: &Ray, iso: f64, per_cell: f64) -> Option<f64> {
+pub fn brute_force<T: Voxel>(
+    field: &Field<'_, T>,
+    g: &Grid,
+    ray: &Ray,
+    iso: f64,
+    per_cell: f64,
+) -> Option<f64> {
     let r = IndexRay::new(g, ray)?;
     let f = |t: f64| field.value(r.at(t)) - iso;
     let f0 = f(r.t_min);
@@ -98,7 +116,11 @@ pub fn brute_force<T: Voxel>(field: &Field<'_, T>, g: &Grid, ray: &Ray, iso: f64
     let dt = len / n as f64;
     let mut prev = r.t_min;
     for i in 1..=n {
-        let t = if i == n { r.t_max } else { r.t_min + dt * i as f64 };
+        let t = if i == n {
+            r.t_max
+        } else {
+            r.t_min + dt * i as f64
+        };
         if crossed(f(t)) {
             let (mut a, mut b) = (prev, t);
             for _ in 0..80 {

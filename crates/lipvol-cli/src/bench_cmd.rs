@@ -1,0 +1,387 @@
+//! `lipvol bench`: methods x volumes x thresholds x views, timed side by side.
+//!
+//! Every method renders the same rays of the same camera; render times are medians of
+//! `--repeat` renders in the same process, so ratios between methods in one run are what
+//! to compare (absolute times drift on shared machines). Each record also counts the pixels
+//! whose hit differs from `dda`'s (a different hit/miss, or depths more than
+//! [`DEPTH_TOLERANCE_CELLS`] cells apart), which must be 0 for every exact method.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use lipvol::camera::DEFAULT_FOV;
+use lipvol::render::{self, Control, Frame};
+use lipvol::stats::StepHistogram;
+use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading, generate};
+use serde::Serialize;
+
+use crate::args;
+use crate::error::CliError;
+use crate::output::{check_writable, write_json};
+
+/// Depth difference (in cells of the finest spacing) above which a pixel counts as
+/// differing from `dda`.
+pub const DEPTH_TOLERANCE_CELLS: f64 = 1e-3;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Extra volumes to bench (each needs --iso).
+    pub volumes: Vec<PathBuf>,
+    /// Iso-values for the volumes given on the command line (comma-separated).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub iso: Vec<f64>,
+    /// Built-in set of volumes: `paper` (the four spheres and the lobster), `all` (adds
+    /// 256^3 and 512^3 generated fields and the real CT/scan volumes in data/), `none`.
+    #[arg(long, default_value = "paper")]
+    pub suite: String,
+    /// Methods to run (comma-separated; default: all).
+    #[arg(long, value_delimiter = ',', value_parser = crate::render_cmd::parse_method)]
+    pub methods: Vec<Method>,
+    /// Image size WxH.
+    #[arg(long, value_parser = args::image_size, default_value = "512x512")]
+    pub size: (usize, usize),
+    /// Renders per record; the median is reported.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Number of views per volume (orbit azimuths spread over 360 degrees).
+    #[arg(long, default_value_t = 1)]
+    pub views: usize,
+    /// Orbit elevation of the views (degrees).
+    #[arg(long, default_value_t = 35.0, allow_hyphen_values = true)]
+    pub elevation: f64,
+    /// Write one JSON record per run.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the step-length histogram of every method (first volume, first view) as
+    /// PNG, and the same numbers as CSV beside it.
+    #[arg(long)]
+    pub step_histogram: Option<PathBuf>,
+    /// Directory holding the shipped volumes (default: ./data, else the source tree's).
+    #[arg(long)]
+    pub data_dir: Option<PathBuf>,
+}
+
+/// One volume of a suite, with the thresholds to bench.
+struct Case {
+    name: String,
+    volume: AnyVolume,
+    isos: Vec<f64>,
+}
+
+#[derive(Serialize, Clone)]
+pub struct Record {
+    pub volume: String,
+    pub dims: [usize; 3],
+    pub dtype: String,
+    pub iso: f64,
+    pub method: String,
+    pub exact: bool,
+    pub view: usize,
+    pub azimuth: f64,
+    pub elevation: f64,
+    pub width: usize,
+    pub height: usize,
+    pub threads: usize,
+    /// Threshold-independent preprocessing this method needs (hierarchy, macrocells).
+    pub build_once_ms: f64,
+    /// Per-threshold preprocessing (Levoy's pyramid, the distance map).
+    pub build_per_iso_ms: f64,
+    /// Median render time.
+    pub render_ms: f64,
+    pub render_ms_all: Vec<f64>,
+    /// Per-threshold build plus one render: the wait for a first image after a new
+    /// threshold.
+    pub first_image_ms: f64,
+    pub rays: u64,
+    pub hit_rays: u64,
+    pub samples_per_ray_hit: f64,
+    pub samples_per_ray_miss: f64,
+    pub avg_step_hit: f64,
+    pub avg_step_miss: f64,
+    pub pixels_differing_from_dda: u64,
+}
+
+fn data_dir(a: &BenchArgs) -> PathBuf {
+    if let Some(d) = &a.data_dir {
+        return d.clone();
+    }
+    let local = PathBuf::from("data");
+    if local.join("lobster.nrrd").exists() {
+        return local;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data")
+}
+
+fn read(path: &Path) -> Result<AnyVolume, CliError> {
+    Ok(lipvol_io::read_volume(path, &Default::default())?.volume)
+}
+
+/// The sphere of the paper; the threshold puts the surface at radius 0.4 n (rounded).
+fn sphere_case(n: usize) -> Result<Case, CliError> {
+    let r = 0.4 * n as f64;
+    Ok(Case {
+        name: format!("sphere{n}"),
+        volume: generate::sphere(n).map_err(|e| CliError::core("sphere", e))?,
+        isos: vec![(r * r).round()],
+    })
+}
+
+fn suite(a: &BenchArgs) -> Result<Vec<Case>, CliError> {
+    let dir = data_dir(a);
+    let file = |name: &str, isos: &[f64]| -> Result<Case, CliError> {
+        Ok(Case {
+            name: name.trim_end_matches(".nrrd").to_string(),
+            volume: read(&dir.join(name))?,
+            isos: isos.to_vec(),
+        })
+    };
+    let mut cases = Vec::new();
+    match a.suite.as_str() {
+        "none" => {}
+        "paper" | "all" => {
+            for n in [32, 64, 128, 200] {
+                cases.push(sphere_case(n)?);
+            }
+            cases.push(file("lobster.nrrd", &[40.0, 80.0])?);
+            if a.suite == "all" {
+                for (n, seed) in [(256usize, 1u64), (512, 2)] {
+                    cases.push(Case {
+                        name: format!("blobs{n}"),
+                        volume: generate::blobs_u8([n; 3], seed)
+                            .map_err(|e| CliError::core("blobs", e))?,
+                        isos: vec![160.0],
+                    });
+                }
+                for (name, isos) in [
+                    ("headsq.nrrd", &[500.0, 1150.0][..]),
+                    ("embryo.nrrd", &[40.0][..]),
+                    ("stent.nrrd", &[800.0, 300.0][..]),
+                ] {
+                    if dir.join(name).exists() {
+                        cases.push(file(name, isos)?);
+                    }
+                }
+            }
+        }
+        other => {
+            return Err(CliError::input(format!(
+                "unknown suite '{other}' (choose paper, all or none)"
+            )));
+        }
+    }
+    if !a.volumes.is_empty() && a.iso.is_empty() {
+        return Err(CliError::input(
+            "volumes given on the command line need --iso T[,T...]",
+        ));
+    }
+    for p in &a.volumes {
+        cases.push(Case {
+            name: p.display().to_string(),
+            volume: read(p)?,
+            isos: a.iso.clone(),
+        });
+    }
+    Ok(cases)
+}
+
+/// Threshold-independent build that `method` relies on.
+fn build_once_ms(method: Method, scene: &Scene) -> f64 {
+    match method {
+        Method::Dda | Method::March | Method::Levoy | Method::Distance => 0.0,
+        Method::Macrocell => 1e3 * scene.macrocell_build_seconds().unwrap_or(0.0),
+        Method::Global | Method::Lipschitz | Method::LipschitzPlus | Method::MinMax => {
+            1e3 * scene.hierarchy().build_seconds
+        }
+    }
+}
+
+fn differing_pixels(a: &Frame, b: &Frame, tolerance_world: f64) -> u64 {
+    a.depth
+        .iter()
+        .zip(&b.depth)
+        .filter(|(x, y)| match (x.is_finite(), y.is_finite()) {
+            (true, true) => ((**x - **y) as f64).abs() > tolerance_world,
+            (false, false) => false,
+            _ => true,
+        })
+        .count() as u64
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+pub fn run(a: BenchArgs) -> Result<(), CliError> {
+    let (width, height) = a.size;
+    render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
+    if a.repeat == 0 || a.views == 0 {
+        return Err(CliError::input("--repeat and --views must be at least 1"));
+    }
+    for p in a.json.iter().chain(&a.step_histogram) {
+        check_writable(p)?;
+    }
+    let methods: Vec<Method> = if a.methods.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        a.methods.clone()
+    };
+    let cases = suite(&a)?;
+    if cases.is_empty() {
+        return Err(CliError::input("nothing to bench: give volumes or a suite"));
+    }
+    let shading = Shading::default();
+    let mut records = Vec::new();
+    let mut histograms: Vec<(String, StepHistogram)> = Vec::new();
+    println!(
+        "{:<12} {:>7} {:<11} {:>4} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7}",
+        "volume",
+        "iso",
+        "method",
+        "view",
+        "once ms",
+        "iso ms",
+        "render ms",
+        "smp hit",
+        "smp miss",
+        "step h",
+        "step m",
+        "diff px"
+    );
+    for (case_index, case) in cases.iter().enumerate() {
+        let scene = Scene::new(case.volume.clone()).map_err(|e| CliError::core(&case.name, e))?;
+        let grid = *scene.grid();
+        let min_spacing = grid.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
+        for &iso in &case.isos {
+            for view in 0..a.views {
+                let azimuth =
+                    lipvol::camera::DEFAULT_AZIMUTH + 360.0 * view as f64 / a.views as f64;
+                let camera = Camera::orbit(
+                    &grid,
+                    azimuth,
+                    a.elevation,
+                    None,
+                    Projection::Perspective {
+                        fov_deg: DEFAULT_FOV,
+                    },
+                )
+                .map_err(|e| CliError::core("camera", e))?;
+                let reference = {
+                    let p = scene
+                        .prepare(Method::Dda, iso)
+                        .map_err(|e| CliError::core("--iso", e))?;
+                    render::render(&p, &camera, width, height, &shading, &Control::default())
+                        .map_err(|e| CliError::core(&case.name, e))?
+                };
+                for &method in &methods {
+                    let prepared = scene
+                        .prepare(method, iso)
+                        .map_err(|e| CliError::core("--iso", e))?;
+                    let mut times = Vec::with_capacity(a.repeat);
+                    let mut last = None;
+                    for _ in 0..a.repeat {
+                        let f = render::render(
+                            &prepared,
+                            &camera,
+                            width,
+                            height,
+                            &shading,
+                            &Control::default(),
+                        )
+                        .map_err(|e| CliError::core(&case.name, e))?;
+                        times.push(1e3 * f.render_seconds);
+                        last = Some(f);
+                    }
+                    let frame = last.expect("repeat >= 1");
+                    if a.step_histogram.is_some()
+                        && case_index == 0
+                        && view == 0
+                        && iso == case.isos[0]
+                    {
+                        let f = render::render(
+                            &prepared,
+                            &camera,
+                            width,
+                            height,
+                            &shading,
+                            &Control {
+                                step_histogram: true,
+                                ..Control::default()
+                            },
+                        )
+                        .map_err(|e| CliError::core(&case.name, e))?;
+                        histograms.push((method.name().to_string(), f.steps.unwrap_or_default()));
+                    }
+                    let st = &frame.stats;
+                    let render_ms = median(&times);
+                    let rec = Record {
+                        volume: case.name.clone(),
+                        dims: grid.dims,
+                        dtype: case.volume.dtype().name().to_string(),
+                        iso,
+                        method: method.name().to_string(),
+                        exact: method.is_exact(),
+                        view,
+                        azimuth,
+                        elevation: a.elevation,
+                        width,
+                        height,
+                        threads: rayon::current_num_threads(),
+                        build_once_ms: build_once_ms(method, &scene),
+                        build_per_iso_ms: 1e3 * prepared.build_seconds,
+                        render_ms,
+                        render_ms_all: times.clone(),
+                        first_image_ms: 1e3 * prepared.build_seconds + times[0],
+                        rays: st.rays,
+                        hit_rays: st.hit_rays,
+                        samples_per_ray_hit: st.samples_per_ray_hit(),
+                        samples_per_ray_miss: st.samples_per_ray_miss(),
+                        avg_step_hit: st.avg_step_hit(),
+                        avg_step_miss: st.avg_step_miss(),
+                        pixels_differing_from_dda: differing_pixels(
+                            &frame,
+                            &reference,
+                            DEPTH_TOLERANCE_CELLS * min_spacing,
+                        ),
+                    };
+                    println!(
+                        "{:<12} {:>7} {:<11} {:>4} {:>9.1} {:>9.1} {:>9.2} {:>8.2} {:>8.2} {:>7.2} {:>7.2} {:>7}",
+                        rec.volume,
+                        rec.iso,
+                        rec.method,
+                        view,
+                        rec.build_once_ms,
+                        rec.build_per_iso_ms,
+                        rec.render_ms,
+                        rec.samples_per_ray_hit,
+                        rec.samples_per_ray_miss,
+                        rec.avg_step_hit,
+                        rec.avg_step_miss,
+                        rec.pixels_differing_from_dda
+                    );
+                    records.push(rec);
+                    if let Some(p) = &a.json {
+                        // Rewritten after every record, so an interrupted run keeps what it measured.
+                        write_json(p, &records)?;
+                    }
+                }
+            }
+        }
+    }
+    if let Some(p) = &a.step_histogram {
+        let series: Vec<(&str, &StepHistogram)> =
+            histograms.iter().map(|(n, h)| (n.as_str(), h)).collect();
+        let title = format!("Step lengths, {} (iso {})", cases[0].name, cases[0].isos[0]);
+        lipvol_plot::step_histogram(p, &series, &title)
+            .map_err(|e| CliError::failure(e.to_string()))?;
+        lipvol_plot::step_histogram_csv(&p.with_extension("csv"), &series)
+            .map_err(|e| CliError::failure(e.to_string()))?;
+    }
+    Ok(())
+}
