@@ -60,6 +60,13 @@ impl<'a, T: Voxel> Field<'a, T> {
         self.samples[i + self.stride_y * j + self.stride_z * k].to_f64()
     }
 
+    /// The samples of row `(j, k)`: `V[0..nx, j, k]`.
+    #[inline]
+    pub fn row(&self, j: usize, k: usize) -> &'a [T] {
+        let start = self.stride_y * j + self.stride_z * k;
+        &self.samples[start..start + self.dims[0]]
+    }
+
     /// The 8 corner samples of cell `c` (each index `< dims - 1`), indexed `a + 2b + 4c`.
     #[inline(always)]
     pub fn corners(&self, c: [usize; 3]) -> [f64; 8] {

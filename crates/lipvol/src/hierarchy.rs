@@ -6,16 +6,28 @@
 //!
 //! applied per component (the per-axis bounds `Lx, Ly, Lz`, the isotropic bound) and to the
 //! value range (min of mins, max of maxes). Level `m` has `ceil(n_{m-1} / 2)` nodes per axis
-//! (no padding); node `x` of level `m` covers cells `x*2^m .. min((x+1)*2^m, n_cells)`, so
-//! the node holding cell `c` is `c >> m`. Nothing here depends on the threshold: build once,
-//! render any iso-value.
+//! (no padding); node `x` of a level of shift `s` covers cells `x*2^s .. min((x+1)*2^s, n)`,
+//! so the node holding cell `c` is `c >> s`. Nothing here depends on the threshold: build
+//! once, render any iso-value.
 //!
-//! Level 0 (single cells) is not stored: a traversal that reaches a cell reads its 8
-//! corners anyway and derives the cell's bounds from them ([`CellBounds::from_corners`]).
-//! The stored levels start at `first_shift` (1 by default) and go up to a single root node.
+//! **Which levels are stored.** The cell level is not stored: a traversal that reaches a
+//! cell reads its 8 corners anyway and derives the cell's bounds from them
+//! ([`CellBounds::from_corners`]). Stored levels start at [`DEFAULT_FIRST_SHIFT`] (nodes of
+//! 4^3 cells) and go up to a single root; a traversal goes from the finest stored level
+//! straight to the cells.
 //!
-//! Every stored number is rounded outward to f32 (ranges widened, bounds raised), so a
-//! stored bound is never smaller than the true one.
+//! **Compact storage.** Each level keeps three arrays — value ranges, per-axis bounds,
+//! isotropic bounds — so a range-only test touches two or four bytes per node. The numbers
+//! are kept in the volume's own precision where that is exact, rounded outward otherwise:
+//!
+//! | samples | range | per-axis bound | isotropic bound | bytes per node |
+//! | --- | --- | --- | --- | --- |
+//! | u8, i8 | u8 (i8 shifted by 128) | u8 (an edge difference fits) | u16, quantised upward | 7 |
+//! | u16, i16 | u16 (i16 shifted by 32768) | u16 | u16, quantised upward | 12 |
+//! | u32, i32, f32, f64 | f32, rounded outward | f32, rounded up | f32, rounded up | 24 |
+//!
+//! The quantised isotropic bound is `q * scale` with `scale = root / 65535` and
+//! `q = ceil(L / scale)`: never below the true bound, at most `root / 65535` above it.
 
 use std::time::Instant;
 
@@ -23,18 +35,20 @@ use rayon::prelude::*;
 
 use crate::bounds::{CellBounds, f32_down, f32_up, isotropic_bound};
 use crate::field::Field;
-use crate::volume::Voxel;
+use crate::volume::{DType, Voxel};
 
-/// Bounds of one node: a box of up to `2^m` cells per side.
+/// Finest stored level: nodes of `2^2 = 4` cells per side.
+pub const DEFAULT_FIRST_SHIFT: u32 = 2;
+
+/// Bounds of one node, decoded (a box of up to `2^shift` cells per side).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-#[repr(C)]
 pub struct Node {
     pub min: f32,
     pub max: f32,
     /// Index-space per-axis Lipschitz bounds (max edge difference along x, y, z).
     pub axis: [f32; 3],
-    /// World-space isotropic bound: the max over the node's cells of each cell's own
-    /// `sqrt(Gx^2 + Gy^2 + Gz^2)` (not computed from `axis`, which may mix cells).
+    /// World-space isotropic bound: at least the max over the node's cells of each cell's
+    /// own `sqrt(Gx^2 + Gy^2 + Gz^2)` (not computed from `axis`, which may mix cells).
     pub iso: f32,
 }
 
@@ -68,13 +82,162 @@ impl Node {
         }
         self.iso = self.iso.max(o.iso);
     }
+}
 
-    fn from_cell(b: &CellBounds, inv_spacing: [f64; 3]) -> Node {
-        Node {
-            min: f32_down(b.min),
-            max: f32_up(b.max),
-            axis: [f32_up(b.axis[0]), f32_up(b.axis[1]), f32_up(b.axis[2])],
-            iso: f32_up(b.isotropic(inv_spacing)),
+/// A stored number type: u8, u16 or f32.
+trait Code: Copy + Send + Sync + 'static {
+    fn to_f64(self) -> f64;
+}
+impl Code for u8 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+impl Code for u16 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+impl Code for f32 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+/// One level's arrays in one encoding.
+#[derive(Clone, Debug)]
+struct Coded<R, B, I> {
+    range: Vec<[R; 2]>,
+    axis: Vec<[B; 3]>,
+    iso: Vec<I>,
+}
+
+impl<R: Code, B: Code, I: Code> Coded<R, B, I> {
+    fn bytes(&self) -> usize {
+        self.range.len() * std::mem::size_of::<[R; 2]>()
+            + self.axis.len() * std::mem::size_of::<[B; 3]>()
+            + self.iso.len() * std::mem::size_of::<I>()
+    }
+
+    #[inline(always)]
+    fn range(&self, i: usize, offset: f64) -> (f64, f64) {
+        let r = self.range[i];
+        (r[0].to_f64() + offset, r[1].to_f64() + offset)
+    }
+
+    #[inline(always)]
+    fn axis(&self, i: usize) -> [f64; 3] {
+        let a = self.axis[i];
+        [a[0].to_f64(), a[1].to_f64(), a[2].to_f64()]
+    }
+
+    #[inline(always)]
+    fn iso(&self, i: usize, scale: f64) -> f64 {
+        self.iso[i].to_f64() * scale
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Store {
+    Byte(Coded<u8, u8, u16>),
+    Short(Coded<u16, u16, u16>),
+    Float(Coded<f32, f32, f32>),
+}
+
+/// Runs `$body` with `$c` bound to the level's coded arrays, whatever their encoding.
+macro_rules! with_store {
+    ($store:expr, $c:ident => $body:expr) => {
+        match $store {
+            Store::Byte($c) => $body,
+            Store::Short($c) => $body,
+            Store::Float($c) => $body,
+        }
+    };
+}
+
+/// How the numbers of a hierarchy are stored; see the module docs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Encoding {
+    kind: Kind,
+    /// Added to a stored range value to get the sample value (signed types are shifted).
+    offset: f64,
+    /// Multiplied with a stored isotropic bound to get world units.
+    iso_scale: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Byte,
+    Short,
+    Float,
+}
+
+impl Encoding {
+    fn for_dtype(dtype: DType, root_iso: f32) -> Encoding {
+        let quantised = |offset: f64, kind: Kind| Encoding {
+            kind,
+            offset,
+            // The margin makes `65535 * scale >= root_iso` despite rounding.
+            iso_scale: root_iso as f64 * (1.0 + 1e-9) / 65535.0,
+        };
+        match dtype {
+            DType::U8 => quantised(0.0, Kind::Byte),
+            DType::I8 => quantised(-128.0, Kind::Byte),
+            DType::U16 => quantised(0.0, Kind::Short),
+            DType::I16 => quantised(-32768.0, Kind::Short),
+            _ => Encoding {
+                kind: Kind::Float,
+                offset: 0.0,
+                iso_scale: 1.0,
+            },
+        }
+    }
+
+    /// `q` with `q * scale >= iso`, as small as possible.
+    fn quantise_iso(&self, iso: f32) -> u16 {
+        if self.iso_scale <= 0.0 || iso <= 0.0 {
+            return 0;
+        }
+        let mut q = (iso as f64 / self.iso_scale).ceil().min(65535.0) as u32;
+        while q < 65535 && (q as f64) * self.iso_scale < iso as f64 {
+            q += 1;
+        }
+        q as u16
+    }
+
+    fn encode(&self, nodes: &[Node]) -> Store {
+        // Byte and short ranges/axis values are integers of the sample type, exact in f32.
+        let int = |v: f32, off: f64| (v as f64 - off) as u32;
+        match self.kind {
+            Kind::Byte => Store::Byte(Coded {
+                range: nodes
+                    .par_iter()
+                    .map(|n| [int(n.min, self.offset) as u8, int(n.max, self.offset) as u8])
+                    .collect(),
+                axis: nodes.par_iter().map(|n| n.axis.map(|a| a as u8)).collect(),
+                iso: nodes.par_iter().map(|n| self.quantise_iso(n.iso)).collect(),
+            }),
+            Kind::Short => Store::Short(Coded {
+                range: nodes
+                    .par_iter()
+                    .map(|n| {
+                        [
+                            int(n.min, self.offset) as u16,
+                            int(n.max, self.offset) as u16,
+                        ]
+                    })
+                    .collect(),
+                axis: nodes.par_iter().map(|n| n.axis.map(|a| a as u16)).collect(),
+                iso: nodes.par_iter().map(|n| self.quantise_iso(n.iso)).collect(),
+            }),
+            Kind::Float => Store::Float(Coded {
+                range: nodes.par_iter().map(|n| [n.min, n.max]).collect(),
+                axis: nodes.par_iter().map(|n| n.axis).collect(),
+                iso: nodes.par_iter().map(|n| n.iso).collect(),
+            }),
         }
     }
 }
@@ -86,21 +249,79 @@ pub struct Level {
     pub shift: u32,
     /// Nodes per axis.
     pub dims: [usize; 3],
-    pub nodes: Vec<Node>,
+    store: Store,
+    encoding: Encoding,
 }
 
 impl Level {
-    /// The node holding cell `c` (each coordinate inside the cell grid).
-    #[inline(always)]
-    pub fn node_of_cell(&self, c: [usize; 3]) -> &Node {
-        let s = self.shift;
-        let (x, y, z) = (c[0] >> s, c[1] >> s, c[2] >> s);
-        &self.nodes[x + self.dims[0] * (y + self.dims[1] * z)]
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
     }
 
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Index of the node holding cell `c` (each coordinate inside the cell grid).
     #[inline(always)]
-    pub fn node(&self, x: usize, y: usize, z: usize) -> &Node {
-        &self.nodes[x + self.dims[0] * (y + self.dims[1] * z)]
+    pub fn index_of_cell(&self, c: [usize; 3]) -> usize {
+        let s = self.shift;
+        (c[0] >> s) + self.dims[0] * ((c[1] >> s) + self.dims[1] * (c[2] >> s))
+    }
+
+    /// Value range `(min, max)` of node `i`, widened outward.
+    #[inline(always)]
+    pub fn range(&self, i: usize) -> (f64, f64) {
+        let off = self.encoding.offset;
+        with_store!(&self.store, c => c.range(i, off))
+    }
+
+    /// Whether the surface `f = iso` may pass through the node holding cell `c`.
+    #[inline(always)]
+    pub fn may_contain_cell(&self, c: [usize; 3], iso: f64) -> bool {
+        let (lo, hi) = self.range(self.index_of_cell(c));
+        lo <= iso && iso <= hi
+    }
+
+    /// Index-space per-axis bounds of node `i`.
+    #[inline(always)]
+    pub fn axis(&self, i: usize) -> [f64; 3] {
+        with_store!(&self.store, c => c.axis(i))
+    }
+
+    /// World-space isotropic bound of node `i`.
+    #[inline(always)]
+    pub fn iso(&self, i: usize) -> f64 {
+        let s = self.encoding.iso_scale;
+        with_store!(&self.store, c => c.iso(i, s))
+    }
+
+    /// Node `i` decoded (every number rounded outward to f32).
+    pub fn node_at(&self, i: usize) -> Node {
+        let (lo, hi) = self.range(i);
+        let a = self.axis(i);
+        Node {
+            min: f32_down(lo),
+            max: f32_up(hi),
+            axis: [f32_up(a[0]), f32_up(a[1]), f32_up(a[2])],
+            iso: f32_up(self.iso(i)),
+        }
+    }
+
+    /// The node holding cell `c`, decoded.
+    #[inline]
+    pub fn node_of_cell(&self, c: [usize; 3]) -> Node {
+        self.node_at(self.index_of_cell(c))
+    }
+
+    /// Node `(x, y, z)`, decoded.
+    pub fn node(&self, x: usize, y: usize, z: usize) -> Node {
+        self.node_at(x + self.dims[0] * (y + self.dims[1] * z))
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        with_store!(&self.store, c => c.bytes())
     }
 }
 
@@ -111,82 +332,44 @@ pub struct Hierarchy {
     pub cell_dims: [usize; 3],
     /// Stored levels, finest first; the last has one node.
     pub levels: Vec<Level>,
-    /// Bounds of the whole volume (equal to the root node, also for a single-cell volume).
+    /// Bounds of the whole volume (the root node, decoded).
     pub root: Node,
     /// Wall-clock time of the build.
     pub build_seconds: f64,
 }
 
 impl Hierarchy {
-    /// Builds the pyramid with stored levels from `2^1`-cell nodes up.
+    /// Builds the pyramid with stored levels from [`DEFAULT_FIRST_SHIFT`] up.
     pub fn build<T: Voxel>(field: &Field<'_, T>) -> Hierarchy {
-        Self::build_from(field, 1)
+        Self::build_from(field, DEFAULT_FIRST_SHIFT)
     }
 
-    /// Builds the pyramid whose finest stored level has nodes of `2^first_shift` cells.
+    /// Builds the pyramid whose finest stored level has nodes of `2^first_shift` cells
+    /// (at least 1).
     pub fn build_from<T: Voxel>(field: &Field<'_, T>, first_shift: u32) -> Hierarchy {
         let start = Instant::now();
         let cell_dims = field.cell_dims();
-        let inv_spacing = inv(field.spacing());
         let first_shift = first_shift.max(1);
-        let mut levels = Vec::new();
-
-        let dims = halve(cell_dims, first_shift);
-        let plane = dims[0] * dims[1];
-        let mut nodes = vec![Node::EMPTY; plane * dims[2]];
-        nodes
-            .par_chunks_mut(plane)
-            .enumerate()
-            .for_each(|(z, row)| {
-                let side = 1usize << first_shift;
-                for y in 0..dims[1] {
-                    for x in 0..dims[0] {
-                        let mut n = Node::EMPTY;
-                        for ck in (z * side)..((z + 1) * side).min(cell_dims[2]) {
-                            for cj in (y * side)..((y + 1) * side).min(cell_dims[1]) {
-                                for ci in (x * side)..((x + 1) * side).min(cell_dims[0]) {
-                                    let b = CellBounds::from_corners(&field.corners([ci, cj, ck]));
-                                    n.merge(&Node::from_cell(&b, inv_spacing));
-                                }
-                            }
-                        }
-                        row[x + dims[0] * y] = n;
-                    }
-                }
-            });
-        levels.push(Level {
-            shift: first_shift,
-            dims,
-            nodes,
-        });
-
-        while levels.last().map(|l| l.dims != [1, 1, 1]).unwrap_or(false) {
-            let child = levels.last().expect("non-empty");
-            let dims = halve(child.dims, 1);
-            let plane = dims[0] * dims[1];
-            let mut nodes = vec![Node::EMPTY; plane * dims[2]];
-            nodes
-                .par_chunks_mut(plane)
-                .enumerate()
-                .for_each(|(z, row)| {
-                    for y in 0..dims[1] {
-                        for x in 0..dims[0] {
-                            let mut n = Node::EMPTY;
-                            for cz in (2 * z)..(2 * z + 2).min(child.dims[2]) {
-                                for cy in (2 * y)..(2 * y + 2).min(child.dims[1]) {
-                                    for cx in (2 * x)..(2 * x + 2).min(child.dims[0]) {
-                                        n.merge(child.node(cx, cy, cz));
-                                    }
-                                }
-                            }
-                            row[x + dims[0] * y] = n;
-                        }
-                    }
-                });
-            let shift = child.shift + 1;
-            levels.push(Level { shift, dims, nodes });
+        let mut raw: Vec<(u32, [usize; 3], Vec<Node>)> = Vec::new();
+        let (dims, nodes) = first_level(field, first_shift);
+        raw.push((first_shift, dims, nodes));
+        while raw.last().map(|l| l.1 != [1, 1, 1]).unwrap_or(false) {
+            let (shift, child_dims, child) = raw.last().expect("non-empty");
+            let (dims, nodes) = parent_level(*child_dims, child);
+            raw.push((shift + 1, dims, nodes));
         }
-        let root = levels.last().expect("at least one level").nodes[0];
+        let exact_root = raw.last().expect("at least one level").2[0];
+        let encoding = Encoding::for_dtype(T::DTYPE, exact_root.iso);
+        let levels: Vec<Level> = raw
+            .into_iter()
+            .map(|(shift, dims, nodes)| Level {
+                shift,
+                dims,
+                store: encoding.encode(&nodes),
+                encoding,
+            })
+            .collect();
+        let root = levels.last().expect("at least one level").node_at(0);
         Hierarchy {
             cell_dims,
             levels,
@@ -200,21 +383,17 @@ impl Hierarchy {
         self.levels.len() + 1
     }
 
-    /// Bytes of stored nodes.
+    /// Bytes of stored levels.
     pub fn memory_bytes(&self) -> usize {
-        self.levels
-            .iter()
-            .map(|l| l.nodes.len() * std::mem::size_of::<Node>())
-            .sum()
+        self.levels.iter().map(Level::memory_bytes).sum()
     }
 
-    /// The finest stored level whose node holding cell `c` has bounds `(range, axis)`;
-    /// convenience for tests.
-    pub fn node_at(&self, level: usize, c: [usize; 3]) -> &Node {
+    /// The node of stored level `level` holding cell `c`, decoded.
+    pub fn node_at(&self, level: usize, c: [usize; 3]) -> Node {
         self.levels[level].node_of_cell(c)
     }
 
-    /// Bounds over the whole volume from first principles (the global method's bound).
+    /// Bounds over the whole volume.
     pub fn global_bounds(&self) -> CellBounds {
         CellBounds {
             min: self.root.min as f64,
@@ -223,10 +402,271 @@ impl Hierarchy {
         }
     }
 
-    /// The root's isotropic bound (world units).
+    /// The root's isotropic bound (world units): the global method's bound.
     pub fn global_isotropic(&self) -> f64 {
         self.root.iso as f64
     }
+}
+
+/// The arithmetic of the first-level build: f32 where it is exact (differences of 8- and
+/// 16-bit integers), f64 otherwise.
+trait Lane: Copy + Send + Sync + PartialOrd + std::ops::Sub<Output = Self> + 'static {
+    fn of<T: Voxel>(v: T) -> Self;
+    fn abs(self) -> Self;
+    fn min(self, o: Self) -> Self;
+    fn max(self, o: Self) -> Self;
+    fn f64(self) -> f64;
+}
+
+impl Lane for f32 {
+    #[inline(always)]
+    fn of<T: Voxel>(v: T) -> f32 {
+        v.to_f64() as f32
+    }
+    #[inline(always)]
+    fn abs(self) -> f32 {
+        f32::abs(self)
+    }
+    // Plain comparisons (samples are finite): they vectorise to one min/max instruction,
+    // where `f32::min`'s NaN rule costs a compare and a blend.
+    #[inline(always)]
+    fn min(self, o: f32) -> f32 {
+        if self < o { self } else { o }
+    }
+    #[inline(always)]
+    fn max(self, o: f32) -> f32 {
+        if self > o { self } else { o }
+    }
+    #[inline(always)]
+    fn f64(self) -> f64 {
+        self as f64
+    }
+}
+
+impl Lane for f64 {
+    #[inline(always)]
+    fn of<T: Voxel>(v: T) -> f64 {
+        v.to_f64()
+    }
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    // Plain comparisons (samples are finite): they vectorise to one min/max instruction,
+    // where `f64::min`'s NaN rule costs a compare and a blend.
+    #[inline(always)]
+    fn min(self, o: f64) -> f64 {
+        if self < o { self } else { o }
+    }
+    #[inline(always)]
+    fn max(self, o: f64) -> f64 {
+        if self > o { self } else { o }
+    }
+    #[inline(always)]
+    fn f64(self) -> f64 {
+        self
+    }
+}
+
+/// Per-cell bounds along one row of cells, from the four sample rows around it.
+struct CellRow<L> {
+    min: Vec<L>,
+    max: Vec<L>,
+    axis: [Vec<L>; 3],
+    iso: Vec<f64>,
+    /// Scratch per sample column: min, max, y-edge and z-edge maxima.
+    col: [Vec<L>; 4],
+}
+
+impl<L: Lane> CellRow<L> {
+    fn new(n: usize, zero: L) -> CellRow<L> {
+        CellRow {
+            min: vec![zero; n],
+            max: vec![zero; n],
+            axis: [vec![zero; n], vec![zero; n], vec![zero; n]],
+            iso: vec![0.0; n],
+            col: [
+                vec![zero; n + 1],
+                vec![zero; n + 1],
+                vec![zero; n + 1],
+                vec![zero; n + 1],
+            ],
+        }
+    }
+
+    /// Bounds of the cells between sample rows `r00 = V[.., j, k]`, `r10 = V[.., j+1, k]`,
+    /// `r01 = V[.., j, k+1]`, `r11 = V[.., j+1, k+1]` — the same numbers as
+    /// [`CellBounds::from_corners`] per cell, in loops the compiler can vectorise.
+    fn compute(&mut self, r00: &[L], r10: &[L], r01: &[L], r11: &[L], inv_s: [f64; 3]) {
+        let n = self.min.len();
+        let (r00, r10, r01, r11) = (&r00[..n + 1], &r10[..n + 1], &r01[..n + 1], &r11[..n + 1]);
+        // Per sample column i (the four samples at x = i): their min and max, and the y- and
+        // z-edge differences; a cell takes the larger of its two columns.
+        let [col_min, col_max, col_y, col_z] = &mut self.col;
+        for i in 0..=n {
+            let (a, b, c, d) = (r00[i], r10[i], r01[i], r11[i]);
+            col_min[i] = a.min(b).min(c.min(d));
+            col_max[i] = a.max(b).max(c.max(d));
+        }
+        for i in 0..=n {
+            let (a, b, c, d) = (r00[i], r10[i], r01[i], r11[i]);
+            col_y[i] = (b - a).abs().max((d - c).abs());
+            col_z[i] = (c - a).abs().max((d - b).abs());
+        }
+        let [col_min, col_max, col_y, col_z] = &self.col;
+        for i in 0..n {
+            self.min[i] = col_min[i].min(col_min[i + 1]);
+            self.max[i] = col_max[i].max(col_max[i + 1]);
+            let dx = |r: &[L]| (r[i + 1] - r[i]).abs();
+            self.axis[0][i] = dx(r00).max(dx(r10)).max(dx(r01).max(dx(r11)));
+            self.axis[1][i] = col_y[i].max(col_y[i + 1]);
+            self.axis[2][i] = col_z[i].max(col_z[i + 1]);
+        }
+        for i in 0..n {
+            let axis = [
+                self.axis[0][i].f64(),
+                self.axis[1][i].f64(),
+                self.axis[2][i].f64(),
+            ];
+            self.iso[i] = isotropic_bound(axis, inv_s);
+        }
+    }
+}
+
+/// Exact (f64) node accumulator for the first level.
+#[derive(Clone, Copy)]
+struct Acc {
+    min: f64,
+    max: f64,
+    axis: [f64; 3],
+    iso: f64,
+}
+
+impl Acc {
+    const EMPTY: Acc = Acc {
+        min: f64::INFINITY,
+        max: f64::NEG_INFINITY,
+        axis: [0.0; 3],
+        iso: 0.0,
+    };
+
+    /// The node, every number rounded outward to f32.
+    fn node(&self) -> Node {
+        Node {
+            min: f32_down(self.min),
+            max: f32_up(self.max),
+            axis: [
+                f32_up(self.axis[0]),
+                f32_up(self.axis[1]),
+                f32_up(self.axis[2]),
+            ],
+            iso: f32_up(self.iso),
+        }
+    }
+}
+
+/// The finest stored level, straight from the samples.
+fn first_level<T: Voxel>(field: &Field<'_, T>, shift: u32) -> ([usize; 3], Vec<Node>) {
+    match T::DTYPE {
+        DType::U8 | DType::I8 | DType::U16 | DType::I16 => first_level_in::<T, f32>(field, shift),
+        _ => first_level_in::<T, f64>(field, shift),
+    }
+}
+
+/// [`first_level`] computing in `L`: one z-slab of nodes per task, sample rows read in
+/// memory order and converted once.
+fn first_level_in<T: Voxel, L: Lane>(field: &Field<'_, T>, shift: u32) -> ([usize; 3], Vec<Node>) {
+    let cells = field.cell_dims();
+    let inv_s = {
+        let s = field.spacing();
+        [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]]
+    };
+    let dims = halve(cells, shift);
+    let plane = dims[0] * dims[1];
+    let side = 1usize << shift;
+    let zero = L::of(field.row(0, 0)[0]);
+    let mut nodes = vec![Node::EMPTY; plane * dims[2]];
+    nodes
+        .par_chunks_mut(plane)
+        .enumerate()
+        .for_each(|(z, out)| {
+            let row = |j: usize, k: usize, buf: &mut Vec<L>| {
+                buf.clear();
+                buf.extend(field.row(j, k).iter().map(|&v| L::of(v)));
+            };
+            let nx = field.dims()[0];
+            let (mut r00, mut r10, mut r01, mut r11) = (
+                Vec::with_capacity(nx),
+                Vec::with_capacity(nx),
+                Vec::with_capacity(nx),
+                Vec::with_capacity(nx),
+            );
+            let mut cell_row = CellRow::new(cells[0], zero);
+            let mut acc = vec![Acc::EMPTY; plane];
+            for ck in (z * side)..((z + 1) * side).min(cells[2]) {
+                row(0, ck, &mut r00);
+                row(0, ck + 1, &mut r01);
+                for cj in 0..cells[1] {
+                    row(cj + 1, ck, &mut r10);
+                    row(cj + 1, ck + 1, &mut r11);
+                    cell_row.compute(&r00, &r10, &r01, &r11, inv_s);
+                    let node_row = &mut acc[(cj >> shift) * dims[0]..][..dims[0]];
+                    for (x, a) in node_row.iter_mut().enumerate() {
+                        let cs = (x * side)..((x + 1) * side).min(cells[0]);
+                        let fold = |v: &[L], init: L, f: fn(L, L) -> L| {
+                            v[cs.clone()].iter().fold(init, |m, &y| f(m, y))
+                        };
+                        a.min = a
+                            .min
+                            .min(fold(&cell_row.min, cell_row.min[cs.start], L::min).f64());
+                        a.max = a
+                            .max
+                            .max(fold(&cell_row.max, cell_row.max[cs.start], L::max).f64());
+                        for d in 0..3 {
+                            a.axis[d] = a.axis[d].max(
+                                fold(&cell_row.axis[d], cell_row.axis[d][cs.start], L::max).f64(),
+                            );
+                        }
+                        a.iso = cell_row.iso[cs.clone()]
+                            .iter()
+                            .fold(a.iso, |m, &y| m.max(y));
+                    }
+                    std::mem::swap(&mut r00, &mut r10);
+                    std::mem::swap(&mut r01, &mut r11);
+                }
+            }
+            for (o, a) in out.iter_mut().zip(&acc) {
+                *o = a.node();
+            }
+        });
+    (dims, nodes)
+}
+
+/// A level from its children: each node the merge of up to 2 x 2 x 2 children.
+fn parent_level(child_dims: [usize; 3], child: &[Node]) -> ([usize; 3], Vec<Node>) {
+    let dims = halve(child_dims, 1);
+    let plane = dims[0] * dims[1];
+    let mut nodes = vec![Node::EMPTY; plane * dims[2]];
+    let at = |x: usize, y: usize, z: usize| &child[x + child_dims[0] * (y + child_dims[1] * z)];
+    nodes
+        .par_chunks_mut(plane)
+        .enumerate()
+        .for_each(|(z, row)| {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    let mut n = Node::EMPTY;
+                    for cz in (2 * z)..(2 * z + 2).min(child_dims[2]) {
+                        for cy in (2 * y)..(2 * y + 2).min(child_dims[1]) {
+                            for cx in (2 * x)..(2 * x + 2).min(child_dims[0]) {
+                                n.merge(at(cx, cy, cz));
+                            }
+                        }
+                    }
+                    row[x + dims[0] * y] = n;
+                }
+            }
+        });
+    (dims, nodes)
 }
 
 /// `ceil(n / 2^shift)` per axis.

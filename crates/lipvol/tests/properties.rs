@@ -6,7 +6,8 @@
 //! 2. trilinear interpolation and its gradient against the corner values, eq. 5 and
 //!    finite differences; the field's value, analytic gradient and shading gradient;
 //! 3. the hierarchy's max invariant on random non-power-of-two volumes: every node bounds
-//!    the cells it covers, is tight (the f32 next to the exact bound, outward) and the
+//!    the cells it covers, is tight (the f32 next to the exact bound, outward; a quantised
+//!    isotropic bound within one quantum) and the
 //!    level dimensions are the ceil-halving;
 //! 4. the exact cell test: the segment cubic and its first root against brute-force
 //!    sampling of the trilinear field;
@@ -23,7 +24,7 @@ use common::Rng;
 use lipvol::bounds::{CellBounds, directional_bound, isotropic_bound};
 use lipvol::cell::{SegmentCubic, StartSide};
 use lipvol::field::{Field, trilinear, trilinear_gradient};
-use lipvol::hierarchy::{Hierarchy, Level, Node, inv};
+use lipvol::hierarchy::{DEFAULT_FIRST_SHIFT, Hierarchy, Level, Node, inv};
 use lipvol::ray::{IndexRay, Ray};
 use lipvol::{Grid, Volume, Voxel};
 use proptest::prelude::*;
@@ -517,7 +518,14 @@ fn is_f32_down(x: f32, exact: f64) -> bool {
     x as f64 <= exact && (x.next_up() as f64) > exact
 }
 
-fn check_node(node: &Node, e: &Exact, integral: bool, what: &str) -> Result<(), TestCaseError> {
+/// `iso_step`: the quantum of a quantised isotropic bound (0 where it is stored as f32).
+fn check_node(
+    node: &Node,
+    e: &Exact,
+    integral: bool,
+    iso_step: f64,
+    what: &str,
+) -> Result<(), TestCaseError> {
     prop_assert!(e.cells > 0, "{}: covers no cell", what);
     // The invariant: the node bounds every cell it covers ...
     prop_assert!(
@@ -576,13 +584,25 @@ fn check_node(node: &Node, e: &Exact, integral: bool, what: &str) -> Result<(), 
             e.axis[a]
         );
     }
-    prop_assert!(
-        is_f32_up(node.iso, e.iso),
-        "{}: iso {} not f32_up({})",
-        what,
-        node.iso,
-        e.iso
-    );
+    if iso_step == 0.0 {
+        prop_assert!(
+            is_f32_up(node.iso, e.iso),
+            "{}: iso {} not f32_up({})",
+            what,
+            node.iso,
+            e.iso
+        );
+    } else {
+        // Quantised storage: at most one quantum (plus f32 rounding) above the exact bound.
+        prop_assert!(
+            node.iso as f64 <= (e.iso + iso_step) * (1.0 + 1e-6),
+            "{}: iso {} more than a quantum {} above {}",
+            what,
+            node.iso,
+            iso_step,
+            e.iso
+        );
+    }
     if integral {
         prop_assert_eq!(node.min as f64, e.min, "{}: min", what);
         prop_assert_eq!(node.max as f64, e.max, "{}: max", what);
@@ -604,7 +624,7 @@ proptest! {
     #[test]
     fn hierarchy_max_invariant(
         spec in volume_spec(20),
-        first_shift in prop_oneof![3 => Just(1u32), 1 => 0u32..=6],
+        first_shift in prop_oneof![3 => Just(DEFAULT_FIRST_SHIFT), 1 => 0u32..=6],
         point_seed in any::<u64>(),
     ) {
         let mut rng = Rng(point_seed | 1);
@@ -625,7 +645,7 @@ fn check_hierarchy<T: Voxel>(
 ) -> Result<(), TestCaseError> {
     let g = *vol.grid();
     let field = Field::new(vol);
-    let h = if first_shift == 1 {
+    let h = if first_shift == DEFAULT_FIRST_SHIFT {
         Hierarchy::build(&field)
     } else {
         Hierarchy::build_from(&field, first_shift)
@@ -688,7 +708,7 @@ fn check_hierarchy<T: Voxel>(
                 li - 1
             );
         }
-        prop_assert_eq!(level.nodes.len(), want[0] * want[1] * want[2]);
+        prop_assert_eq!(level.len(), want[0] * want[1] * want[2]);
         let last = li + 1 == h.levels.len();
         prop_assert_eq!(
             level.dims == [1, 1, 1],
@@ -696,13 +716,19 @@ fn check_hierarchy<T: Voxel>(
             "only the last level is 1x1x1 (level {})",
             li
         );
-        check_level(level, &cells, n, integral, li)?;
+        // u8 and i16 hierarchies quantise the isotropic bound in steps of root / 65535.
+        let iso_step = if integral {
+            h.root.iso as f64 / 65535.0
+        } else {
+            0.0
+        };
+        check_level(level, &cells, n, integral, iso_step, li)?;
         prev = Some(level.dims);
     }
 
     // The root bounds the whole volume; for integer data exactly.
     let root = h.root;
-    prop_assert_eq!(root, h.levels.last().unwrap().nodes[0]);
+    prop_assert_eq!(root, h.levels.last().unwrap().node_at(0));
     let (lo, hi) = vol.value_range();
     prop_assert!(
         root.min as f64 <= lo && root.max as f64 >= hi,
@@ -792,6 +818,7 @@ fn check_level(
     cells: &[Exact],
     n: [usize; 3],
     integral: bool,
+    iso_step: f64,
     li: usize,
 ) -> Result<(), TestCaseError> {
     let side = 1usize << level.shift;
@@ -805,7 +832,7 @@ fn check_level(
                         for ci in (x * side)..((x + 1) * side).min(n[0]) {
                             e.merge(&cells[ci + n[0] * (cj + n[1] * ck)]);
                             prop_assert!(
-                                std::ptr::eq(level.node_of_cell([ci, cj, ck]), level.node(x, y, z)),
+                                level.index_of_cell([ci, cj, ck]) == x + dx * (y + dy * z),
                                 "level {}: node_of_cell({:?}) is not node ({}, {}, {})",
                                 li,
                                 [ci, cj, ck],
@@ -817,9 +844,10 @@ fn check_level(
                     }
                 }
                 check_node(
-                    level.node(x, y, z),
+                    &level.node(x, y, z),
                     &e,
                     integral,
+                    iso_step,
                     &format!("level {li} node ({x}, {y}, {z})"),
                 )?;
             }

@@ -115,15 +115,16 @@ impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS
                     }
                     self.cell_bound(&b, ray)
                 } else {
-                    let node = self.hierarchy.levels[k - 1].node_of_cell(w.cell_usize());
-                    if PLUS && !node.may_contain(iso) {
-                        break Action::Exit(k);
-                    }
-                    let iso_bound = node.iso as f64;
+                    let level = &self.hierarchy.levels[k - 1];
+                    let i = level.index_of_cell(w.cell_usize());
                     if PLUS {
-                        directional_bound(node.axis_f64(), ray.abs_d).min(iso_bound)
+                        let (lo, hi) = level.range(i);
+                        if iso < lo || iso > hi {
+                            break Action::Exit(k);
+                        }
+                        directional_bound(level.axis(i), ray.abs_d).min(level.iso(i))
                     } else {
-                        iso_bound
+                        level.iso(i)
                     }
                 };
                 let value = probe

@@ -124,10 +124,7 @@ impl SkipPyramid for RangePyramid<'_> {
 
     #[inline(always)]
     fn may_contain(&self, k: usize, c: [usize; 3]) -> bool {
-        k == 0
-            || self.hierarchy.levels[k - 1]
-                .node_of_cell(c)
-                .may_contain(self.iso)
+        k == 0 || self.hierarchy.levels[k - 1].may_contain_cell(c, self.iso)
     }
 }
 
