@@ -1,0 +1,214 @@
+//! Argument parsing shared by the classes: triples, image sizes, colours, methods. Every
+//! refusal is a `TypeError` (wrong kind of object) or a `ValueError` (wrong value) whose
+//! message names the argument.
+
+use lipvol::Method;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyString};
+
+/// A Python number as f64 (`int`, `float`, NumPy scalars; not `bool`, not strings).
+pub fn number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be a number, got {}",
+            type_name(obj)
+        )));
+    }
+    obj.extract::<f64>().map_err(|_| {
+        PyTypeError::new_err(format!("{name} must be a number, got {}", type_name(obj)))
+    })
+}
+
+/// A finite number.
+pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let v = number(obj, name)?;
+    if !v.is_finite() {
+        return Err(PyValueError::new_err(format!(
+            "{name} is {v}: it must be a finite number"
+        )));
+    }
+    Ok(v)
+}
+
+/// Three numbers `(a, b, c)` from any sequence (tuple, list, NumPy array); with
+/// `scalar_ok`, a single number `v` means `(v, v, v)`. Finiteness is left to the core,
+/// whose messages name the axis.
+pub fn triple(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    what: &str,
+    scalar_ok: bool,
+) -> PyResult<[f64; 3]> {
+    let bad = || {
+        PyValueError::new_err(format!(
+            "{name} must be three numbers {what}{}, got {}",
+            if scalar_ok {
+                " (or one number for all three)"
+            } else {
+                ""
+            },
+            repr(obj)
+        ))
+    };
+    let plain_number = !obj.is_instance_of::<PyString>() && !obj.is_instance_of::<PyBool>();
+    match obj.extract::<f64>() {
+        Ok(v) if scalar_ok && plain_number => return Ok([v, v, v]),
+        _ => {}
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(bad());
+    }
+    let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
+        Ok(it) => it.collect::<PyResult<_>>().map_err(|_| bad())?,
+        Err(_) => return Err(bad()),
+    };
+    if items.len() != 3 {
+        return Err(bad());
+    }
+    let mut out = [0.0; 3];
+    for (o, item) in out.iter_mut().zip(&items) {
+        if item.is_instance_of::<PyString>() || item.is_instance_of::<PyBool>() {
+            return Err(bad());
+        }
+        *o = item.extract::<f64>().map_err(|_| bad())?;
+    }
+    Ok(out)
+}
+
+/// Three finite numbers.
+pub fn finite_triple(obj: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<[f64; 3]> {
+    let v = triple(obj, name, what, false)?;
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be three finite numbers {what}, got {v:?}"
+        )));
+    }
+    Ok(v)
+}
+
+/// An image side in pixels: a whole number from 1 to the core's maximum. Python ints of
+/// any size are accepted so that absurd sizes are a `ValueError`, not an `OverflowError`.
+pub fn image_side(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be a whole number of pixels, got a bool"
+        )));
+    }
+    let index = obj.call_method0("__index__").map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be a whole number of pixels, got {}",
+            type_name(obj)
+        ))
+    })?;
+    let max = lipvol::render::MAX_IMAGE_SIDE;
+    match index.extract::<i128>() {
+        Ok(v) if v >= 1 && v <= max as i128 => Ok(v as usize),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} {} is invalid: an image side must be from 1 to {max} pixels",
+            repr(&index)
+        ))),
+    }
+}
+
+/// A traversal method by name (`None`: the core's default).
+pub fn method(name: Option<&str>) -> PyResult<Method> {
+    match name {
+        None => Ok(Method::DEFAULT),
+        Some(s) => s
+            .parse::<Method>()
+            .map_err(|e| PyValueError::new_err(format!("method: {e}"))),
+    }
+}
+
+/// A colour as the CLI reads it: `"#rrggbb"`, `"#rrggbbaa"`, `"r,g,b[,a]"`, or a sequence
+/// of 3 or 4 integers from 0 to 255 (alpha 255 when omitted).
+pub fn color(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[u8; 4]> {
+    let bad = || {
+        PyValueError::new_err(format!(
+            "{name} {} is not a colour: use (r, g, b) or (r, g, b, a) with integers 0-255, \
+             or a string '#rrggbb', '#rrggbbaa' or 'r,g,b[,a]'",
+            repr(obj)
+        ))
+    };
+    if let Ok(s) = obj.cast::<PyString>() {
+        return parse_color(&s.to_cow()?).ok_or_else(bad);
+    }
+    let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
+        Ok(it) => it.collect::<PyResult<_>>().map_err(|_| bad())?,
+        Err(_) => return Err(bad()),
+    };
+    if !(items.len() == 3 || items.len() == 4) {
+        return Err(bad());
+    }
+    let mut out = [255u8; 4];
+    for (o, item) in out.iter_mut().zip(&items) {
+        if item.is_instance_of::<PyBool>() {
+            return Err(bad());
+        }
+        let v: i64 = item
+            .call_method0("__index__")
+            .and_then(|i| i.extract())
+            .map_err(|_| bad())?;
+        *o = u8::try_from(v).map_err(|_| bad())?;
+    }
+    Ok(out)
+}
+
+/// The CLI's colour syntax (crates/lipvol-cli/src/args.rs).
+fn parse_color(s: &str) -> Option<[u8; 4]> {
+    let s = s.trim();
+    if let Some(hex) = s.strip_prefix('#') {
+        if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
+            return None;
+        }
+        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
+        let a = if hex.len() == 8 { byte(6)? } else { 255 };
+        return Some([byte(0)?, byte(2)?, byte(4)?, a]);
+    }
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if !(parts.len() == 3 || parts.len() == 4) {
+        return None;
+    }
+    let mut out = [255u8; 4];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p.parse::<u8>().ok()?;
+    }
+    Some(out)
+}
+
+pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+pub fn repr(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| format!("<{}>", type_name(obj)));
+    if r.chars().count() > 80 {
+        let short: String = r.chars().take(77).collect();
+        format!("{short}...")
+    } else {
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_color;
+
+    #[test]
+    fn colours_as_the_cli() {
+        assert_eq!(parse_color("#ff8000"), Some([255, 128, 0, 255]));
+        assert_eq!(parse_color("#ff800010"), Some([255, 128, 0, 16]));
+        assert_eq!(parse_color("1, 2,3"), Some([1, 2, 3, 255]));
+        assert_eq!(parse_color("1,2,3,4"), Some([1, 2, 3, 4]));
+        assert_eq!(parse_color("#ff80"), None);
+        assert_eq!(parse_color("256,0,0"), None);
+        assert_eq!(parse_color("#ééé"), None);
+    }
+}

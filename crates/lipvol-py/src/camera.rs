@@ -1,0 +1,487 @@
+//! `lipvol.Camera` and `lipvol.Shading`.
+//!
+//! A `Camera` is a recipe, resolved against a volume's grid when it renders, because the
+//! default framing (orbit distance, orthographic height, look-at target) depends on the
+//! volume. It follows the CLI exactly: `Camera.orbit(...)` is `--azimuth/--elevation/
+//! --distance/--fov`, `Camera.look_at(eye, target, up)` is `--eye/--look-at/--up`, and the
+//! `_ortho` variants are `--ortho [--ortho-height]`.
+
+use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::{Camera, Grid, Projection, Shading};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::args::{self, finite, finite_triple};
+use crate::errors::core_err_in;
+use crate::volume::PyVolume;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Proj {
+    Perspective {
+        fov: f64,
+    },
+    /// Height `None`: frame the volume ([`Camera::framing_height`]).
+    Orthographic {
+        height: Option<f64>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Spec {
+    Orbit {
+        azimuth: f64,
+        elevation: f64,
+        distance: Option<f64>,
+    },
+    LookAt {
+        eye: [f64; 3],
+        /// `None`: the volume's centre.
+        target: Option<[f64; 3]>,
+        up: [f64; 3],
+    },
+}
+
+/// A camera: where the eye is, where it looks, and the projection. Build one with
+/// `Camera.orbit`, `Camera.orbit_ortho`, `Camera.look_at` or `Camera.look_at_ortho`.
+#[pyclass(name = "Camera", module = "lipvol", frozen, eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PyCamera {
+    spec: Spec,
+    proj: Proj,
+}
+
+impl Default for PyCamera {
+    fn default() -> Self {
+        PyCamera {
+            spec: Spec::Orbit {
+                azimuth: DEFAULT_AZIMUTH,
+                elevation: DEFAULT_ELEVATION,
+                distance: None,
+            },
+            proj: Proj::Perspective { fov: DEFAULT_FOV },
+        }
+    }
+}
+
+fn centre(grid: &Grid) -> [f64; 3] {
+    let (lo, hi) = grid.world_bounds();
+    [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ]
+}
+
+impl PyCamera {
+    /// The core camera for `grid`, exactly as the CLI builds it.
+    pub fn resolve(&self, grid: &Grid) -> lipvol::Result<Camera> {
+        let projection = match self.proj {
+            Proj::Perspective { fov } => Projection::Perspective { fov_deg: fov },
+            Proj::Orthographic { height } => Projection::Orthographic {
+                height: height.unwrap_or_else(|| Camera::framing_height(grid)),
+            },
+        };
+        match self.spec {
+            Spec::Orbit {
+                azimuth,
+                elevation,
+                distance,
+            } => Camera::orbit(grid, azimuth, elevation, distance, projection),
+            Spec::LookAt { eye, target, up } => {
+                Camera::look_at(eye, target.unwrap_or_else(|| centre(grid)), up, projection)
+            }
+        }
+    }
+
+    /// Builds and checks a camera: every check that does not depend on the volume is done
+    /// now, so that a bad argument fails where it is written.
+    fn checked(spec: Spec, proj: Proj) -> PyResult<PyCamera> {
+        let cam = PyCamera { spec, proj };
+        let probe_grid = Grid::new([2, 2, 2], [1.0; 3], [0.0; 3]).expect("a valid grid");
+        let probe = match spec {
+            // Without a target the centre is unknown yet: check with a point off the eye.
+            Spec::LookAt {
+                eye,
+                target: None,
+                up,
+            } => PyCamera {
+                spec: Spec::LookAt {
+                    eye,
+                    target: Some(off_axis_target(eye, up)),
+                    up,
+                },
+                proj,
+            },
+            _ => cam,
+        };
+        probe
+            .resolve(&probe_grid)
+            .map_err(|e| core_err_in("Camera", e))?;
+        Ok(cam)
+    }
+}
+
+/// A point away from `eye` in a direction not parallel to `up`, for checking a camera
+/// whose target is still unknown.
+fn off_axis_target(eye: [f64; 3], up: [f64; 3]) -> [f64; 3] {
+    let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let n = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2]).sqrt();
+    let best = axes
+        .iter()
+        .min_by(|a, b| {
+            let da = ((a[0] * up[0] + a[1] * up[1] + a[2] * up[2]) / n).abs();
+            let db = ((b[0] * up[0] + b[1] * up[1] + b[2] * up[2]) / n).abs();
+            da.partial_cmp(&db).unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .copied()
+        .unwrap_or([1.0, 0.0, 0.0]);
+    [eye[0] + best[0], eye[1] + best[1], eye[2] + best[2]]
+}
+
+fn opt_positive(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
+    match obj {
+        None => Ok(None),
+        Some(o) if o.is_none() => Ok(None),
+        Some(o) => Ok(Some(args::number(o, name)?)),
+    }
+}
+
+fn opt_triple(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    what: &str,
+) -> PyResult<Option<[f64; 3]>> {
+    match obj {
+        None => Ok(None),
+        Some(o) if o.is_none() => Ok(None),
+        Some(o) => Ok(Some(finite_triple(o, name, what)?)),
+    }
+}
+
+fn num_or(obj: Option<&Bound<'_, PyAny>>, name: &str, default: f64) -> PyResult<f64> {
+    match obj {
+        None => Ok(default),
+        Some(o) => args::number(o, name),
+    }
+}
+
+#[pymethods]
+impl PyCamera {
+    /// Orbit the volume's centre: `azimuth` degrees around +z from +x towards +y,
+    /// `elevation` degrees above the xy plane, at `distance` world units (default: the
+    /// whole volume fills the view), perspective with vertical field of view `fov` degrees.
+    #[staticmethod]
+    #[pyo3(signature = (azimuth=None, elevation=None, distance=None, fov=None))]
+    fn orbit(
+        azimuth: Option<&Bound<'_, PyAny>>,
+        elevation: Option<&Bound<'_, PyAny>>,
+        distance: Option<&Bound<'_, PyAny>>,
+        fov: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyCamera> {
+        Self::checked(
+            Spec::Orbit {
+                azimuth: num_or(azimuth, "azimuth", DEFAULT_AZIMUTH)?,
+                elevation: num_or(elevation, "elevation", DEFAULT_ELEVATION)?,
+                distance: opt_positive(distance, "distance")?,
+            },
+            Proj::Perspective {
+                fov: num_or(fov, "fov", DEFAULT_FOV)?,
+            },
+        )
+    }
+
+    /// `orbit` with an orthographic projection `height` world units tall (default: frames
+    /// the volume).
+    #[staticmethod]
+    #[pyo3(signature = (azimuth=None, elevation=None, distance=None, height=None))]
+    fn orbit_ortho(
+        azimuth: Option<&Bound<'_, PyAny>>,
+        elevation: Option<&Bound<'_, PyAny>>,
+        distance: Option<&Bound<'_, PyAny>>,
+        height: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyCamera> {
+        Self::checked(
+            Spec::Orbit {
+                azimuth: num_or(azimuth, "azimuth", DEFAULT_AZIMUTH)?,
+                elevation: num_or(elevation, "elevation", DEFAULT_ELEVATION)?,
+                distance: opt_positive(distance, "distance")?,
+            },
+            Proj::Orthographic {
+                height: opt_positive(height, "height")?,
+            },
+        )
+    }
+
+    /// A camera at `eye` looking at `target` (default: the volume's centre), with `up`
+    /// giving the roll, perspective with vertical field of view `fov` degrees.
+    #[staticmethod]
+    #[pyo3(signature = (eye, target=None, up=None, fov=None))]
+    fn look_at(
+        eye: &Bound<'_, PyAny>,
+        target: Option<&Bound<'_, PyAny>>,
+        up: Option<&Bound<'_, PyAny>>,
+        fov: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyCamera> {
+        Self::checked(
+            Spec::LookAt {
+                eye: finite_triple(eye, "eye", "(x, y, z)")?,
+                target: opt_triple(target, "target", "(x, y, z)")?,
+                up: opt_triple(up, "up", "(x, y, z)")?.unwrap_or([0.0, 0.0, 1.0]),
+            },
+            Proj::Perspective {
+                fov: num_or(fov, "fov", DEFAULT_FOV)?,
+            },
+        )
+    }
+
+    /// `look_at` with an orthographic projection `height` world units tall (default:
+    /// frames the volume).
+    #[staticmethod]
+    #[pyo3(signature = (eye, target=None, up=None, height=None))]
+    fn look_at_ortho(
+        eye: &Bound<'_, PyAny>,
+        target: Option<&Bound<'_, PyAny>>,
+        up: Option<&Bound<'_, PyAny>>,
+        height: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyCamera> {
+        Self::checked(
+            Spec::LookAt {
+                eye: finite_triple(eye, "eye", "(x, y, z)")?,
+                target: opt_triple(target, "target", "(x, y, z)")?,
+                up: opt_triple(up, "up", "(x, y, z)")?.unwrap_or([0.0, 0.0, 1.0]),
+            },
+            Proj::Orthographic {
+                height: opt_positive(height, "height")?,
+            },
+        )
+    }
+
+    /// `"orbit"` or `"look_at"`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.spec {
+            Spec::Orbit { .. } => "orbit",
+            Spec::LookAt { .. } => "look_at",
+        }
+    }
+
+    /// `"perspective"` or `"orthographic"`.
+    #[getter]
+    fn projection(&self) -> &'static str {
+        match self.proj {
+            Proj::Perspective { .. } => "perspective",
+            Proj::Orthographic { .. } => "orthographic",
+        }
+    }
+
+    /// The eye, view axes and projection this camera has for `volume`, as a dict
+    /// (`eye`, `forward`, `right`, `up`, and `fov` or `height`).
+    fn resolve_for<'py>(
+        &self,
+        py: Python<'py>,
+        volume: PyRef<'py, PyVolume>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let cam = self
+            .resolve(volume.grid())
+            .map_err(|e| core_err_in("Camera", e))?;
+        let d = PyDict::new(py);
+        d.set_item("eye", PyTuple::new(py, cam.eye)?)?;
+        d.set_item("forward", PyTuple::new(py, cam.forward)?)?;
+        d.set_item("right", PyTuple::new(py, cam.right)?)?;
+        d.set_item("up", PyTuple::new(py, cam.up)?)?;
+        match cam.projection {
+            Projection::Perspective { fov_deg } => d.set_item("fov", fov_deg)?,
+            Projection::Orthographic { height } => d.set_item("height", height)?,
+        }
+        Ok(d)
+    }
+
+    /// The primary rays of a `width x height` image of `volume`, one per pixel in row-major
+    /// order (row 0 at the top): `(origins, directions)`, each `(height * width, 3)`
+    /// float64, directions of unit length. `Renderer.trace` on these rays gives the
+    /// render's depth.
+    #[pyo3(signature = (volume, width=None, height=None))]
+    fn rays<'py>(
+        &self,
+        py: Python<'py>,
+        volume: PyRef<'py, PyVolume>,
+        width: Option<&Bound<'py, PyAny>>,
+        height: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let size = lipvol::camera::DEFAULT_IMAGE_SIZE;
+        let w = match width {
+            Some(w) => args::image_side(w, "width")?,
+            None => size,
+        };
+        let h = match height {
+            Some(h) => args::image_side(h, "height")?,
+            None => size,
+        };
+        crate::renderer::check_image_memory(w, h, 48)?;
+        let cam = self
+            .resolve(volume.grid())
+            .map_err(|e| core_err_in("Camera", e))?;
+        let (o, d) = py.detach(|| {
+            let mut o = Vec::with_capacity(3 * w * h);
+            let mut d = Vec::with_capacity(3 * w * h);
+            for y in 0..h {
+                for x in 0..w {
+                    let r = cam.ray(x, y, w, h);
+                    o.extend_from_slice(&r.origin);
+                    d.extend_from_slice(&r.dir);
+                }
+            }
+            (o, d)
+        });
+        let o = PyArray1::from_vec(py, o).reshape([w * h, 3])?;
+        let d = PyArray1::from_vec(py, d).reshape([w * h, 3])?;
+        Ok((o.into_any(), d.into_any()))
+    }
+
+    fn __repr__(&self) -> String {
+        let proj = match self.proj {
+            Proj::Perspective { fov } => format!("fov={fov:?}"),
+            Proj::Orthographic { height: None } => "height=None".to_string(),
+            Proj::Orthographic { height: Some(h) } => format!("height={h:?}"),
+        };
+        let ortho = if matches!(self.proj, Proj::Orthographic { .. }) {
+            "_ortho"
+        } else {
+            ""
+        };
+        match self.spec {
+            Spec::Orbit {
+                azimuth,
+                elevation,
+                distance,
+            } => format!(
+                "Camera.orbit{ortho}(azimuth={azimuth:?}, elevation={elevation:?}, distance={}, {proj})",
+                distance
+                    .map(|d| format!("{d:?}"))
+                    .unwrap_or_else(|| "None".into())
+            ),
+            Spec::LookAt { eye, target, up } => format!(
+                "Camera.look_at{ortho}(eye={}, target={}, up={}, {proj})",
+                fmt3(eye),
+                target.map(fmt3).unwrap_or_else(|| "None".into()),
+                fmt3(up)
+            ),
+        }
+    }
+}
+
+fn fmt3(v: [f64; 3]) -> String {
+    format!("({:?}, {:?}, {:?})", v[0], v[1], v[2])
+}
+
+/// Blinn-Phong shading with a headlight (the core's `Shading`). `base` is the surface
+/// colour in linear 0..1 RGB; the others are the usual weights and exponent.
+#[pyclass(name = "Shading", module = "lipvol", frozen, eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PyShading {
+    pub inner: Shading,
+}
+
+#[pymethods]
+impl PyShading {
+    #[new]
+    #[pyo3(signature = (base=None, ambient=None, diffuse=None, specular=None, shininess=None))]
+    fn new(
+        base: Option<&Bound<'_, PyAny>>,
+        ambient: Option<&Bound<'_, PyAny>>,
+        diffuse: Option<&Bound<'_, PyAny>>,
+        specular: Option<&Bound<'_, PyAny>>,
+        shininess: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyShading> {
+        let d = Shading::default();
+        let weight = |o: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
+            let v = match o {
+                None => default,
+                Some(o) => finite(o, name)?,
+            };
+            if v < 0.0 {
+                return Err(PyValueError::new_err(format!(
+                    "{name} is {v}: it must be >= 0"
+                )));
+            }
+            Ok(v)
+        };
+        let base = match base {
+            None => d.base,
+            Some(b) => {
+                let v = finite_triple(b, "base", "(r, g, b) from 0 to 1")?;
+                if v.iter().any(|c| !(0.0..=1.0).contains(c)) {
+                    return Err(PyValueError::new_err(format!(
+                        "base must be three numbers (r, g, b) from 0 to 1, got {v:?}"
+                    )));
+                }
+                v
+            }
+        };
+        Ok(PyShading {
+            inner: Shading {
+                base,
+                ambient: weight(ambient, "ambient", d.ambient)?,
+                diffuse: weight(diffuse, "diffuse", d.diffuse)?,
+                specular: weight(specular, "specular", d.specular)?,
+                shininess: weight(shininess, "shininess", d.shininess)?,
+                background: d.background,
+            },
+        })
+    }
+
+    #[getter]
+    fn base(&self) -> (f64, f64, f64) {
+        let b = self.inner.base;
+        (b[0], b[1], b[2])
+    }
+    #[getter]
+    fn ambient(&self) -> f64 {
+        self.inner.ambient
+    }
+    #[getter]
+    fn diffuse(&self) -> f64 {
+        self.inner.diffuse
+    }
+    #[getter]
+    fn specular(&self) -> f64 {
+        self.inner.specular
+    }
+    #[getter]
+    fn shininess(&self) -> f64 {
+        self.inner.shininess
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        format!(
+            "Shading(base={}, ambient={:?}, diffuse={:?}, specular={:?}, shininess={:?})",
+            fmt3(s.base),
+            s.ambient,
+            s.diffuse,
+            s.specular,
+            s.shininess
+        )
+    }
+}
+
+/// `shading=` of `render`: `None` (the default), a `Shading`, or a dict of its arguments.
+pub fn shading_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Shading> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(Shading::default());
+    };
+    if let Ok(s) = obj.cast::<PyShading>() {
+        return Ok(s.get().inner);
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let cls = obj.py().get_type::<PyShading>();
+        let s = cls.call((), Some(d))?;
+        return Ok(s.cast::<PyShading>()?.get().inner);
+    }
+    Err(PyTypeError::new_err(format!(
+        "shading must be a lipvol.Shading, a dict of its arguments, or None; got {}",
+        args::type_name(obj)
+    )))
+}

@@ -1,0 +1,542 @@
+//! `lipvol.Renderer`: the threshold-independent hierarchy of one volume, built once, and
+//! its `render` / `trace`; `lipvol.RenderResult`.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use lipvol::method::MethodOptions;
+use lipvol::render::{self, Control};
+use lipvol::stats::StepHistogram;
+use lipvol::{Scene, Shading};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyImportError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyList};
+
+use crate::args;
+use crate::camera::{PyCamera, shading_arg};
+use crate::errors::{core_err, core_err_in, io_err};
+use crate::run::{perf_counter, run_cancellable, run_detached};
+use crate::volume::PyVolume;
+
+/// Refuses an image whose buffers would not fit in the available memory (the core accepts
+/// any side up to `MAX_IMAGE_SIDE`, but 32768 x 32768 needs tens of GiB), before any
+/// allocation: an allocation failure would abort the interpreter.
+pub fn check_image_memory(width: usize, height: usize, bytes_per_pixel: u64) -> PyResult<()> {
+    let need = (width as u64) * (height as u64) * bytes_per_pixel;
+    let available = lipvol_io::default_max_bytes();
+    if need > available {
+        const GIB: f64 = (1u64 << 30) as f64;
+        return Err(PyValueError::new_err(format!(
+            "image size {width} x {height} is invalid: it needs about {:.1} GiB of memory, more than the {:.1} GiB available",
+            need as f64 / GIB,
+            available as f64 / GIB
+        )));
+    }
+    Ok(())
+}
+
+/// Bytes a render holds per pixel at its peak: the tiles' RGBA + depth + work and the
+/// assembled frame's (4 + 4 + 4 each).
+const RENDER_BYTES_PER_PIXEL: u64 = 24;
+
+/// Casts rays through one volume. Building it computes the threshold-independent
+/// hierarchy once (GIL released); `render` and `trace` then work for any iso-value and
+/// method, from any number of threads at once.
+#[pyclass(name = "Renderer", module = "lipvol", frozen)]
+pub struct PyRenderer {
+    scene: Arc<Scene>,
+    volume: Py<PyVolume>,
+    build_seconds: f64,
+}
+
+/// Everything a render needs that is parsed from Python arguments.
+struct RenderJob {
+    iso: f64,
+    method: lipvol::Method,
+    options: MethodOptions,
+    step_histogram: bool,
+    camera: lipvol::Camera,
+    width: usize,
+    height: usize,
+    shading: Shading,
+}
+
+#[pymethods]
+impl PyRenderer {
+    #[new]
+    fn new(py: Python<'_>, volume: &Bound<'_, PyAny>) -> PyResult<PyRenderer> {
+        let vol = volume.cast::<PyVolume>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "Renderer needs a lipvol.Volume (from lipvol.Volume.from_numpy or lipvol.open), got {}",
+                args::type_name(volume)
+            ))
+        })?;
+        let any = vol.get().any().clone();
+        let (scene, build_seconds) = run_detached(
+            py,
+            move || {
+                let start = Instant::now();
+                Scene::new(any).map(|s| (s, start.elapsed().as_secs_f64()))
+            },
+            core_err,
+        )?;
+        Ok(PyRenderer {
+            scene: Arc::new(scene),
+            volume: vol.clone().unbind(),
+            build_seconds,
+        })
+    }
+
+    /// The volume this renderer draws.
+    #[getter]
+    fn volume(&self, py: Python<'_>) -> Py<PyVolume> {
+        self.volume.clone_ref(py)
+    }
+
+    /// Seconds taken to build the hierarchy (once, in the constructor).
+    #[getter]
+    fn build_seconds(&self) -> f64 {
+        self.build_seconds
+    }
+
+    /// Renders the iso-surface ``f(x) = iso``.
+    ///
+    /// ``camera``: a ``lipvol.Camera`` (default ``Camera.orbit()``, the CLI's default view);
+    /// ``width`` x ``height`` pixels; ``method``: one of ``lipvol.METHODS``;
+    /// ``background``: RGBA (or RGB) 0-255, or ``"#rrggbb[aa]"``; ``color``: the surface
+    /// colour in the same forms (the CLI's ``--color``); ``shading``: a ``lipvol.Shading``
+    /// or a dict of its arguments (``color`` overrides its ``base``).
+    ///
+    /// Runs on all cores with the GIL released; Ctrl-C stops it within a tile and raises
+    /// ``KeyboardInterrupt``.
+    #[pyo3(signature = (iso, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, step=None, step_histogram=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn render(
+        &self,
+        py: Python<'_>,
+        iso: &Bound<'_, PyAny>,
+        camera: Option<&Bound<'_, PyAny>>,
+        width: Option<&Bound<'_, PyAny>>,
+        height: Option<&Bound<'_, PyAny>>,
+        method: Option<&str>,
+        background: Option<&Bound<'_, PyAny>>,
+        shading: Option<&Bound<'_, PyAny>>,
+        color: Option<&Bound<'_, PyAny>>,
+        step: Option<&Bound<'_, PyAny>>,
+        step_histogram: bool,
+    ) -> PyResult<PyRenderResult> {
+        let iso = args::number(iso, "iso")?;
+        let method = args::method(method)?;
+        let options = options_arg(step)?;
+        let camera = camera_arg(camera)?;
+        let size = lipvol::camera::DEFAULT_IMAGE_SIZE;
+        let width = width
+            .filter(|w| !w.is_none())
+            .map_or(Ok(size), |w| args::image_side(w, "width"))?;
+        let height = height
+            .filter(|h| !h.is_none())
+            .map_or(Ok(size), |h| args::image_side(h, "height"))?;
+        render::check_image_size(width, height).map_err(core_err)?;
+        check_image_memory(width, height, RENDER_BYTES_PER_PIXEL)?;
+        let mut shading = shading_arg(shading)?;
+        if let Some(bg) = background.filter(|b| !b.is_none()) {
+            shading.background = args::color(bg, "background")?;
+        }
+        if let Some(c) = color.filter(|c| !c.is_none()) {
+            let c = args::color(c, "color")?;
+            shading.base = [
+                c[0] as f64 / 255.0,
+                c[1] as f64 / 255.0,
+                c[2] as f64 / 255.0,
+            ];
+        }
+        let camera = camera
+            .resolve(self.scene.grid())
+            .map_err(|e| core_err_in("camera", e))?;
+        let job = RenderJob {
+            iso,
+            method,
+            options,
+            step_histogram,
+            camera,
+            width,
+            height,
+            shading,
+        };
+        let scene = &*self.scene;
+        let (frame, build_per_iso, start, end) = run_cancellable(
+            py,
+            |cancel| {
+                let start = Instant::now();
+                let prepared = scene.prepare_with(job.method, job.iso, &job.options)?;
+                let frame = render::render(
+                    &prepared,
+                    &job.camera,
+                    job.width,
+                    job.height,
+                    &job.shading,
+                    &Control {
+                        cancel: Some(cancel),
+                        step_histogram: job.step_histogram,
+                        ..Control::default()
+                    },
+                )?;
+                Ok((frame, prepared.build_seconds, start, Instant::now()))
+            },
+            core_err,
+        )?;
+
+        let stats = stats_dict(py, &frame.stats)?;
+        stats.set_item("build_once_ms", 1e3 * self.build_seconds)?;
+        stats.set_item("build_per_iso_ms", 1e3 * build_per_iso)?;
+        stats.set_item("render_ms", 1e3 * frame.render_seconds)?;
+        stats.set_item("threads", rayon::current_num_threads())?;
+        let steps = match &frame.steps {
+            Some(hist) => Some(histogram(py, hist)?),
+            None => None,
+        };
+        let (w, h) = (frame.width, frame.height);
+        let image = PyArray1::from_vec(py, frame.rgba).reshape([h, w, 4])?;
+        let depth = PyArray1::from_vec(py, frame.depth).reshape([h, w])?;
+        let work = PyArray1::from_vec(py, frame.work).reshape([h, w])?;
+        Ok(PyRenderResult {
+            image: image.into_any().unbind(),
+            depth: depth.into_any().unbind(),
+            work: work.into_any().unbind(),
+            stats: stats.unbind(),
+            iso: job.iso,
+            method: job.method.name(),
+            width: w,
+            height: h,
+            steps,
+            started: perf_counter(start),
+            finished: perf_counter(end),
+        })
+    }
+
+    /// First-hit distances of explicit rays: ``origins`` and ``directions`` are ``(N, 3)``
+    /// arrays of world coordinates (or one ``(3,)`` row for all rays; directions need not
+    /// be unit length). Returns ``(N,)`` float64: the world distance along the normalised
+    /// direction to the first point where the field equals ``iso``, ``inf`` for a miss.
+    /// With ``return_stats=True``, returns ``(distances, stats)``.
+    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn trace<'py>(
+        &self,
+        py: Python<'py>,
+        origins: &Bound<'py, PyAny>,
+        directions: &Bound<'py, PyAny>,
+        iso: &Bound<'py, PyAny>,
+        method: Option<&str>,
+        step: Option<&Bound<'py, PyAny>>,
+        return_stats: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let iso = args::number(iso, "iso")?;
+        let method = args::method(method)?;
+        let options = options_arg(step)?;
+        let o = ray_array(py, origins, "origins")?;
+        let d = ray_array(py, directions, "directions")?;
+        let n = match (o.len(), d.len()) {
+            (a, b) if a == b => a,
+            (1, b) => b,
+            (a, 1) => a,
+            (a, b) => {
+                return Err(PyValueError::new_err(format!(
+                    "origins has {a} rows but directions has {b}: give the same number (or one row for all)"
+                )));
+            }
+        };
+        // The rows, the rays and the result: 48 + 48 + 8 bytes per ray.
+        check_memory(n as u64 * 104, "rays")?;
+        let rows: Vec<[f64; 6]> = (0..n)
+            .map(|i| {
+                let a = o[if o.len() == 1 { 0 } else { i }];
+                let b = d[if d.len() == 1 { 0 } else { i }];
+                [a[0], a[1], a[2], b[0], b[1], b[2]]
+            })
+            .collect();
+        let rays = render::rays_from_rows(&rows).map_err(|e| core_err_in("trace", e))?;
+        drop(rows);
+        let scene = &*self.scene;
+        let (t, stats, per_iso) = run_cancellable(
+            py,
+            |cancel| {
+                let prepared = scene.prepare_with(method, iso, &options)?;
+                let (t, stats) = render::trace(
+                    &prepared,
+                    &rays,
+                    &Control {
+                        cancel: Some(cancel),
+                        ..Control::default()
+                    },
+                )?;
+                Ok((t, stats, prepared.build_seconds))
+            },
+            core_err,
+        )?;
+        let t = PyArray1::from_vec(py, t).into_any();
+        if return_stats {
+            let s = stats_dict(py, &stats)?;
+            s.set_item("build_per_iso_ms", 1e3 * per_iso)?;
+            Ok((t, s).into_pyobject(py)?.into_any())
+        } else {
+            Ok(t)
+        }
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "lipvol.Renderer({}, build_seconds={:.3})",
+            self.volume.bind(py).get().summary(),
+            self.build_seconds
+        )
+    }
+}
+
+/// `step=` of the sampling methods (`None`: the core's default), checked by the core.
+fn options_arg(step: Option<&Bound<'_, PyAny>>) -> PyResult<MethodOptions> {
+    let mut options = MethodOptions::default();
+    if let Some(s) = step.filter(|s| !s.is_none()) {
+        options.step = args::number(s, "step")?;
+    }
+    options.validate().map_err(|e| core_err_in("step", e))?;
+    Ok(options)
+}
+
+/// `(edges, counts)`: bin edges in cells (`BINS + 1`, float64) and counts (`BINS`, uint64).
+fn histogram<'py>(py: Python<'py>, h: &StepHistogram) -> PyResult<Py<PyAny>> {
+    let n = h.counts.len();
+    let mut edges: Vec<f64> = (0..n).map(|b| StepHistogram::bin_range(b).0).collect();
+    edges.push(StepHistogram::bin_range(n.saturating_sub(1)).1);
+    let edges = PyArray1::from_vec(py, edges);
+    let counts = PyArray1::from_vec(py, h.counts.clone());
+    Ok((edges, counts).into_pyobject(py)?.into_any().unbind())
+}
+
+fn camera_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<PyCamera> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(PyCamera::default()),
+        Some(o) => o.cast::<PyCamera>().map(|c| *c.get()).map_err(|_| {
+            PyTypeError::new_err(format!(
+                "camera must be a lipvol.Camera (e.g. lipvol.Camera.orbit(...)) or None, got {}",
+                args::type_name(o)
+            ))
+        }),
+    }
+}
+
+fn check_memory(need: u64, what: &str) -> PyResult<()> {
+    let available = lipvol_io::default_max_bytes();
+    if need > available {
+        return Err(PyValueError::new_err(format!(
+            "{what}: needs about {need} bytes of memory, more than the {available} available"
+        )));
+    }
+    Ok(())
+}
+
+/// `(N, 3)` (or `(3,)`) real numbers as rows of float64. Integer and float dtypes are
+/// widened to float64 (exactly, or to the nearest double for 64-bit integers); complex,
+/// bool, object and string arrays are refused.
+fn ray_array(py: Python<'_>, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj,))
+        .map_err(|e| PyTypeError::new_err(format!("{name}: cannot be read as an array: {e}")))?
+        .cast_into::<PyUntypedArray>()
+        .map_err(|e| PyTypeError::new_err(e.to_string()))?;
+    let kind = {
+        use numpy::PyArrayDescrMethods;
+        arr.dtype().kind()
+    };
+    if !matches!(kind, b'i' | b'u' | b'f') {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must hold real numbers (an integer or float dtype), got dtype {}",
+            arr.dtype().str().map(|s| s.to_string()).unwrap_or_default()
+        )));
+    }
+    let shape = arr.shape().to_vec();
+    let rows = match shape.as_slice() {
+        [3] => 1,
+        [n, 3] => *n,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "{name} must have shape (N, 3) or (3,), got {shape:?}"
+            )));
+        }
+    };
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    let f = np
+        .getattr("ascontiguousarray")?
+        .call((&arr,), Some(&kwargs))?
+        .cast_into::<numpy::PyArrayDyn<f64>>()
+        .map_err(|e| PyTypeError::new_err(e.to_string()))?;
+    let ro = f.readonly();
+    let flat = ro
+        .as_slice()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    debug_assert_eq!(flat.len(), rows * 3);
+    Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+/// The core's statistics summary (totals and per-ray averages) as a dict.
+fn stats_dict<'py>(py: Python<'py>, stats: &lipvol::RenderStats) -> PyResult<Bound<'py, PyDict>> {
+    let value =
+        serde_json::to_value(stats.summary()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let d = PyDict::new(py);
+    if let serde_json::Value::Object(map) = value {
+        for (k, v) in map {
+            d.set_item(k, json_to_py(py, &v)?)?;
+        }
+    }
+    Ok(d)
+}
+
+fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+            (Some(u), _) => u.into_pyobject(py)?.into_any(),
+            (None, Some(i)) => i.into_pyobject(py)?.into_any(),
+            _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Array(a) => {
+            let items: Vec<Bound<'py, PyAny>> = a
+                .iter()
+                .map(|x| json_to_py(py, x))
+                .collect::<PyResult<_>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        Value::Object(m) => {
+            let d = PyDict::new(py);
+            for (k, x) in m {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// One rendered image: ``image`` (H x W x 4 uint8 RGBA, row 0 at the top), ``depth``
+/// (H x W float32 world distance of the hit, ``inf`` for background), ``work`` (H x W
+/// uint32 field samples per pixel) and ``stats`` (the core's statistics and timings).
+/// Shows inline in Jupyter; ``to_pil()`` and ``save(path)`` convert and write it.
+#[pyclass(name = "RenderResult", module = "lipvol", frozen)]
+pub struct PyRenderResult {
+    image: Py<PyAny>,
+    depth: Py<PyAny>,
+    work: Py<PyAny>,
+    stats: Py<PyDict>,
+    iso: f64,
+    method: &'static str,
+    width: usize,
+    height: usize,
+    steps: Option<Py<PyAny>>,
+    started: f64,
+    finished: f64,
+}
+
+impl PyRenderResult {
+    /// The current RGBA bytes of `image` (which the caller may have edited in place).
+    fn rgba(&self, py: Python<'_>) -> PyResult<Vec<u8>> {
+        let img = self
+            .image
+            .bind(py)
+            .cast::<numpy::PyArray3<u8>>()
+            .map_err(|e| PyTypeError::new_err(e.to_string()))?;
+        let ro = img.readonly();
+        Ok(ro.as_array().iter().copied().collect())
+    }
+}
+
+#[pymethods]
+impl PyRenderResult {
+    /// H x W x 4 uint8 RGBA, row 0 at the top.
+    #[getter]
+    fn image(&self, py: Python<'_>) -> Py<PyAny> {
+        self.image.clone_ref(py)
+    }
+    /// H x W float32: world distance from the eye (or image plane) to the hit; ``inf`` where
+    /// the ray found no surface.
+    #[getter]
+    fn depth(&self, py: Python<'_>) -> Py<PyAny> {
+        self.depth.clone_ref(py)
+    }
+    /// H x W uint32: field samples taken per pixel.
+    #[getter]
+    fn work(&self, py: Python<'_>) -> Py<PyAny> {
+        self.work.clone_ref(py)
+    }
+    /// The core's statistics (rays, hits, samples and steps per ray, ...) and timings in ms.
+    #[getter]
+    fn stats(&self, py: Python<'_>) -> Py<PyDict> {
+        self.stats.clone_ref(py)
+    }
+    #[getter]
+    fn iso(&self) -> f64 {
+        self.iso
+    }
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.method
+    }
+    #[getter]
+    fn width(&self) -> usize {
+        self.width
+    }
+    #[getter]
+    fn height(&self) -> usize {
+        self.height
+    }
+    /// ``(edges, counts)`` of the step lengths (in cells) of every ray, in logarithmic bins,
+    /// when rendered with ``step_histogram=True``; otherwise ``None``.
+    #[getter]
+    fn step_histogram(&self, py: Python<'_>) -> Option<Py<PyAny>> {
+        self.steps.as_ref().map(|s| s.clone_ref(py))
+    }
+    /// ``(start, end)``: ``time.perf_counter()`` readings taken inside the native render
+    /// (GIL released) when its work began and ended.
+    #[getter]
+    fn interval(&self) -> (f64, f64) {
+        (self.started, self.finished)
+    }
+
+    /// The image as PNG bytes (Jupyter calls this to show the result inline).
+    fn _repr_png_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let rgba = self.rgba(py)?;
+        let png = lipvol_io::encode_png_rgba(self.width, self.height, &rgba)
+            .map_err(PyValueError::new_err)?;
+        Ok(PyBytes::new(py, &png))
+    }
+
+    /// Writes the image as an 8-bit RGBA PNG (the CLI's writer; atomic).
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let rgba = self.rgba(py)?;
+        let (w, h) = (self.width, self.height);
+        run_detached(
+            py,
+            move || lipvol_io::write_png_rgba(&path, w, h, &rgba),
+            |e| io_err(py, e),
+        )
+    }
+
+    /// The image as a ``PIL.Image.Image`` (RGBA); needs Pillow.
+    fn to_pil<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let image = py.import("PIL.Image").map_err(|_| {
+            PyImportError::new_err("RenderResult.to_pil() needs Pillow: pip install pillow")
+        })?;
+        image.call_method1("fromarray", (self.image.bind(py),))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "lipvol.RenderResult({} x {}, iso={:?}, method='{}')",
+            self.width, self.height, self.iso, self.method
+        )
+    }
+}

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Builds the Python package and runs its tests, from a fresh clone given only a Rust
+# toolchain and python3. Idempotent; re-runs only rebuild what changed.
+#
+#   scripts/test-python.sh              # everything
+#   scripts/test-python.sh -k trace -x  # arguments go to pytest
+#
+# Environment: PYTHON (default python3), LIPVOL_VENV (default .venv), LIPVOL_SKIP_CLI=1
+# (do not build the CLI; the tests that compare with it are then skipped unless a fresh
+# binary exists), LIPVOL_CLI (use this CLI binary).
+#
+# The extension is built with its own CARGO_TARGET_DIR (target/py): building PyO3 for a
+# Python extension and building the workspace need different settings, and sharing one
+# target directory would rebuild PyO3 on every switch.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PY=${PYTHON:-python3}
+VENV=${LIPVOL_VENV:-.venv}
+DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile)
+
+if [ ! -x "$VENV/bin/python" ]; then
+    echo "== creating $VENV"
+    "$PY" -m venv "$VENV"
+fi
+if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile" 2>/dev/null; then
+    echo "== installing ${DEPS[*]}"
+    "$VENV/bin/python" -m pip install -q --upgrade pip
+    "$VENV/bin/python" -m pip install -q "${DEPS[@]}"
+fi
+
+if [ "${LIPVOL_SKIP_CLI:-0}" != 1 ] && [ -z "${LIPVOL_CLI:-}" ]; then
+    echo "== building the CLI (for the Python-vs-CLI tests)"
+    cargo build --release --quiet -p lipvol-cli
+fi
+
+echo "== building and installing lipvol (maturin develop --release)"
+VIRTUAL_ENV="$PWD/$VENV" CARGO_TARGET_DIR="$PWD/target/py" \
+    "$VENV/bin/maturin" develop --release --quiet
+
+echo "== pytest tests/python"
+exec "$VENV/bin/python" -m pytest tests/python "$@"
