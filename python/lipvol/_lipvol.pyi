@@ -134,20 +134,22 @@ class Camera:
 
     @staticmethod
     def orbit(
-        azimuth: float = ...,
-        elevation: float = ...,
+        azimuth: Optional[float] = None,
+        elevation: Optional[float] = None,
         distance: Optional[float] = None,
-        fov: float = ...,
+        fov: Optional[float] = None,
     ) -> "Camera":
-        """Orbit the volume's centre: ``azimuth`` degrees around +z from +x towards +y
+        """``None`` for any argument means its default.
+
+        Orbit the volume's centre: ``azimuth`` degrees around +z from +x towards +y
         (default ``DEFAULT_AZIMUTH``), ``elevation`` degrees above the xy plane (default
         ``DEFAULT_ELEVATION``), ``distance`` world units from the centre (default: the
         volume fills the view), perspective with vertical field of view ``fov`` degrees
         (default ``DEFAULT_FOV``). Up is +z."""
     @staticmethod
     def orbit_ortho(
-        azimuth: float = ...,
-        elevation: float = ...,
+        azimuth: Optional[float] = None,
+        elevation: Optional[float] = None,
         distance: Optional[float] = None,
         height: Optional[float] = None,
     ) -> "Camera":
@@ -158,7 +160,7 @@ class Camera:
         eye: _Triple,
         target: Optional[_Triple] = None,
         up: Optional[_Triple] = None,
-        fov: float = ...,
+        fov: Optional[float] = None,
     ) -> "Camera":
         """A camera at ``eye`` looking at ``target`` (default: the volume's centre) with
         ``up`` (default ``(0, 0, 1)``) giving the roll, perspective with vertical field of

@@ -64,6 +64,9 @@ def test_nan_voxels():
         lipvol.Volume.from_numpy(f64[:, :, ::-1])  # copied path too
     with pytest.raises(ValueError, match="replace_nan is NaN: it must be a finite number"):
         lipvol.Volume.from_numpy(a, replace_nan=float("nan"))
+    with pytest.raises(ValueError, match="replace_nan=1e40 is not a finite float32 value"):
+        lipvol.Volume.from_numpy(a, replace_nan=1e40)
+    assert lipvol.Volume.from_numpy(f64, replace_nan=1e40).value_range[1] == 1e40
 
 
 @pytest.mark.parametrize(

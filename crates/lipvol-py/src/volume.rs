@@ -175,7 +175,18 @@ fn nan_policy(
     match (found, replace_nan) {
         (None, _) => Ok((volume, false)),
         (Some((count, _)), Some(v)) => {
-            let replaced = py.detach(move || volume.replace_non_finite(v));
+            let dtype = volume.dtype();
+            let (replaced, still) = py.detach(move || {
+                let r = volume.replace_non_finite(v);
+                let still = r.non_finite().is_some();
+                (r, still)
+            });
+            if still {
+                // 1e40 as float32 is infinite.
+                return Err(PyValueError::new_err(format!(
+                    "replace_nan={v:e} is not a finite {dtype} value"
+                )));
+            }
             notes.push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
             Ok((replaced, true))
         }
