@@ -22,8 +22,10 @@ LOBSTER_ISO = 40.0
 
 def _newest_source_mtime():
     newest = 0.0
-    for crate in ("lipvol", "lipvol-io", "lipvol-cli"):
-        src = ROOT / "crates" / crate
+    # Every crate the CLI may be built from (all but the bindings).
+    for src in (ROOT / "crates").iterdir():
+        if src.name == "lipvol-py" or not src.is_dir():
+            continue
         for p in src.rglob("*"):
             if p.suffix in (".rs", ".toml") and "target" not in p.parts:
                 newest = max(newest, p.stat().st_mtime)
