@@ -279,15 +279,22 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                     render::render(&p, &camera, width, height, &shading, &Control::default())
                         .map_err(|e| CliError::core(&case.name, e))?
                 };
-                for &method in &methods {
-                    let prepared = scene
-                        .prepare(method, iso)
-                        .map_err(|e| CliError::core("--iso", e))?;
-                    let mut times = Vec::with_capacity(a.repeat);
-                    let mut last = None;
-                    for _ in 0..a.repeat {
+                let prepared: Vec<_> = methods
+                    .iter()
+                    .map(|&m| {
+                        scene
+                            .prepare(m, iso)
+                            .map_err(|e| CliError::core("--iso", e))
+                    })
+                    .collect::<Result<_, _>>()?;
+                // Repeats go round-robin over the methods, so that a change in the machine's
+                // load during the run falls on every method alike.
+                let mut times = vec![Vec::with_capacity(a.repeat); methods.len()];
+                let mut frames: Vec<Option<Frame>> = vec![None; methods.len()];
+                for _ in 0..a.repeat {
+                    for (i, p) in prepared.iter().enumerate() {
                         let f = render::render(
-                            &prepared,
+                            p,
                             &camera,
                             width,
                             height,
@@ -295,17 +302,20 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                             &Control::default(),
                         )
                         .map_err(|e| CliError::core(&case.name, e))?;
-                        times.push(1e3 * f.render_seconds);
-                        last = Some(f);
+                        times[i].push(1e3 * f.render_seconds);
+                        frames[i] = Some(f);
                     }
-                    let frame = last.expect("repeat >= 1");
+                }
+                for (i, (&method, prepared)) in methods.iter().zip(&prepared).enumerate() {
+                    let times = &times[i];
+                    let frame = frames[i].take().expect("repeat >= 1");
                     if a.step_histogram.is_some()
                         && case_index == 0
                         && view == 0
                         && iso == case.isos[0]
                     {
                         let f = render::render(
-                            &prepared,
+                            prepared,
                             &camera,
                             width,
                             height,
@@ -319,7 +329,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                         histograms.push((method.name().to_string(), f.steps.unwrap_or_default()));
                     }
                     let st = &frame.stats;
-                    let render_ms = median(&times);
+                    let render_ms = median(times);
                     let rec = Record {
                         volume: case.name.clone(),
                         dims: grid.dims,

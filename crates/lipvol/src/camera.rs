@@ -25,6 +25,8 @@ pub struct Camera {
     pub right: [f64; 3],
     pub up: [f64; 3],
     pub projection: Projection,
+    /// `tan(fov / 2)` for a perspective camera (cached: one per camera, not per ray).
+    tan_half: f64,
 }
 
 /// Default vertical field of view (degrees).
@@ -71,12 +73,17 @@ impl Camera {
         }
         let right = normalize(side).ok_or_else(parallel)?;
         let up = cross(right, forward);
+        let tan_half = match projection {
+            Projection::Perspective { fov_deg } => (0.5 * fov_deg.to_radians()).tan(),
+            Projection::Orthographic { .. } => 1.0,
+        };
         Ok(Camera {
             eye,
             forward,
             right,
             up,
             projection,
+            tan_half,
         })
     }
 
@@ -163,8 +170,8 @@ impl Camera {
         let x = 2.0 * (px as f64 + 0.5) / width as f64 - 1.0;
         let y = 1.0 - 2.0 * (py as f64 + 0.5) / height as f64;
         match self.projection {
-            Projection::Perspective { fov_deg } => {
-                let h = (0.5 * fov_deg.to_radians()).tan();
+            Projection::Perspective { .. } => {
+                let h = self.tan_half;
                 let (sx, sy) = (x * h * aspect, y * h);
                 let d = [
                     self.forward[0] + sx * self.right[0] + sy * self.up[0],

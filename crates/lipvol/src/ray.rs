@@ -131,6 +131,44 @@ impl IndexRay {
         c
     }
 
+    /// The ray parameter where it crosses the far face of the cell slab `[lo, hi)` along
+    /// `axis` (the face it is moving towards); +inf on an axis it does not move along.
+    /// The same arithmetic as the far end in [`IndexRay::box_interval`].
+    #[inline(always)]
+    pub fn far_face(&self, axis: usize, lo: i64, hi: i64) -> f64 {
+        let a = axis;
+        if self.d[a] > 0.0 {
+            (hi as f64 - self.o[a]) * self.inv_d[a]
+        } else if self.d[a] < 0.0 {
+            (lo as f64 - self.o[a]) * self.inv_d[a]
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The end of [`IndexRay::box_interval`] alone: where the ray leaves the box of cells
+    /// `lo..hi`, or the volume if sooner.
+    #[inline(always)]
+    pub fn box_exit(&self, lo: [i64; 3], hi: [i64; 3]) -> f64 {
+        self.far_face(0, lo[0], hi[0])
+            .min(self.far_face(1, lo[1], hi[1]))
+            .min(self.far_face(2, lo[2], hi[2]))
+            .min(self.t_max)
+    }
+
+    /// The cell coordinate along `axis` of `p(t)` for a ray moving along `d'` (on a
+    /// boundary, the cell being entered), clamped to `[lo, hi)`.
+    #[inline(always)]
+    pub fn cell_coord_at(&self, axis: usize, t: f64, lo: i64, hi: i64) -> i64 {
+        let p = self.o[axis] + t * self.d[axis];
+        let v = if self.d[axis] < 0.0 {
+            p.ceil() - 1.0
+        } else {
+            p.floor()
+        };
+        (v as i64).clamp(lo, hi - 1)
+    }
+
     /// Parameter interval `[t_in, t_out]` of the ray inside the box of cells
     /// `lo..hi` (exclusive `hi`) per axis, clipped to `[t_min, t_max]`.
     /// This single formula is used for every cell test and node exit, so that every

@@ -20,8 +20,10 @@
 //! hierarchy's stored levels. The same loop serves two bound rules:
 //! - `lipschitz` (the paper): the isotropic bound `L`, no range test;
 //! - `lipschitz+` (issue 5): nodes whose value range excludes `T` are skipped to their exit
-//!   unsampled, and the step uses the smaller of the directional bound
-//!   `|d'x| Lx + |d'y| Ly + |d'z| Lz` and the isotropic one.
+//!   unsampled; nodes that hold `T` are descended by range alone down to the finest stored
+//!   level ([`PLUS_LIPSCHITZ_LEVELS`]), where the step uses the smaller of the directional
+//!   bound `|d'x| Lx + |d'y| Ly + |d'z| Lz` and the isotropic one; a cell whose range holds
+//!   `T` goes straight to the exact test.
 
 use super::{Entry, Probe, Traversal, Walker, enter};
 use crate::bounds::{CellBounds, directional_bound, safe_step};
@@ -42,7 +44,19 @@ pub struct HierarchicalLipschitz<'a, T: Voxel, const PLUS: bool> {
     pub hierarchy: &'a Hierarchy,
     pub iso: f64,
     inv_spacing: [f64; 3],
+    /// `lipschitz+` only: how many stored levels (finest first) take Lipschitz steps;
+    /// coarser ones are descended by their value range alone.
+    lipschitz_levels: usize,
+    /// Whether a cell whose range holds `T` first tries a Lipschitz step before the exact
+    /// test (the paper's rule); `lipschitz+` solves it at once.
+    cell_steps: bool,
 }
+
+/// Stored levels on which `lipschitz+` takes Lipschitz steps: the finest only. Measured in
+/// docs/PERFORMANCE.md: a sample at a coarse node that holds `T` rarely buys a step that
+/// leaves it, while a range test costs no sample; at the cells the exact test is as cheap
+/// as the Lipschitz test it would replace.
+pub const PLUS_LIPSCHITZ_LEVELS: usize = 1;
 
 impl<'a, T: Voxel, const PLUS: bool> HierarchicalLipschitz<'a, T, PLUS> {
     pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, iso: f64) -> Self {
@@ -52,6 +66,12 @@ impl<'a, T: Voxel, const PLUS: bool> HierarchicalLipschitz<'a, T, PLUS> {
             hierarchy,
             iso,
             inv_spacing: [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]],
+            lipschitz_levels: if PLUS {
+                PLUS_LIPSCHITZ_LEVELS
+            } else {
+                usize::MAX
+            },
+            cell_steps: !PLUS,
         }
     }
 
@@ -102,9 +122,10 @@ impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS
             let mut d = 0.0;
             let mut k = m;
             let action = loop {
-                // Clamped at 0: rounding may leave `t` a hair past a node's exit.
-                let l = (w.node_exit(ray, self.shift(k)) - w.t).max(0.0);
-                if d > l {
+                // Distance to the node's exit, clamped at 0 (rounding may leave `t` a hair
+                // past it); computed only when a step needs it.
+                let exit = |k: usize| (w.node_exit(ray, self.shift(k)) - w.t).max(0.0);
+                if d > 0.0 && d > exit(k) {
                     break Action::StepWithin(k + 1, d);
                 }
                 let bound = if k == 0 {
@@ -112,6 +133,9 @@ impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS
                     let b = p.bounds();
                     if PLUS && !b.may_contain(iso) {
                         break Action::Exit(0);
+                    }
+                    if PLUS && !self.cell_steps {
+                        break Action::Solve;
                     }
                     self.cell_bound(&b, ray)
                 } else {
@@ -122,11 +146,18 @@ impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS
                         if iso < lo || iso > hi {
                             break Action::Exit(k);
                         }
+                        if k > self.lipschitz_levels {
+                            // Above the Lipschitz levels: descend by range alone, unsampled
+                            // (here `d` is still 0: no finer level has stepped yet).
+                            k -= 1;
+                            continue;
+                        }
                         directional_bound(level.axis(i), ray.abs_d).min(level.iso(i))
                     } else {
                         level.iso(i)
                     }
                 };
+                let l = exit(k);
                 let value = probe
                     .get_or_insert_with(|| Probe::take(&self.field, ray, &w, log))
                     .value;

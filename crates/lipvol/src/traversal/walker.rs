@@ -60,7 +60,7 @@ impl Walker {
     #[inline(always)]
     pub fn node_exit(&self, ray: &IndexRay, s: u32) -> f64 {
         let (lo, hi) = self.node_box(s);
-        ray.box_interval(lo, hi).1
+        ray.box_exit(lo, hi)
     }
 
     /// Moves to `t_new`, which lies inside the node of shift `s` holding the current cell
@@ -111,39 +111,26 @@ impl Walker {
     #[inline]
     pub fn leave_node(&mut self, ray: &IndexRay, s: u32) -> bool {
         let (lo, hi) = self.node_box(s);
-        let mut axis_t = [f64::INFINITY; 3];
-        let mut t_exit = f64::INFINITY;
-        for a in 0..3 {
-            if ray.d[a] > 0.0 {
-                axis_t[a] = (hi[a] as f64 - ray.o[a]) * ray.inv_d[a];
-            } else if ray.d[a] < 0.0 {
-                axis_t[a] = (lo[a] as f64 - ray.o[a]) * ray.inv_d[a];
-            }
-            t_exit = t_exit.min(axis_t[a]);
-        }
+        let axis_t = [
+            ray.far_face(0, lo[0], hi[0]),
+            ray.far_face(1, lo[1], hi[1]),
+            ray.far_face(2, lo[2], hi[2]),
+        ];
+        let t_exit = axis_t[0].min(axis_t[1]).min(axis_t[2]);
         if t_exit >= ray.t_max {
             return false;
         }
-        let follow = if s > 0 {
-            Some(ray.cell_at(
-                t_exit,
-                [
-                    self.cell_dims[0] as usize,
-                    self.cell_dims[1] as usize,
-                    self.cell_dims[2] as usize,
-                ],
-            ))
-        } else {
-            None
-        };
         for a in 0..3 {
             if axis_t[a] == t_exit {
                 self.cell[a] = if ray.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
                 if self.cell[a] < 0 || self.cell[a] >= self.cell_dims[a] {
                     return false;
                 }
-            } else if let Some(c) = follow {
-                self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]).clamp(lo[a], hi[a] - 1);
+            } else if s > 0 && ray.d[a] != 0.0 {
+                // Inside a node wider than one cell, the other axes follow the exit point
+                // (within the node, never backwards); a cell's own neighbours do not move.
+                let c = ray.cell_coord_at(a, t_exit, lo[a], hi[a]);
+                self.cell[a] = monotone(ray.d[a], self.cell[a], c);
             }
         }
         self.t = self.t.max(t_exit);
