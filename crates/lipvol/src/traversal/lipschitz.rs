@@ -17,16 +17,11 @@
 //! ```
 //!
 //! Levels here are the cell level (index 0, bounds derived from the corners) followed by the
-//! hierarchy's stored levels. The same loop serves two bound rules:
-//! - `lipschitz` (the paper): the isotropic bound `L`, no range test;
-//! - `lipschitz+` (issue 5): nodes whose value range excludes `T` are skipped to their exit
-//!   unsampled; nodes that hold `T` are descended by range alone down to the finest stored
-//!   level ([`PLUS_LIPSCHITZ_LEVELS`]), where the step uses the smaller of the directional
-//!   bound `|d'x| Lx + |d'y| Ly + |d'z| Lz` and the isotropic one; a cell whose range holds
-//!   `T` goes straight to the exact test.
+//! hierarchy's stored levels, and every bound is the paper's isotropic one, `L`. (lipvol's
+//! default, `lipschitz+`, uses the same octree differently: see [`super::lipschitz_plus`].)
 
 use super::{Entry, Probe, Traversal, Walker, enter};
-use crate::bounds::{CellBounds, directional_bound, safe_step};
+use crate::bounds::{CellBounds, safe_step};
 use crate::cell::{CellTest, test_cell_with_corners};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
@@ -34,44 +29,21 @@ use crate::ray::IndexRay;
 use crate::stats::RayLog;
 use crate::volume::Voxel;
 
-/// The paper's rule: isotropic bounds only.
-pub type Lipschitz<'a, T> = HierarchicalLipschitz<'a, T, false>;
-/// Range skips plus the smaller of the directional and isotropic bounds.
-pub type LipschitzPlus<'a, T> = HierarchicalLipschitz<'a, T, true>;
-
-pub struct HierarchicalLipschitz<'a, T: Voxel, const PLUS: bool> {
+pub struct Lipschitz<'a, T: Voxel> {
     pub field: Field<'a, T>,
     pub hierarchy: &'a Hierarchy,
     pub iso: f64,
     inv_spacing: [f64; 3],
-    /// `lipschitz+` only: how many stored levels (finest first) take Lipschitz steps;
-    /// coarser ones are descended by their value range alone.
-    lipschitz_levels: usize,
-    /// Whether a cell whose range holds `T` first tries a Lipschitz step before the exact
-    /// test (the paper's rule); `lipschitz+` solves it at once.
-    cell_steps: bool,
 }
 
-/// Stored levels on which `lipschitz+` takes Lipschitz steps: the finest only. Measured in
-/// docs/PERFORMANCE.md: a sample at a coarse node that holds `T` rarely buys a step that
-/// leaves it, while a range test costs no sample; at the cells the exact test is as cheap
-/// as the Lipschitz test it would replace.
-pub const PLUS_LIPSCHITZ_LEVELS: usize = 1;
-
-impl<'a, T: Voxel, const PLUS: bool> HierarchicalLipschitz<'a, T, PLUS> {
+impl<'a, T: Voxel> Lipschitz<'a, T> {
     pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, iso: f64) -> Self {
         let s = field.spacing();
-        HierarchicalLipschitz {
+        Lipschitz {
             field,
             hierarchy,
             iso,
             inv_spacing: [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]],
-            lipschitz_levels: if PLUS {
-                PLUS_LIPSCHITZ_LEVELS
-            } else {
-                usize::MAX
-            },
-            cell_steps: !PLUS,
         }
     }
 
@@ -85,15 +57,10 @@ impl<'a, T: Voxel, const PLUS: bool> HierarchicalLipschitz<'a, T, PLUS> {
         }
     }
 
-    /// The bound of the cell from its corners, under this rule.
+    /// The cell's isotropic bound, from its corners.
     #[inline(always)]
-    fn cell_bound(&self, b: &CellBounds, ray: &IndexRay) -> f64 {
-        let iso = b.isotropic(self.inv_spacing);
-        if PLUS {
-            directional_bound(b.axis, ray.abs_d).min(iso)
-        } else {
-            iso
-        }
+    fn cell_bound(&self, b: &CellBounds) -> f64 {
+        b.isotropic(self.inv_spacing)
     }
 }
 
@@ -106,7 +73,7 @@ enum Action {
     Solve,
 }
 
-impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS> {
+impl<T: Voxel> Traversal for Lipschitz<'_, T> {
     fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
         let iso = self.iso;
         let top = self.hierarchy.levels.len();
@@ -130,32 +97,10 @@ impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS
                 }
                 let bound = if k == 0 {
                     let p = *probe.get_or_insert_with(|| Probe::take(&self.field, ray, &w, log));
-                    let b = p.bounds();
-                    if PLUS && !b.may_contain(iso) {
-                        break Action::Exit(0);
-                    }
-                    if PLUS && !self.cell_steps {
-                        break Action::Solve;
-                    }
-                    self.cell_bound(&b, ray)
+                    self.cell_bound(&p.bounds())
                 } else {
                     let level = &self.hierarchy.levels[k - 1];
-                    let i = level.index_of_cell(w.cell_usize());
-                    if PLUS {
-                        let (lo, hi) = level.range(i);
-                        if iso < lo || iso > hi {
-                            break Action::Exit(k);
-                        }
-                        if k > self.lipschitz_levels {
-                            // Above the Lipschitz levels: descend by range alone, unsampled
-                            // (here `d` is still 0: no finer level has stepped yet).
-                            k -= 1;
-                            continue;
-                        }
-                        directional_bound(level.axis(i), ray.abs_d).min(level.iso(i))
-                    } else {
-                        level.iso(i)
-                    }
+                    level.iso(level.index_of_cell(w.cell_usize()))
                 };
                 let l = exit(k);
                 let value = probe
@@ -188,6 +133,7 @@ impl<T: Voxel, const PLUS: bool> Traversal for HierarchicalLipschitz<'_, T, PLUS
                     {
                         return Some(t);
                     }
+                    // The paper restarts at the cell level: m = min(-1 + 1, M).
                     m = 0;
                     w.leave_node(ray, 0)
                 }

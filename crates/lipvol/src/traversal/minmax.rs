@@ -33,6 +33,7 @@
 //! answers (`SkipPyramid`): `levoy` runs it on its per-threshold occupancy pyramid.
 
 use super::{Entry, Probe, Traversal, Walker, enter};
+use crate::bounds::safe_step;
 use crate::cell::{CellTest, test_cell_with_corners};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
@@ -50,6 +51,14 @@ pub(crate) trait SkipPyramid: Sync {
     /// Must be `true` for every node that holds a cell whose corner range contains `T`
     /// (conservative answers are allowed; the exact cell test decides).
     fn may_contain(&self, k: usize, c: [usize; 3]) -> bool;
+
+    /// A Lipschitz bound on `|d f / d t|` along `ray` inside the node of level `k > 0`
+    /// holding `c`, with which to try leaving a node that may hold the surface without
+    /// descending into it; `None` (a pure range pyramid) never tries.
+    #[inline(always)]
+    fn step_bound(&self, _k: usize, _c: [usize; 3], _ray: &IndexRay) -> Option<f64> {
+        None
+    }
 }
 
 /// The top-down hierarchical DDA over `pyramid`, ending in the exact cell test.
@@ -76,6 +85,17 @@ pub(crate) fn pyramid_first_hit<T: Voxel, P: SkipPyramid>(
         let left = loop {
             if !pyramid.may_contain(k, w.cell_usize()) {
                 break k;
+            }
+            if k > 0
+                && let Some(bound) = pyramid.step_bound(k, w.cell_usize(), ray)
+            {
+                // No crossing within |f - T| / L of the walker: if that reaches past the
+                // node's exit, leave the node. The sample is reused if a cell is solved here.
+                let p = *probe.get_or_insert_with(|| Probe::take(field, ray, &w, log));
+                let step = safe_step((p.value - iso).abs(), bound);
+                if w.t + step > w.node_exit(ray, pyramid.shift(k)) {
+                    break k;
+                }
             }
             if k == 0 {
                 let p = match probe.take() {

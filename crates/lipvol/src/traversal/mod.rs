@@ -11,7 +11,7 @@
 //! | [`dda`] | nothing (every cell in order; the exact reference) | none | yes |
 //! | [`global`] | one global Lipschitz bound (paper section 4.1) | none | yes |
 //! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none | yes |
-//! | `lipschitz+` ([`lipschitz::LipschitzPlus`]) | the same octree: value-range skips, then directional Lipschitz steps | none | yes |
+//! | `lipschitz+` ([`lipschitz_plus`]) | the same octree: value-range skips, directional Lipschitz steps at the finest level, exact cells | none | yes |
 //! | [`march`] | nothing: uniform samples every `step` cells, cells solved exactly only between samples on opposite sides (the paper's ray-marching baseline) | none | no |
 //! | [`minmax`] | the same octree's value ranges only: min-max octree, top-down hierarchical DDA (Wilhelms & Van Gelder 1992; paper section 2.1.2) | none | yes |
 //! | [`levoy`] | a binary pyramid of occupied cells (Levoy 1990; paper section 2.1.1) | the occupancy pyramid | yes |
@@ -23,6 +23,7 @@ pub mod distance;
 pub mod global;
 pub mod levoy;
 pub mod lipschitz;
+pub mod lipschitz_plus;
 pub mod macrocell;
 pub mod march;
 pub mod minmax;
