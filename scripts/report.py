@@ -3,7 +3,9 @@
 
     python3 scripts/report.py table1  docs/bench/paper-512.json   # Table 1 side by side
     python3 scripts/report.py timing  docs/bench/paper-512.json   # every method vs march/macrocell
-    python3 scripts/report.py targets docs/bench/all-1024.json    # issue 5's targets, met or not
+    python3 scripts/report.py targets docs/bench/targets-1024.json  # issue 5's targets, met or not
+    python3 scripts/report.py march_percent docs/bench/paper-512.json
+    python3 scripts/report.py fill docs/REPRODUCTION.template.md docs/bench/paper-512.json
 
 Every number comes from the records; nothing is typed in by hand except the paper's own
 Table 1 values (NOTES.md section 7).
@@ -157,11 +159,40 @@ def targets(records):
     return "\n".join(lines)
 
 
+def march_percent(records):
+    """Render time of each method as a percentage of `march`'s, per volume and threshold."""
+    methods = ["levoy", "minmax", "distance", "lipschitz", "lipschitz+", "macrocell"]
+    lines = [
+        "| volume, iso | " + " | ".join(f"`{m}`" for m in methods) + " |",
+        "| --- |" + " ---: |" * len(methods),
+    ]
+    for (vol, iso, view), m in group(records).items():
+        if view != 0 or "march" not in m:
+            continue
+        march = m["march"]["render_ms"]
+        cells = [f"{100 * m[k]['render_ms'] / march:.0f}%" if k in m else "" for k in methods]
+        lines.append(f"| {vol}, {iso_text(iso)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def fill(template_path, records):
+    """The template with every {{name}} replaced by that table."""
+    text = open(template_path).read()
+    for name, f in TABLES.items():
+        text = text.replace("{{" + name + "}}", f(records))
+    return text
+
+
+TABLES = {"table1": table1, "timing": timing, "targets": targets, "march_percent": march_percent}
+
+
 def main():
-    if len(sys.argv) != 3 or sys.argv[1] not in ("table1", "timing", "targets"):
+    if len(sys.argv) == 4 and sys.argv[1] == "fill":
+        sys.stdout.write(fill(sys.argv[2], load(sys.argv[3])))
+        return
+    if len(sys.argv) != 3 or sys.argv[1] not in TABLES:
         sys.exit(__doc__)
-    records = load(sys.argv[2])
-    print({"table1": table1, "timing": timing, "targets": targets}[sys.argv[1]](records))
+    print(TABLES[sys.argv[1]](load(sys.argv[2])))
 
 
 if __name__ == "__main__":
