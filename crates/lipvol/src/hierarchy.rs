@@ -378,6 +378,13 @@ impl Hierarchy {
         }
     }
 
+    /// Node side (log2, in cells) of level index `k`, where 0 is the cell level and `k > 0`
+    /// the stored level `levels[k - 1]`: the numbering every traversal uses.
+    #[inline(always)]
+    pub fn shift(&self, k: usize) -> u32 {
+        if k == 0 { 0 } else { self.levels[k - 1].shift }
+    }
+
     /// Number of levels counting the (implicit) cell level.
     pub fn level_count(&self) -> usize {
         self.levels.len() + 1

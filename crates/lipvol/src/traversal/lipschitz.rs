@@ -47,16 +47,6 @@ impl<'a, T: Voxel> Lipschitz<'a, T> {
         }
     }
 
-    /// Node side (log2, in cells) of level index `k` (0 = cell).
-    #[inline(always)]
-    fn shift(&self, k: usize) -> u32 {
-        if k == 0 {
-            0
-        } else {
-            self.hierarchy.levels[k - 1].shift
-        }
-    }
-
     /// The cell's isotropic bound, from its corners.
     #[inline(always)]
     fn cell_bound(&self, b: &CellBounds) -> f64 {
@@ -91,7 +81,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
             let action = loop {
                 // Distance to the node's exit, clamped at 0 (rounding may leave `t` a hair
                 // past it); computed only when a step needs it.
-                let exit = |k: usize| (w.node_exit(ray, self.shift(k)) - w.t).max(0.0);
+                let exit = |k: usize| (w.node_exit(ray, self.hierarchy.shift(k)) - w.t).max(0.0);
                 if d > 0.0 && d > exit(k) {
                     break Action::StepWithin(k + 1, d);
                 }
@@ -118,13 +108,13 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
             };
             let moved = match action {
                 Action::StepWithin(k, d) => {
-                    w.advance_within(ray, w.t + d, self.shift(k));
+                    w.advance_within(ray, w.t + d, self.hierarchy.shift(k));
                     m = k;
                     true
                 }
                 Action::Exit(k) => {
                     m = (k + 1).min(top);
-                    w.leave_node(ray, self.shift(k))
+                    w.leave_node(ray, self.hierarchy.shift(k))
                 }
                 Action::Solve => {
                     let p = probe.expect("sampled at the cell level");

@@ -20,8 +20,7 @@
 //! measurements behind this are in docs/PERFORMANCE.md.
 
 use super::Traversal;
-use super::minmax::{SkipPyramid, pyramid_first_hit};
-use crate::bounds::directional_bound;
+use super::minmax::{RangePyramid, pyramid_first_hit};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
 use crate::ray::IndexRay;
@@ -31,52 +30,20 @@ use crate::volume::Voxel;
 /// Level index (1 = the finest stored level) at which Lipschitz steps are tried.
 pub const STEP_LEVEL: usize = 1;
 
-struct RangeAndBounds<'a> {
-    hierarchy: &'a Hierarchy,
-    iso: f64,
-}
-
-impl SkipPyramid for RangeAndBounds<'_> {
-    #[inline(always)]
-    fn top(&self) -> usize {
-        self.hierarchy.levels.len()
-    }
-
-    #[inline(always)]
-    fn shift(&self, k: usize) -> u32 {
-        if k == 0 {
-            0
-        } else {
-            self.hierarchy.levels[k - 1].shift
-        }
-    }
-
-    #[inline(always)]
-    fn may_contain(&self, k: usize, c: [usize; 3]) -> bool {
-        k == 0 || self.hierarchy.levels[k - 1].may_contain_cell(c, self.iso)
-    }
-
-    #[inline(always)]
-    fn step_bound(&self, k: usize, c: [usize; 3], ray: &IndexRay) -> Option<f64> {
-        if k != STEP_LEVEL {
-            return None;
-        }
-        let level = &self.hierarchy.levels[k - 1];
-        let i = level.index_of_cell(c);
-        Some(directional_bound(level.axis(i), ray.abs_d).min(level.iso(i)))
-    }
-}
-
 pub struct LipschitzPlus<'a, T: Voxel> {
     field: Field<'a, T>,
-    pyramid: RangeAndBounds<'a>,
+    pyramid: RangePyramid<'a>,
 }
 
 impl<'a, T: Voxel> LipschitzPlus<'a, T> {
     pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, iso: f64) -> Self {
         LipschitzPlus {
             field,
-            pyramid: RangeAndBounds { hierarchy, iso },
+            pyramid: RangePyramid {
+                hierarchy,
+                iso,
+                step_level: Some(STEP_LEVEL),
+            },
         }
     }
 }

@@ -33,7 +33,7 @@
 //! answers (`SkipPyramid`): `levoy` runs it on its per-threshold occupancy pyramid.
 
 use super::{Entry, Probe, Traversal, Walker, enter};
-use crate::bounds::safe_step;
+use crate::bounds::{directional_bound, safe_step};
 use crate::cell::{CellTest, test_cell_with_corners};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
@@ -122,9 +122,12 @@ pub(crate) fn pyramid_first_hit<T: Voxel, P: SkipPyramid>(
 
 /// The shared hierarchy's value ranges as a [`SkipPyramid`]: level 0 is the cell, whose
 /// range comes from its corners inside the cell test, so it always answers `true` there.
-struct RangePyramid<'a> {
-    hierarchy: &'a Hierarchy,
-    iso: f64,
+/// With `step_level`, the nodes of that level also offer their Lipschitz bound
+/// (`lipschitz+`, see [`super::lipschitz_plus`]).
+pub(crate) struct RangePyramid<'a> {
+    pub hierarchy: &'a Hierarchy,
+    pub iso: f64,
+    pub step_level: Option<usize>,
 }
 
 impl SkipPyramid for RangePyramid<'_> {
@@ -135,16 +138,24 @@ impl SkipPyramid for RangePyramid<'_> {
 
     #[inline(always)]
     fn shift(&self, k: usize) -> u32 {
-        if k == 0 {
-            0
-        } else {
-            self.hierarchy.levels[k - 1].shift
-        }
+        self.hierarchy.shift(k)
     }
 
     #[inline(always)]
     fn may_contain(&self, k: usize, c: [usize; 3]) -> bool {
         k == 0 || self.hierarchy.levels[k - 1].may_contain_cell(c, self.iso)
+    }
+
+    /// `min(directional, isotropic)` for the ray (NOTES.md section 2: a node's per-axis
+    /// maxima may come from different cells, so either can be the smaller).
+    #[inline(always)]
+    fn step_bound(&self, k: usize, c: [usize; 3], ray: &IndexRay) -> Option<f64> {
+        if self.step_level != Some(k) {
+            return None;
+        }
+        let level = &self.hierarchy.levels[k - 1];
+        let i = level.index_of_cell(c);
+        Some(directional_bound(level.axis(i), ray.abs_d).min(level.iso(i)))
     }
 }
 
@@ -157,7 +168,11 @@ impl<'a, T: Voxel> MinMax<'a, T> {
     pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, iso: f64) -> Self {
         MinMax {
             field,
-            pyramid: RangePyramid { hierarchy, iso },
+            pyramid: RangePyramid {
+                hierarchy,
+                iso,
+                step_level: None,
+            },
         }
     }
 }

@@ -63,20 +63,20 @@ impl Walker {
         ray.box_exit(lo, hi)
     }
 
+    /// The cell holding `p(t)` by rounding the point (on a face: the one being entered).
+    #[inline(always)]
+    fn cell_of_point(&self, ray: &IndexRay, t: f64) -> [i64; 3] {
+        let d = self.cell_dims;
+        ray.cell_at(t, [d[0] as usize, d[1] as usize, d[2] as usize])
+    }
+
     /// Moves to `t_new`, which lies inside the node of shift `s` holding the current cell
     /// (or on its boundary). The new cell comes from the point, kept inside that node and
     /// never behind the old cell along the ray.
     #[inline]
     pub fn advance_within(&mut self, ray: &IndexRay, t_new: f64, s: u32) {
         let (lo, hi) = self.node_box(s);
-        let c = ray.cell_at(
-            t_new,
-            [
-                self.cell_dims[0] as usize,
-                self.cell_dims[1] as usize,
-                self.cell_dims[2] as usize,
-            ],
-        );
+        let c = self.cell_of_point(ray, t_new);
         for a in 0..3 {
             self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]).clamp(lo[a], hi[a] - 1);
         }
@@ -90,14 +90,7 @@ impl Walker {
         if t_new >= ray.t_max {
             return false;
         }
-        let c = ray.cell_at(
-            t_new,
-            [
-                self.cell_dims[0] as usize,
-                self.cell_dims[1] as usize,
-                self.cell_dims[2] as usize,
-            ],
-        );
+        let c = self.cell_of_point(ray, t_new);
         for a in 0..3 {
             self.cell[a] = monotone(ray.d[a], self.cell[a], c[a]);
         }
