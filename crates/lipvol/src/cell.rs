@@ -13,7 +13,6 @@
 //! crossing that falls exactly on a shared face (where two cells' cubics may round to
 //! opposite sides) a hit at the entry of the second cell instead of a hole.
 
-use crate::bounds::CellBounds;
 use crate::field::Field;
 use crate::ray::IndexRay;
 use crate::volume::Voxel;
@@ -217,11 +216,16 @@ pub fn test_cell_with_corners(
     ray: &IndexRay,
     c: [i64; 3],
     corners: &[f64; 8],
-    bounds: &CellBounds,
     iso: f64,
     side: StartSide,
 ) -> CellTest {
-    if !bounds.may_contain(iso) {
+    // The range test alone (the per-axis bounds are not needed here).
+    let (mut lo, mut hi) = (corners[0], corners[0]);
+    for &v in &corners[1..] {
+        lo = if v < lo { v } else { lo };
+        hi = if v > hi { v } else { hi };
+    }
+    if iso < lo || iso > hi {
         return CellTest::Empty;
     }
     let (t_in, t_out) = ray.box_interval(c, [c[0] + 1, c[1] + 1, c[2] + 1]);
@@ -244,6 +248,5 @@ pub fn test_cell<T: Voxel>(
     side: StartSide,
 ) -> CellTest {
     let corners = field.corners([c[0] as usize, c[1] as usize, c[2] as usize]);
-    let bounds = CellBounds::from_corners(&corners);
-    test_cell_with_corners(ray, c, &corners, &bounds, iso, side)
+    test_cell_with_corners(ray, c, &corners, iso, side)
 }

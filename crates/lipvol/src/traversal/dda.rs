@@ -22,7 +22,7 @@ impl<T: Voxel> Traversal for Dda<'_, T> {
         };
         loop {
             if let CellTest::Hit(t) =
-                test_cell_with_corners(ray, w.cell, &probe.corners, &probe.bounds(), self.iso, side)
+                test_cell_with_corners(ray, w.cell, &probe.corners, self.iso, side)
             {
                 return Some(t);
             }

@@ -246,10 +246,7 @@ impl<T: Voxel> Traversal for Distance<'_, T> {
                     Some(p) => p.corners,
                     None => self.field.corners(w.cell_usize()),
                 };
-                let bounds = crate::bounds::CellBounds::from_corners(&corners);
-                if let CellTest::Hit(t) =
-                    test_cell_with_corners(ray, w.cell, &corners, &bounds, iso, side)
-                {
+                if let CellTest::Hit(t) = test_cell_with_corners(ray, w.cell, &corners, iso, side) {
                     return Some(t);
                 }
                 w.leave_node(ray, 0)

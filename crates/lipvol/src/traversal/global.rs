@@ -30,14 +30,9 @@ impl<T: Voxel> Traversal for Global<'_, T> {
             let moved = if w.t + step > cell_exit {
                 w.advance_to(ray, w.t + step)
             } else {
-                if let CellTest::Hit(t) = test_cell_with_corners(
-                    ray,
-                    w.cell,
-                    &probe.corners,
-                    &probe.bounds(),
-                    self.iso,
-                    side,
-                ) {
+                if let CellTest::Hit(t) =
+                    test_cell_with_corners(ray, w.cell, &probe.corners, self.iso, side)
+                {
                     return Some(t);
                 }
                 w.leave_node(ray, 0)

@@ -119,7 +119,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
                 Action::Solve => {
                     let p = probe.expect("sampled at the cell level");
                     if let CellTest::Hit(t) =
-                        test_cell_with_corners(ray, w.cell, &p.corners, &p.bounds(), iso, side)
+                        test_cell_with_corners(ray, w.cell, &p.corners, iso, side)
                     {
                         return Some(t);
                     }

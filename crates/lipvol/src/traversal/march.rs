@@ -78,9 +78,7 @@ impl<'a, T: Voxel> March<'a, T> {
         log: &mut RayLog,
     ) -> Option<f64> {
         loop {
-            let bounds = crate::bounds::CellBounds::from_corners(&corners);
-            if let CellTest::Hit(t) =
-                test_cell_with_corners(ray, c.cell, &corners, &bounds, self.iso, side)
+            if let CellTest::Hit(t) = test_cell_with_corners(ray, c.cell, &corners, self.iso, side)
             {
                 return Some(t);
             }

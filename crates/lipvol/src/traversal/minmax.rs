@@ -102,8 +102,7 @@ pub(crate) fn pyramid_first_hit<T: Voxel, P: SkipPyramid>(
                     Some(p) => p,
                     None => Probe::take(field, ray, &w, log),
                 };
-                if let CellTest::Hit(t) =
-                    test_cell_with_corners(ray, w.cell, &p.corners, &p.bounds(), iso, side)
+                if let CellTest::Hit(t) = test_cell_with_corners(ray, w.cell, &p.corners, iso, side)
                 {
                     return Some(t);
                 }
