@@ -12,7 +12,11 @@ use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading, generate};
 fn scenes() -> Vec<(&'static str, AnyVolume, f64)> {
     vec![
         ("sphere64", generate::sphere(64).expect("valid size"), 655.0),
-        ("blobs96", generate::blobs_u8([96; 3], 3).expect("valid size"), 160.0),
+        (
+            "blobs96",
+            generate::blobs_u8([96; 3], 3).expect("valid size"),
+            160.0,
+        ),
     ]
 }
 
@@ -24,7 +28,9 @@ fn traversal(c: &mut Criterion) {
             DEFAULT_AZIMUTH,
             DEFAULT_ELEVATION,
             None,
-            Projection::Perspective { fov_deg: DEFAULT_FOV },
+            Projection::Perspective {
+                fov_deg: DEFAULT_FOV,
+            },
         )
         .expect("valid camera");
         let shading = Shading::default();
