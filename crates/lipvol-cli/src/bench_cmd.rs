@@ -37,6 +37,9 @@ pub struct BenchArgs {
     /// Methods to run (comma-separated; default: all).
     #[arg(long, value_delimiter = ',', value_parser = crate::render_cmd::parse_method)]
     pub methods: Vec<Method>,
+    /// Sampling step of `march` and `macrocell`, in cells along the ray.
+    #[arg(long, default_value_t = lipvol::method::MethodOptions::DEFAULT_STEP)]
+    pub step: f64,
     /// Image size WxH.
     #[arg(long, value_parser = args::image_size, default_value = "512x512")]
     pub size: (usize, usize),
@@ -232,6 +235,10 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
     } else {
         a.methods.clone()
     };
+    let options = lipvol::method::MethodOptions { step: a.step };
+    options
+        .validate()
+        .map_err(|e| CliError::core("--step", e))?;
     let cases = suite(&a)?;
     if cases.is_empty() {
         return Err(CliError::input("nothing to bench: give volumes or a suite"));
@@ -275,7 +282,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                 let reference = {
                     let p = scene
                         .prepare(Method::Dda, iso)
-                        .map_err(|e| CliError::core("--iso", e))?;
+                        .map_err(|e| CliError::core("", e))?;
                     render::render(&p, &camera, width, height, &shading, &Control::default())
                         .map_err(|e| CliError::core(&case.name, e))?
                 };
@@ -283,8 +290,8 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                     .iter()
                     .map(|&m| {
                         scene
-                            .prepare(m, iso)
-                            .map_err(|e| CliError::core("--iso", e))
+                            .prepare_with(m, iso, &options)
+                            .map_err(|e| CliError::core("", e))
                     })
                     .collect::<Result<_, _>>()?;
                 // Repeats go round-robin over the methods, so that a change in the machine's

@@ -35,9 +35,19 @@ pub struct GenArgs {
 
 pub fn run(a: GenArgs) -> Result<(), CliError> {
     check_writable(&a.output)?;
-    if a.size > 2048 {
+    if !(2..=2048).contains(&a.size) {
         return Err(CliError::input(format!(
-            "--size {} is too large (at most 2048)",
+            "--size {} is out of range: a volume needs 2 to 2048 samples per axis",
+            a.size
+        )));
+    }
+    // Refuse before allocating: 4 bytes per sample for the sphere, 1 for blobs.
+    let per_sample = if matches!(a.kind, Kind::Sphere) { 4 } else { 1 };
+    let bytes = (a.size as u64).pow(3) * per_sample;
+    let limit = lipvol_io::default_max_bytes();
+    if bytes > limit {
+        return Err(CliError::input(format!(
+            "--size {}: the volume needs {bytes} bytes, more than the {limit} bytes of memory available",
             a.size
         )));
     }

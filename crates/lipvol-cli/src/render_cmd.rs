@@ -28,6 +28,9 @@ pub struct RenderArgs {
     /// Traversal method.
     #[arg(long, default_value_t = Method::DEFAULT, value_parser = parse_method)]
     pub method: Method,
+    /// Sampling step of `march` and `macrocell`, in cells along the ray.
+    #[arg(long, default_value_t = lipvol::method::MethodOptions::DEFAULT_STEP)]
+    pub step: f64,
     /// Image size WxH (or N for N x N).
     #[arg(long, value_parser = args::image_size, default_value = "512x512")]
     pub size: (usize, usize),
@@ -182,8 +185,12 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     }
     let (scene, build_once) = loaded.scene()?;
     let prepared = scene
-        .prepare(a.method, a.iso)
-        .map_err(|e| CliError::core("--iso", e))?;
+        .prepare_with(
+            a.method,
+            a.iso,
+            &lipvol::method::MethodOptions { step: a.step },
+        )
+        .map_err(|e| CliError::core("", e))?;
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);

@@ -30,6 +30,9 @@ pub struct TraceArgs {
     /// Traversal method.
     #[arg(long, default_value_t = Method::DEFAULT, value_parser = parse_method)]
     pub method: Method,
+    /// Sampling step of `march` and `macrocell`, in cells along the ray.
+    #[arg(long, default_value_t = lipvol::method::MethodOptions::DEFAULT_STEP)]
+    pub step: f64,
     /// Element type of the output.
     #[arg(long, value_parser = ["float64", "float32"], default_value = "float64")]
     pub out_dtype: String,
@@ -61,8 +64,12 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let loaded = a.input.load()?;
     let (scene, build_once) = loaded.scene()?;
     let prepared = scene
-        .prepare(a.method, a.iso)
-        .map_err(|e| CliError::core("--iso", e))?;
+        .prepare_with(
+            a.method,
+            a.iso,
+            &lipvol::method::MethodOptions { step: a.step },
+        )
+        .map_err(|e| CliError::core("", e))?;
     let start = std::time::Instant::now();
     let (t, stats) = render::trace(&prepared, &rays, &Control::default())
         .map_err(|e| CliError::core(&loaded.name, e))?;

@@ -334,6 +334,8 @@ fn non_finite_iso_zero_image_and_degenerate_camera() {
     render_refused(&vol, &["--iso", "inf"], &["inf"]);
     render_refused(&vol, &["--size", "0x10"], &["0 x 10"]);
     render_refused(&vol, &["--size", "100000x10"], &["at most"]);
+    render_refused(&vol, &["--size", "20000x20000"], &["at most", "pixels"]);
+    render_refused(&vol, &["--method", "march", "--step", "0"], &["step"]);
     render_refused(
         &vol,
         &["--eye", "3.5,3,2.5", "--look-at", "3.5,3,2.5"],
@@ -572,6 +574,32 @@ fn gen_sphere_round_trips() {
     let info = lipvol(&["info", s(&p), "--json"]);
     let j: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!(j["dims"], serde_json::json!([16, 16, 16]));
+    // Absurd sizes are refused before allocating.
+    let big = lipvol(&[
+        "gen",
+        "sphere",
+        "--size",
+        "2048",
+        "-o",
+        s(&dir.path().join("big.nrrd")),
+    ]);
+    if big.status.code() == Some(2) {
+        assert!(stderr(&big).contains("bytes"), "{}", stderr(&big));
+    } else {
+        // Only a machine with over 32 GiB available may make it.
+        assert!(big.status.success(), "{}", stderr(&big));
+    }
+    refused(
+        &lipvol(&[
+            "gen",
+            "sphere",
+            "--size",
+            "1",
+            "-o",
+            s(&dir.path().join("one.nrrd")),
+        ]),
+        &["2 to 2048"],
+    );
     // Centre at 7.5: min 3 * 0.25, max 3 * 7.5^2.
     assert_eq!(j["value_range"], serde_json::json!([0.75, 168.75]));
 }

@@ -19,8 +19,12 @@ use crate::stats::{RayLog, RenderStats, StepHistogram};
 /// Tile side in pixels.
 pub const TILE: usize = 32;
 
-/// Largest image side accepted (keeps buffers well inside memory).
+/// Largest image side accepted.
 pub const MAX_IMAGE_SIDE: usize = 32768;
+
+/// Largest pixel count accepted: 16384^2. A render holds about 24 bytes per pixel while it
+/// runs (colour, depth and work, per tile and in the frame), so this caps it near 6 GiB.
+pub const MAX_IMAGE_PIXELS: usize = 1 << 28;
 
 /// A rendered image and what it cost.
 #[derive(Clone, Debug)]
@@ -61,6 +65,11 @@ pub fn check_image_size(width: usize, height: usize) -> Result<()> {
     }
     if width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
         return Err(bad(&format!("each side must be at most {MAX_IMAGE_SIDE}")));
+    }
+    if width * height > MAX_IMAGE_PIXELS {
+        return Err(bad(&format!(
+            "at most {MAX_IMAGE_PIXELS} pixels (16384 x 16384) can be rendered at once"
+        )));
     }
     Ok(())
 }
