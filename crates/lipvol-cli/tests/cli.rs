@@ -574,20 +574,14 @@ fn gen_sphere_round_trips() {
     let info = lipvol(&["info", s(&p), "--json"]);
     let j: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!(j["dims"], serde_json::json!([16, 16, 16]));
-    // Absurd sizes are refused before allocating.
-    let big = lipvol(&[
-        "gen",
-        "sphere",
-        "--size",
-        "2048",
-        "-o",
-        s(&dir.path().join("big.nrrd")),
-    ]);
-    if big.status.code() == Some(2) {
-        assert!(stderr(&big).contains("bytes"), "{}", stderr(&big));
-    } else {
-        // Only a machine with over 32 GiB available may make it.
-        assert!(big.status.success(), "{}", stderr(&big));
+    // Absurd sizes are refused before allocating (where 2048^3 float32 exceeds memory).
+    if lipvol_io::default_max_bytes() < 2048u64.pow(3) * 4 {
+        let big = dir.path().join("big.nrrd");
+        refused(
+            &lipvol(&["gen", "sphere", "--size", "2048", "-o", s(&big)]),
+            &["bytes", "memory"],
+        );
+        assert!(!big.exists());
     }
     refused(
         &lipvol(&[
