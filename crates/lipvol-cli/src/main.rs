@@ -12,6 +12,7 @@ mod input;
 mod output;
 mod progress;
 mod render_cmd;
+mod surface;
 mod trace_cmd;
 
 use clap::{Parser, Subcommand};

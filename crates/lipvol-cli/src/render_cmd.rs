@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use clap::Args;
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
 use lipvol::render::{self, Control};
-use lipvol::{Camera, Grid, Method, Projection, Shading};
+use lipvol::{Camera, Grid, Projection, Shading};
 use serde::Serialize;
 
 use crate::args;
@@ -14,23 +14,17 @@ use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::output::{check_writable, write_json, write_png};
 use crate::progress::Progress;
+use crate::surface::SurfaceArgs;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     #[command(flatten)]
     pub input: VolumeArgs,
-    /// Iso-value T of the surface f(x) = T.
-    #[arg(long, allow_hyphen_values = true, value_parser = args::finite)]
-    pub iso: f64,
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
     /// Output PNG (8-bit RGBA).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Traversal method.
-    #[arg(long, default_value_t = Method::DEFAULT, value_parser = parse_method)]
-    pub method: Method,
-    /// Sampling step of `march` and `macrocell`, in cells along the ray.
-    #[arg(long, default_value_t = lipvol::method::MethodOptions::DEFAULT_STEP)]
-    pub step: f64,
     /// Image size WxH (or N for N x N).
     #[arg(long, value_parser = args::image_size, default_value = "512x512")]
     pub size: (usize, usize),
@@ -57,10 +51,6 @@ pub struct RenderArgs {
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
-}
-
-pub fn parse_method(s: &str) -> Result<Method, String> {
-    s.parse()
 }
 
 /// Camera choice: an explicit eye/look-at, or an orbit around the volume's centre.
@@ -184,13 +174,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         ];
     }
     let (scene, build_once) = loaded.scene()?;
-    let prepared = scene
-        .prepare_with(
-            a.method,
-            a.iso,
-            &lipvol::method::MethodOptions { step: a.step },
-        )
-        .map_err(|e| CliError::core("", e))?;
+    let prepared = a.surface.prepare(&scene)?;
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);
@@ -213,13 +197,16 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     if let Some(p) = &a.depth {
         lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;
     }
-    let title = format!("{} iso {} ({})", loaded.name, a.iso, a.method);
+    let title = format!(
+        "{} iso {} ({})",
+        loaded.name, a.surface.iso, a.surface.method
+    );
     let plot_failed = |e: lipvol_plot::PlotError| CliError::failure(e.to_string());
     if let Some(p) = &a.work_image {
         lipvol_plot::work_image(p, width, height, &frame.work, &title).map_err(plot_failed)?;
     }
     if let (Some(p), Some(h)) = (&a.step_histogram, &frame.steps) {
-        let series = [(a.method.name(), h)];
+        let series = [(a.surface.method.name(), h)];
         lipvol_plot::step_histogram(p, &series, &title).map_err(plot_failed)?;
         lipvol_plot::step_histogram_csv(&p.with_extension("csv"), &series).map_err(plot_failed)?;
     }
@@ -227,8 +214,8 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         volume: loaded.name.clone(),
         dims: grid.dims,
         dtype: loaded.volume().dtype().name().to_string(),
-        iso: a.iso,
-        method: a.method.name().to_string(),
+        iso: a.surface.iso,
+        method: a.surface.method.name().to_string(),
         width,
         height,
         threads: rayon::current_num_threads(),
@@ -244,8 +231,8 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         eprintln!(
             "{}: {} iso {} {}x{} in {:.1} ms: {}",
             a.output.display(),
-            a.method,
-            a.iso,
+            a.surface.method,
+            a.surface.iso,
             width,
             height,
             record.render_ms,

@@ -3,22 +3,19 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use lipvol::Method;
 use lipvol::render::{self, Control};
 
-use crate::args;
 use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::output::{check_writable, write_json};
-use crate::render_cmd::parse_method;
+use crate::surface::SurfaceArgs;
 
 #[derive(Args, Debug)]
 pub struct TraceArgs {
     #[command(flatten)]
     pub input: VolumeArgs,
-    /// Iso-value T.
-    #[arg(long, allow_hyphen_values = true, value_parser = args::finite)]
-    pub iso: f64,
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
     /// Rays: .npy of shape (N, 6), float32 or float64: origin xyz then direction xyz (world
     /// coordinates; directions need not be unit length).
     #[arg(long)]
@@ -27,12 +24,6 @@ pub struct TraceArgs {
     /// +inf for a miss.
     #[arg(long)]
     pub out: PathBuf,
-    /// Traversal method.
-    #[arg(long, default_value_t = Method::DEFAULT, value_parser = parse_method)]
-    pub method: Method,
-    /// Sampling step of `march` and `macrocell`, in cells along the ray.
-    #[arg(long, default_value_t = lipvol::method::MethodOptions::DEFAULT_STEP)]
-    pub step: f64,
     /// Element type of the output.
     #[arg(long, value_parser = ["float64", "float32"], default_value = "float64")]
     pub out_dtype: String,
@@ -63,13 +54,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let rays = render::rays_from_rows(&rows).map_err(|e| CliError::core(&rays_name, e))?;
     let loaded = a.input.load()?;
     let (scene, build_once) = loaded.scene()?;
-    let prepared = scene
-        .prepare_with(
-            a.method,
-            a.iso,
-            &lipvol::method::MethodOptions { step: a.step },
-        )
-        .map_err(|e| CliError::core("", e))?;
+    let prepared = a.surface.prepare(&scene)?;
     let start = std::time::Instant::now();
     let (t, stats) = render::trace(&prepared, &rays, &Control::default())
         .map_err(|e| CliError::core(&loaded.name, e))?;
@@ -86,8 +71,8 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             &serde_json::json!({
                 "volume": loaded.name,
                 "dims": scene.grid().dims,
-                "iso": a.iso,
-                "method": a.method.name(),
+                "iso": a.surface.iso,
+                "method": a.surface.method.name(),
                 "build_once_ms": 1e3 * build_once,
                 "build_per_iso_ms": 1e3 * prepared.build_seconds,
                 "trace_ms": trace_ms,
@@ -100,8 +85,8 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
         eprintln!(
             "{}: {} iso {}: {}",
             a.out.display(),
-            a.method,
-            a.iso,
+            a.surface.method,
+            a.surface.iso,
             stats.line()
         );
     }
