@@ -32,6 +32,8 @@ pub fn write_png_rgba(
         let mut enc = png::Encoder::new(out, w, h);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
+        // The specialised fast deflate: several times quicker than the default, files about as small.
+        enc.set_compression(png::Compression::Fast);
         let mut writer = enc.write_header().map_err(io::Error::other)?;
         writer.write_image_data(rgba).map_err(io::Error::other)?;
         writer.finish().map_err(io::Error::other)
@@ -55,6 +57,8 @@ pub fn encode_png_rgba(width: usize, height: usize, rgba: &[u8]) -> Result<Vec<u
         let mut enc = png::Encoder::new(&mut buf, w, h);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
+        // The specialised fast deflate: several times quicker than the default, files about as small.
+        enc.set_compression(png::Compression::Fast);
         let mut writer = enc.write_header().map_err(|e| e.to_string())?;
         writer.write_image_data(rgba).map_err(|e| e.to_string())?;
         writer.finish().map_err(|e| e.to_string())?;
