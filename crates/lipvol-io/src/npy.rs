@@ -16,14 +16,14 @@
 //! nesting, and nothing else.
 
 use std::fs::File;
-use std::io::{self, BufReader, Read, Seek, SeekFrom, Write};
+use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 use lipvol::{DType, Voxel};
 
 use crate::atomic::write_atomically;
 use crate::error::IoError;
-use crate::samples::{self, Endian, Sample, read_binary, with_dtype, write_le};
+use crate::samples::{self, Endian, Sample, fill, read_binary, with_dtype, write_le};
 use crate::{ReadOptions, ReadVolume, finish_volume, limits, placement, short_read_error};
 
 const MAGIC: &[u8; 6] = b"\x93NUMPY";
@@ -229,7 +229,7 @@ fn fortran_to_c<T: Copy>(path: &Path, src: &[T], shape: &[usize]) -> Result<Vec<
 /// position afterwards (the data offset is in the result).
 fn read_header(path: &Path, r: &mut impl Read) -> Result<Header, IoError> {
     let mut pre = [0u8; 12];
-    let got = read_up_to(r, &mut pre[..10]).map_err(|e| IoError::io(path, e))?;
+    let got = fill(r, &mut pre[..10]).map_err(|e| IoError::io(path, e))?;
     if got == 0 {
         return Err(IoError::format(path, "the file is empty"));
     }
@@ -246,7 +246,7 @@ fn read_header(path: &Path, r: &mut impl Read) -> Result<Header, IoError> {
     let (header_len, data_start) = match major {
         1 => (u16::from_le_bytes([pre[8], pre[9]]) as u64, 10u64),
         2 | 3 => {
-            if read_up_to(r, &mut pre[10..12]).map_err(|e| IoError::io(path, e))? < 2 {
+            if fill(r, &mut pre[10..12]).map_err(|e| IoError::io(path, e))? < 2 {
                 return Err(IoError::format(path, "the .npy header is cut off"));
             }
             (
@@ -270,7 +270,7 @@ fn read_header(path: &Path, r: &mut impl Read) -> Result<Header, IoError> {
         ));
     }
     let mut text = vec![0u8; header_len as usize];
-    let got = read_up_to(r, &mut text).map_err(|e| IoError::io(path, e))?;
+    let got = fill(r, &mut text).map_err(|e| IoError::io(path, e))?;
     if got < text.len() {
         return Err(IoError::format(
             path,
@@ -331,19 +331,6 @@ fn read_header(path: &Path, r: &mut impl Read) -> Result<Header, IoError> {
         shape,
         data_offset: data_start + header_len,
     })
-}
-
-fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> io::Result<usize> {
-    let mut n = 0;
-    while n < buf.len() {
-        match r.read(&mut buf[n..]) {
-            Ok(0) => break,
-            Ok(k) => n += k,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(n)
 }
 
 /// Maps a NumPy type string (`<f4`, `>u2`, `|u1`, ...) to `(type, byte order, is bool)`.

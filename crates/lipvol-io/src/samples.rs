@@ -148,7 +148,7 @@ pub(crate) fn alloc<T>(count: usize) -> Result<Vec<T>, ShortRead> {
 }
 
 /// Reads until `buf` is full or the stream ends; returns the bytes read.
-fn fill(r: &mut impl Read, buf: &mut [u8]) -> io::Result<usize> {
+pub(crate) fn fill(r: &mut impl Read, buf: &mut [u8]) -> io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
         match r.read(&mut buf[n..]) {
