@@ -43,6 +43,34 @@ enum Spec {
     },
 }
 
+impl Spec {
+    /// The orbit arguments shared by `orbit` and `orbit_ortho`, checked.
+    fn orbit(
+        azimuth: Option<&Bound<'_, PyAny>>,
+        elevation: Option<&Bound<'_, PyAny>>,
+        distance: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Spec> {
+        Ok(Spec::Orbit {
+            azimuth: num_or(azimuth, "azimuth", DEFAULT_AZIMUTH)?,
+            elevation: num_or(elevation, "elevation", DEFAULT_ELEVATION)?,
+            distance: opt_positive(distance, "distance")?,
+        })
+    }
+
+    /// The eye/target/up arguments shared by `look_at` and `look_at_ortho`, checked.
+    fn look_at(
+        eye: &Bound<'_, PyAny>,
+        target: Option<&Bound<'_, PyAny>>,
+        up: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Spec> {
+        Ok(Spec::LookAt {
+            eye: finite_triple(eye, "eye", "(x, y, z)")?,
+            target: opt_triple(target, "target", "(x, y, z)")?,
+            up: opt_triple(up, "up", "(x, y, z)")?.unwrap_or([0.0, 0.0, 1.0]),
+        })
+    }
+}
+
 /// A camera: where the eye is, where it looks, and the projection. Build one with
 /// `Camera.orbit`, `Camera.orbit_ortho`, `Camera.look_at` or `Camera.look_at_ortho`.
 #[pyclass(name = "Camera", module = "lipvol", frozen, eq)]
@@ -181,11 +209,7 @@ impl PyCamera {
         fov: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCamera> {
         Self::checked(
-            Spec::Orbit {
-                azimuth: num_or(azimuth, "azimuth", DEFAULT_AZIMUTH)?,
-                elevation: num_or(elevation, "elevation", DEFAULT_ELEVATION)?,
-                distance: opt_positive(distance, "distance")?,
-            },
+            Spec::orbit(azimuth, elevation, distance)?,
             Proj::Perspective {
                 fov: num_or(fov, "fov", DEFAULT_FOV)?,
             },
@@ -203,11 +227,7 @@ impl PyCamera {
         height: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCamera> {
         Self::checked(
-            Spec::Orbit {
-                azimuth: num_or(azimuth, "azimuth", DEFAULT_AZIMUTH)?,
-                elevation: num_or(elevation, "elevation", DEFAULT_ELEVATION)?,
-                distance: opt_positive(distance, "distance")?,
-            },
+            Spec::orbit(azimuth, elevation, distance)?,
             Proj::Orthographic {
                 height: opt_positive(height, "height")?,
             },
@@ -225,11 +245,7 @@ impl PyCamera {
         fov: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCamera> {
         Self::checked(
-            Spec::LookAt {
-                eye: finite_triple(eye, "eye", "(x, y, z)")?,
-                target: opt_triple(target, "target", "(x, y, z)")?,
-                up: opt_triple(up, "up", "(x, y, z)")?.unwrap_or([0.0, 0.0, 1.0]),
-            },
+            Spec::look_at(eye, target, up)?,
             Proj::Perspective {
                 fov: num_or(fov, "fov", DEFAULT_FOV)?,
             },
@@ -247,11 +263,7 @@ impl PyCamera {
         height: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCamera> {
         Self::checked(
-            Spec::LookAt {
-                eye: finite_triple(eye, "eye", "(x, y, z)")?,
-                target: opt_triple(target, "target", "(x, y, z)")?,
-                up: opt_triple(up, "up", "(x, y, z)")?.unwrap_or([0.0, 0.0, 1.0]),
-            },
+            Spec::look_at(eye, target, up)?,
             Proj::Orthographic {
                 height: opt_positive(height, "height")?,
             },
