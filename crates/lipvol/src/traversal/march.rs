@@ -27,7 +27,7 @@
 
 use super::{Entry, Probe, Traversal, Walker, enter};
 use crate::cell::{CellTest, StartSide, test_cell_with_corners};
-use crate::field::{Field, trilinear};
+use crate::field::Field;
 use crate::method::MethodOptions;
 use crate::ray::IndexRay;
 use crate::stats::RayLog;
@@ -47,22 +47,6 @@ impl<'a, T: Voxel> March<'a, T> {
             field,
             iso,
             step: options.step.max(MethodOptions::MIN_STEP),
-        }
-    }
-
-    /// Corners and value at the walker's position, without recording a sample.
-    #[inline(always)]
-    fn peek(&self, ray: &IndexRay, w: &Walker) -> Probe {
-        let corners = self.field.corners(w.cell_usize());
-        let p = ray.at(w.t);
-        let local = [
-            p[0] - w.cell[0] as f64,
-            p[1] - w.cell[1] as f64,
-            p[2] - w.cell[2] as f64,
-        ];
-        Probe {
-            corners,
-            value: trilinear(&corners, local),
         }
     }
 
@@ -117,7 +101,7 @@ impl<T: Voxel> Traversal for March<'_, T> {
             } else {
                 w.advance_to(ray, t);
             }
-            let next = self.peek(ray, &w);
+            let next = Probe::read(&self.field, ray, &w);
             // A changed side: solve the cells between the two samples exactly.
             let hit = if side.crossed(next.value - self.iso) {
                 self.solve_between(ray, prev, probe.corners, w.t, side, log)

@@ -62,6 +62,12 @@ impl Probe {
         log: &mut RayLog,
     ) -> Probe {
         log.sample(w.t);
+        Probe::read(field, ray, w)
+    }
+
+    /// Reads the field at the walker's position without recording a sample.
+    #[inline(always)]
+    pub fn read<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker) -> Probe {
         let corners = field.corners(w.cell_usize());
         let p = ray.at(w.t);
         let local = [
