@@ -13,9 +13,7 @@
 //! crossing that falls exactly on a shared face (where two cells' cubics may round to
 //! opposite sides) a hit at the entry of the second cell instead of a hole.
 
-use crate::field::Field;
 use crate::ray::IndexRay;
-use crate::volume::Voxel;
 
 /// Which side of the iso-value the ray started on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -236,17 +234,4 @@ pub fn test_cell_with_corners(
         Some(s) => CellTest::Hit(t_in + s),
         None => CellTest::Miss,
     }
-}
-
-/// [`test_cell_with_corners`], reading the corners.
-#[inline]
-pub fn test_cell<T: Voxel>(
-    field: &Field<'_, T>,
-    ray: &IndexRay,
-    c: [i64; 3],
-    iso: f64,
-    side: StartSide,
-) -> CellTest {
-    let corners = field.corners([c[0] as usize, c[1] as usize, c[2] as usize]);
-    test_cell_with_corners(ray, c, &corners, iso, side)
 }

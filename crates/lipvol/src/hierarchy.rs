@@ -689,8 +689,3 @@ pub fn halve(n: [usize; 3], shift: u32) -> [usize; 3] {
 pub fn inv(s: [f64; 3]) -> [f64; 3] {
     [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]]
 }
-
-/// The isotropic bound recomputed from per-axis index-space bounds; exposed for tests.
-pub fn isotropic_of(axis: [f64; 3], spacing: [f64; 3]) -> f64 {
-    isotropic_bound(axis, inv(spacing))
-}

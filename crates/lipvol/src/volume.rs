@@ -279,16 +279,6 @@ impl<T: Voxel> Volume<T> {
         self.store.samples()
     }
 
-    /// Sets new spacing/origin without touching the samples.
-    pub fn with_grid_placement(
-        mut self,
-        spacing: [f64; 3],
-        origin: [f64; 3],
-    ) -> Result<Self, Error> {
-        self.grid = Grid::new(self.grid.dims, spacing, origin)?;
-        Ok(self)
-    }
-
     /// `(count, first linear index)` of samples that are NaN or infinite.
     pub fn non_finite(&self) -> Option<(usize, [usize; 3])> {
         if !T::DTYPE.is_float() {
@@ -422,14 +412,6 @@ impl AnyVolume {
 
     pub fn replace_non_finite(&self, value: f64) -> AnyVolume {
         with_volume!(self, v => v.replace_non_finite(value).into_any())
-    }
-
-    pub fn with_grid_placement(
-        self,
-        spacing: [f64; 3],
-        origin: [f64; 3],
-    ) -> Result<AnyVolume, Error> {
-        Ok(with_volume!(self, v => v.with_grid_placement(spacing, origin)?.into_any()))
     }
 
     /// Builds a volume by evaluating `f(i, j, k)` at every sample (used by generators/tests).
