@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::oracle;
 use common::*;
 use lipvol::field::Field;
 use lipvol::method::MethodOptions;
@@ -77,6 +78,13 @@ fn same_as_dda(name: &str, volume: AnyVolume, isos: &[f64], rays: &[Ray]) -> usi
         }
     }
     hit_count
+}
+
+/// Hit counts of `dda` and the oracle agree up to the rare touches (a ray meeting the
+/// iso-value at one lattice point only) that rounding decides; `hard_rays.rs` checks those
+/// ray by ray.
+fn close_counts(got: usize, expect: usize) -> bool {
+    got.abs_diff(expect) <= 2 + expect / 20
 }
 
 /// Random rays (from outside and inside, some axis-parallel), rays starting inside, and
@@ -179,10 +187,17 @@ fn constant_volumes_and_thresholds_outside_the_range() {
         // Equal to the constant: a hit at the entry of every ray that enters the box.
         let h = trace(&scene, m, 5.0, &opts, &rays).hits;
         for (r, x) in rays.iter().zip(&h) {
-            let ir = IndexRay::new(scene.grid(), r);
-            assert_eq!(x.is_some(), ir.is_some(), "{m}");
-            if let (Some(t), Some(ir)) = (x, ir) {
-                assert_eq!(*t, ir.t_min, "{m}");
+            // The entry by the test's own clipping, not the `IndexRay` under test.
+            match oracle::clip(scene.grid(), r) {
+                Some(c) => {
+                    let t = x.unwrap_or_else(|| panic!("{m}: missed a ray entering the box"));
+                    assert!(
+                        ((t - c.t0) * c.cells_per_t).abs() <= 1e-12,
+                        "{m}: {t} vs {}",
+                        c.t0
+                    );
+                }
+                None => assert_eq!(*x, None, "{m}"),
             }
         }
         for iso in [4.0, 5.1, -1e9, 1e9] {
@@ -195,7 +210,15 @@ fn constant_volumes_and_thresholds_outside_the_range() {
             );
         }
     }
-    same_as_dda("constant", v, &[5.0, 4.9, 5.1], &rays);
+    let entering = rays
+        .iter()
+        .filter(|r| oracle::clip(scene.grid(), r).is_some())
+        .count();
+    assert!(entering > 100);
+    assert_eq!(
+        same_as_dda("constant", v, &[5.0, 4.9, 5.1], &rays),
+        entering
+    );
 }
 
 #[test]
@@ -205,12 +228,15 @@ fn data_min_max_and_outside_thresholds() {
     });
     let (lo, hi) = v.value_range();
     let rays = ray_set(v.grid(), 400, 23);
-    same_as_dda(
-        "range",
-        v,
-        &[lo, hi, lo - 1.0, hi + 1.0, 0.5 * (lo + hi)],
-        &rays,
-    );
+    let isos = [lo, hi, lo - 1.0, hi + 1.0, 0.5 * (lo + hi)];
+    let expect = rays
+        .iter()
+        .flat_map(|r| isos.map(|iso| oracle::first_hit(&v, r, iso)))
+        .filter(|h| h.is_some())
+        .count();
+    assert!(expect > 200);
+    let got = same_as_dda("range", v.clone(), &isos, &rays);
+    assert!(close_counts(got, expect), "dda hits {got}, oracle {expect}");
 }
 
 #[test]
@@ -229,7 +255,17 @@ fn tiny_volumes_match_dda() {
             let (lo, hi) = v.value_range();
             let rays = ray_set(v.grid(), 300, 40 + trial as u64);
             let isos = [lo, hi, 0.5 * (lo + hi), lo + 0.1 * (hi - lo), hi + 1.0];
-            same_as_dda("tiny", v, &isos, &rays);
+            let expect = rays
+                .iter()
+                .flat_map(|r| isos.map(|iso| oracle::first_hit(&v, r, iso)))
+                .filter(|h| h.is_some())
+                .count();
+            assert!(expect > 50, "{dims:?}: {expect} hits");
+            let got = same_as_dda("tiny", v.clone(), &isos, &rays);
+            assert!(
+                close_counts(got, expect),
+                "{dims:?}: dda hits {got}, oracle {expect}"
+            );
         }
     }
 }

@@ -1,13 +1,14 @@
-//! Every method finds the same first hit as `dda`, and `dda` agrees with an independent
-//! brute-force sampler, on random volumes and rays (edge cases included).
+//! Every exact method finds the same first hit as `dda`, and `dda` agrees with the
+//! independent oracle of `common/oracle.rs`, on random volumes and rays (edge cases
+//! included; the hard rays against the oracle for every method are in `hard_rays.rs`).
 
 mod common;
 
+use common::oracle;
 use common::*;
-use lipvol::field::Field;
 use lipvol::ray::{IndexRay, Ray};
 use lipvol::stats::RayLog;
-use lipvol::{AnyVolume, Method, Scene, with_volume};
+use lipvol::{AnyVolume, Method, Scene};
 
 /// Tolerance on hit distances, in cells of index-space distance.
 const TOL_CELLS: f64 = 1e-6;
@@ -98,19 +99,31 @@ fn constant_volume_and_out_of_range_isos() {
     let rays = rays_for(v.grid(), 200, 5);
     // Bound 0 everywhere: the iso-value equal to the constant hits at entry, others miss.
     let scene = Scene::new(v.clone()).unwrap();
+    let mut entering = 0;
     for m in Method::ALL {
         let h = hits(&scene, *m, 5.0, &rays);
+        entering = 0;
         for (r, x) in rays.iter().zip(&h) {
-            let ir = IndexRay::new(scene.grid(), r);
-            assert_eq!(x.is_some(), ir.is_some(), "{m}");
-            if let (Some(t), Some(ir)) = (x, ir) {
-                assert_eq!(*t, ir.t_min);
+            // The entry point by the test's own clipping, not the `IndexRay` under test.
+            match oracle::clip(scene.grid(), r) {
+                Some(c) => {
+                    entering += 1;
+                    let t = x.unwrap_or_else(|| panic!("{m}: missed a ray entering the box"));
+                    assert!(
+                        ((t - c.t0) * c.cells_per_t).abs() <= 1e-12,
+                        "{m}: {t} vs {}",
+                        c.t0
+                    );
+                }
+                None => assert_eq!(*x, None, "{m}"),
             }
         }
         assert!(hits(&scene, *m, 4.0, &rays).iter().all(|x| x.is_none()));
         assert!(hits(&scene, *m, 1e9, &rays).iter().all(|x| x.is_none()));
     }
-    check_all("constant", v, &[5.0, 4.9, 5.1], &rays);
+    assert!(entering > 100, "only {entering} rays enter the box");
+    // 5.0 hits every entering ray, 4.9 and 5.1 none.
+    assert_eq!(check_all("constant", v, &[5.0, 4.9, 5.1], &rays), entering);
 }
 
 #[test]
@@ -120,7 +133,17 @@ fn data_min_and_max_as_threshold() {
     });
     let (lo, hi) = v.value_range();
     let rays = rays_for(v.grid(), 400, 21);
-    check_all("minmax-iso", v, &[lo, hi], &rays);
+    // The minimum is a single sample; the maximum eight corners: few rays reach them.
+    let n = check_all("minmax-iso", v.clone(), &[lo, hi], &rays);
+    let expect = rays
+        .iter()
+        .flat_map(|r| [lo, hi].map(|iso| oracle::first_hit(&v, r, iso)))
+        .filter(|h| h.is_some())
+        .count();
+    assert!(
+        n > 0 && n.abs_diff(expect) <= 2 + expect / 50,
+        "dda hits {n}, oracle {expect}"
+    );
 }
 
 #[test]
@@ -160,11 +183,13 @@ fn rays_along_faces_and_edges() {
     rays.push(Ray::new([-1.0, far[1], far[2]], [1.0, 0.0, 0.0]).unwrap());
     rays.push(Ray::new([far[0], -1.0, 0.0], [0.0, 1.0, 0.0]).unwrap());
     rays.push(Ray::new([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]).unwrap());
-    check_all("faces", v, &[0.0, 0.5, 1.0, 1.5], &rays);
+    assert!(check_all("faces", v, &[0.0, 0.5, 1.0, 1.5], &rays) > 100);
 }
 
+/// `dda` against the independent oracle of `common/oracle.rs` (every exact method meets
+/// the oracle on hard rays in `hard_rays.rs`; this is the random-ray counterpart).
 #[test]
-fn dda_agrees_with_brute_force_sampling() {
+fn dda_agrees_with_the_oracle() {
     let mut rng = Rng(4242);
     let cases: Vec<(AnyVolume, Vec<f64>)> = vec![
         (lipvol::generate::sphere(12).unwrap(), vec![9.0, 20.0]),
@@ -183,27 +208,21 @@ fn dda_agrees_with_brute_force_sampling() {
         let scene = Scene::new(v.clone()).unwrap();
         for iso in isos {
             let dda = hits(&scene, Method::Dda, iso, &rays);
-            with_volume!(&v, vol => {
-                let field = Field::new(vol);
-                for (i, r) in rays.iter().enumerate() {
-                    let bf = brute_force(&field, &g, r, iso, 400.0);
-                    let scale = IndexRay::new(&g, r).map(|x| x.cells_per_t).unwrap_or(1.0);
-                    match (dda[i], bf) {
-                        (None, None) => {}
-                        (Some(a), Some(b)) => {
-                            assert!(((a - b) * scale).abs() < 1e-3, "ray {i}: dda {a} brute {b}");
-                            compared += 1;
-                        }
-                        // A sampler at 1/400 cell can miss a crossing pair closer than that.
-                        (Some(a), None) => {
-                            let ir = IndexRay::new(&g, r).unwrap();
-                            let fa = field.value(ir.at(a)) - iso;
-                            assert!(fa.abs() < 1e-6, "ray {i}: dda hit {a} where brute force saw none (f-iso={fa})");
-                        }
-                        (None, Some(b)) => panic!("ray {i}: dda missed a crossing brute force found at {b}"),
+            for (i, r) in rays.iter().enumerate() {
+                let expect = oracle::first_hit(&v, r, iso);
+                let scale = oracle::clip(&g, r).map_or(1.0, |c| c.cells_per_t);
+                match (dda[i], expect) {
+                    (None, None) => {}
+                    (Some(a), Some(b)) => {
+                        assert!(
+                            ((a - b) * scale).abs() <= 1e-9,
+                            "ray {i}: dda {a} oracle {b}"
+                        );
+                        compared += 1;
                     }
+                    (a, b) => panic!("ray {i} iso {iso}: dda {a:?}, oracle {b:?}"),
                 }
-            });
+            }
         }
     }
     assert!(compared > 200);

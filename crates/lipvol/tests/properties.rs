@@ -1333,8 +1333,10 @@ fn check_ray(case: RayCase, counts: &RayCounts) -> Result<(), TestCaseError> {
             }
         }
         None => {
-            // An independent slab computation; if it finds a non-empty interval, its midpoint
-            // must not be clearly inside the box.
+            // An independent slab computation on the closed box. A ray that lies in a face
+            // or runs along an edge is inside the closed box, so it must be clipped too:
+            // only a meeting shorter than the rounding slack (a touch at a corner or edge,
+            // or a graze of a face) may be reported as a miss.
             let (mut lo_t, mut hi_t) = (0.0f64, f64::INFINITY);
             let mut possible = true;
             for a in 0..3 {
@@ -1346,14 +1348,16 @@ fn check_ray(case: RayCase, counts: &RayCounts) -> Result<(), TestCaseError> {
                     hi_t = hi_t.min(ta.max(tb));
                 }
             }
-            if possible && lo_t < hi_t {
-                let tm = 0.5 * (lo_t + hi_t);
-                let m = 1e-6 * (1.0 + mag(&hi));
+            if possible && hi_t.is_finite() {
+                let length_cells = (hi_t - lo_t) * norm(dn);
                 prop_assert!(
-                    !strictly_inside(point(tm), m),
-                    "missed a ray through the box: p({}) = {:?}",
-                    tm,
-                    point(tm)
+                    length_cells <= 1e-9 * (1.0 + mag(&o) + mag(&hi)),
+                    "missed a ray that runs {} cells through the closed box, from p({}) = {:?} to p({}) = {:?}",
+                    length_cells,
+                    lo_t,
+                    point(lo_t),
+                    hi_t,
+                    point(hi_t)
                 );
             }
             bump(&counts.missing);
@@ -1381,10 +1385,10 @@ fn index_ray_clips_to_the_box() {
     assert!(missing >= 16, "too few rays missing the box: {missing}");
 }
 
-/// Known bug, reported and not fixed here: a ray whose origin lies exactly on a face with a
-/// subnormal direction component across it (`|d'| < 1 / f64::MAX`, so `inv_d` is infinite)
-/// gets `t0 = (0 - o') * inv_d = 0 * inf = NaN` in `IndexRay::new` and is reported as missing
-/// the box, although the same ray with that component 0 (or 1e-300) is clipped to [1, 4].
+/// A ray whose origin lies exactly on a face, with a subnormal direction component across
+/// it (`|d'| < 1 / f64::MAX`, so `1 / d'` is infinite), is clipped like the same ray with
+/// that component 0: `IndexRay::new` treats such a component as 0, so `0 * inf` never
+/// turns a slab bound into NaN (this once reported the ray as missing the box).
 #[test]
 fn index_ray_subnormal_direction_on_a_face() {
     let g = Grid::new([4, 4, 4], [1.0; 3], [0.0; 3]).unwrap();

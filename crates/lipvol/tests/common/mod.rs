@@ -1,10 +1,11 @@
-//! Shared helpers for the integration tests: volumes, rays and an independent brute-force
-//! first-hit reference that knows nothing of cells, DDAs or cubics.
+//! Shared helpers for the integration tests: volumes, rays, and (in [`oracle`]) an exact
+//! first-hit reference that shares no code with the traversal.
 #![allow(dead_code)]
 
-use lipvol::field::Field;
-use lipvol::ray::{IndexRay, Ray};
-use lipvol::{AnyVolume, Grid, Volume, Voxel};
+pub mod oracle;
+
+use lipvol::ray::Ray;
+use lipvol::{AnyVolume, Grid, Volume};
 
 /// A tiny deterministic generator (xorshift), so failures reproduce.
 pub struct Rng(pub u64);
@@ -91,51 +92,6 @@ pub fn random_ray(g: &Grid, rng: &mut Rng) -> Ray {
         }
     }
     Ray::new(origin, dir).unwrap_or(Ray::new(origin, [1.0, 0.3, 0.2]).unwrap())
-}
-
-/// Brute-force first hit: samples the field on the clipped ray every `1/per_cell` cells,
-/// finds the first sample whose side of `iso` differs from the entry's (or equals it),
-/// and bisects between it and the previous sample. Uses only [`Field::value`].
-pub fn brute_force<T: Voxel>(
-    field: &Field<'_, T>,
-    g: &Grid,
-    ray: &Ray,
-    iso: f64,
-    per_cell: f64,
-) -> Option<f64> {
-    let r = IndexRay::new(g, ray)?;
-    let f = |t: f64| field.value(r.at(t)) - iso;
-    let f0 = f(r.t_min);
-    if f0 == 0.0 {
-        return Some(r.t_min);
-    }
-    let above = f0 > 0.0;
-    let crossed = |v: f64| if above { v <= 0.0 } else { v >= 0.0 };
-    let len = r.t_max - r.t_min;
-    let n = ((len * r.cells_per_t * per_cell).ceil() as usize).max(1);
-    let dt = len / n as f64;
-    let mut prev = r.t_min;
-    for i in 1..=n {
-        let t = if i == n {
-            r.t_max
-        } else {
-            r.t_min + dt * i as f64
-        };
-        if crossed(f(t)) {
-            let (mut a, mut b) = (prev, t);
-            for _ in 0..80 {
-                let m = 0.5 * (a + b);
-                if crossed(f(m)) {
-                    b = m;
-                } else {
-                    a = m;
-                }
-            }
-            return Some(b);
-        }
-        prev = t;
-    }
-    None
 }
 
 /// Rays along the lattice's faces, edges and face diagonals (through cell edges and
