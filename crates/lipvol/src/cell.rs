@@ -5,8 +5,11 @@
 //! `c0 + c1 s + c2 s^2 + c3 s^3`. Its first root in `[0, S]` is found by splitting `[0, S]`
 //! at the roots of `F'` (a quadratic) into monotone pieces, taking the first piece whose far
 //! end leaves the side of `iso` the ray started on, and refining the root there by
-//! safeguarded regula falsi (Illinois). A piece whose ends lie on the same side holds no
-//! sign change (a tangent touch is not a hit).
+//! safeguarded regula falsi (Illinois). A piece whose ends lie strictly on the starting
+//! side holds no crossing: a ray that grazes the surface without reaching the iso-value
+//! is not a hit. A touch that reaches it (`F == 0` at a critical point, as computed) has
+//! left the starting side there and is a hit at the touch point (`hard_rays.rs` tests
+//! both on a field where the touch is exact in floating point).
 //!
 //! "The side the ray started on" is the sign of `f - iso` where the ray entered the volume.
 //! Tracking it, rather than looking for a sign change inside each cell alone, makes a
