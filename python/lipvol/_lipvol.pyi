@@ -290,20 +290,40 @@ class Renderer:
         self,
         origins: npt.ArrayLike,
         directions: npt.ArrayLike,
-        iso: float,
+        iso: Union[float, Sequence[float]],
         method: Optional[str] = None,
         *,
         step: Optional[float] = None,
         return_stats: Literal[False] = False,
+        all_crossings: Literal[False] = False,
     ) -> npt.NDArray[np.float64]: ...
     @overload
     def trace(
         self,
         origins: npt.ArrayLike,
         directions: npt.ArrayLike,
-        iso: float,
+        iso: Union[float, Sequence[float]],
         method: Optional[str] = None,
         *,
         step: Optional[float] = None,
         return_stats: Literal[True],
+        all_crossings: Literal[False] = False,
     ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
+    @overload
+    def trace(
+        self,
+        origins: npt.ArrayLike,
+        directions: npt.ArrayLike,
+        iso: Union[float, Sequence[float]],
+        method: Optional[str] = None,
+        *,
+        step: Optional[float] = None,
+        return_stats: bool = False,
+        all_crossings: Literal[True],
+    ) -> Any:
+        """Every crossing of the iso-values (one, or a sequence) along the rays, with an
+        exact method: ``(ray, t, iso, direction)``, four arrays sorted by ray then ``t``
+        (int64 ray index, float64 distance, int64 index into the iso-values sorted
+        ascending, float64 +1 rising above the value / -1 falling below); with
+        ``return_stats=True``, that tuple and the statistics. Without ``all_crossings``
+        the first hit of any of the values, as for one."""

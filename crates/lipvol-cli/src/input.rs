@@ -94,10 +94,9 @@ impl VolumeArgs {
                         .push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
                 }
                 None => {
-                    return Err(CliError::core(
-                        &name,
-                        lipvol::Error::NonFinite { count, first },
-                    ));
+                    let mut e = CliError::core(&name, lipvol::Error::NonFinite { count, first });
+                    e.message.push_str(" (--replace-nan VALUE replaces them)");
+                    return Err(e);
                 }
             }
         }

@@ -148,6 +148,7 @@ pub struct RenderRecord {
 
 pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (width, height) = a.size;
+    let iso = a.surface.single_iso()?;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
     check_writable(&a.output)?;
     for p in a
@@ -197,10 +198,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     if let Some(p) = &a.depth {
         lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;
     }
-    let title = format!(
-        "{} iso {} ({})",
-        loaded.name, a.surface.iso, a.surface.method
-    );
+    let title = format!("{} iso {} ({})", loaded.name, iso, a.surface.method);
     let plot_failed = |e: lipvol_plot::PlotError| CliError::failure(e.to_string());
     if let Some(p) = &a.work_image {
         lipvol_plot::work_image(p, width, height, &frame.work, &title).map_err(plot_failed)?;
@@ -214,7 +212,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         volume: loaded.name.clone(),
         dims: grid.dims,
         dtype: loaded.volume().dtype().name().to_string(),
-        iso: a.surface.iso,
+        iso,
         method: a.surface.method.name().to_string(),
         width,
         height,
@@ -232,7 +230,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
             "{}: {} iso {} {}x{} in {:.1} ms: {}",
             a.output.display(),
             a.surface.method,
-            a.surface.iso,
+            iso,
             width,
             height,
             record.render_ms,

@@ -1,4 +1,5 @@
-//! `lipvol trace`: explicit rays in, first-hit distances out (for verification and scripts).
+//! `lipvol trace`: explicit rays in, first-hit distances out (for verification and scripts),
+//! or with `--all-crossings` every crossing of a set of iso-values.
 
 use std::path::PathBuf;
 
@@ -20,10 +21,15 @@ pub struct TraceArgs {
     /// coordinates; directions need not be unit length).
     #[arg(long)]
     pub rays: PathBuf,
-    /// Output .npy of shape (N,): distance t along the unit direction to the first hit,
-    /// +inf for a miss.
+    /// Output .npy of shape (N,): distance t along the unit direction to the first hit (of
+    /// any of the iso-values), +inf for a miss. With --all-crossings: shape (M, 4), rows
+    /// [ray index, t, iso index, direction], sorted by ray then t (iso index into the
+    /// iso-values sorted ascending; direction +1 rising above the value, -1 falling below).
     #[arg(long)]
     pub out: PathBuf,
+    /// Write every crossing of every iso-value, not only the first hit (exact methods).
+    #[arg(long)]
+    pub all_crossings: bool,
     /// Element type of the output.
     #[arg(long, value_parser = ["float64", "float32"], default_value = "float64")]
     pub out_dtype: String,
@@ -56,14 +62,26 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let (scene, build_once) = loaded.scene()?;
     let prepared = a.surface.prepare(&scene)?;
     let start = std::time::Instant::now();
-    let (t, stats) = render::trace(&prepared, &rays, &Control::default())
-        .map_err(|e| CliError::core(&loaded.name, e))?;
+    let control = Control::default();
+    let core = |e| CliError::core(&loaded.name, e);
+    let (values, shape, stats) = if a.all_crossings {
+        let (found, stats) = render::trace_crossings(&prepared, &rays, &control).map_err(core)?;
+        let rows: Vec<f64> = found
+            .iter()
+            .flat_map(|(r, c)| [*r as f64, c.t, c.iso as f64, c.direction()])
+            .collect();
+        (rows, vec![found.len(), 4], stats)
+    } else {
+        let (t, stats) = render::trace(&prepared, &rays, &control).map_err(core)?;
+        let n = t.len();
+        (t, vec![n], stats)
+    };
     let trace_ms = 1e3 * start.elapsed().as_secs_f64();
     if a.out_dtype == "float32" {
-        let t32: Vec<f32> = t.iter().map(|&x| x as f32).collect();
-        lipvol_io::write_npy_f32(&a.out, &[t.len()], &t32)?;
+        let v32: Vec<f32> = values.iter().map(|&x| x as f32).collect();
+        lipvol_io::write_npy_f32(&a.out, &shape, &v32)?;
     } else {
-        lipvol_io::write_npy_f64(&a.out, &[t.len()], &t)?;
+        lipvol_io::write_npy_f64(&a.out, &shape, &values)?;
     }
     if let Some(p) = &a.stats {
         write_json(
@@ -71,7 +89,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             &serde_json::json!({
                 "volume": loaded.name,
                 "dims": scene.grid().dims,
-                "iso": a.surface.iso,
+                "iso": iso_json(&prepared.isos),
                 "method": a.surface.method.name(),
                 "build_once_ms": 1e3 * build_once,
                 "build_per_iso_ms": 1e3 * prepared.build_seconds,
@@ -86,9 +104,18 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             "{}: {} iso {}: {}",
             a.out.display(),
             a.surface.method,
-            a.surface.iso,
+            a.surface.iso_label(),
             stats.line()
         );
     }
     Ok(())
+}
+
+/// One iso-value as a number (as before), several as the sorted list the iso indices
+/// refer to.
+fn iso_json(isos: &lipvol::IsoSet) -> serde_json::Value {
+    match isos.values() {
+        [one] => serde_json::json!(one),
+        many => serde_json::json!(many),
+    }
 }

@@ -20,6 +20,29 @@ pub fn number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     })
 }
 
+/// One number or a sequence of numbers (a list of iso-values), as a vector.
+pub fn numbers(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    if let Ok(v) = number(obj, name) {
+        return Ok(vec![v]);
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be a number or a sequence of numbers, got {}",
+            type_name(obj)
+        )));
+    }
+    let items = obj.try_iter().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be a number or a sequence of numbers, got {}",
+            type_name(obj)
+        ))
+    })?;
+    items
+        .enumerate()
+        .map(|(i, item)| number(&item?, &format!("{name}[{i}]")))
+        .collect()
+}
+
 /// A finite number.
 pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     let v = number(obj, name)?;

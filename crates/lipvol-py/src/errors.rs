@@ -58,7 +58,7 @@ pub fn file_format_error(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
 pub fn core_err(e: lipvol::Error) -> PyErr {
     match e {
         lipvol::Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
-        e => PyValueError::new_err(python_wording(&e.to_string())),
+        e => PyValueError::new_err(e.to_string()),
     }
 }
 
@@ -66,14 +66,8 @@ pub fn core_err(e: lipvol::Error) -> PyErr {
 pub fn core_err_in(context: &str, e: lipvol::Error) -> PyErr {
     match e {
         lipvol::Error::Interrupted => core_err(e),
-        e => PyValueError::new_err(format!("{context}: {}", python_wording(&e.to_string()))),
+        e => PyValueError::new_err(format!("{context}: {e}")),
     }
-}
-
-/// The core's messages name the CLI's options where they suggest a fix; in Python the same
-/// fix is a keyword argument.
-fn python_wording(message: &str) -> String {
-    message.replace("--replace-nan VALUE", "replace_nan=VALUE")
 }
 
 /// An I/O error as the fitting `OSError` subclass (or `FileFormatError`, `MemoryError`),
@@ -106,7 +100,7 @@ pub fn io_err(py: Python<'_>, e: IoError) -> PyErr {
         } => return core_err(lipvol::Error::Interrupted),
         _ => {
             let err = match file_format_error(py) {
-                Ok(cls) => PyErr::from_type(cls.clone(), python_wording(&message)),
+                Ok(cls) => PyErr::from_type(cls.clone(), message),
                 Err(e) => e,
             };
             (err, None)

@@ -220,7 +220,7 @@ impl PyRenderer {
     /// be unit length). Returns ``(N,)`` float64: the world distance along the normalised
     /// direction to the first point where the field equals ``iso``, ``inf`` for a miss.
     /// With ``return_stats=True``, returns ``(distances, stats)``.
-    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false))]
+    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false))]
     #[allow(clippy::too_many_arguments)]
     fn trace<'py>(
         &self,
@@ -231,8 +231,9 @@ impl PyRenderer {
         method: Option<&str>,
         step: Option<&Bound<'py, PyAny>>,
         return_stats: bool,
+        all_crossings: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let iso = args::number(iso, "iso")?;
+        let isos = args::numbers(iso, "iso")?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
         let o = ray_array(py, origins, "origins")?;
@@ -259,29 +260,49 @@ impl PyRenderer {
         let rays = render::rays_from_rows(&rows).map_err(|e| core_err_in("trace", e))?;
         drop(rows);
         let scene = &*self.scene;
-        let (t, stats, per_iso) = run_cancellable(
+        let (out, stats, per_iso) = run_cancellable(
             py,
             |cancel| {
-                let prepared = scene.prepare_with(method, iso, &options)?;
-                let (t, stats) = render::trace(
-                    &prepared,
-                    &rays,
-                    &Control {
-                        cancel: Some(cancel),
-                        ..Control::default()
-                    },
-                )?;
-                Ok((t, stats, prepared.build_seconds))
+                let prepared = scene.prepare_set(method, &isos, &options)?;
+                let control = Control {
+                    cancel: Some(cancel),
+                    ..Control::default()
+                };
+                let (out, stats) = if all_crossings {
+                    let (c, stats) = render::trace_crossings(&prepared, &rays, &control)?;
+                    (Traced::Crossings(c), stats)
+                } else {
+                    let (t, stats) = render::trace(&prepared, &rays, &control)?;
+                    (Traced::FirstHits(t), stats)
+                };
+                Ok((out, stats, prepared.build_seconds))
             },
             core_err,
         )?;
-        let t = PyArray1::from_vec(py, t).into_any();
+        let result = match out {
+            Traced::FirstHits(t) => PyArray1::from_vec(py, t).into_any(),
+            Traced::Crossings(c) => {
+                // The iso index refers to the values sorted ascending.
+                let ray: Vec<i64> = c.iter().map(|(r, _)| *r as i64).collect();
+                let t: Vec<f64> = c.iter().map(|(_, x)| x.t).collect();
+                let iso: Vec<i64> = c.iter().map(|(_, x)| x.iso as i64).collect();
+                let dir: Vec<f64> = c.iter().map(|(_, x)| x.direction()).collect();
+                (
+                    PyArray1::from_vec(py, ray),
+                    PyArray1::from_vec(py, t),
+                    PyArray1::from_vec(py, iso),
+                    PyArray1::from_vec(py, dir),
+                )
+                    .into_pyobject(py)?
+                    .into_any()
+            }
+        };
         if return_stats {
             let s = stats_dict(py, &stats)?;
             s.set_item("build_per_iso_ms", 1e3 * per_iso)?;
-            Ok((t, s).into_pyobject(py)?.into_any())
+            Ok((result, s).into_pyobject(py)?.into_any())
         } else {
-            Ok(t)
+            Ok(result)
         }
     }
 
@@ -539,4 +560,10 @@ impl PyRenderResult {
             self.width, self.height, self.iso, self.method
         )
     }
+}
+
+/// What `Renderer.trace` computed: first-hit distances, or every crossing.
+enum Traced {
+    FirstHits(Vec<f64>),
+    Crossings(Vec<(usize, lipvol::Crossing)>),
 }

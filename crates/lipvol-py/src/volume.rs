@@ -190,7 +190,10 @@ fn nan_policy(
             notes.push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
             Ok((replaced, true))
         }
-        (Some((count, first)), None) => Err(core_err(lipvol::Error::NonFinite { count, first })),
+        (Some((count, first)), None) => Err(PyValueError::new_err(format!(
+            "{} (replace_nan=VALUE replaces them)",
+            lipvol::Error::NonFinite { count, first }
+        ))),
     }
 }
 

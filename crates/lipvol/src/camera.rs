@@ -166,9 +166,15 @@ impl Camera {
     /// The world ray through the centre of pixel `(px, py)` of a `width x height` image.
     #[inline]
     pub fn ray(&self, px: usize, py: usize, width: usize, height: usize) -> Ray {
+        self.ray_at(px as f64 + 0.5, py as f64 + 0.5, width, height)
+    }
+
+    /// The ray through image position `(fx, fy)` in pixels from the top-left corner
+    /// (`(px + 0.5, py + 0.5)` is pixel `(px, py)`'s centre), for sub-pixel samples.
+    pub fn ray_at(&self, fx: f64, fy: f64, width: usize, height: usize) -> Ray {
         let aspect = width as f64 / height as f64;
-        let x = 2.0 * (px as f64 + 0.5) / width as f64 - 1.0;
-        let y = 1.0 - 2.0 * (py as f64 + 0.5) / height as f64;
+        let x = 2.0 * fx / width as f64 - 1.0;
+        let y = 1.0 - 2.0 * fy / height as f64;
         match self.projection {
             Projection::Perspective { .. } => {
                 let h = self.tan_half;

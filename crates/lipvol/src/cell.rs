@@ -32,6 +32,17 @@ impl StartSide {
         }
     }
 
+    /// The side `above` (`true`) or below.
+    #[inline(always)]
+    pub fn from_above(above: bool) -> StartSide {
+        StartSide { above }
+    }
+
+    #[inline(always)]
+    pub fn is_above(self) -> bool {
+        self.above
+    }
+
     /// Whether `F = f - iso` has left the starting side (is zero or across).
     #[inline(always)]
     pub fn crossed(self, f_minus_iso: f64) -> bool {
@@ -153,7 +164,14 @@ impl SegmentCubic {
     /// Root of `F` in `(a, b]`, with `F(a)` on the starting side and `F(b)` across it.
     /// Illinois-modified regula falsi: converges superlinearly on a monotone piece and
     /// never leaves the bracket.
-    fn refine(&self, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64, side: StartSide) -> f64 {
+    pub(crate) fn refine(
+        &self,
+        mut a: f64,
+        mut fa: f64,
+        mut b: f64,
+        mut fb: f64,
+        side: StartSide,
+    ) -> f64 {
         if fb == 0.0 {
             return b;
         }
@@ -218,11 +236,7 @@ pub fn test_cell_with_corners(
     side: StartSide,
 ) -> CellTest {
     // The range test alone (the per-axis bounds are not needed here).
-    let (mut lo, mut hi) = (corners[0], corners[0]);
-    for &v in &corners[1..] {
-        lo = if v < lo { v } else { lo };
-        hi = if v > hi { v } else { hi };
-    }
+    let (lo, hi) = corner_range(corners);
     if iso < lo || iso > hi {
         return CellTest::Empty;
     }
@@ -234,4 +248,66 @@ pub fn test_cell_with_corners(
         Some(s) => CellTest::Hit(t_in + s),
         None => CellTest::Miss,
     }
+}
+
+/// The field along the ray's full segment in one cell, without the iso-value:
+/// `G(s) = f(p(t_in + s))` for `s` in `[0, len]`, and the ends of its monotone pieces
+/// (the roots of `G'`, which does not depend on the iso-value). Every iso-value of a query
+/// shares it; `G - T` is built exactly as [`SegmentCubic::new`] builds it for `T`, so a
+/// crossing of `T` found here equals [`test_cell_with_corners`]'s bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub struct CellCubic {
+    pub t_in: f64,
+    pub t_out: f64,
+    /// `G` (iso-value 0).
+    pub base: SegmentCubic,
+    /// Piece ends in `s`: `0`, the critical points, `len` (just `0` when `len == 0`).
+    pub ends: [f64; 4],
+    pub n_ends: usize,
+}
+
+impl CellCubic {
+    #[inline]
+    pub fn new(ray: &IndexRay, c: [i64; 3], corners: &[f64; 8]) -> CellCubic {
+        let (t_in, t_out) = ray.box_interval(c, [c[0] + 1, c[1] + 1, c[2] + 1]);
+        let p = ray.at(t_in);
+        let local = [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64];
+        let base = SegmentCubic::new(corners, local, ray.d, 0.0);
+        let len = (t_out - t_in).max(0.0);
+        let mut ends = [0.0; 4];
+        let mut n_ends = 1;
+        if len > 0.0 {
+            let (crit, n) = base.critical_points(len);
+            ends[1..1 + n].copy_from_slice(&crit[..n]);
+            ends[1 + n] = len;
+            n_ends = n + 2;
+        }
+        CellCubic {
+            t_in,
+            t_out,
+            base,
+            ends,
+            n_ends,
+        }
+    }
+
+    /// `F = G - iso`, with the constant term rounded as [`SegmentCubic::new`] rounds it.
+    #[inline(always)]
+    pub fn for_iso(&self, iso: f64) -> SegmentCubic {
+        let c = self.base.c;
+        SegmentCubic {
+            c: [c[0] - iso, c[1], c[2], c[3]],
+        }
+    }
+}
+
+/// The corner range `(min, max)` of a cell: the trilinear field stays inside it.
+#[inline(always)]
+pub fn corner_range(corners: &[f64; 8]) -> (f64, f64) {
+    let (mut lo, mut hi) = (corners[0], corners[0]);
+    for &v in &corners[1..] {
+        lo = if v < lo { v } else { lo };
+        hi = if v > hi { v } else { hi };
+    }
+    (lo, hi)
 }

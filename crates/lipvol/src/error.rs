@@ -1,5 +1,6 @@
 //! Errors for inputs the library refuses. Each message says what is wrong and, where it
-//! helps, what to do; the CLI and the Python bindings prefix the file name.
+//! helps, what to do, without naming any front-end's options: the CLI and the Python
+//! bindings prefix the file name and add their own hints.
 
 use thiserror::Error as ThisError;
 
@@ -26,7 +27,7 @@ pub enum Error {
         found: usize,
     },
     #[error(
-        "{count} sample(s) are NaN or infinite, the first at (x, y, z) = {first:?}; replace them (e.g. --replace-nan VALUE) or fix the data"
+        "{count} sample(s) are NaN or infinite, the first at (x, y, z) = {first:?}; replace them or fix the data"
     )]
     NonFinite { count: usize, first: [usize; 3] },
     #[error("iso-value {0} is not a finite number")]

@@ -17,10 +17,12 @@
 pub mod bounds;
 pub mod camera;
 pub mod cell;
+pub mod crossing;
 pub mod error;
 pub mod field;
 pub mod generate;
 pub mod hierarchy;
+pub mod integrator;
 pub mod method;
 pub mod ray;
 pub mod render;
@@ -31,6 +33,7 @@ pub mod traversal;
 pub mod volume;
 
 pub use camera::{Camera, Projection};
+pub use crossing::{Crossing, IsoSet, Segment};
 pub use error::{Error, Result};
 pub use method::Method;
 pub use ray::Ray;

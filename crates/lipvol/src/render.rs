@@ -1,5 +1,6 @@
-//! The render loop: one primary ray per pixel, over image tiles in parallel (rayon), and
-//! the batch tracer for explicit rays.
+//! The render loop (the tile scheduler): image tiles in parallel (rayon), each pixel's
+//! colour from an integrator ([`crate::integrator::Look`]); and the batch tracers for
+//! explicit rays (first hits, or every crossing).
 //!
 //! Nothing is allocated per ray: each tile owns its output rows and its statistics, and the
 //! traversals keep their state on the stack.
@@ -10,7 +11,9 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::camera::Camera;
+use crate::crossing::{AllCrossings, Crossing, Segment};
 use crate::error::{Error, Result};
+use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
 use crate::scene::Prepared;
 use crate::shading::Shading;
@@ -112,7 +115,8 @@ pub fn cast(
     }
 }
 
-/// Renders `width x height` pixels.
+/// Renders `width x height` pixels with the headlight surface integrator (the original
+/// renderer's image).
 pub fn render(
     prepared: &Prepared<'_>,
     camera: &Camera,
@@ -121,7 +125,27 @@ pub fn render(
     shading: &Shading,
     control: &Control<'_>,
 ) -> Result<Frame> {
+    render_look(
+        prepared,
+        camera,
+        width,
+        height,
+        &Look::headlight(*shading),
+        control,
+    )
+}
+
+/// Renders `width x height` pixels, each coloured by `look`.
+pub fn render_look(
+    prepared: &Prepared<'_>,
+    camera: &Camera,
+    width: usize,
+    height: usize,
+    look: &Look,
+    control: &Control<'_>,
+) -> Result<Frame> {
     check_image_size(width, height)?;
+    look.check(prepared)?;
     let start = Instant::now();
     let tiles_x = width.div_ceil(TILE);
     let tiles_y = height.div_ceil(TILE);
@@ -155,17 +179,17 @@ pub fn render(
             };
             for y in 0..h {
                 for x in 0..w {
-                    let ray = camera.ray(x0 + x, y0 + y, width, height);
-                    let (hit, samples) = cast(prepared, &ray, &mut out.stats, out.steps.as_mut());
+                    let (px, depth, work) = look.pixel(
+                        prepared,
+                        camera,
+                        (x0 + x, y0 + y),
+                        (width, height),
+                        &mut out.stats,
+                        out.steps.as_mut(),
+                    );
                     let i = y * w + x;
-                    out.work[i] = samples;
-                    let px = match hit {
-                        Some((t, iray)) => {
-                            out.depth[i] = t as f32;
-                            shading.shade(prepared.gradient(iray.at(t)), ray.dir)
-                        }
-                        None => shading.background,
-                    };
+                    out.work[i] = work;
+                    out.depth[i] = depth;
                     out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
                 }
             }
@@ -266,6 +290,60 @@ pub fn trace(
     let mut stats = RenderStats::default();
     for (t, s) in parts {
         out.extend(t);
+        stats.merge(&s);
+    }
+    Ok((out, stats))
+}
+
+/// Crossings of explicit rays: `(ray index, crossing)`, sorted by ray, then `t`.
+pub type RayCrossings = Vec<(usize, Crossing)>;
+
+/// Every crossing of explicit rays with the prepared iso-values, in parallel. Refused for
+/// the sampling methods.
+pub fn trace_crossings(
+    prepared: &Prepared<'_>,
+    rays: &[Ray],
+    control: &Control<'_>,
+) -> Result<(RayCrossings, RenderStats)> {
+    const CHUNK: usize = 1024;
+    let cancelled = || {
+        control
+            .cancel
+            .map(|c| c.load(Ordering::Relaxed))
+            .unwrap_or(false)
+    };
+    let parts: Vec<Result<(RayCrossings, RenderStats)>> = rays
+        .par_chunks(CHUNK)
+        .enumerate()
+        .map(|(k, chunk)| {
+            let mut stats = RenderStats::default();
+            let mut out = Vec::new();
+            if cancelled() {
+                return Ok((out, stats));
+            }
+            let mut sink = AllCrossings::default();
+            for (j, r) in chunk.iter().enumerate() {
+                let Some(iray) = IndexRay::new(&prepared.grid, r) else {
+                    stats.add(&RayLog::new(), false, false, 0.0);
+                    continue;
+                };
+                let mut log = RayLog::new();
+                sink.crossings.clear();
+                prepared.crossings(&iray, &Segment::WHOLE, &mut sink, &mut log)?;
+                stats.add(&log, true, !sink.crossings.is_empty(), iray.cells_per_t);
+                out.extend(sink.crossings.iter().map(|c| (k * CHUNK + j, *c)));
+            }
+            Ok((out, stats))
+        })
+        .collect();
+    if cancelled() {
+        return Err(Error::Interrupted);
+    }
+    let mut out = Vec::new();
+    let mut stats = RenderStats::default();
+    for part in parts {
+        let (c, s) = part?;
+        out.extend(c);
         stats.merge(&s);
     }
     Ok((out, stats))

@@ -5,7 +5,8 @@
 //! picks a method for one threshold (building whatever that method needs per threshold,
 //! timed apart); the result, a [`Prepared`], casts rays and gives shading gradients.
 //! [`Scene::prepare_with`] does the same with [`MethodOptions`] (the sampling step of the
-//! inexact methods).
+//! inexact methods), and [`Scene::prepare_set`] for a set of iso-values at once (for the
+//! crossings query, [`Prepared::crossings`]).
 //!
 //! Per-threshold structures (`levoy`'s occupancy pyramid, `distance`'s map) are owned by
 //! the boxed traversal inside [`Prepared`], so they live exactly as long as the threshold
@@ -16,6 +17,7 @@
 use std::sync::OnceLock;
 use std::time::Instant;
 
+use crate::crossing::{IsoSet, Segment, Sink};
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
@@ -28,10 +30,10 @@ use crate::traversal::distance::Distance;
 use crate::traversal::global::Global;
 use crate::traversal::levoy::Levoy;
 use crate::traversal::lipschitz::Lipschitz;
-use crate::traversal::lipschitz_plus::LipschitzPlus;
+use crate::traversal::lipschitz_plus::lipschitz_plus;
 use crate::traversal::macrocell::{Macrocell, MacrocellGrid};
 use crate::traversal::march::March;
-use crate::traversal::minmax::MinMax;
+use crate::traversal::minmax::minmax;
 use crate::volume::{AnyVolume, Grid, Voxel};
 use crate::with_volume;
 
@@ -98,7 +100,25 @@ impl Scene {
         if !iso.is_finite() {
             return Err(Error::BadIso(iso));
         }
+        self.prepare_set(method, &[iso], options)
+    }
+
+    /// Prepares `method` for a set of iso-values (sorted here; see [`IsoSet::new`] for
+    /// what is refused). The sampling methods answer one iso-value only.
+    pub fn prepare_set(
+        &self,
+        method: Method,
+        isos: &[f64],
+        options: &MethodOptions,
+    ) -> Result<Prepared<'_>> {
+        let isos = IsoSet::new(isos)?;
         options.validate()?;
+        if !method.is_exact() && isos.len() > 1 {
+            return Err(Error::Invalid(format!(
+                "method {method} samples the field for one iso-value at a time; {} were given (use an exact method)",
+                isos.len()
+            )));
+        }
         // Threshold-independent and cached: built (once) before the per-threshold clock.
         if method == Method::Macrocell {
             self.macrocells();
@@ -107,13 +127,14 @@ impl Scene {
         let (traversal, gradient) = with_volume!(&self.volume, v => {
             let field = Field::new(v);
             let parts = Parts { hierarchy: &self.hierarchy, macrocells: &self.macrocells };
-            (make_traversal(field, parts, method, iso, options), Box::new(field) as Box<dyn GradientSource + '_>)
+            (make_traversal(field, parts, method, &isos, options), Box::new(field) as Box<dyn GradientSource + '_>)
         });
         Ok(Prepared {
             traversal,
             gradient,
             grid: *self.grid(),
-            iso,
+            iso: isos.values()[0],
+            isos,
             method,
             options: *options,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -133,25 +154,28 @@ fn make_traversal<'a, T: Voxel>(
     field: Field<'a, T>,
     parts: Parts<'a>,
     method: Method,
-    iso: f64,
+    isos: &IsoSet,
     options: &MethodOptions,
 ) -> Box<dyn Traversal + 'a> {
     let hierarchy = parts.hierarchy;
+    let isos = isos.clone();
+    // The sampling methods take one value (checked by `prepare_set`).
+    let iso = isos.values()[0];
     match method {
-        Method::Dda => Box::new(Dda { field, iso }),
+        Method::Dda => Box::new(Dda { field, isos }),
         Method::Global => Box::new(Global {
             field,
-            iso,
+            isos,
             bound: hierarchy.global_isotropic(),
         }),
-        Method::Lipschitz => Box::new(Lipschitz::new(field, hierarchy, iso)),
-        Method::LipschitzPlus => Box::new(LipschitzPlus::new(field, hierarchy, iso)),
+        Method::Lipschitz => Box::new(Lipschitz::new(field, hierarchy, isos)),
+        Method::LipschitzPlus => Box::new(lipschitz_plus(field, hierarchy, isos)),
         Method::March => Box::new(March::new(field, iso, options)),
-        Method::MinMax => Box::new(MinMax::new(field, hierarchy, iso)),
-        Method::Levoy => Box::new(Levoy::new(field, iso)),
-        Method::Distance => Box::new(Distance::new(field, iso)),
+        Method::MinMax => Box::new(minmax(field, hierarchy, isos)),
+        Method::Levoy => Box::new(Levoy::with_isos(field, isos)),
+        Method::Distance => Box::new(Distance::with_isos(field, isos)),
         Method::Macrocell => {
-            // Already built by `prepare_with`, outside the per-threshold clock.
+            // Already built by `prepare_set`, outside the per-threshold clock.
             let grid = parts
                 .macrocells
                 .get_or_init(|| MacrocellGrid::build(&field));
@@ -176,7 +200,10 @@ pub struct Prepared<'a> {
     traversal: Box<dyn Traversal + 'a>,
     gradient: Box<dyn GradientSource + 'a>,
     pub grid: Grid,
+    /// The smallest iso-value of the set (the only one, when prepared for one).
     pub iso: f64,
+    /// Every iso-value, ascending: a crossing's iso index points into it.
+    pub isos: IsoSet,
     pub method: Method,
     /// The options it was prepared with.
     pub options: MethodOptions,
@@ -192,6 +219,34 @@ impl Prepared<'_> {
     #[inline]
     pub fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
         self.traversal.first_hit(ray, log)
+    }
+
+    /// The crossings of the prepared iso-values along `seg` of a clipped index-space ray,
+    /// delivered in order to `sink` until it stops (see [`crate::crossing`]). Refused for
+    /// the sampling methods, which answer first hits only.
+    #[inline]
+    pub fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<()> {
+        self.traversal
+            .crossings(ray, seg, sink, log)
+            .map_err(|_| self.unsupported())
+    }
+
+    /// Whether [`Prepared::crossings`] is answered (the exact methods).
+    pub fn answers_crossings(&self) -> bool {
+        self.method.is_exact()
+    }
+
+    fn unsupported(&self) -> Error {
+        Error::Invalid(format!(
+            "method {} samples the field and answers only the first hit from the ray's entry; use an exact method (dda, global, lipschitz, lipschitz+, minmax, levoy, distance)",
+            self.method
+        ))
     }
 
     /// World-space shading gradient at an index-space point.

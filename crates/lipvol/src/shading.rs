@@ -41,6 +41,18 @@ impl Default for Shading {
 impl Shading {
     /// RGBA of a surface point with world gradient `grad`, seen along world `dir`.
     pub fn shade(&self, grad: [f64; 3], dir: [f64; 3]) -> [u8; 4] {
+        let c = self.shade_linear(grad, dir, self.base);
+        let mut out = [0u8; 4];
+        for k in 0..3 {
+            out[k] = quantize(c[k]);
+        }
+        out[3] = 255;
+        out
+    }
+
+    /// The headlight colour before quantisation, for surface colour `base`.
+    #[inline]
+    pub fn shade_linear(&self, grad: [f64; 3], dir: [f64; 3], base: [f64; 3]) -> [f64; 3] {
         let v = [-dir[0], -dir[1], -dir[2]];
         let (diff, spec) = match normalize(grad) {
             Some(n) => {
@@ -50,12 +62,58 @@ impl Shading {
             // A flat spot (zero gradient): light it as if facing the viewer.
             None => (1.0, 1.0),
         };
-        let mut out = [0u8; 4];
-        for k in 0..3 {
-            let c = self.base[k] * (self.ambient + self.diffuse * diff) + self.specular * spec;
-            out[k] = (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-        }
-        out[3] = 255;
-        out
+        std::array::from_fn(|k| {
+            base[k] * (self.ambient + self.diffuse * diff) + self.specular * spec
+        })
     }
+
+    /// Blinn-Phong with a light in direction `l` (unit, towards the light), the normal
+    /// turned towards the viewer:
+    ///
+    /// ```text
+    /// colour = occlusion * (base * (ambient + diffuse * max(n.l, 0) * lit)) + specular * max(n.h, 0)^shininess * lit
+    /// h = normalize(l + v)
+    /// ```
+    ///
+    /// `lit` is the light's visibility (1 unshadowed, 0 in shadow, between through
+    /// translucent surfaces), `occlusion` the unoccluded fraction of ambient occlusion.
+    /// With the headlight (`l = v`), `lit = 1` and `occlusion = 1` this is
+    /// [`Shading::shade_linear`] exactly.
+    pub fn shade_lit(
+        &self,
+        grad: [f64; 3],
+        dir: [f64; 3],
+        base: [f64; 3],
+        l: [f64; 3],
+        lit: f64,
+        occlusion: f64,
+    ) -> [f64; 3] {
+        let v = [-dir[0], -dir[1], -dir[2]];
+        let (diff, spec) = match normalize(grad) {
+            Some(g) => {
+                let n = if dot(g, v) < 0.0 {
+                    [-g[0], -g[1], -g[2]]
+                } else {
+                    g
+                };
+                let diff = dot(n, l).max(0.0);
+                let spec = match normalize([l[0] + v[0], l[1] + v[1], l[2] + v[2]]) {
+                    Some(h) if diff > 0.0 => dot(n, h).max(0.0).powf(self.shininess),
+                    _ => 0.0,
+                };
+                (diff, spec)
+            }
+            None => (1.0, 1.0),
+        };
+        std::array::from_fn(|k| {
+            occlusion * base[k] * (self.ambient + self.diffuse * diff * lit)
+                + self.specular * spec * lit
+        })
+    }
+}
+
+/// A linear 0..1 channel as 0..255, rounded.
+#[inline(always)]
+pub fn quantize(c: f64) -> u8 {
+    (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }

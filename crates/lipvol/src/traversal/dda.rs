@@ -1,8 +1,10 @@
 //! `dda`: the exact reference. Every cell the ray passes through, in order (a 3-D DDA),
-//! skipping a cell whose value range excludes the iso-value and solving the others exactly.
+//! each solved by the shared tracker (which skips a cell whose value range holds no
+//! iso-value of the set).
 
-use super::{Entry, Probe, Traversal, Walker, enter};
-use crate::cell::{CellTest, test_cell_with_corners};
+use super::tracker::Tracker;
+use super::{Probe, Traversal, Unsupported, Walker};
+use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::ray::IndexRay;
 use crate::stats::RayLog;
@@ -10,25 +12,30 @@ use crate::volume::Voxel;
 
 pub struct Dda<'a, T: Voxel> {
     pub field: Field<'a, T>,
-    pub iso: f64,
+    pub isos: IsoSet,
 }
 
 impl<T: Voxel> Traversal for Dda<'_, T> {
-    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
-        let mut w = Walker::start(ray, self.field.cell_dims());
-        let (side, mut probe) = match enter(&self.field, ray, &w, self.iso, log) {
-            Entry::Hit(t) => return Some(t),
-            Entry::Side(s, p) => (s, p),
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
+        let Some((mut q, mut probe)) =
+            Tracker::begin(&self.field, ray, &w, &self.isos, seg, sink, log)
+        else {
+            return Ok(());
         };
         loop {
-            if let CellTest::Hit(t) =
-                test_cell_with_corners(ray, w.cell, &probe.corners, self.iso, side)
-            {
-                return Some(t);
+            if q.solve_cell(ray, w.cell(), &probe.corners) == Flow::Stop {
+                return Ok(());
             }
-            if !w.leave_node(ray, 0) {
-                log.exit(ray.t_max);
-                return None;
+            if !w.leave_node(ray, 0) || q.past_end(w.t()) {
+                log.exit(q.end());
+                return Ok(());
             }
             probe = Probe::take(&self.field, ray, &w, log);
         }

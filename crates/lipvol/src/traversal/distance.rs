@@ -49,7 +49,7 @@
 //! `k - 1` is empty, so the cube of side `2k - 1` cells centred on the current cell (clipped
 //! to the grid) holds no surface. The ray is still inside that cube (it holds the current
 //! cell, and a box is convex), so it leaps to the cube's exit: the walker leaves the box
-//! exactly as [`crate::traversal::Walker::leave_node`] leaves a node (the exit axes step
+//! with [`crate::traversal::Walker::leave_box`], the rule that leaves a node (the exit axes step
 //! past the box by integer arithmetic, the others follow the point, kept inside the box and
 //! never behind the old cell), so no cell is skipped that the ray crosses outside the box.
 //! At distance 0 the cell is solved exactly (NOTES.md section 6) and left if it holds no
@@ -64,8 +64,9 @@
 use rayon::prelude::*;
 
 use super::levoy::RowOccupancy;
-use super::{Entry, Traversal, Walker, enter};
-use crate::cell::{CellTest, test_cell_with_corners};
+use super::tracker::Tracker;
+use super::{Traversal, Unsupported, Walker};
+use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::ray::IndexRay;
 use crate::stats::RayLog;
@@ -77,15 +78,16 @@ pub const CAP: u8 = 255;
 /// The per-threshold Chebyshev distance map, one byte per cell, x fastest.
 #[derive(Clone, Debug)]
 pub struct DistanceMap {
-    pub iso: f64,
+    pub isos: IsoSet,
     /// Cells per axis.
     pub dims: [usize; 3],
     dist: Vec<u8>,
 }
 
 impl DistanceMap {
-    /// Builds the map of distances to the cells whose corner range contains `iso`.
-    pub fn build<T: Voxel>(field: &Field<'_, T>, iso: f64) -> DistanceMap {
+    /// Builds the map of distances to the cells whose corner range contains a value of
+    /// `isos`.
+    pub fn build<T: Voxel>(field: &Field<'_, T>, isos: IsoSet) -> DistanceMap {
         let dims = field.cell_dims();
         let plane = dims[0] * dims[1];
         let mut dist = vec![CAP; plane * dims[2]];
@@ -94,7 +96,7 @@ impl DistanceMap {
             || RowOccupancy::new(field.dims()),
             |occ, (z, p)| {
                 for (y, row) in p.chunks_mut(dims[0]).enumerate() {
-                    occ.row(field, iso, y, z);
+                    occ.row(field, &isos, y, z);
                     for (d, &o) in row.iter_mut().zip(&occ.occupied) {
                         if o {
                             *d = 0;
@@ -104,7 +106,7 @@ impl DistanceMap {
             },
         );
         chessboard_transform(&mut dist, dims);
-        DistanceMap { iso, dims, dist }
+        DistanceMap { isos, dims, dist }
     }
 
     /// Distance of cell `c` (inside the grid).
@@ -217,8 +219,13 @@ pub struct Distance<'a, T: Voxel> {
 impl<'a, T: Voxel> Distance<'a, T> {
     /// Builds the distance map for `iso` (the per-threshold cost).
     pub fn new(field: Field<'a, T>, iso: f64) -> Self {
+        Distance::with_isos(field, IsoSet::one(iso))
+    }
+
+    /// Builds the distance map for a set of iso-values.
+    pub fn with_isos(field: Field<'a, T>, isos: IsoSet) -> Self {
         Distance {
-            map: DistanceMap::build(&field, iso),
+            map: DistanceMap::build(&field, isos),
             field,
         }
     }
@@ -229,15 +236,21 @@ impl<'a, T: Voxel> Distance<'a, T> {
 }
 
 impl<T: Voxel> Traversal for Distance<'_, T> {
-    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
-        let iso = self.map.iso;
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
         let dims = self.map.dims;
-        let mut w = Walker::start(ray, dims);
-        let (side, first) = match enter(&self.field, ray, &w, iso, log) {
-            Entry::Hit(t) => return Some(t),
-            Entry::Side(s, p) => (s, p),
+        let mut w = Walker::start_at(ray, seg.t0, dims);
+        let Some((mut q, first)) =
+            Tracker::begin(&self.field, ray, &w, &self.map.isos, seg, sink, log)
+        else {
+            return Ok(());
         };
-        // Corners read by the entry sample, valid until the walker moves.
+        // Corners read by the start sample, valid until the walker moves.
         let mut entry = Some(first);
         loop {
             let k = self.map.get(w.cell_usize());
@@ -246,65 +259,30 @@ impl<T: Voxel> Traversal for Distance<'_, T> {
                     Some(p) => p.corners,
                     None => self.field.corners(w.cell_usize()),
                 };
-                if let CellTest::Hit(t) = test_cell_with_corners(ray, w.cell, &corners, iso, side) {
-                    return Some(t);
+                if q.solve_cell(ray, w.cell(), &corners) == Flow::Stop {
+                    return Ok(());
                 }
                 w.leave_node(ray, 0)
             } else {
+                // The empty cube of side 2k - 1 around the cell, clipped to the grid.
                 let r = k as i64 - 1;
+                let c = w.cell();
                 let mut lo = [0i64; 3];
                 let mut hi = [0i64; 3];
                 for a in 0..3 {
-                    lo[a] = (w.cell[a] - r).max(0);
-                    hi[a] = (w.cell[a] + r + 1).min(dims[a] as i64);
+                    lo[a] = (c[a] - r).max(0);
+                    hi[a] = (c[a] + r + 1).min(dims[a] as i64);
                 }
-                leave_box(&mut w, ray, lo, hi, dims)
+                w.leave_box(ray, lo, hi)
             };
-            if !moved {
-                log.exit(ray.t_max);
-                return None;
+            if !moved || q.past_end(w.t()) {
+                log.exit(q.end());
+                return Ok(());
             }
             entry = None;
-            log.sample(w.t);
+            log.sample(w.t());
         }
     }
-}
-
-/// Moves `w` to where the ray leaves the box of cells `lo..hi` (which holds `w.cell`):
-/// [`Walker::leave_node`] for an unaligned box. Returns `false` when that exit is the
-/// ray's exit from the volume.
-#[inline]
-fn leave_box(w: &mut Walker, ray: &IndexRay, lo: [i64; 3], hi: [i64; 3], dims: [usize; 3]) -> bool {
-    let mut axis_t = [f64::INFINITY; 3];
-    let mut t_exit = f64::INFINITY;
-    for a in 0..3 {
-        if ray.d[a] > 0.0 {
-            axis_t[a] = (hi[a] as f64 - ray.o[a]) * ray.inv_d[a];
-        } else if ray.d[a] < 0.0 {
-            axis_t[a] = (lo[a] as f64 - ray.o[a]) * ray.inv_d[a];
-        }
-        t_exit = t_exit.min(axis_t[a]);
-    }
-    if t_exit >= ray.t_max {
-        return false;
-    }
-    let follow = ray.cell_at(t_exit, dims);
-    let mut cell = w.cell;
-    for a in 0..3 {
-        if axis_t[a] == t_exit {
-            cell[a] = if ray.d[a] > 0.0 { hi[a] } else { lo[a] - 1 };
-            if cell[a] < 0 || cell[a] >= dims[a] as i64 {
-                return false;
-            }
-        } else if ray.d[a] > 0.0 {
-            cell[a] = cell[a].max(follow[a]).clamp(lo[a], hi[a] - 1);
-        } else if ray.d[a] < 0.0 {
-            cell[a] = cell[a].min(follow[a]).clamp(lo[a], hi[a] - 1);
-        }
-    }
-    w.cell = cell;
-    w.t = w.t.max(t_exit);
-    true
 }
 
 #[cfg(test)]

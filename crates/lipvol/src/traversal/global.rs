@@ -1,10 +1,12 @@
 //! `global`: paper section 4.1. One Lipschitz bound `L` for the whole volume; from a point
-//! with value `f`, no surface lies within `|f - T| / L`. When that step would stay inside
-//! the current cell, the cell is solved exactly instead (and left if it holds no hit).
+//! with value `f`, no surface of any value `T_i` of the set lies within
+//! `min_i |f - T_i| / L`. When that step would stay inside the current cell, the cell is
+//! solved exactly instead (and left if it holds no more crossings).
 
-use super::{Entry, Probe, Traversal, Walker, enter};
+use super::tracker::Tracker;
+use super::{Probe, Traversal, Unsupported, Walker};
 use crate::bounds::safe_step;
-use crate::cell::{CellTest, test_cell_with_corners};
+use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::ray::IndexRay;
 use crate::stats::RayLog;
@@ -12,34 +14,39 @@ use crate::volume::Voxel;
 
 pub struct Global<'a, T: Voxel> {
     pub field: Field<'a, T>,
-    pub iso: f64,
+    pub isos: IsoSet,
     /// World-space isotropic bound over the whole volume.
     pub bound: f64,
 }
 
 impl<T: Voxel> Traversal for Global<'_, T> {
-    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
-        let mut w = Walker::start(ray, self.field.cell_dims());
-        let (side, mut probe) = match enter(&self.field, ray, &w, self.iso, log) {
-            Entry::Hit(t) => return Some(t),
-            Entry::Side(s, p) => (s, p),
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
+        let Some((mut q, mut probe)) =
+            Tracker::begin(&self.field, ray, &w, &self.isos, seg, sink, log)
+        else {
+            return Ok(());
         };
         loop {
-            let step = safe_step((probe.value - self.iso).abs(), self.bound);
+            let step = safe_step(q.gap(probe.value), self.bound);
             let cell_exit = w.node_exit(ray, 0);
-            let moved = if w.t + step > cell_exit {
-                w.advance_to(ray, w.t + step)
+            let moved = if w.t() + step > cell_exit {
+                w.advance_to(ray, w.t() + step)
             } else {
-                if let CellTest::Hit(t) =
-                    test_cell_with_corners(ray, w.cell, &probe.corners, self.iso, side)
-                {
-                    return Some(t);
+                if q.solve_cell(ray, w.cell(), &probe.corners) == Flow::Stop {
+                    return Ok(());
                 }
                 w.leave_node(ray, 0)
             };
-            if !moved {
-                log.exit(ray.t_max);
-                return None;
+            if !moved || q.past_end(w.t()) {
+                log.exit(q.end());
+                return Ok(());
             }
             probe = Probe::take(&self.field, ray, &w, log);
         }

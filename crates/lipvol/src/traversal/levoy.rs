@@ -2,7 +2,7 @@
 //! NOTES.md section 8): a binary pyramid of occupied cells, rebuilt for every threshold.
 //!
 //! For threshold `T` a cell is *occupied* when its corner range contains `T`,
-//! `min(V) <= T <= max(V)`: the trilinear field is a convex combination of the corners
+//! `min(V) <= T <= max(V)` (for a set of thresholds: any of them): the trilinear field is a convex combination of the corners
 //! (NOTES.md section 2), so only occupied cells can hold the surface, and the test is the
 //! same inclusive comparison, on the same f64 corners, that the exact cell test makes
 //! before solving. Level 0 holds one bit per cell; level `m` is the OR of level `m - 1`
@@ -11,7 +11,7 @@
 //! covers cells `x 2^m .. (x + 1) 2^m`, the [`crate::traversal::Walker`]'s node boxes.
 //!
 //! The traversal is `minmax`'s top-down hierarchical DDA
-//! (`minmax::pyramid_first_hit`) on these bits: an empty node is left to its
+//! (`skeleton::pyramid_crossings`) on these bits: an empty node is left to its
 //! exit, an occupied one descended, an occupied cell solved exactly (NOTES.md section 6).
 //! Unlike `minmax`, the cell level is answered from the bits too, so an empty cell is
 //! skipped without reading its corners.
@@ -27,8 +27,9 @@
 
 use rayon::prelude::*;
 
-use super::Traversal;
-use super::minmax::{SkipPyramid, pyramid_first_hit};
+use super::skeleton::{SkipPyramid, pyramid_crossings};
+use super::{Traversal, Unsupported};
+use crate::crossing::{IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::hierarchy::halve;
 use crate::ray::IndexRay;
@@ -57,7 +58,7 @@ impl RowOccupancy {
         }
     }
 
-    pub fn row<T: Voxel>(&mut self, field: &Field<'_, T>, iso: f64, y: usize, z: usize) {
+    pub fn row<T: Voxel>(&mut self, field: &Field<'_, T>, isos: &IsoSet, y: usize, z: usize) {
         for (x, (lo, hi)) in self.lo.iter_mut().zip(self.hi.iter_mut()).enumerate() {
             let (a, b) = (field.at(x, y, z), field.at(x, y + 1, z));
             let (c, d) = (field.at(x, y, z + 1), field.at(x, y + 1, z + 1));
@@ -67,7 +68,7 @@ impl RowOccupancy {
         for (x, o) in self.occupied.iter_mut().enumerate() {
             let lo = self.lo[x].min(self.lo[x + 1]);
             let hi = self.hi[x].max(self.hi[x + 1]);
-            *o = lo <= iso && iso <= hi;
+            *o = isos.any_in(lo, hi);
         }
     }
 }
@@ -114,13 +115,13 @@ impl BitLevel {
 /// Levoy's occupancy pyramid for one threshold, finest level (cells) first.
 #[derive(Clone, Debug)]
 pub struct Occupancy {
-    pub iso: f64,
+    pub isos: IsoSet,
     pub levels: Vec<BitLevel>,
 }
 
 impl Occupancy {
-    /// Builds the pyramid of cells whose corner range contains `iso`.
-    pub fn build<T: Voxel>(field: &Field<'_, T>, iso: f64) -> Occupancy {
+    /// Builds the pyramid of cells whose corner range contains a value of `isos`.
+    pub fn build<T: Voxel>(field: &Field<'_, T>, isos: IsoSet) -> Occupancy {
         let cells = field.cell_dims();
         let mut base = BitLevel::empty(0, cells);
         let (wpr, plane) = (base.words_per_row, base.plane_words());
@@ -128,7 +129,7 @@ impl Occupancy {
             || RowOccupancy::new(field.dims()),
             |occ, (z, words)| {
                 for y in 0..cells[1] {
-                    occ.row(field, iso, y, z);
+                    occ.row(field, &isos, y, z);
                     let row = &mut words[y * wpr..(y + 1) * wpr];
                     for (x, _) in occ.occupied.iter().enumerate().filter(|(_, o)| **o) {
                         row[x / 64] |= 1 << (x % 64);
@@ -155,7 +156,7 @@ impl Occupancy {
                 });
             levels.push(parent);
         }
-        Occupancy { iso, levels }
+        Occupancy { isos, levels }
     }
 
     /// Bytes of stored bits.
@@ -207,8 +208,13 @@ pub struct Levoy<'a, T: Voxel> {
 impl<'a, T: Voxel> Levoy<'a, T> {
     /// Builds the occupancy pyramid for `iso` (the per-threshold cost).
     pub fn new(field: Field<'a, T>, iso: f64) -> Self {
+        Levoy::with_isos(field, IsoSet::one(iso))
+    }
+
+    /// Builds the occupancy pyramid for a set of iso-values.
+    pub fn with_isos(field: Field<'a, T>, isos: IsoSet) -> Self {
         Levoy {
-            occupancy: Occupancy::build(&field, iso),
+            occupancy: Occupancy::build(&field, isos),
             field,
         }
     }
@@ -219,7 +225,15 @@ impl<'a, T: Voxel> Levoy<'a, T> {
 }
 
 impl<T: Voxel> Traversal for Levoy<'_, T> {
-    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
-        pyramid_first_hit(&self.field, &self.occupancy, self.occupancy.iso, ray, log)
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        let o = &self.occupancy;
+        pyramid_crossings(&self.field, o, &o.isos, ray, seg, sink, log);
+        Ok(())
     }
 }

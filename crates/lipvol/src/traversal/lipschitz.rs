@@ -16,13 +16,17 @@
 //!     x = x + d dir;  m = min(m + 1, M)
 //! ```
 //!
+//! For a set of iso-values `|f(x) - T|` is `min_i |f(x) - T_i|`: no surface of any of them
+//! lies closer.
+//!
 //! Levels here are the cell level (index 0, bounds derived from the corners) followed by the
 //! hierarchy's stored levels, and every bound is the paper's isotropic one, `L`. (lipvol's
 //! default, `lipschitz+`, uses the same octree differently: see [`super::lipschitz_plus`].)
 
-use super::{Entry, Probe, Traversal, Walker, enter};
+use super::tracker::Tracker;
+use super::{Probe, Traversal, Unsupported, Walker};
 use crate::bounds::{CellBounds, safe_step};
-use crate::cell::{CellTest, test_cell_with_corners};
+use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
 use crate::ray::IndexRay;
@@ -32,17 +36,17 @@ use crate::volume::Voxel;
 pub struct Lipschitz<'a, T: Voxel> {
     pub field: Field<'a, T>,
     pub hierarchy: &'a Hierarchy,
-    pub iso: f64,
+    pub isos: IsoSet,
     inv_spacing: [f64; 3],
 }
 
 impl<'a, T: Voxel> Lipschitz<'a, T> {
-    pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, iso: f64) -> Self {
+    pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, isos: IsoSet) -> Self {
         let s = field.spacing();
         Lipschitz {
             field,
             hierarchy,
-            iso,
+            isos,
             inv_spacing: [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]],
         }
     }
@@ -64,13 +68,18 @@ enum Action {
 }
 
 impl<T: Voxel> Traversal for Lipschitz<'_, T> {
-    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
-        let iso = self.iso;
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
         let top = self.hierarchy.levels.len();
-        let mut w = Walker::start(ray, self.field.cell_dims());
-        let (side, first) = match enter(&self.field, ray, &w, iso, log) {
-            Entry::Hit(t) => return Some(t),
-            Entry::Side(s, p) => (s, p),
+        let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
+        let Some((mut q, first)) = Tracker::begin(&self.field, ray, &w, &self.isos, seg, sink, log)
+        else {
+            return Ok(());
         };
         // The probe at the walker's current position, if already read.
         let mut probe = Some(first);
@@ -81,7 +90,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
             let action = loop {
                 // Distance to the node's exit, clamped at 0 (rounding may leave `t` a hair
                 // past it); computed only when a step needs it.
-                let exit = |k: usize| (w.node_exit(ray, self.hierarchy.shift(k)) - w.t).max(0.0);
+                let exit = |k: usize| (w.node_exit(ray, self.hierarchy.shift(k)) - w.t()).max(0.0);
                 if d > 0.0 && d > exit(k) {
                     break Action::StepWithin(k + 1, d);
                 }
@@ -96,7 +105,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
                 let value = probe
                     .get_or_insert_with(|| Probe::take(&self.field, ray, &w, log))
                     .value;
-                let dm = safe_step((value - iso).abs(), bound);
+                let dm = safe_step(q.gap(value), bound);
                 if dm > l {
                     break Action::Exit(k);
                 }
@@ -108,7 +117,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
             };
             let moved = match action {
                 Action::StepWithin(k, d) => {
-                    w.advance_within(ray, w.t + d, self.hierarchy.shift(k));
+                    w.advance_within(ray, w.t() + d, self.hierarchy.shift(k));
                     m = k;
                     true
                 }
@@ -118,19 +127,17 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
                 }
                 Action::Solve => {
                     let p = probe.expect("sampled at the cell level");
-                    if let CellTest::Hit(t) =
-                        test_cell_with_corners(ray, w.cell, &p.corners, iso, side)
-                    {
-                        return Some(t);
+                    if q.solve_cell(ray, w.cell(), &p.corners) == Flow::Stop {
+                        return Ok(());
                     }
                     // The paper restarts at the cell level: m = min(-1 + 1, M).
                     m = 0;
                     w.leave_node(ray, 0)
                 }
             };
-            if !moved {
-                log.exit(ray.t_max);
-                return None;
+            if !moved || q.past_end(w.t()) {
+                log.exit(q.end());
+                return Ok(());
             }
             probe = None;
         }

@@ -35,9 +35,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::{Traversal, Walker};
+use super::{Traversal, Unsupported, Walker};
 use crate::bounds::{f32_down, f32_up};
 use crate::cell::StartSide;
+use crate::crossing::{Segment, Sink};
 use crate::field::Field;
 use crate::hierarchy::halve;
 use crate::method::MethodOptions;
@@ -175,6 +176,17 @@ impl<'a, T: Voxel> Macrocell<'a, T> {
 }
 
 impl<T: Voxel> Traversal for Macrocell<'_, T> {
+    /// A sampling method answers first hits only.
+    fn crossings(
+        &self,
+        _: &IndexRay,
+        _: &Segment,
+        _: &mut dyn Sink,
+        _: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        Err(Unsupported)
+    }
+
     fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
         let mut w = Walker::start(ray, self.field.cell_dims());
         let f0 = self.gap(ray, ray.t_min);
@@ -188,7 +200,7 @@ impl<T: Voxel> Traversal for Macrocell<'_, T> {
         let (mut ta, mut fa) = (ray.t_min, f0);
         loop {
             if self.grid.may_contain(w.cell_usize(), self.iso) {
-                let (t0, t1) = (w.t, w.node_exit(ray, BLOCK_SHIFT));
+                let (t0, t1) = (w.t(), w.node_exit(ray, BLOCK_SHIFT));
                 let mut j = 0u64;
                 loop {
                     let t = if j == 0 {

@@ -25,8 +25,9 @@
 //! tests, one sample each at the cell's entry; the last of those cells is the new sample's,
 //! whose reading is not counted twice.
 
-use super::{Entry, Probe, Traversal, Walker, enter};
+use super::{Entry, Probe, Traversal, Unsupported, Walker, enter};
 use crate::cell::{CellTest, StartSide, test_cell_with_corners};
+use crate::crossing::{Segment, Sink};
 use crate::field::Field;
 use crate::method::MethodOptions;
 use crate::ray::IndexRay;
@@ -62,7 +63,8 @@ impl<'a, T: Voxel> March<'a, T> {
         log: &mut RayLog,
     ) -> Option<f64> {
         loop {
-            if let CellTest::Hit(t) = test_cell_with_corners(ray, c.cell, &corners, self.iso, side)
+            if let CellTest::Hit(t) =
+                test_cell_with_corners(ray, c.cell(), &corners, self.iso, side)
             {
                 return Some(t);
             }
@@ -71,13 +73,24 @@ impl<'a, T: Voxel> March<'a, T> {
             if c.node_exit(ray, 0) > t_end || !c.leave_node(ray, 0) {
                 return None;
             }
-            log.sample(c.t);
+            log.sample(c.t());
             corners = self.field.corners(c.cell_usize());
         }
     }
 }
 
 impl<T: Voxel> Traversal for March<'_, T> {
+    /// A sampling method answers first hits only.
+    fn crossings(
+        &self,
+        _: &IndexRay,
+        _: &Segment,
+        _: &mut dyn Sink,
+        _: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        Err(Unsupported)
+    }
+
     fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
         let dims = self.field.cell_dims();
         let mut w = Walker::start(ray, dims);
@@ -92,26 +105,25 @@ impl<T: Voxel> Traversal for March<'_, T> {
             k += 1;
             // At a huge `t` the step may vanish in rounding: move on by at least one ulp,
             // so the loop always ends (after at most as many samples as the step implies).
-            let t = (ray.t_min + k as f64 * dt).max(w.t.next_up());
+            let t = (ray.t_min + k as f64 * dt).max(w.t().next_up());
             let prev = w;
             let last = t >= ray.t_max;
             if last {
-                w.t = ray.t_max;
-                w.cell = ray.cell_at(ray.t_max, dims);
+                w.advance_to_exit(ray);
             } else {
                 w.advance_to(ray, t);
             }
             let next = Probe::read(&self.field, ray, &w);
             // A changed side: solve the cells between the two samples exactly.
             let hit = if side.crossed(next.value - self.iso) {
-                self.solve_between(ray, prev, probe.corners, w.t, side, log)
+                self.solve_between(ray, prev, probe.corners, w.t(), side, log)
             } else {
                 None
             };
             if hit.is_some() {
                 return hit;
             }
-            log.sample(w.t);
+            log.sample(w.t());
             probe = next;
             if last {
                 // The last sample is at the exit: the miss's last step ends there.

@@ -1,10 +1,23 @@
-//! Traversal methods: how a ray finds its first hit.
+//! Traversal methods: how a ray finds its crossings.
 //!
-//! Every exact method walks the ray with a [`Walker`] and ends in the same exact cell test
-//! ([`crate::cell`]); the methods differ only in which cells they may skip and how they
-//! prove it. Each reports the ray parameter of the first crossing, or `None`. The two
-//! sampling methods (`march`, `macrocell`) are the inexact baselines: they decide where to
-//! look from point samples, so they can miss features thinner than their step.
+//! The layers, bottom up (each with its own contract):
+//!
+//! 1. [`Walker`] (`walker.rs`): a ray parameter plus the integer cell holding it; private
+//!    state, started at any `t`, moved only by its own moves, one boundary rule
+//!    (`leave_box`).
+//! 2. The methods (one file each) decide which cells to skip and how they prove it; the
+//!    top-down skeleton shared by `minmax`, `lipschitz+` and `levoy`, with its pyramids, is
+//!    [`skeleton`].
+//! 3. The crossings query ([`crate::crossing`]): every exact method answers
+//!    [`Traversal::crossings`] for a set of iso-values along a segment, solving the cells
+//!    it cannot skip with the one per-ray state machine of [`tracker`], so all of them
+//!    deliver `dda`'s crossings. The first hit is that query with a sink that stops at the
+//!    first crossing.
+//!
+//! The two sampling methods (`march`, `macrocell`) are the inexact baselines: they decide
+//! where to look from point samples, so they can miss features thinner than their step.
+//! They answer only the first hit of one iso-value from the ray's entry (what they are
+//! measured for); [`Traversal::crossings`] refuses them ([`Unsupported`]).
 //!
 //! | method | skips by | per-threshold build | exact |
 //! | --- | --- | --- | --- |
@@ -27,21 +40,42 @@ pub mod lipschitz_plus;
 pub mod macrocell;
 pub mod march;
 pub mod minmax;
+pub mod skeleton;
+pub(crate) mod tracker;
 pub mod walker;
 
 use crate::bounds::CellBounds;
 use crate::cell::StartSide;
+use crate::crossing::{FirstHit, Segment, Sink};
 use crate::field::{Field, trilinear};
 use crate::ray::IndexRay;
 use crate::stats::RayLog;
 use crate::volume::Voxel;
 pub use walker::Walker;
 
-/// A way of finding a ray's first crossing of an iso-value, prepared for one threshold.
+/// A method that answers only first hits (the sampling baselines) was asked for crossings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Unsupported;
+
+/// A way of finding a ray's crossings of a set of iso-values, prepared for that set.
 pub trait Traversal: Sync {
-    /// The ray parameter of the first point where `f` crosses `iso` on the clipped ray,
-    /// or `None`. Field samples and steps are recorded in `log`.
-    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64>;
+    /// Delivers the crossings along `seg` of the clipped ray to `sink`, in order, until it
+    /// stops (see [`crate::crossing`]). Field samples and steps are recorded in `log`.
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported>;
+
+    /// The ray parameter of the first crossing of any value of the set on the clipped ray,
+    /// or `None`.
+    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
+        let mut first = FirstHit::default();
+        self.crossings(ray, &Segment::WHOLE, &mut first, log).ok()?;
+        first.hit.map(|c| c.t)
+    }
 }
 
 /// The corners of the walker's current cell and the field value at its position, read
@@ -61,7 +95,7 @@ impl Probe {
         w: &Walker,
         log: &mut RayLog,
     ) -> Probe {
-        log.sample(w.t);
+        log.sample(w.t());
         Probe::read(field, ray, w)
     }
 
@@ -69,12 +103,9 @@ impl Probe {
     #[inline(always)]
     pub fn read<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker) -> Probe {
         let corners = field.corners(w.cell_usize());
-        let p = ray.at(w.t);
-        let local = [
-            p[0] - w.cell[0] as f64,
-            p[1] - w.cell[1] as f64,
-            p[2] - w.cell[2] as f64,
-        ];
+        let p = ray.at(w.t());
+        let c = w.cell();
+        let local = [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64];
         Probe {
             corners,
             value: trilinear(&corners, local),
@@ -87,8 +118,8 @@ impl Probe {
     }
 }
 
-/// The first sample of every method: the side of `iso` at the ray's entry, or a hit right
-/// there when the entry point lies on the surface.
+/// The first sample of a sampling method: the side of `iso` at the ray's entry, or a hit
+/// right there when the entry point lies on the surface.
 pub(crate) enum Entry {
     Hit(f64),
     Side(StartSide, Probe),
@@ -104,7 +135,7 @@ pub(crate) fn enter<T: Voxel>(
 ) -> Entry {
     let probe = Probe::take(field, ray, w, log);
     match StartSide::of(probe.value, iso) {
-        None => Entry::Hit(w.t),
+        None => Entry::Hit(w.t()),
         Some(side) => Entry::Side(side, probe),
     }
 }

@@ -1,0 +1,511 @@
+//! Integrators: what a primary ray's colour is, given the crossings query (pbrt's split of
+//! integrator from the render loop). [`crate::render`] keeps the parallel tile loop and
+//! asks [`Look::pixel`] for each pixel's colour, depth and work.
+//!
+//! - **Surface** (the default): the first hit, Blinn-Phong shaded. With the headlight and
+//!   no shadows or occlusion this is the renderer's original image, bit for bit, and it
+//!   runs through [`crate::Prepared::first_hit`], so every method (the sampling ones too)
+//!   can draw it.
+//! - **Composite** (several [`SurfaceStyle`]s, or one that is not opaque): every crossing
+//!   of every surface front to back, each shaded with its colour and weighted by its
+//!   opacity `a`, `C += (1 - A) a c`, `A += (1 - A) a`, stopping once `A >= 0.99`; the
+//!   background shows through `1 - A`.
+//! - **Shadows**: for a light other than the headlight, a shadow ray from each shaded point
+//!   towards the light ([`Segment::leaving`]: it starts on the surface and does not report
+//!   it), through the same query; every surface crossed before the light multiplies the
+//!   light by `1 - a` (opaque surfaces block it).
+//! - **Ambient occlusion**: `N` rays over the hemisphere on the viewer's side of the
+//!   surface, up to `R` cells of index-space distance each; the unoccluded fraction scales
+//!   the surface's diffuse colour. Directions are uniform in `cos(theta)`, stratified:
+//!   `cos theta_k = (k + u) / N`, `phi_k = 2 pi frac(k / golden + v)` with `(u, v)` hashed
+//!   from the pixel and sample, so an image is reproducible. Under uniform `cos theta`, a
+//!   flat floor under a parallel ceiling at height `h < R` is occluded for
+//!   `cos theta > h / R`: an unoccluded fraction of `h / R`.
+//! - **Antialiasing**: `k x k` samples per pixel at the centres of a regular sub-grid,
+//!   averaged before rounding; depth is the nearest sample's, work their sum.
+//!
+//! Secondary rays need the crossings query, which the sampling methods do not answer:
+//! [`Look::check`] refuses those combinations before a render starts.
+
+use crate::camera::{Camera, cross, dot, normalize, sub};
+use crate::crossing::{Crossing, Flow, Segment, Sink};
+use crate::error::{Error, Result};
+use crate::ray::{IndexRay, Ray};
+use crate::scene::Prepared;
+use crate::shading::{Shading, quantize};
+use crate::stats::{RayLog, RenderStats, StepHistogram};
+
+/// Where the light is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Light {
+    /// At the eye, shining along every view ray (no shadows possible).
+    Headlight,
+    /// Infinitely far away in this direction (towards the light; normalised on use).
+    Directional([f64; 3]),
+    /// At this world position.
+    Point([f64; 3]),
+}
+
+/// One surface of a composite: its iso-value, colour (linear 0..1) and opacity (0..1].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceStyle {
+    pub iso: f64,
+    pub color: [f64; 3],
+    pub opacity: f64,
+}
+
+/// Ambient occlusion: `rays` hemisphere rays up to `radius` cells.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Occlusion {
+    pub rays: u32,
+    pub radius: f64,
+}
+
+/// Opacity at which compositing stops.
+pub const OPAQUE: f64 = 0.99;
+
+/// Everything that turns crossings into colour: shading, surfaces, light, shadows,
+/// occlusion and samples per pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Look {
+    pub shading: Shading,
+    /// The surfaces, one per iso-value prepared; empty: every prepared iso-value opaque,
+    /// in [`Shading::base`].
+    pub surfaces: Vec<SurfaceStyle>,
+    pub light: Light,
+    /// Shadow rays towards the light (a light other than the headlight).
+    pub shadows: bool,
+    pub occlusion: Option<Occlusion>,
+    /// `k`: `k x k` samples per pixel.
+    pub spp: u32,
+}
+
+impl Look {
+    /// The original renderer: one opaque surface, headlight, one sample per pixel.
+    pub fn headlight(shading: Shading) -> Look {
+        Look {
+            shading,
+            surfaces: Vec::new(),
+            light: Light::Headlight,
+            shadows: false,
+            occlusion: None,
+            spp: 1,
+        }
+    }
+
+    /// Largest `k` of `k x k` samples.
+    pub const MAX_SPP: u32 = 16;
+    /// Most occlusion rays per sample.
+    pub const MAX_AO_RAYS: u32 = 1024;
+
+    /// Refuses what cannot be drawn with `prepared`, before any pixel is.
+    pub fn check(&self, prepared: &Prepared<'_>) -> Result<()> {
+        let bad = |m: String| Err(Error::Invalid(m));
+        if self.spp == 0 || self.spp > Self::MAX_SPP {
+            return bad(format!(
+                "{} x {} samples per pixel: the side must be 1 to {}",
+                self.spp,
+                self.spp,
+                Self::MAX_SPP
+            ));
+        }
+        for s in &self.surfaces {
+            if !(s.opacity > 0.0 && s.opacity <= 1.0) {
+                return bad(format!(
+                    "surface {}: opacity {} must be in (0, 1]",
+                    s.iso, s.opacity
+                ));
+            }
+            if s.color.iter().any(|c| !c.is_finite()) {
+                return bad(format!("surface {}: colour is not finite", s.iso));
+            }
+        }
+        if !self.surfaces.is_empty() {
+            let mut want: Vec<f64> = self.surfaces.iter().map(|s| s.iso).collect();
+            want.sort_by(f64::total_cmp);
+            if want != prepared.isos.values() {
+                return bad(format!(
+                    "the surfaces' iso-values {want:?} are not the prepared ones {:?}",
+                    prepared.isos.values()
+                ));
+            }
+        }
+        if let Some(o) = self.occlusion
+            && (o.rays == 0
+                || o.rays > Self::MAX_AO_RAYS
+                || !(o.radius.is_finite() && o.radius > 0.0))
+        {
+            return bad(format!(
+                "ambient occlusion with {} rays of radius {} cells: give 1 to {} rays and a radius > 0",
+                o.rays,
+                o.radius,
+                Self::MAX_AO_RAYS
+            ));
+        }
+        match self.light {
+            Light::Headlight => {
+                if self.shadows {
+                    return bad(
+                        "shadows need a light other than the headlight (a direction or a position)"
+                            .into(),
+                    );
+                }
+            }
+            Light::Directional(d) => {
+                if normalize(d).is_none() {
+                    return bad(format!("light direction {d:?} has no length"));
+                }
+            }
+            Light::Point(p) => {
+                if p.iter().any(|v| !v.is_finite()) {
+                    return bad(format!("light position {p:?} is not finite"));
+                }
+            }
+        }
+        if self.needs_crossings() && !prepared.answers_crossings() {
+            return bad(format!(
+                "method {} answers first hits only; composites, shadows and ambient occlusion need an exact method",
+                prepared.method
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether the first hit alone does not decide the colour.
+    fn composite(&self) -> bool {
+        self.surfaces.len() > 1 || self.surfaces.iter().any(|s| s.opacity < 1.0)
+    }
+
+    fn needs_crossings(&self) -> bool {
+        self.composite() || self.shadows || self.occlusion.is_some()
+    }
+
+    /// The style of iso index `i` of the prepared set.
+    fn style(&self, prepared: &Prepared<'_>, i: usize) -> (f64, [f64; 3]) {
+        let iso = prepared.isos.values()[i];
+        match self.surfaces.iter().find(|s| s.iso == iso) {
+            Some(s) => (s.opacity, s.color),
+            None => (1.0, self.shading.base),
+        }
+    }
+
+    /// Colour, depth and work of pixel `(px, py)` of a `width x height` image.
+    pub fn pixel(
+        &self,
+        prepared: &Prepared<'_>,
+        camera: &Camera,
+        (px, py): (usize, usize),
+        (width, height): (usize, usize),
+        stats: &mut RenderStats,
+        mut steps: Option<&mut StepHistogram>,
+    ) -> ([u8; 4], f32, u32) {
+        let k = self.spp.max(1);
+        let mut sum = [0.0; 4];
+        let mut depth = f32::INFINITY;
+        let mut work = 0u32;
+        for j in 0..k {
+            for i in 0..k {
+                let (fx, fy) = (
+                    px as f64 + (i as f64 + 0.5) / k as f64,
+                    py as f64 + (j as f64 + 0.5) / k as f64,
+                );
+                let ray = camera.ray_at(fx, fy, width, height);
+                let seed = hash3(px as u64, py as u64, (j * k + i) as u64);
+                let s = self.sample(prepared, &ray, seed, stats, steps.as_deref_mut());
+                for c in 0..4 {
+                    sum[c] += s.rgba[c];
+                }
+                depth = depth.min(s.depth);
+                work = work.saturating_add(s.work);
+            }
+        }
+        let n = (k * k) as f64;
+        let rgba = if k == 1 { sum } else { sum.map(|c| c / n) };
+        (rgba.map(quantize), depth, work)
+    }
+
+    /// One camera ray.
+    fn sample(
+        &self,
+        prepared: &Prepared<'_>,
+        ray: &Ray,
+        seed: u64,
+        stats: &mut RenderStats,
+        steps: Option<&mut StepHistogram>,
+    ) -> Sample {
+        let bg = self.shading.background.map(|c| c as f64 / 255.0);
+        let background = Sample {
+            rgba: bg,
+            depth: f32::INFINITY,
+            work: 0,
+        };
+        let Some(iray) = IndexRay::new(&prepared.grid, ray) else {
+            stats.add(&RayLog::new(), false, false, 0.0);
+            return background;
+        };
+        let mut log = match steps {
+            Some(h) => RayLog::with_histogram(h, iray.cells_per_t),
+            None => RayLog::new(),
+        };
+        let mut secondary = 0u32;
+        let out = if !self.needs_crossings() {
+            let hit = prepared.first_hit(&iray, &mut log);
+            stats.add(&log, true, hit.is_some(), iray.cells_per_t);
+            match hit {
+                None => background,
+                Some(t) => {
+                    let c = Crossing {
+                        t,
+                        iso: 0,
+                        rising: true,
+                    };
+                    let (_, base) = self.style(prepared, 0);
+                    let rgb = self.shade(prepared, ray, &iray, &c, base, seed, &mut secondary);
+                    Sample {
+                        rgba: [rgb[0], rgb[1], rgb[2], 1.0],
+                        depth: t as f32,
+                        work: 0,
+                    }
+                }
+            }
+        } else {
+            let mut comp = Compositor {
+                look: self,
+                prepared,
+                ray,
+                iray: &iray,
+                seed,
+                color: [0.0; 3],
+                alpha: 0.0,
+                first: None,
+                secondary: 0,
+            };
+            // `check` made sure the method answers the query.
+            let answered = prepared.crossings(&iray, &Segment::WHOLE, &mut comp, &mut log);
+            stats.add(&log, true, comp.first.is_some(), iray.cells_per_t);
+            secondary = comp.secondary;
+            match (answered, comp.first) {
+                (Ok(()), Some(t)) => {
+                    let a = comp.alpha;
+                    let rgb: [f64; 3] = std::array::from_fn(|k| comp.color[k] + (1.0 - a) * bg[k]);
+                    Sample {
+                        rgba: [rgb[0], rgb[1], rgb[2], a + (1.0 - a) * bg[3]],
+                        depth: t as f32,
+                        work: 0,
+                    }
+                }
+                _ => background,
+            }
+        };
+        Sample {
+            work: log.samples.saturating_add(secondary),
+            ..out
+        }
+    }
+
+    /// The colour of crossing `c` of `ray`, lit, shadowed and occluded as asked; the
+    /// secondary rays' samples are added to `work`.
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &self,
+        prepared: &Prepared<'_>,
+        ray: &Ray,
+        iray: &IndexRay,
+        c: &Crossing,
+        base: [f64; 3],
+        seed: u64,
+        work: &mut u32,
+    ) -> [f64; 3] {
+        let grad = prepared.gradient(iray.at(c.t));
+        if self.light == Light::Headlight && self.occlusion.is_none() {
+            return self.shading.shade_linear(grad, ray.dir, base);
+        }
+        let x = ray.at(c.t);
+        let v = [-ray.dir[0], -ray.dir[1], -ray.dir[2]];
+        let (l, light_t) = match self.light {
+            Light::Headlight => (v, f64::INFINITY),
+            Light::Directional(d) => (normalize(d).unwrap_or(v), f64::INFINITY),
+            Light::Point(p) => {
+                let to = sub(p, x);
+                let dist = dot(to, to).sqrt();
+                (normalize(to).unwrap_or(v), dist)
+            }
+        };
+        let lit = if self.shadows {
+            self.transmittance(prepared, x, l, c.iso, light_t, work)
+        } else {
+            1.0
+        };
+        let open = match self.occlusion {
+            Some(o) => {
+                let n = match normalize(grad) {
+                    Some(g) if dot(g, v) < 0.0 => [-g[0], -g[1], -g[2]],
+                    Some(g) => g,
+                    None => v,
+                };
+                self.unoccluded(prepared, x, n, c.iso, o, seed, work)
+            }
+            None => 1.0,
+        };
+        self.shading.shade_lit(grad, ray.dir, base, l, lit, open)
+    }
+
+    /// Light reaching `x` (on the surface of iso index `iso`) from direction `l`, up to
+    /// `t1`: the product of `1 - opacity` over the surfaces crossed.
+    fn transmittance(
+        &self,
+        prepared: &Prepared<'_>,
+        x: [f64; 3],
+        l: [f64; 3],
+        iso: usize,
+        t1: f64,
+        work: &mut u32,
+    ) -> f64 {
+        let Some(r) = Ray::new(x, l).and_then(|r| IndexRay::new(&prepared.grid, &r)) else {
+            return 1.0;
+        };
+        let mut sink = Transmittance {
+            look: self,
+            prepared,
+            through: 1.0,
+        };
+        let mut log = RayLog::new();
+        // `check` made sure the method answers the query.
+        let _ = prepared.crossings(&r, &Segment::leaving(iso, t1), &mut sink, &mut log);
+        *work = work.saturating_add(log.samples);
+        sink.through
+    }
+
+    /// The unoccluded fraction of `o.rays` hemisphere rays around `n` from `x`.
+    #[allow(clippy::too_many_arguments)]
+    fn unoccluded(
+        &self,
+        prepared: &Prepared<'_>,
+        x: [f64; 3],
+        n: [f64; 3],
+        iso: usize,
+        o: Occlusion,
+        seed: u64,
+        work: &mut u32,
+    ) -> f64 {
+        let (b1, b2) = basis(n);
+        let u = unit(seed);
+        let w = unit(seed ^ 0x5851_f42d_4c95_7f2d);
+        let mut open = 0u32;
+        for k in 0..o.rays {
+            let cos = (k as f64 + u) / o.rays as f64;
+            let sin = (1.0 - cos * cos).max(0.0).sqrt();
+            let phi = std::f64::consts::TAU * (k as f64 * GOLDEN + w).fract();
+            let d: [f64; 3] =
+                std::array::from_fn(|a| cos * n[a] + sin * (phi.cos() * b1[a] + phi.sin() * b2[a]));
+            let Some(r) = Ray::new(x, d).and_then(|r| IndexRay::new(&prepared.grid, &r)) else {
+                open += 1;
+                continue;
+            };
+            let mut any = crate::crossing::AnyHit::default();
+            let mut log = RayLog::new();
+            let seg = Segment::leaving(iso, o.radius / r.cells_per_t);
+            let _ = prepared.crossings(&r, &seg, &mut any, &mut log);
+            *work = work.saturating_add(log.samples);
+            if !any.hit {
+                open += 1;
+            }
+        }
+        open as f64 / o.rays as f64
+    }
+}
+
+/// `1 / golden ratio`: the additive recurrence that spreads azimuths evenly.
+const GOLDEN: f64 = 0.618_033_988_749_894_9;
+
+struct Sample {
+    rgba: [f64; 4],
+    depth: f32,
+    work: u32,
+}
+
+/// Front-to-back compositing of every crossing.
+struct Compositor<'a> {
+    look: &'a Look,
+    prepared: &'a Prepared<'a>,
+    ray: &'a Ray,
+    iray: &'a IndexRay,
+    seed: u64,
+    color: [f64; 3],
+    alpha: f64,
+    first: Option<f64>,
+    secondary: u32,
+}
+
+impl Sink for Compositor<'_> {
+    fn crossing(&mut self, c: Crossing) -> Flow {
+        let (a, base) = self.look.style(self.prepared, c.iso);
+        let rgb = self.look.shade(
+            self.prepared,
+            self.ray,
+            self.iray,
+            &c,
+            base,
+            self.seed ^ (c.t.to_bits()),
+            &mut self.secondary,
+        );
+        self.first.get_or_insert(c.t);
+        let w = (1.0 - self.alpha) * a;
+        for k in 0..3 {
+            self.color[k] += w * rgb[k];
+        }
+        self.alpha += w;
+        if self.alpha >= OPAQUE {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
+/// The light let through by the surfaces a shadow ray crosses.
+struct Transmittance<'a> {
+    look: &'a Look,
+    prepared: &'a Prepared<'a>,
+    through: f64,
+}
+
+impl Sink for Transmittance<'_> {
+    fn crossing(&mut self, c: Crossing) -> Flow {
+        let (a, _) = self.look.style(self.prepared, c.iso);
+        self.through *= 1.0 - a;
+        if self.through <= 1.0 - OPAQUE {
+            self.through = 0.0;
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
+/// Two unit vectors completing unit `n` to an orthonormal basis.
+fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let b1 = normalize(cross(n, helper)).unwrap_or([0.0, 0.0, 1.0]);
+    (b1, cross(n, b1))
+}
+
+/// SplitMix64 of three integers: a reproducible per-pixel, per-sample seed.
+fn hash3(a: u64, b: u64, c: u64) -> u64 {
+    let mut z = a
+        .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        .wrapping_add(b.wrapping_mul(0xbf58_476d_1ce4_e5b9))
+        .wrapping_add(c.wrapping_mul(0x94d0_49bb_1331_11eb));
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A uniform number in `[0, 1)` from a seed.
+fn unit(seed: u64) -> f64 {
+    (hash3(seed, 0x2545_f491_4f6c_dd1d, 1) >> 11) as f64 / (1u64 << 53) as f64
+}
