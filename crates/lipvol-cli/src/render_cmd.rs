@@ -97,20 +97,12 @@ impl CameraArgs {
             Projection::Perspective { fov_deg: self.fov }
         };
         let cam = match self.eye {
-            Some(eye) => {
-                let (lo, hi) = grid.world_bounds();
-                let centre = [
-                    0.5 * (lo[0] + hi[0]),
-                    0.5 * (lo[1] + hi[1]),
-                    0.5 * (lo[2] + hi[2]),
-                ];
-                Camera::look_at(
-                    eye,
-                    self.look_at.unwrap_or(centre),
-                    self.up.unwrap_or([0.0, 0.0, 1.0]),
-                    projection,
-                )
-            }
+            Some(eye) => Camera::look_at(
+                eye,
+                self.look_at.unwrap_or_else(|| grid.centre()),
+                self.up.unwrap_or([0.0, 0.0, 1.0]),
+                projection,
+            ),
             None => {
                 if self.look_at.is_some() || self.up.is_some() {
                     return Err(CliError::input("--look-at and --up need --eye"));

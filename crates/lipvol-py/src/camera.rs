@@ -93,15 +93,6 @@ impl Default for PyCamera {
     }
 }
 
-fn centre(grid: &Grid) -> [f64; 3] {
-    let (lo, hi) = grid.world_bounds();
-    [
-        0.5 * (lo[0] + hi[0]),
-        0.5 * (lo[1] + hi[1]),
-        0.5 * (lo[2] + hi[2]),
-    ]
-}
-
 impl PyCamera {
     /// The core camera for `grid`, exactly as the CLI builds it.
     pub fn resolve(&self, grid: &Grid) -> lipvol::Result<Camera> {
@@ -118,7 +109,7 @@ impl PyCamera {
                 distance,
             } => Camera::orbit(grid, azimuth, elevation, distance, projection),
             Spec::LookAt { eye, target, up } => {
-                Camera::look_at(eye, target.unwrap_or_else(|| centre(grid)), up, projection)
+                Camera::look_at(eye, target.unwrap_or_else(|| grid.centre()), up, projection)
             }
         }
     }

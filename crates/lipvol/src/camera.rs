@@ -104,11 +104,7 @@ impl Camera {
             ));
         }
         let (lo, hi) = grid.world_bounds();
-        let centre = [
-            0.5 * (lo[0] + hi[0]),
-            0.5 * (lo[1] + hi[1]),
-            0.5 * (lo[2] + hi[2]),
-        ];
+        let centre = grid.centre();
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
         // Looking straight down or up the z axis, +z cannot be the up vector: use +y then.

@@ -208,6 +208,16 @@ impl Grid {
         (self.origin, hi)
     }
 
+    /// World position of the box's centre: the point the default cameras look at.
+    pub fn centre(&self) -> [f64; 3] {
+        let (lo, hi) = self.world_bounds();
+        [
+            0.5 * (lo[0] + hi[0]),
+            0.5 * (lo[1] + hi[1]),
+            0.5 * (lo[2] + hi[2]),
+        ]
+    }
+
     /// Linear index of sample `(i, j, k)`.
     #[inline(always)]
     pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
