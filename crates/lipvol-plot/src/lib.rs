@@ -213,6 +213,33 @@ const MIN_DATA: usize = 260;
 /// Longest side of a work image accepted.
 const MAX_SIDE: usize = 1 << 15;
 
+/// The work image's pixels alone, without title or colour bar (for live views): RGBA per
+/// entry of `work`, on [`work_image`]'s viridis scale, with that scale's ends.
+pub struct WorkColours {
+    pub rgba: Vec<u8>,
+    pub min: u32,
+    pub max: u32,
+    /// Whether the scale is `log1p` (see [`work_image`]).
+    pub log: bool,
+}
+
+pub fn work_colours(work: &[u32]) -> WorkColours {
+    let min = work.iter().copied().min().unwrap_or(0);
+    let max = work.iter().copied().max().unwrap_or(0);
+    let scale = ColourScale::new(min, max);
+    let mut rgba = Vec::with_capacity(4 * work.len());
+    for &w in work {
+        let c = scale.colour(w as f64);
+        rgba.extend_from_slice(&[c.0, c.1, c.2, 255]);
+    }
+    WorkColours {
+        rgba,
+        min,
+        max,
+        log: scale.log,
+    }
+}
+
 /// Where [`work_image`] puts things in its PNG (all in pixels of the PNG).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WorkLayout {

@@ -1,0 +1,113 @@
+//! One frame: render a request on the rayon pool and encode it, JPEG for the live view
+//! (small and quick: a 1024^2 frame in a few ms) or PNG for screenshots (lossless).
+//!
+//! A frame message is binary: a 4-byte little-endian length `n`, `n` bytes of JSON
+//! ([`FrameHeader`]: the request's `seq`, times, statistics), then the JPEG.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use lipvol::render::{self, Control};
+use lipvol::stats::StatsSummary;
+use lipvol::{Frame, Scene};
+use serde::Serialize;
+
+use crate::request::FrameRequest;
+
+/// What the page shows beside a frame.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameHeader {
+    pub seq: u64,
+    pub width: usize,
+    pub height: usize,
+    /// Rendering only (rays and shading).
+    pub render_ms: f64,
+    /// Per-threshold preparation of the method (`levoy`, `distance`; about 0 otherwise).
+    pub prepare_ms: f64,
+    pub encode_ms: f64,
+    pub method: &'static str,
+    pub iso: f64,
+    pub stats: StatsSummary,
+    /// Samples per pixel at the ends of the colour scale, when the work image is shown.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work_range: Option<[u32; 2]>,
+}
+
+/// A rendered request: RGBA pixels (the work image when asked for) and its header.
+pub struct Rendered {
+    pub rgba: Vec<u8>,
+    pub header: FrameHeader,
+}
+
+/// Renders `req`; `Err(Interrupted)` when `cancel` turned true first.
+pub fn render_request(
+    scene: &Scene,
+    req: &FrameRequest,
+    cancel: &AtomicBool,
+) -> lipvol::Result<Rendered> {
+    let start = Instant::now();
+    let o = &req.options;
+    let prepared = scene.prepare_with(o.method, req.iso, &o.method_options())?;
+    let prepare_ms = 1e3 * start.elapsed().as_secs_f64();
+    let camera = req.camera.camera(scene.grid())?;
+    let [w, h] = req.size;
+    let frame: Frame = render::render(
+        &prepared,
+        &camera,
+        w,
+        h,
+        &o.shading(),
+        &Control {
+            cancel: Some(cancel),
+            ..Control::default()
+        },
+    )?;
+    let (rgba, work_range) = if o.work_image {
+        let c = lipvol_plot::work_colours(&frame.work);
+        (c.rgba, Some([c.min, c.max]))
+    } else {
+        (frame.rgba, None)
+    };
+    Ok(Rendered {
+        rgba,
+        header: FrameHeader {
+            seq: req.seq,
+            width: w,
+            height: h,
+            render_ms: 1e3 * frame.render_seconds,
+            prepare_ms,
+            encode_ms: 0.0,
+            method: o.method.name(),
+            iso: req.iso,
+            stats: frame.stats.summary(),
+            work_range,
+        },
+    })
+}
+
+/// The frame message: header length, header JSON, JPEG at `quality`.
+pub fn jpeg_message(mut r: Rendered, quality: u8) -> Result<Vec<u8>, String> {
+    let start = Instant::now();
+    let (w, h) = (r.header.width, r.header.height);
+    let too_big = || format!("{w} x {h} is too large for JPEG");
+    let (w16, h16) = (
+        u16::try_from(w).map_err(|_| too_big())?,
+        u16::try_from(h).map_err(|_| too_big())?,
+    );
+    let mut jpeg = Vec::with_capacity(w * h / 4);
+    jpeg_encoder::Encoder::new(&mut jpeg, quality)
+        .encode(&r.rgba, w16, h16, jpeg_encoder::ColorType::Rgba)
+        .map_err(|e| format!("JPEG encoding failed: {e}"))?;
+    r.header.encode_ms = 1e3 * start.elapsed().as_secs_f64();
+    let head = serde_json::to_vec(&r.header).map_err(|e| e.to_string())?;
+    let mut msg = Vec::with_capacity(4 + head.len() + jpeg.len());
+    msg.extend_from_slice(&(head.len() as u32).to_le_bytes());
+    msg.extend_from_slice(&head);
+    msg.extend_from_slice(&jpeg);
+    Ok(msg)
+}
+
+/// The full-quality image as PNG bytes.
+pub fn png_bytes(r: &Rendered) -> Result<Vec<u8>, String> {
+    lipvol_io::encode_png_rgba(r.header.width, r.header.height, &r.rgba)
+}

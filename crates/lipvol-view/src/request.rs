@@ -1,0 +1,274 @@
+//! What the page asks for: one frame's threshold, camera, size and render options, as
+//! JSON, checked before anything is allocated.
+//!
+//! The camera is an orbit, as the CLI's default: `azimuth` degrees around +z from +x
+//! towards +y and `elevation` degrees above the xy plane, looking at `target` (default:
+//! the volume's centre). `zoom` scales the CLI's framing distance (perspective) or view
+//! height (orthographic): with `zoom = 1` and no `target` the camera is exactly
+//! [`Camera::orbit`] with the default distance, so a frame matches `lipvol render` with the
+//! same `--azimuth/--elevation/--fov`.
+//!
+//! New render options go into [`RenderOptions`] (with a serde default, so older links keep
+//! working) and into the page's `OPTIONS` table in `assets/app.js`.
+
+use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::method::MethodOptions;
+use lipvol::{Camera, Grid, Method, Projection, Shading};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// Largest frame side the server renders for the page (previews and full frames).
+pub const MAX_FRAME_SIDE: usize = 4096;
+/// Largest screenshot side.
+pub const MAX_SCREENSHOT_SIDE: usize = 8192;
+/// Largest screenshot pixel count (64 Mpixel: about 1.5 GiB while it renders).
+pub const MAX_SCREENSHOT_PIXELS: usize = 1 << 26;
+/// Largest request message in bytes: a frame request is a few hundred bytes.
+pub const MAX_MESSAGE_BYTES: usize = 16 * 1024;
+/// Zoom factors outside this range put the eye inside the volume or make it a dot.
+pub const ZOOM_RANGE: (f64, f64) = (0.02, 50.0);
+
+/// One frame request from the page.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameRequest {
+    /// The page's sequence number, echoed in the reply.
+    pub seq: u64,
+    /// Iso-value, in the volume's data units.
+    pub iso: f64,
+    /// Image width and height in pixels.
+    pub size: [usize; 2],
+    #[serde(default)]
+    pub camera: CameraSpec,
+    #[serde(default)]
+    pub options: RenderOptions,
+    /// JPEG quality, 1-100.
+    #[serde(default = "default_quality")]
+    pub quality: u8,
+}
+
+fn default_quality() -> u8 {
+    82
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSpec {
+    pub azimuth: f64,
+    pub elevation: f64,
+    pub zoom: f64,
+    /// World point looked at; `None`: the volume's centre.
+    pub target: Option<[f64; 3]>,
+    /// Vertical field of view, degrees (perspective).
+    pub fov: f64,
+    pub ortho: bool,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        CameraSpec {
+            azimuth: DEFAULT_AZIMUTH,
+            elevation: DEFAULT_ELEVATION,
+            zoom: 1.0,
+            target: None,
+            fov: DEFAULT_FOV,
+            ortho: false,
+        }
+    }
+}
+
+/// How to render: the method and its parameter, what to show, and the colours.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderOptions {
+    #[serde(deserialize_with = "method_by_name", serialize_with = "method_name")]
+    pub method: Method,
+    /// Sampling step of `march` and `macrocell`, in cells.
+    pub step: f64,
+    /// Show field samples per pixel (the paper's Fig. 8) instead of the shaded surface.
+    pub work_image: bool,
+    pub background: [u8; 3],
+    pub color: [u8; 3],
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        let base = Shading::default().base;
+        RenderOptions {
+            method: Method::DEFAULT,
+            step: MethodOptions::DEFAULT_STEP,
+            work_image: false,
+            background: [0, 0, 0],
+            color: base.map(|c| (c * 255.0).round() as u8),
+        }
+    }
+}
+
+fn method_by_name<'de, D: Deserializer<'de>>(d: D) -> Result<Method, D::Error> {
+    let name = String::deserialize(d)?;
+    name.parse().map_err(serde::de::Error::custom)
+}
+
+fn method_name<S: Serializer>(m: &Method, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(m.name())
+}
+
+impl RenderOptions {
+    pub fn method_options(&self) -> MethodOptions {
+        MethodOptions { step: self.step }
+    }
+
+    pub fn shading(&self) -> Shading {
+        let [r, g, b] = self.background;
+        Shading {
+            base: self.color.map(|c| c as f64 / 255.0),
+            background: [r, g, b, 255],
+            ..Shading::default()
+        }
+    }
+}
+
+impl FrameRequest {
+    /// Parses and checks a request; the message says what is wrong.
+    pub fn parse(text: &str) -> Result<FrameRequest, String> {
+        if text.len() > MAX_MESSAGE_BYTES {
+            return Err(format!(
+                "message of {} bytes is larger than the {MAX_MESSAGE_BYTES} allowed",
+                text.len()
+            ));
+        }
+        let r: FrameRequest =
+            serde_json::from_str(text).map_err(|e| format!("bad frame request: {e}"))?;
+        r.check(MAX_FRAME_SIDE, usize::MAX)?;
+        Ok(r)
+    }
+
+    /// Checks the values against the limits (sides up to `max_side`, at most `max_pixels`).
+    pub fn check(&self, max_side: usize, max_pixels: usize) -> Result<(), String> {
+        let [w, h] = self.size;
+        if w == 0 || h == 0 || w > max_side || h > max_side || w * h > max_pixels {
+            return Err(format!(
+                "image size {w} x {h} is outside 1..{max_side} per side \
+                 (at most {max_pixels} pixels)"
+            ));
+        }
+        if !self.iso.is_finite() {
+            return Err("iso must be a finite number".into());
+        }
+        if !(1..=100).contains(&self.quality) {
+            return Err(format!("quality {} is outside 1..100", self.quality));
+        }
+        let c = &self.camera;
+        if !(c.zoom >= ZOOM_RANGE.0 && c.zoom <= ZOOM_RANGE.1) {
+            return Err(format!(
+                "zoom {} is outside {}..{}",
+                c.zoom, ZOOM_RANGE.0, ZOOM_RANGE.1
+            ));
+        }
+        self.options
+            .method_options()
+            .validate()
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl CameraSpec {
+    /// The camera for `grid`.
+    pub fn camera(&self, grid: &Grid) -> lipvol::Result<Camera> {
+        let projection = if self.ortho {
+            Projection::Orthographic {
+                height: self.zoom * Camera::framing_height(grid),
+            }
+        } else {
+            Projection::Perspective { fov_deg: self.fov }
+        };
+        let base = Camera::orbit(grid, self.azimuth, self.elevation, None, projection)?;
+        if self.target.is_none() && (self.zoom == 1.0 || self.ortho) {
+            return Ok(base);
+        }
+        // The orbit's eye, moved along the same viewing direction to the zoomed distance
+        // from the target; the up vector keeps the orbit's roll.
+        let centre = grid.centre();
+        let target = self.target.unwrap_or(centre);
+        let offset: [f64; 3] = std::array::from_fn(|a| base.eye[a] - centre[a]);
+        let scale = if self.ortho { 1.0 } else { self.zoom };
+        let eye = std::array::from_fn(|a| target[a] + scale * offset[a]);
+        Camera::look_at(eye, target, base.up, projection)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> Grid {
+        Grid::new([10, 20, 30], [1.0, 1.0, 2.0], [0.0, 0.0, 0.0]).unwrap()
+    }
+
+    #[test]
+    fn defaults_are_the_cli_orbit() {
+        let r = FrameRequest::parse(r#"{"seq":1,"iso":3,"size":[64,48]}"#).unwrap();
+        let g = grid();
+        let want = Camera::orbit(
+            &g,
+            DEFAULT_AZIMUTH,
+            DEFAULT_ELEVATION,
+            None,
+            Projection::Perspective {
+                fov_deg: DEFAULT_FOV,
+            },
+        )
+        .unwrap();
+        assert_eq!(r.camera.camera(&g).unwrap(), want);
+        assert_eq!(r.options.method, Method::DEFAULT);
+        assert_eq!(
+            r.options.shading().base,
+            Shading::default()
+                .base
+                .map(|c| { (c * 255.0).round() / 255.0 })
+        );
+    }
+
+    #[test]
+    fn zoom_moves_the_eye_towards_the_target() {
+        let g = grid();
+        let spec = CameraSpec {
+            zoom: 0.5,
+            target: Some([1.0, 2.0, 3.0]),
+            ..CameraSpec::default()
+        };
+        let base = CameraSpec::default().camera(&g).unwrap();
+        let cam = spec.camera(&g).unwrap();
+        let d = |a: [f64; 3], b: [f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        let full = d(base.eye, g.centre());
+        assert!((d(cam.eye, [1.0, 2.0, 3.0]) - 0.5 * full).abs() < 1e-9);
+        for a in 0..3 {
+            assert!((cam.forward[a] - base.forward[a]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn refuses_bad_requests() {
+        let bad = [
+            r#"{"seq":1,"iso":3,"size":[0,48]}"#,
+            r#"{"seq":1,"iso":3,"size":[5000,48]}"#,
+            r#"{"seq":1,"iso":3,"size":[64,48],"camera":{"zoom":0}}"#,
+            r#"{"seq":1,"iso":3,"size":[64,48],"options":{"method":"magic"}}"#,
+            r#"{"seq":1,"iso":3,"size":[64,48],"options":{"step":0}}"#,
+            r#"{"seq":1,"iso":3,"size":[64,48],"options":{"color":[256,0,0]}}"#,
+            r#"{"seq":1,"iso":3,"size":[64,48],"quality":0}"#,
+            r#"{"seq":1,"iso":3,"size":[64,48],"what":1}"#,
+            r#"{"seq":1,"size":[64,48]}"#,
+            "not json",
+        ];
+        for b in bad {
+            assert!(FrameRequest::parse(b).is_err(), "{b}");
+        }
+        let long = format!(
+            r#"{{"seq":1,"iso":3,"size":[64,48],"x":"{}"}}"#,
+            "a".repeat(20000)
+        );
+        assert!(FrameRequest::parse(&long).unwrap_err().contains("larger"));
+    }
+}

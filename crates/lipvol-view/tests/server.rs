@@ -1,0 +1,445 @@
+//! The viewer's server on port 0, driven as the page drives it: HTTP endpoints, WebSocket
+//! frames compared with direct renders of the same parameters, refusals, malformed input.
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::sync::Arc;
+use std::time::Duration;
+
+use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::render::{self, Control};
+use lipvol::{Camera, Method, Projection, Scene, Shading};
+use lipvol_view::{Viewer, ViewerConfig};
+use serde_json::{Value, json};
+use tungstenite::client::IntoClientRequest;
+use tungstenite::stream::MaybeTlsStream;
+use tungstenite::{Message, WebSocket};
+
+type Socket = WebSocket<MaybeTlsStream<TcpStream>>;
+
+fn scene() -> Arc<Scene> {
+    Arc::new(Scene::new(lipvol::generate::blobs_u8([40, 36, 32], 7).unwrap()).unwrap())
+}
+
+fn start(scene: Arc<Scene>) -> Viewer {
+    Viewer::start(
+        scene,
+        &ViewerConfig {
+            name: "blobs.nrrd".into(),
+            ..ViewerConfig::default()
+        },
+    )
+    .unwrap()
+}
+
+fn get(url: &str) -> Vec<u8> {
+    ureq::get(url)
+        .call()
+        .unwrap_or_else(|e| panic!("{url}: {e}"))
+        .body_mut()
+        .with_config()
+        .limit(256 << 20)
+        .read_to_vec()
+        .unwrap()
+}
+
+fn get_json(url: &str) -> Value {
+    serde_json::from_slice(&get(url)).unwrap()
+}
+
+/// A raw HTTP/1.1 GET with chosen headers; the status code.
+fn status(viewer: &Viewer, path: &str, headers: &[(&str, &str)]) -> u16 {
+    let mut s = TcpStream::connect(viewer.addr()).unwrap();
+    let mut req = format!("GET {path} HTTP/1.1\r\nConnection: close\r\n");
+    let has_host = headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host"));
+    if !has_host {
+        req += &format!("Host: {}\r\n", viewer.addr());
+    }
+    for (k, v) in headers {
+        req += &format!("{k}: {v}\r\n");
+    }
+    req += "\r\n";
+    s.write_all(req.as_bytes()).unwrap();
+    let mut out = String::new();
+    let _ = s.read_to_string(&mut out);
+    out.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+fn token_path(viewer: &Viewer) -> String {
+    viewer
+        .url()
+        .splitn(4, '/')
+        .nth(3)
+        .map(|p| format!("/{p}"))
+        .unwrap()
+}
+
+fn ws_url(viewer: &Viewer) -> String {
+    format!("{}ws", viewer.url().replacen("http://", "ws://", 1))
+}
+
+fn connect(viewer: &Viewer, origin: Option<&str>) -> Result<Socket, tungstenite::Error> {
+    let mut req = ws_url(viewer).into_client_request().unwrap();
+    if let Some(o) = origin {
+        req.headers_mut().insert("Origin", o.parse().unwrap());
+    }
+    let (mut ws, _) = tungstenite::connect(req)?;
+    if let MaybeTlsStream::Plain(s) = ws.get_mut() {
+        s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    }
+    Ok(ws)
+}
+
+/// A frame reply: its header and the decoded RGB pixels.
+struct Reply {
+    header: Value,
+    rgb: Vec<u8>,
+}
+
+enum Answer {
+    Frame(Reply),
+    Error(Value),
+}
+
+fn receive(ws: &mut Socket) -> Answer {
+    loop {
+        match ws.read().unwrap() {
+            Message::Binary(b) => {
+                let n = u32::from_le_bytes(b[..4].try_into().unwrap()) as usize;
+                let header: Value = serde_json::from_slice(&b[4..4 + n]).unwrap();
+                let mut d = jpeg_decoder::Decoder::new(&b[4 + n..]);
+                let rgb = d.decode().unwrap();
+                let info = d.info().unwrap();
+                assert_eq!(
+                    (info.width as u64, info.height as u64),
+                    (
+                        header["width"].as_u64().unwrap(),
+                        header["height"].as_u64().unwrap()
+                    )
+                );
+                return Answer::Frame(Reply { header, rgb });
+            }
+            Message::Text(t) => return Answer::Error(serde_json::from_str(t.as_str()).unwrap()),
+            _ => continue,
+        }
+    }
+}
+
+fn frame(ws: &mut Socket) -> Reply {
+    match receive(ws) {
+        Answer::Frame(f) => f,
+        Answer::Error(e) => panic!("expected a frame, got {e}"),
+    }
+}
+
+fn error(ws: &mut Socket) -> Value {
+    match receive(ws) {
+        Answer::Error(e) => e,
+        Answer::Frame(f) => panic!("expected an error, got frame {}", f.header),
+    }
+}
+
+fn send(ws: &mut Socket, v: &Value) {
+    ws.send(Message::Text(v.to_string().into())).unwrap();
+}
+
+/// The direct render of the CLI's default orbit, RGB.
+fn reference(
+    scene: &Scene,
+    iso: f64,
+    method: Method,
+    w: usize,
+    h: usize,
+    shading: &Shading,
+) -> Vec<u8> {
+    let prepared = scene.prepare(method, iso).unwrap();
+    let camera = Camera::orbit(
+        scene.grid(),
+        DEFAULT_AZIMUTH,
+        DEFAULT_ELEVATION,
+        None,
+        Projection::Perspective {
+            fov_deg: DEFAULT_FOV,
+        },
+    )
+    .unwrap();
+    let f = render::render(&prepared, &camera, w, h, shading, &Control::default()).unwrap();
+    f.rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+fn mean_abs_diff(a: &[u8], b: &[u8]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(&x, &y)| (x as f64 - y as f64).abs())
+        .sum::<f64>()
+        / a.len() as f64
+}
+
+const COLOR: [u8; 3] = [200, 120, 60];
+const BACKGROUND: [u8; 3] = [20, 30, 40];
+
+fn shading() -> Shading {
+    Shading {
+        base: COLOR.map(|c| c as f64 / 255.0),
+        background: [BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 255],
+        ..Shading::default()
+    }
+}
+
+fn request(seq: u64, iso: f64, w: usize, h: usize, method: &str) -> Value {
+    json!({
+        "seq": seq, "iso": iso, "size": [w, h], "quality": 95,
+        "options": { "method": method, "color": COLOR, "background": BACKGROUND },
+    })
+}
+
+#[test]
+fn page_and_json_endpoints() {
+    let sc = scene();
+    let v = start(sc.clone());
+    assert!(v.url().starts_with("http://127.0.0.1:"));
+    let page = String::from_utf8(get(v.url())).unwrap();
+    assert!(page.contains("app.js") && page.contains("iso-slider"));
+    let js = String::from_utf8(get(&format!("{}app.js", v.url()))).unwrap();
+    assert!(js.contains("WebSocket"));
+    assert!(!get(&format!("{}style.css", v.url())).is_empty());
+
+    let info = get_json(&format!("{}api/info", v.url()));
+    assert_eq!(info["dims"], json!([40, 36, 32]));
+    assert_eq!(info["dtype"], "uint8");
+    assert_eq!(info["name"], "blobs.nrrd");
+    let (lo, hi) = sc.volume().value_range();
+    assert_eq!(info["value_range"], json!([lo, hi]));
+    let iso = info["defaults"]["iso"].as_f64().unwrap();
+    assert!(iso > lo && iso < hi, "{iso}");
+    let names: Vec<&str> = info["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"dda") && names.contains(&"lipschitz"));
+
+    let hist = get_json(&format!("{}api/histogram", v.url()));
+    let counts: Vec<u64> = serde_json::from_value(hist["counts"].clone()).unwrap();
+    assert_eq!(counts.iter().sum::<u64>(), 40 * 36 * 32);
+    // Samples below the default iso, counted directly.
+    let samples = match sc.volume() {
+        lipvol::AnyVolume::U8(v) => v.samples().to_vec(),
+        _ => unreachable!(),
+    };
+    let (lo_h, hi_h) = (hist["lo"].as_f64().unwrap(), hist["hi"].as_f64().unwrap());
+    let first_bin = samples
+        .iter()
+        .filter(|&&s| (s as f64) < lo_h + (hi_h - lo_h) / 256.0)
+        .count() as u64;
+    assert_eq!(counts[0], first_bin);
+}
+
+#[test]
+fn refuses_without_token_or_with_foreign_headers() {
+    let v = start(scene());
+    let tp = token_path(&v);
+    assert_eq!(status(&v, &tp, &[]), 200);
+    assert_eq!(status(&v, "/", &[]), 403);
+    assert_eq!(status(&v, "/api/info", &[]), 403);
+    let wrong = format!("/{}/api/info", "0".repeat(32));
+    assert_eq!(status(&v, &wrong, &[]), 403);
+    // DNS rebinding: the right token under a foreign host name.
+    assert_eq!(status(&v, &tp, &[("Host", "attacker.example")]), 403);
+    let foreign = [("Origin", "http://attacker.example")];
+    assert_eq!(status(&v, &format!("{tp}api/info"), &foreign), 403);
+    let own = format!("http://{}", v.addr());
+    assert_eq!(
+        status(&v, &format!("{tp}api/info"), &[("Origin", &own)]),
+        200
+    );
+    // No route opens a file.
+    assert_eq!(status(&v, &format!("{tp}../Cargo.toml"), &[]), 404);
+    assert_eq!(status(&v, &format!("{tp}assets/app.js"), &[]), 404);
+
+    assert!(connect(&v, Some("http://attacker.example")).is_err());
+    let bad_ws = format!("ws://{}/{}/ws", v.addr(), "f".repeat(32));
+    assert!(tungstenite::connect(bad_ws).is_err());
+    assert!(connect(&v, Some(&own)).is_ok());
+}
+
+#[test]
+fn frames_match_direct_renders() {
+    let sc = scene();
+    let v = start(sc.clone());
+    let mut ws = connect(&v, None).unwrap();
+    let (w, h) = (96, 80);
+    for (seq, (iso, method)) in [(90.0, "lipschitz+"), (140.0, "dda"), (140.0, "lipschitz")]
+        .into_iter()
+        .enumerate()
+    {
+        send(&mut ws, &request(seq as u64, iso, w, h, method));
+        let f = frame(&mut ws);
+        assert_eq!(f.header["seq"], seq as u64);
+        assert_eq!(f.header["method"], method);
+        assert!(f.header["stats"]["samples_per_ray_hit"].as_f64().unwrap() > 0.0);
+        let m: Method = method.parse().unwrap();
+        let same = mean_abs_diff(&f.rgb, &reference(&sc, iso, m, w, h, &shading()));
+        let other_iso = if iso > 100.0 { 60.0 } else { 160.0 };
+        let other = mean_abs_diff(&f.rgb, &reference(&sc, other_iso, m, w, h, &shading()));
+        // JPEG at quality 95 moves a few levels; another threshold moves far more.
+        assert!(same < 2.5, "{method} iso {iso}: mean difference {same}");
+        assert!(other > 4.0 * same, "{method}: other iso {other} vs {same}");
+    }
+
+    // The work image: colour-mapped samples per pixel, with the scale's ends.
+    let mut r = request(9, 90.0, w, h, "dda");
+    r["options"]["work_image"] = json!(true);
+    send(&mut ws, &r);
+    let f = frame(&mut ws);
+    let range = f.header["work_range"].as_array().unwrap();
+    assert!(range[0].as_u64().unwrap() <= range[1].as_u64().unwrap());
+    assert!(range[1].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn zoom_and_target_change_the_view() {
+    let sc = scene();
+    let v = start(sc.clone());
+    let mut ws = connect(&v, None).unwrap();
+    let base = request(1, 90.0, 64, 64, "lipschitz+");
+    send(&mut ws, &base);
+    let a = frame(&mut ws).rgb;
+    let mut moved = base.clone();
+    moved["seq"] = json!(2);
+    moved["camera"] = json!({ "zoom": 0.5, "target": [5.0, 5.0, 5.0] });
+    send(&mut ws, &moved);
+    let b = frame(&mut ws).rgb;
+    assert!(mean_abs_diff(&a, &b) > 5.0);
+    // Reset to the defaults: the first frame again.
+    let mut back = base.clone();
+    back["seq"] = json!(3);
+    back["camera"] = json!({ "zoom": 1.0 });
+    send(&mut ws, &back);
+    assert!(mean_abs_diff(&a, &frame(&mut ws).rgb) < 0.5);
+}
+
+#[test]
+fn malformed_and_oversized_messages_get_errors_and_the_server_keeps_serving() {
+    let v = start(scene());
+    let mut ws = connect(&v, None).unwrap();
+    for bad in [
+        json!("not an object"),
+        json!({ "seq": 4, "iso": 50 }),
+        json!({ "seq": 5, "iso": 50, "size": [100000, 10] }),
+        json!({ "seq": 6, "iso": 50, "size": [10, 10], "options": { "method": "magic" } }),
+        json!({ "seq": 7, "iso": 50, "size": [10, 10], "camera": { "zoom": -1 } }),
+    ] {
+        send(&mut ws, &bad);
+        let e = error(&mut ws);
+        assert!(e["error"].as_str().unwrap().len() > 5, "{e}");
+        if let Some(s) = bad.get("seq") {
+            assert_eq!(&e["seq"], s);
+        }
+    }
+    ws.send(Message::Text("{{{".into())).unwrap();
+    assert!(
+        error(&mut ws)["error"]
+            .as_str()
+            .unwrap()
+            .contains("bad frame request")
+    );
+    ws.send(Message::Binary(vec![1, 2, 3].into())).unwrap();
+    assert!(error(&mut ws)["error"].as_str().unwrap().contains("binary"));
+    let big = json!({ "seq": 8, "iso": 1, "size": [8, 8], "pad": "x".repeat(20_000) });
+    send(&mut ws, &big);
+    assert!(error(&mut ws)["error"].as_str().unwrap().contains("larger"));
+    send(&mut ws, &request(10, 90.0, 32, 32, "dda"));
+    assert_eq!(frame(&mut ws).header["seq"], 10);
+
+    // Far over the limit: the connection is closed, other clients are still served.
+    let huge = "x".repeat(1 << 20);
+    let _ = ws.send(Message::Text(huge.into()));
+    let closed = loop {
+        match ws.read() {
+            Err(_) | Ok(Message::Close(_)) => break true,
+            Ok(_) => continue,
+        }
+    };
+    assert!(closed);
+    let mut again = connect(&v, None).unwrap();
+    send(&mut again, &request(11, 90.0, 32, 32, "dda"));
+    assert_eq!(frame(&mut again).header["seq"], 11);
+}
+
+#[test]
+fn a_newer_request_replaces_and_cancels_a_stale_one() {
+    // Large enough that a 2048 x 2048 `dda` frame takes seconds, so it is still
+    // rendering (or still waiting) when the next request arrives.
+    let sc = Arc::new(Scene::new(lipvol::generate::blobs_u8([96, 96, 96], 3).unwrap()).unwrap());
+    let v = start(sc);
+    let mut ws = connect(&v, None).unwrap();
+    send(&mut ws, &request(1, 250.0, 2048, 2048, "dda"));
+    send(&mut ws, &request(2, 90.0, 48, 48, "lipschitz+"));
+    let f = frame(&mut ws);
+    assert_eq!(f.header["seq"], 2, "the stale frame must not be sent");
+    send(&mut ws, &request(3, 90.0, 40, 40, "lipschitz+"));
+    assert_eq!(frame(&mut ws).header["seq"], 3);
+
+    // Several clients: each has its own slot.
+    let mut other = connect(&v, None).unwrap();
+    send(&mut ws, &request(20, 90.0, 40, 40, "dda"));
+    send(&mut other, &request(30, 120.0, 50, 30, "lipschitz"));
+    assert_eq!(frame(&mut other).header["seq"], 30);
+    assert_eq!(frame(&mut ws).header["seq"], 20);
+}
+
+#[test]
+fn screenshot_is_the_exact_full_resolution_render() {
+    let sc = scene();
+    let v = start(sc.clone());
+    let (w, h) = (150, 110);
+    let q = request(0, 120.0, w, h, "lipschitz+").to_string();
+    let url = format!("{}api/screenshot?q={}", v.url(), percent(&q));
+    let png_bytes = get(&url);
+    let dec = png::Decoder::new(std::io::Cursor::new(png_bytes));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (w as u32, h as u32));
+    let rgb: Vec<u8> = buf[..info.buffer_size()]
+        .chunks(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    assert_eq!(
+        rgb,
+        reference(&sc, 120.0, Method::LipschitzPlus, w, h, &shading())
+    );
+
+    let too_big = request(0, 120.0, 9000, 9000, "dda").to_string();
+    let status_of = |q: &str| {
+        let path = format!("{}api/screenshot?q={}", token_path(&v), percent(q));
+        status(&v, &path, &[])
+    };
+    assert_eq!(status_of(&too_big), 400);
+    assert_eq!(status_of("{"), 400);
+}
+
+/// Percent-encodes a query value.
+fn percent(s: &str) -> String {
+    s.bytes()
+        .map(|b| {
+            if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                (b as char).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn close_stops_the_server() {
+    let mut v = start(scene());
+    let addr = v.addr();
+    let _ws = connect(&v, None).unwrap();
+    v.close();
+    assert!(TcpStream::connect(addr).is_err());
+}
