@@ -14,6 +14,7 @@ mod progress;
 mod render_cmd;
 mod surface;
 mod trace_cmd;
+mod view_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -48,6 +49,8 @@ enum Command {
     Gen(gen_cmd::GenArgs),
     /// Time every method on the same rays: volumes x thresholds x views.
     Bench(bench_cmd::BenchArgs),
+    /// Explore thresholds live in the browser: serve a page with frames from this renderer.
+    View(view_cmd::ViewArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -57,6 +60,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Info(a) => info::run(a),
         Command::Gen(a) => gen_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
+        Command::View(a) => view_cmd::run(a),
     }
 }
 

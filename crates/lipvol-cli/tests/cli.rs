@@ -597,3 +597,50 @@ fn gen_sphere_round_trips() {
     // Centre at 7.5: min 3 * 0.25, max 3 * 7.5^2.
     assert_eq!(j["value_range"], serde_json::json!([0.75, 168.75]));
 }
+
+/// `lipvol view`: the URL (with the token) is the first line of stdout, the page answers,
+/// and a request without the token is refused.
+#[test]
+fn view_prints_the_url_first_and_serves() {
+    use std::io::{BufRead, BufReader, Read, Write};
+    let lobster = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/lobster.nrrd");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lipvol"))
+        .args(["view", lobster.to_str().unwrap(), "--port", "0"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("run lipvol view");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let url = line.trim().to_string();
+    let get = |path: &str| {
+        let rest = url.strip_prefix("http://").expect("an http URL");
+        let host = rest.split('/').next().unwrap();
+        let mut s = std::net::TcpStream::connect(host).unwrap();
+        write!(
+            s,
+            "GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        let mut out = String::new();
+        let _ = s.read_to_string(&mut out);
+        out
+    };
+    let token_path = format!("/{}", url.splitn(4, '/').nth(3).unwrap());
+    let info = get(&format!("{token_path}api/info"));
+    let refused = get("/api/info");
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(url.starts_with("http://127.0.0.1:"), "{url}");
+    assert!(info.starts_with("HTTP/1.1 200"), "{info}");
+    assert!(info.contains("\"dims\":[301,324,56]"), "{info}");
+    assert!(refused.starts_with("HTTP/1.1 403"), "{refused}");
+}
+
+#[test]
+fn view_refuses_a_missing_volume() {
+    let o = lipvol(&["view", "no-such-volume.nrrd"]);
+    refused(&o, &["no-such-volume.nrrd"]);
+}

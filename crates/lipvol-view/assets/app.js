@@ -538,6 +538,7 @@ async function main() {
     toast(`Cannot reach the lipvol server: ${e.message}`, true);
     return;
   }
+  Object.assign(window.lipvolView, { info, state });
   readHash();
   wirePanel();
   wireCamera();
