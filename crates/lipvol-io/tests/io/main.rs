@@ -2,6 +2,7 @@
 
 mod common;
 mod dispatch;
+mod independent_nrrd;
 mod npy;
 mod nrrd;
 mod raw;
