@@ -597,3 +597,70 @@ fn gen_sphere_round_trips() {
     // Centre at 7.5: min 3 * 0.25, max 3 * 7.5^2.
     assert_eq!(j["value_range"], serde_json::json!([0.75, 168.75]));
 }
+
+/// `bench`'s `pixels_differing_from_dda` is a real comparison: 0 for the exact methods,
+/// and non-zero for `march` on single-voxel features thinner than its half-cell step.
+#[test]
+fn bench_counts_pixels_that_differ_from_dda() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 24;
+    // Isolated single voxels (a deterministic sprinkle, about 1 in 60).
+    let data: Vec<u8> = (0..n * n * n)
+        .map(|i: usize| {
+            if i.wrapping_mul(2654435761) % 61 == 0 {
+                255
+            } else {
+                0
+            }
+        })
+        .collect();
+    let vol = write(
+        dir.path(),
+        "dots.npy",
+        &npy_bytes("|u1", &[n, n, n], false, &data),
+    );
+    let json = dir.path().join("bench.json");
+    let o = lipvol(&[
+        "bench",
+        "--suite",
+        "none",
+        s(&vol),
+        "--iso",
+        "127.5",
+        "--methods",
+        "dda,lipschitz+,minmax,march",
+        "--size",
+        "64x64",
+        "--repeat",
+        "1",
+        "--json",
+        s(&json),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&json).unwrap();
+    let records: Vec<serde_json::Value> = match serde_json::from_str(&text) {
+        Ok(serde_json::Value::Array(a)) => a,
+        _ => text
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect(),
+    };
+    let diff = |m: &str| {
+        let r = records
+            .iter()
+            .find(|r| r["method"] == m)
+            .unwrap_or_else(|| panic!("no record for {m}: {text}"));
+        assert!(
+            r["hit_rays"].as_u64().unwrap() > 100,
+            "{m}: too few hits to mean anything"
+        );
+        r["pixels_differing_from_dda"].as_u64().unwrap()
+    };
+    for m in ["dda", "lipschitz+", "minmax"] {
+        assert_eq!(diff(m), 0, "{m} differs from dda");
+    }
+    assert!(
+        diff("march") > 0,
+        "march found every thin feature: the count shows nothing"
+    );
+}
