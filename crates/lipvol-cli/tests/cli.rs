@@ -607,7 +607,7 @@ fn bench_counts_pixels_that_differ_from_dda() {
     // Isolated single voxels (a deterministic sprinkle, about 1 in 60).
     let data: Vec<u8> = (0..n * n * n)
         .map(|i: usize| {
-            if i.wrapping_mul(2654435761) % 61 == 0 {
+            if i.wrapping_mul(2654435761).is_multiple_of(61) {
                 255
             } else {
                 0
