@@ -3,6 +3,8 @@
 The tests that compare with the CLI need its binary: $LIPVOL_CLI, or target/release/lipvol,
 or target/debug/lipvol (scripts/test-python.sh builds the release one first). Without it,
 or when it is older than the Rust sources, those tests are skipped with the reason.
+Skip reasons are always printed in the summary (``-rs``), so that a test that could not run
+here says so and why. The shipped volumes in data/ are required: a missing one fails.
 """
 
 import os
@@ -18,6 +20,13 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 DATA = ROOT / "data"
 LOBSTER = DATA / "lobster.nrrd"
 LOBSTER_ISO = 40.0
+
+
+def pytest_configure(config):
+    # Show every skip and its reason in the short summary.
+    chars = config.option.reportchars or ""
+    if "s" not in chars and "a" not in chars and "A" not in chars:
+        config.option.reportchars = chars + "s"
 
 
 def _newest_source_mtime():
@@ -70,8 +79,8 @@ def cli():
 
 @pytest.fixture(scope="session")
 def lobster_volume():
-    if not LOBSTER.is_file():
-        pytest.skip(f"{LOBSTER} is missing")
+    # The repository ships it (data/README.md): its absence is a broken checkout, a failure.
+    assert LOBSTER.is_file(), f"{LOBSTER} is missing: the repository ships it"
     return lipvol.open(LOBSTER)
 
 
