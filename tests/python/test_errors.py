@@ -148,13 +148,14 @@ def _could_allocate(need):
         (dict(width=2.5), TypeError, "width must be a whole number"),
         (dict(height="64"), TypeError, "height must be a whole number"),
         (dict(width=True), TypeError, "width must be a whole number"),
-        # Within the per-side limit, but far beyond any memory: refused before allocating.
-        (dict(width=lipvol.MAX_IMAGE_SIDE, height=lipvol.MAX_IMAGE_SIDE), ValueError, "GiB"),
+        # Within the per-side limit, but beyond the pixel cap (16384^2): refused before
+        # allocating, whatever memory the machine has (this once expected the memory
+        # refusal, which the cap now always precedes, and failed when memory was short).
+        (dict(width=lipvol.MAX_IMAGE_SIDE, height=lipvol.MAX_IMAGE_SIDE), ValueError,
+         "at most 268435456 pixels"),
     ],
 )
 def test_absurd_image_sizes(renderer, size, exc, match):
-    if size.get("width") == lipvol.MAX_IMAGE_SIDE and _could_allocate(24 * lipvol.MAX_IMAGE_SIDE**2):
-        pytest.skip("this machine could actually render 32768 x 32768")
     kw = dict(width=8, height=8)
     kw.update(size)
     with pytest.raises(exc, match=match):
@@ -243,12 +244,17 @@ def test_camera_that_fails_only_for_this_volume(renderer):
 def test_bad_rays_for_camera(volume):
     with pytest.raises(ValueError, match="width 0 is invalid"):
         lipvol.Camera.orbit().rays(volume, 0, 4)
-    side = lipvol.MAX_IMAGE_SIDE
-    if not _could_allocate(48 * side * side):  # two (N, 3) float64 arrays
-        with pytest.raises(ValueError, match="GiB of memory"):
-            lipvol.Camera.orbit().rays(volume, side, side)
     with pytest.raises(TypeError):
         lipvol.Camera.orbit().rays(np.zeros((3, 3, 3)), 4, 4)
+
+
+def test_camera_rays_beyond_memory_are_refused(volume):
+    side = lipvol.MAX_IMAGE_SIDE
+    need = 48 * side * side  # two (N, 3) float64 arrays
+    if _could_allocate(need):
+        pytest.skip(f"this machine has the {need / 2**30:.0f} GiB the rays would need")
+    with pytest.raises(ValueError, match="GiB of memory"):
+        lipvol.Camera.orbit().rays(volume, side, side)
 
 
 # --- trace ---------------------------------------------------------------------------------
