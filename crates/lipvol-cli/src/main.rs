@@ -9,6 +9,7 @@ mod error;
 mod gen_cmd;
 mod info;
 mod input;
+mod look_args;
 mod output;
 mod progress;
 mod render_cmd;

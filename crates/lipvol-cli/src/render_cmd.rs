@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::args;
 use crate::error::CliError;
 use crate::input::VolumeArgs;
+use crate::look_args::LookArgs;
 use crate::output::{check_writable, write_json, write_png};
 use crate::progress::Progress;
 use crate::surface::SurfaceArgs;
@@ -22,6 +23,8 @@ pub struct RenderArgs {
     pub input: VolumeArgs,
     #[command(flatten)]
     pub surface: SurfaceArgs,
+    #[command(flatten)]
+    pub look: LookArgs,
     /// Output PNG (8-bit RGBA).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -148,7 +151,7 @@ pub struct RenderRecord {
 
 pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (width, height) = a.size;
-    let iso = a.surface.single_iso()?;
+    let iso = a.surface.iso_or(&a.look.isos())?;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
     check_writable(&a.output)?;
     for p in a
@@ -175,16 +178,18 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         ];
     }
     let (scene, build_once) = loaded.scene()?;
-    let prepared = a.surface.prepare(&scene)?;
+    let prepared = a.surface.prepare_isos(&scene, &a.look.isos())?;
+    let look = a.look.look(shading);
+    look.check(&prepared).map_err(LookArgs::refused)?;
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);
-    let frame = render::render(
+    let frame = render::render_look(
         &prepared,
         &camera,
         width,
         height,
-        &shading,
+        &look,
         &Control {
             progress: Some(&report),
             cancel: Some(&cancel),

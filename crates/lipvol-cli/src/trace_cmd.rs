@@ -42,6 +42,7 @@ pub struct TraceArgs {
 }
 
 pub fn run(a: TraceArgs) -> Result<(), CliError> {
+    a.surface.isos()?;
     check_writable(&a.out)?;
     if let Some(p) = &a.stats {
         check_writable(p)?;

@@ -39,7 +39,7 @@ fn all_crossings_of_two_spheres() {
         [-5.0, c, 40.0, 1.0, 0.0, 0.0],
         [c, 30.0, c, 0.0, -2.0, 0.0],
     ];
-    lipvol_io::write_npy_f64(&rays, &[3, 6], rows.as_flatten()).unwrap();
+    lipvol_io::write_npy_f64(&rays, &[3, 6], rows.as_flattened()).unwrap();
     let out = dir.path().join("c.npy");
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let (vs, rs, os) = (s(&vol), s(&rays), s(&out));

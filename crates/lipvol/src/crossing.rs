@@ -27,12 +27,15 @@
 use crate::error::{Error, Result};
 
 /// The most iso-values one query may hold (the per-ray state lives on the stack).
-pub const MAX_ISOS: usize = 16;
+pub const MAX_ISOS: usize = 8;
 
 /// A sorted set of distinct finite iso-values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct IsoSet {
     values: Vec<f64>,
+    /// The smallest value, kept inline: a one-value set answers its tests without
+    /// reading the vector (the first-hit path's node tests).
+    first: f64,
 }
 
 impl IsoSet {
@@ -55,7 +58,10 @@ impl IsoSet {
         if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
             return Err(Error::Invalid(format!("iso-value {} is given twice", w[0])));
         }
-        Ok(IsoSet { values: sorted })
+        Ok(IsoSet {
+            first: sorted[0],
+            values: sorted,
+        })
     }
 
     /// The set of one value (which must be finite).
@@ -65,7 +71,10 @@ impl IsoSet {
 
     /// The set of one value, unchecked (a non-finite value is never met).
     pub fn one(iso: f64) -> IsoSet {
-        IsoSet { values: vec![iso] }
+        IsoSet {
+            values: vec![iso],
+            first: iso,
+        }
     }
 
     /// The values, ascending: a crossing's [`Crossing::iso`] indexes this slice.
@@ -90,7 +99,7 @@ impl IsoSet {
     pub fn any_in(&self, lo: f64, hi: f64) -> bool {
         let v = &self.values;
         if v.len() == 1 {
-            lo <= v[0] && v[0] <= hi
+            lo <= self.first && self.first <= hi
         } else {
             let i = v.partition_point(|&x| x < lo);
             i < v.len() && v[i] <= hi
@@ -103,7 +112,7 @@ impl IsoSet {
     pub fn gap(&self, value: f64) -> f64 {
         let v = &self.values;
         if v.len() == 1 {
-            (value - v[0]).abs()
+            (value - self.first).abs()
         } else {
             v.iter()
                 .fold(f64::INFINITY, |m, &x| m.min((value - x).abs()))

@@ -176,6 +176,11 @@ impl Look {
         self.surfaces.len() > 1 || self.surfaces.iter().any(|s| s.opacity < 1.0)
     }
 
+    /// The original renderer's look: one opaque surface, headlight, one sample.
+    pub fn is_plain(&self) -> bool {
+        self.light == Light::Headlight && self.spp == 1 && !self.needs_crossings()
+    }
+
     fn needs_crossings(&self) -> bool {
         self.composite() || self.shadows || self.occlusion.is_some()
     }
@@ -200,6 +205,11 @@ impl Look {
         mut steps: Option<&mut StepHistogram>,
     ) -> ([u8; 4], f32, u32) {
         let k = self.spp.max(1);
+        if k == 1 {
+            let ray = camera.ray(px, py, width, height);
+            let s = self.sample(prepared, &ray, (px, py, 0), stats, steps);
+            return (s.rgba.map(quantize), s.depth, s.work);
+        }
         let mut sum = [0.0; 4];
         let mut depth = f32::INFINITY;
         let mut work = 0u32;
@@ -210,8 +220,8 @@ impl Look {
                     py as f64 + (j as f64 + 0.5) / k as f64,
                 );
                 let ray = camera.ray_at(fx, fy, width, height);
-                let seed = hash3(px as u64, py as u64, (j * k + i) as u64);
-                let s = self.sample(prepared, &ray, seed, stats, steps.as_deref_mut());
+                let at = (px, py, j * k + i);
+                let s = self.sample(prepared, &ray, at, stats, steps.as_deref_mut());
                 for c in 0..4 {
                     sum[c] += s.rgba[c];
                 }
@@ -224,12 +234,13 @@ impl Look {
         (rgba.map(quantize), depth, work)
     }
 
-    /// One camera ray.
+    /// One camera ray; `at` (pixel and sample index) seeds the occlusion rays.
+    #[inline]
     fn sample(
         &self,
         prepared: &Prepared<'_>,
         ray: &Ray,
-        seed: u64,
+        at: (usize, usize, u32),
         stats: &mut RenderStats,
         steps: Option<&mut StepHistogram>,
     ) -> Sample {
@@ -239,6 +250,7 @@ impl Look {
             depth: f32::INFINITY,
             work: 0,
         };
+        let seed = || hash3(at.0 as u64, at.1 as u64, at.2 as u64);
         let Some(iray) = IndexRay::new(&prepared.grid, ray) else {
             stats.add(&RayLog::new(), false, false, 0.0);
             return background;
@@ -260,7 +272,11 @@ impl Look {
                         rising: true,
                     };
                     let (_, base) = self.style(prepared, 0);
-                    let rgb = self.shade(prepared, ray, &iray, &c, base, seed, &mut secondary);
+                    let rgb = if self.occlusion.is_some() {
+                        self.shade(prepared, ray, &iray, &c, base, seed(), &mut secondary)
+                    } else {
+                        self.shade(prepared, ray, &iray, &c, base, 0, &mut secondary)
+                    };
                     Sample {
                         rgba: [rgb[0], rgb[1], rgb[2], 1.0],
                         depth: t as f32,
@@ -274,7 +290,7 @@ impl Look {
                 prepared,
                 ray,
                 iray: &iray,
-                seed,
+                seed: if self.occlusion.is_some() { seed() } else { 0 },
                 color: [0.0; 3],
                 alpha: 0.0,
                 first: None,

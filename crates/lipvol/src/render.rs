@@ -177,8 +177,29 @@ pub fn render_look(
                 stats: RenderStats::default(),
                 steps: control.step_histogram.then(StepHistogram::default),
             };
+            let plain = look.is_plain();
             for y in 0..h {
                 for x in 0..w {
+                    let i = y * w + x;
+                    if plain {
+                        // The default integrator, inlined: the first hit, headlight-shaded
+                        // (what `Look::pixel` computes for it, without the general path's
+                        // per-ray bookkeeping).
+                        let ray = camera.ray(x0 + x, y0 + y, width, height);
+                        let (hit, samples) =
+                            cast(prepared, &ray, &mut out.stats, out.steps.as_mut());
+                        out.work[i] = samples;
+                        let shading = &look.shading;
+                        let px = match hit {
+                            Some((t, iray)) => {
+                                out.depth[i] = t as f32;
+                                shading.shade(prepared.gradient(iray.at(t)), ray.dir)
+                            }
+                            None => shading.background,
+                        };
+                        out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                        continue;
+                    }
                     let (px, depth, work) = look.pixel(
                         prepared,
                         camera,
@@ -187,7 +208,6 @@ pub fn render_look(
                         &mut out.stats,
                         out.steps.as_mut(),
                     );
-                    let i = y * w + x;
                     out.work[i] = work;
                     out.depth[i] = depth;
                     out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);

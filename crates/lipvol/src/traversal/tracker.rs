@@ -47,8 +47,9 @@ pub(crate) struct Tracker<'q> {
 impl<'q> Tracker<'q> {
     /// Samples the field at the walker (which starts the segment) to fix each side;
     /// reports the values met exactly there. `None` when the walk is over before it
-    /// starts (the sink stopped, or the segment is empty).
-    #[inline]
+    /// starts (the sink stopped, or the segment is empty). Inlined into each method, so
+    /// the state is built in place rather than moved (it runs once per ray).
+    #[inline(always)]
     pub fn begin<T: Voxel>(
         field: &Field<'_, T>,
         ray: &IndexRay,
