@@ -121,4 +121,43 @@ fn all_crossings_of_two_spheres() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--iso takes one value here"), "{err}");
+    // Several surfaces composited, with a light's shadows and occlusion.
+    let o = lipvol(&[
+        "render",
+        &vs,
+        "--surface",
+        "7:#ff0000:0.4",
+        "--surface",
+        "4:0/0/255",
+        "--light",
+        "1,1,2",
+        "--shadows",
+        "--ao",
+        "4,3",
+        "--spp",
+        "2",
+        "--size",
+        "24",
+        "-o",
+        &png,
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(&png).unwrap().len() > 0);
+    for bad in [
+        &["--surface", "7", "--iso", "4"][..],
+        &["--surface", "7:#ff0000:1.5"][..],
+        &["--surface", "7", "--shadows"][..],
+        &["--surface", "7", "--method", "march", "--ao", "4"][..],
+    ] {
+        let mut args = vec!["render", &vs, "-o", &png, "-q"];
+        args.extend_from_slice(bad);
+        let o = lipvol(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{bad:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
 }
