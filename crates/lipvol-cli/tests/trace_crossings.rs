@@ -39,7 +39,7 @@ fn all_crossings_of_two_spheres() {
         [-5.0, c, 40.0, 1.0, 0.0, 0.0],
         [c, 30.0, c, 0.0, -2.0, 0.0],
     ];
-    lipvol_io::write_npy_f64(&rays, &[3, 6], rows.as_flatten()).unwrap();
+    lipvol_io::write_npy_f64(&rays, &[3, 6], rows.as_flattened()).unwrap();
     let out = dir.path().join("c.npy");
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let (vs, rs, os) = (s(&vol), s(&rays), s(&out));
@@ -121,4 +121,43 @@ fn all_crossings_of_two_spheres() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--iso takes one value here"), "{err}");
+    // Several surfaces composited, with a light's shadows and occlusion.
+    let o = lipvol(&[
+        "render",
+        &vs,
+        "--surface",
+        "7:#ff0000:0.4",
+        "--surface",
+        "4:0/0/255",
+        "--light",
+        "1,1,2",
+        "--shadows",
+        "--ao",
+        "4,3",
+        "--spp",
+        "2",
+        "--size",
+        "24",
+        "-o",
+        &png,
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(&png).unwrap().len() > 0);
+    for bad in [
+        &["--surface", "7", "--iso", "4"][..],
+        &["--surface", "7:#ff0000:1.5"][..],
+        &["--surface", "7", "--shadows"][..],
+        &["--surface", "7", "--method", "march", "--ao", "4"][..],
+    ] {
+        let mut args = vec!["render", &vs, "-o", &png, "-q"];
+        args.extend_from_slice(bad);
+        let o = lipvol(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{bad:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
 }
