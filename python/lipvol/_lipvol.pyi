@@ -1,7 +1,7 @@
 """Type stubs for the native module ``lipvol._lipvol`` (re-exported by ``lipvol``)."""
 
 import os
-from typing import Any, Dict, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -98,8 +98,13 @@ class Volume:
         """True when the volume reads the caller's array in place."""
     @property
     def info(self) -> Dict[str, Any]:
-        """``source`` (path or None), ``format`` (``"numpy"``, ``"nrrd"``, ``"npy"``,
-        ``"raw"``), ``notes``, ``comments`` and ``orientation`` (3x3 or None)."""
+        """``source`` (path or None), ``format`` (``"numpy"``, ``"nrrd"``, ``"nifti"``,
+        ``"metaimage"``, ``"npy"``, ``"raw"``), ``notes``, ``comments``, ``frame``
+        (``"RAS"``, ``"LPS"`` or None) and ``rescale`` ((slope, intercept) or None)."""
+    @property
+    def affine(self) -> List[Tuple[float, float, float, float]]:
+        """The 4x4 index-to-world affine, row-major: world ``(x, y, z, 1) = A @ (i, j, k, 1)``
+        with ``i`` along x (the last NumPy index)."""
     def to_numpy(self) -> npt.NDArray[Any]:
         """The samples ``[z, y, x]`` without copying: the caller's array when ``zero_copy``,
         otherwise a read-only view of lipvol's copy."""
@@ -107,6 +112,7 @@ class Volume:
 def open(
     path: _Path,
     *,
+    format: Optional[str] = None,
     spacing: Union[float, _Triple, None] = None,
     origin: Optional[_Triple] = None,
     dims: Optional[Sequence[int]] = None,
@@ -116,8 +122,9 @@ def open(
     replace_nan: Optional[float] = None,
     max_bytes: Optional[int] = None,
 ) -> Volume:
-    """Reads a volume file: ``.nrrd``/``.nhdr`` (NRRD), ``.npy`` (a 3-D array
-    ``[z, y, x]``), or headerless raw data when ``dims=(nx, ny, nz)`` and ``dtype`` are
+    """Reads a volume file: ``.nrrd``/``.nhdr`` (NRRD), ``.nii``/``.nii.gz``/``.hdr``/``.img``
+    (NIfTI-1/2), ``.mha``/``.mhd`` (MetaImage), ``.npy`` (a 3-D array ``[z, y, x]``), or
+    headerless raw data when ``dims=(nx, ny, nz)`` and ``dtype`` are
     given (with ``endian`` and ``header_skip``). The keywords are the CLI's options:
     ``spacing``/``origin`` override the file's; ``replace_nan`` replaces NaN/Inf samples
     instead of refusing them; ``max_bytes`` limits the sample allocation (default: the

@@ -29,7 +29,14 @@ struct Info {
     hierarchy_bytes: usize,
     hierarchy_percent_of_volume: f64,
     hierarchy_build_ms: f64,
-    orientation: Option<[[f64; 3]; 3]>,
+    /// The 4x4 index-to-world affine (row-major): `world = A (i, j, k, 1)`.
+    affine: [[f64; 4]; 4],
+    /// Whether the index axes are the world axes.
+    axis_aligned: bool,
+    /// The anatomical frame of the world coordinates (`RAS`, `LPS`), when the file states one.
+    frame: Option<&'static str>,
+    /// `[slope, intercept]` applied to the stored values, when not the identity.
+    rescale: Option<[f64; 2]>,
     notes: Vec<String>,
 }
 
@@ -53,7 +60,10 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         hierarchy_bytes: h.memory_bytes(),
         hierarchy_percent_of_volume: 100.0 * h.memory_bytes() as f64 / v.byte_size() as f64,
         hierarchy_build_ms: 1e3 * h.build_seconds,
-        orientation: loaded.read.orientation,
+        affine: g.affine(),
+        axis_aligned: g.is_axis_aligned(),
+        frame: loaded.read.frame,
+        rescale: loaded.read.rescale.map(|(a, b)| [a, b]),
         notes: loaded.read.notes.clone(),
     };
     if a.json {
@@ -87,16 +97,26 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         info.hierarchy_percent_of_volume,
         info.hierarchy_build_ms
     );
-    if let Some(m) = info.orientation {
-        println!(
-            "orientation non-diagonal space directions (columns = axis directions), rendered axis-aligned:"
-        );
-        for row in m {
-            println!(
-                "            {:>10.5} {:>10.5} {:>10.5}",
-                row[0], row[1], row[2]
-            );
+    println!(
+        "affine      index (i, j, k) to world{}{}:",
+        match info.frame {
+            Some(f) => format!(" ({f})"),
+            None => String::new(),
+        },
+        if info.axis_aligned {
+            ""
+        } else {
+            ", oblique axes"
         }
+    );
+    for row in &info.affine[..3] {
+        println!(
+            "            {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
+            row[0], row[1], row[2], row[3]
+        );
+    }
+    if let Some([a, b]) = info.rescale {
+        println!("rescale     stored values x {a} + {b} (float32 in memory)");
     }
     for n in &info.notes {
         println!("note        {n}");

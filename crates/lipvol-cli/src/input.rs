@@ -6,15 +6,19 @@ use std::time::Instant;
 
 use clap::Args;
 use lipvol::{AnyVolume, DType, Scene};
-use lipvol_io::{Endian, RawOptions, ReadOptions, ReadVolume};
+use lipvol_io::{Endian, Format, RawOptions, ReadOptions, ReadVolume};
 
 use crate::args;
 use crate::error::CliError;
 
 #[derive(Args, Clone, Debug)]
 pub struct VolumeArgs {
-    /// Volume file: .nrrd, .nhdr, .npy, or raw data with --dims and --dtype.
+    /// Volume file: .nrrd, .nhdr, .nii, .nii.gz, .hdr/.img, .mha, .mhd, .npy, or raw data
+    /// with --dims and --dtype.
     pub volume: PathBuf,
+    /// Read the file as this format, whatever its extension and content say.
+    #[arg(long, value_parser = parse_format, value_name = "FORMAT")]
+    pub format: Option<Format>,
     /// Sample spacing sx,sy,sz in world units (overrides the file's).
     #[arg(long, value_parser = args::triple, value_name = "SX,SY,SZ")]
     pub spacing: Option<[f64; 3]>,
@@ -36,6 +40,10 @@ pub struct VolumeArgs {
     /// Replace NaN/Inf samples by this value instead of refusing the volume.
     #[arg(long, value_parser = args::finite, value_name = "VALUE")]
     pub replace_nan: Option<f64>,
+}
+
+fn parse_format(s: &str) -> Result<Format, String> {
+    Format::parse(s).ok_or_else(|| format!("unknown format '{s}' (use {})", Format::names()))
 }
 
 fn parse_dtype(s: &str) -> Result<DType, String> {
@@ -75,6 +83,7 @@ impl VolumeArgs {
             }
         };
         Ok(ReadOptions {
+            format: self.format,
             raw,
             spacing: self.spacing,
             origin: self.origin,

@@ -5,6 +5,7 @@
 
 mod args;
 mod bench_cmd;
+mod convert_cmd;
 mod error;
 mod gen_cmd;
 mod info;
@@ -24,7 +25,7 @@ use crate::error::CliError;
     name = "lipvol",
     version,
     about = "Exact, fast iso-surface ray casting of scalar volumes (Lipschitz octree)",
-    long_about = "Renders the iso-surface f(x) = T of a scalar volume (NRRD, NumPy .npy, raw) \
+    long_about = "Renders the iso-surface f(x) = T of a scalar volume (NRRD, NIfTI, MetaImage, NumPy .npy, raw) \
                   by ray casting. One threshold-independent pass builds an octree of Lipschitz \
                   bounds; any threshold then renders with nothing rebuilt, and every method \
                   finds the same first hit as the exact cell-by-cell reference."
@@ -46,6 +47,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Generate synthetic volumes (the paper's spheres, smooth test fields).
     Gen(gen_cmd::GenArgs),
+    /// Rewrite a volume in another format, keeping type, spacing and affine.
+    Convert(convert_cmd::ConvertArgs),
     /// Time every method on the same rays: volumes x thresholds x views.
     Bench(bench_cmd::BenchArgs),
 }
@@ -57,6 +60,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Info(a) => info::run(a),
         Command::Gen(a) => gen_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
+        Command::Convert(a) => convert_cmd::run(a),
     }
 }
 

@@ -1,5 +1,6 @@
-//! File formats for lipvol volumes: NRRD (`.nrrd`, detached `.nhdr`), NumPy `.npy`, and
-//! headerless raw data.
+//! File formats for lipvol volumes: NRRD (`.nrrd`, detached `.nhdr`), NIfTI-1/2 (`.nii`,
+//! `.nii.gz`, `.hdr`/`.img`), MetaImage (`.mha`, `.mhd`), NumPy `.npy`, and headerless raw
+//! data; [`FORMATS`] is the table of them all.
 //!
 //! Conventions, the same for every format:
 //! - A volume has exactly three axes x, y, z with at least 2 samples each. Sample `(i, j, k)`
@@ -13,15 +14,28 @@
 //!   [`default_max_bytes`]).
 //! - [`ReadOptions::spacing`] and [`ReadOptions::origin`] override what the file says (and
 //!   are the only source of them for `.npy` and raw data, default spacing 1, origin 0).
+//!   The direction of the axes (NRRD `space directions`, NIfTI sform/qform, MetaImage
+//!   `TransformMatrix`) is kept in the grid ([`lipvol::Grid::direction`]): index point `p`
+//!   is at world `origin + D S p` in the file's own world frame ([`ReadVolume::frame`]).
+//! - Compressed streams are read to their end, so a wrong or missing checksum or length
+//!   trailer is refused.
 //! - Every error names the file ([`IoError`]); no input, however broken, makes a reader
 //!   panic.
 //! - Writers ([`write_nrrd`], [`write_npy_f32`], [`write_npy_f64`]) write a temporary file
 //!   beside the target and rename it into place, so no half-written file is ever left;
 //!   [`write_atomically`] offers the same to other outputs.
 
+// Matrix loops index several arrays at once (rows, columns, spacing), closer to the math.
+#![allow(clippy::needless_range_loop)]
+
+mod affine;
 mod atomic;
+mod compressed;
 pub mod error;
+mod format;
 mod limits;
+pub mod metaimage;
+pub mod nifti;
 pub mod npy;
 pub mod nrrd;
 mod png_image;
@@ -34,7 +48,10 @@ use lipvol::{AnyVolume, Grid, Volume};
 
 pub use atomic::write_atomically;
 pub use error::IoError;
+pub use format::{FORMATS, Format, FormatInfo};
 pub use limits::{FALLBACK_MAX_BYTES, default_max_bytes};
+pub use metaimage::write_metaimage;
+pub use nifti::write_nifti;
 pub use npy::{read_npy_array_f64, write_npy_f32, write_npy_f64};
 pub use nrrd::write_nrrd;
 pub use png_image::{encode_png_rgba, write_png_rgba};
@@ -44,6 +61,8 @@ pub use samples::Endian;
 /// How to read a volume.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadOptions {
+    /// The format, whatever the extension and content say.
+    pub format: Option<Format>,
     /// Sizes, type and byte order for raw data. When set, any file whose extension is not
     /// `.nrrd`, `.nhdr` or `.npy` is read as raw.
     pub raw: Option<RawOptions>,
@@ -59,6 +78,7 @@ pub struct ReadOptions {
 impl Default for ReadOptions {
     fn default() -> Self {
         ReadOptions {
+            format: None,
             raw: None,
             spacing: None,
             origin: None,
@@ -71,14 +91,15 @@ impl Default for ReadOptions {
 #[derive(Clone, Debug)]
 pub struct ReadVolume {
     pub volume: AnyVolume,
-    /// The full index-to-world direction matrix when the file's axes are not aligned with
-    /// the world axes (NRRD `space directions` with off-diagonal terms): `m[r][c]` is world
-    /// component `r` of one step along axis `c` (so column `c` is the file's direction vector
-    /// for axis `c`, and its norm is the spacing used). The volume itself is rendered
-    /// axis-aligned with those spacings. `None` for axis-aligned data.
-    pub orientation: Option<[[f64; 3]; 3]>,
-    /// `"nrrd"`, `"npy"` or `"raw"`.
+    /// The file's format (its [`Format::name`]).
     pub format: &'static str,
+    /// The anatomical frame the world coordinates are in, when the file states one: `"RAS"`
+    /// (NIfTI; NRRD `space: RAS`) or `"LPS"` (DICOM, MetaImage with `AnatomicalOrientation`
+    /// or ITK's convention, NRRD `space: LPS`).
+    pub frame: Option<&'static str>,
+    /// `(slope, intercept)` applied to the stored values (NIfTI `scl_slope`/`scl_inter`),
+    /// when not the identity; the volume is then float32.
+    pub rescale: Option<(f64, f64)>,
     /// Comment lines of the header (NRRD `#` lines, without the `#`).
     pub comments: Vec<String>,
     /// Remarks of the reader worth showing to a user: defaults assumed, fields ignored,
@@ -86,36 +107,12 @@ pub struct ReadVolume {
     pub notes: Vec<String>,
 }
 
-/// Reads a volume, choosing the format by extension: `.nrrd`/`.nhdr` as NRRD, `.npy` as
-/// NumPy, and anything else as raw when [`ReadOptions::raw`] is given. Any other file is
-/// refused with [`IoError::Unsupported`].
+/// Reads a volume in the format [`ReadOptions::format`] names, else the one its extension
+/// names in [`FORMATS`], else the one its first bytes show; anything else is read as raw
+/// when [`ReadOptions::raw`] is given, and refused with [`IoError::Unsupported`] otherwise.
 pub fn read_volume(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<ReadVolume, IoError> {
     let path = path.as_ref();
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    match (ext.as_str(), &opts.raw) {
-        ("nrrd" | "nhdr", _) => nrrd::read(path, opts),
-        ("npy", _) => npy::read(path, opts),
-        (_, Some(raw)) => raw::read(path, raw, opts),
-        ("raw", None) => Err(IoError::unsupported(
-            path,
-            "raw data says nothing about itself: give its sizes and sample type (raw options)",
-        )),
-        (_, None) => Err(IoError::unsupported(
-            path,
-            format!(
-                "cannot tell the format from the extension {}: lipvol reads .nrrd, .nhdr and \
-                 .npy files, and raw data when given its sizes and sample type",
-                if ext.is_empty() {
-                    "(none)".to_string()
-                } else {
-                    format!("'.{ext}'")
-                }
-            ),
-        )),
-    }
+    format::choose(path, opts)?.read(path, opts)
 }
 
 /// Reads a NRRD file (attached `.nrrd` or detached `.nhdr` header), whatever its extension.
@@ -166,18 +163,24 @@ pub(crate) fn placement(
     Ok((spacing, origin))
 }
 
-/// Wraps checked samples into a volume.
+/// Wraps checked samples into a volume whose axes point along the columns of `direction`
+/// (the world axes when `None`).
 pub(crate) fn finish_volume<T: lipvol::Voxel>(
     path: &Path,
     dims: [usize; 3],
-    spacing: [f64; 3],
-    origin: [f64; 3],
+    (spacing, origin): ([f64; 3], [f64; 3]),
+    direction: Option<[[f64; 3]; 3]>,
     samples: Vec<T>,
 ) -> Result<AnyVolume, IoError>
 where
     Volume<T>: Into<AnyVolume>,
 {
-    let grid = Grid::new(dims, spacing, origin).map_err(|e| IoError::from_core(path, e))?;
+    let mut grid = Grid::new(dims, spacing, origin).map_err(|e| IoError::from_core(path, e))?;
+    if let Some(d) = direction {
+        grid = grid
+            .with_direction(d)
+            .map_err(|e| IoError::from_core(path, e))?;
+    }
     Volume::new(grid, samples)
         .map(Into::into)
         .map_err(|e| IoError::from_core(path, e))

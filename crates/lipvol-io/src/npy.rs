@@ -19,7 +19,7 @@ use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
-use lipvol::{DType, Voxel};
+use lipvol::{AnyVolume, DType, Voxel};
 
 use crate::atomic::write_atomically;
 use crate::error::IoError;
@@ -100,11 +100,12 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
     let volume = with_dtype!(h.dtype, T => {
         let data = read_data::<T>(path, &mut r, &h, layout.count, layout.bytes)?;
         let data = if h.fortran_order { fortran_to_c(path, &data, &shape)? } else { data };
-        finish_volume::<T>(path, layout.dims, spacing, origin, data)?
+        finish_volume::<T>(path, layout.dims, (spacing, origin), None, data)?
     });
     Ok(ReadVolume {
         volume,
-        orientation: None,
+        frame: None,
+        rescale: None,
         format: "npy",
         comments: Vec::new(),
         notes,
@@ -603,6 +604,27 @@ pub fn write_npy_f32(path: impl AsRef<Path>, shape: &[usize], data: &[f32]) -> R
 /// Writes a float64 array of `shape` in C order (last index fastest), atomically.
 pub fn write_npy_f64(path: impl AsRef<Path>, shape: &[usize], data: &[f64]) -> Result<(), IoError> {
     write_npy(path.as_ref(), "<f8", shape, data)
+}
+
+/// Writes a volume as `a[z, y, x]` in its own sample type, atomically. `.npy` holds no
+/// spacing, origin or axis directions: they are lost (the caller says so).
+pub fn write_volume(
+    path: &Path,
+    volume: &AnyVolume,
+    _frame: Option<&'static str>,
+) -> Result<(), IoError> {
+    let [nx, ny, nz] = volume.grid().dims;
+    let descr = match volume.dtype() {
+        DType::U8 => "|u1",
+        DType::I8 => "|i1",
+        DType::U16 => "<u2",
+        DType::I16 => "<i2",
+        DType::U32 => "<u4",
+        DType::I32 => "<i4",
+        DType::F32 => "<f4",
+        DType::F64 => "<f8",
+    };
+    lipvol::with_volume!(volume, v => write_npy(path, descr, &[nz, ny, nx], v.samples()))
 }
 
 /// The header block (magic to padding newline) NumPy would write for this array.

@@ -77,7 +77,7 @@ pub(crate) fn read(
             .map_err(|s| short_read_error(path, s, &what(), layout.bytes, "bytes", "the file holds"))?;
         read_binary::<T>(&mut r, layout.count, raw.endian, &mut out)
             .map_err(|s| short_read_error(path, s, &what(), layout.bytes, "bytes", "the file holds"))?;
-        finish_volume::<T>(path, layout.dims, spacing, origin, out)?
+        finish_volume::<T>(path, layout.dims, (spacing, origin), None, out)?
     });
     let mut notes = Vec::new();
     if raw.dtype.size() > 1 {
@@ -85,7 +85,8 @@ pub(crate) fn read(
     }
     Ok(ReadVolume {
         volume,
-        orientation: None,
+        frame: None,
+        rescale: None,
         format: "raw",
         comments: Vec::new(),
         notes,

@@ -34,7 +34,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyDict, PyList, PyString};
 
 use crate::args::{self, triple};
 use crate::errors::{core_err, io_err};
@@ -70,7 +70,9 @@ struct Info {
     format: String,
     notes: Vec<String>,
     comments: Vec<String>,
-    orientation: Option<[[f64; 3]; 3]>,
+    /// `RAS` or `LPS` when the file states the world's anatomical frame.
+    frame: Option<&'static str>,
+    rescale: Option<(f64, f64)>,
 }
 
 /// A scalar volume: samples in their native type on a regular grid. Indexed like a C-ordered
@@ -382,6 +384,18 @@ impl PyVolume {
         (o[0], o[1], o[2])
     }
 
+    /// The 4x4 index-to-world affine as nested tuples (row-major): world
+    /// ``(x, y, z, 1) = A @ (i, j, k, 1)``, with ``i`` along x (the last NumPy index).
+    /// Columns 0..2 are the axis directions times the spacing, column 3 the origin.
+    #[getter]
+    fn affine(&self) -> Vec<(f64, f64, f64, f64)> {
+        self.grid()
+            .affine()
+            .iter()
+            .map(|r| (r[0], r[1], r[2], r[3]))
+            .collect()
+    }
+
     /// ``((xmin, ymin, zmin), (xmax, ymax, zmax))``: the world box of the samples.
     #[getter]
     fn bounds(&self) -> ((f64, f64, f64), (f64, f64, f64)) {
@@ -409,9 +423,10 @@ impl PyVolume {
     }
 
     /// Where the volume came from: ``source`` (the path, or ``None`` for an array),
-    /// ``format`` (``"numpy"``, ``"nrrd"``, ``"npy"``, ``"raw"``), the reader's ``notes``,
-    /// the header's ``comments`` and, for files with oblique axes, ``orientation`` (3x3,
-    /// ``m[r][c]`` = world component r of a step along axis c).
+    /// ``format`` (``"numpy"``, ``"nrrd"``, ``"nifti"``, ``"metaimage"``, ``"npy"``,
+    /// ``"raw"``), the reader's ``notes``, the header's ``comments``, ``frame`` (``"RAS"``,
+    /// ``"LPS"`` or ``None``: the anatomical frame of the world coordinates) and
+    /// ``rescale`` (``(slope, intercept)`` applied to the stored values, or ``None``).
     #[getter]
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -422,13 +437,8 @@ impl PyVolume {
         d.set_item("format", &self.info.format)?;
         d.set_item("notes", PyList::new(py, &self.info.notes)?)?;
         d.set_item("comments", PyList::new(py, &self.info.comments)?)?;
-        match self.info.orientation {
-            Some(m) => d.set_item(
-                "orientation",
-                PyTuple::new(py, m.iter().map(|r| (r[0], r[1], r[2])))?,
-            )?,
-            None => d.set_item("orientation", py.None())?,
-        }
+        d.set_item("frame", self.info.frame)?;
+        d.set_item("rescale", self.info.rescale)?;
         Ok(d)
     }
 
@@ -528,10 +538,13 @@ fn dims_arg(obj: &Bound<'_, PyAny>) -> PyResult<[usize; 3]> {
     Ok(out)
 }
 
-/// Reads a volume file: ``.nrrd`` / ``.nhdr`` (NRRD), ``.npy`` (a 3-D array
-/// ``[z, y, x]``), or headerless raw data when ``dims`` and ``dtype`` are given.
+/// Reads a volume file: ``.nrrd`` / ``.nhdr`` (NRRD), ``.nii`` / ``.nii.gz`` / ``.hdr`` /
+/// ``.img`` (NIfTI-1 and -2), ``.mha`` / ``.mhd`` (MetaImage), ``.npy`` (a 3-D array
+/// ``[z, y, x]``), or headerless raw data when ``dims`` and ``dtype`` are given. The axis
+/// directions the file states are kept: see ``Volume.affine``.
 ///
-/// Keyword arguments are the CLI's options: ``spacing``, ``origin`` (override the file's),
+/// Keyword arguments are the CLI's options: ``format`` (read as this format, whatever the
+/// extension says), ``spacing``, ``origin`` (override the file's),
 /// ``dims=(nx, ny, nz)``, ``dtype``, ``endian`` (``"little"``/``"big"``), ``header_skip``
 /// (raw data), ``replace_nan`` (a value for NaN/Inf samples instead of refusing them), and
 /// ``max_bytes`` (largest sample allocation; default: the available memory).
@@ -541,11 +554,12 @@ fn dims_arg(obj: &Bound<'_, PyAny>) -> PyResult<[usize; 3]> {
 /// ``ValueError``) for contents lipvol cannot use, and ``ValueError`` for bad arguments and
 /// NaN samples. Every message names the file.
 #[pyfunction]
-#[pyo3(signature = (path, *, spacing=None, origin=None, dims=None, dtype=None, endian=None, header_skip=None, replace_nan=None, max_bytes=None))]
+#[pyo3(signature = (path, *, format=None, spacing=None, origin=None, dims=None, dtype=None, endian=None, header_skip=None, replace_nan=None, max_bytes=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn open(
     py: Python<'_>,
     path: PathBuf,
+    format: Option<&str>,
     spacing: Option<&Bound<'_, PyAny>>,
     origin: Option<&Bound<'_, PyAny>>,
     dims: Option<&Bound<'_, PyAny>>,
@@ -594,7 +608,17 @@ pub fn open(
             ));
         }
     };
+    let format = match format {
+        None => None,
+        Some(f) => Some(lipvol_io::Format::parse(f).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "unknown format '{f}' (use {})",
+                lipvol_io::Format::names()
+            ))
+        })?),
+    };
     let mut opts = ReadOptions {
+        format,
         raw,
         spacing: if none(spacing) {
             None
@@ -631,7 +655,8 @@ pub fn open(
         format: read.format.to_string(),
         notes: read.notes,
         comments: read.comments,
-        orientation: read.orientation,
+        frame: read.frame,
+        rescale: read.rescale,
     };
     let (volume, _) = nan_policy(py, read.volume, replace_nan, &mut info.notes)
         .map_err(|e| PyValueError::new_err(format!("{}: {}", path.display(), e.value(py))))?;

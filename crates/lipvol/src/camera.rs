@@ -133,12 +133,7 @@ impl Camera {
                     Projection::Orthographic { .. } => 1.0,
                 };
                 let mut need: f64 = 0.0;
-                for corner in 0..8 {
-                    let c = [
-                        if corner & 1 == 1 { hi[0] } else { lo[0] },
-                        if corner & 2 == 2 { hi[1] } else { lo[1] },
-                        if corner & 4 == 4 { hi[2] } else { lo[2] },
-                    ];
+                for c in grid.world_corners() {
                     let r = sub(c, centre);
                     let lateral = dot(r, probe.right).abs().max(dot(r, probe.up).abs());
                     need = need.max(dot(r, dir) + lateral / tan_half);
@@ -159,8 +154,12 @@ impl Camera {
 
     /// The orthographic view height that frames the volume (its bounding-sphere diameter).
     pub fn framing_height(grid: &Grid) -> f64 {
-        let (lo, hi) = grid.world_bounds();
-        1.02 * norm(sub(hi, lo))
+        // The longest of the box's four diagonals (all equal unless the axes are skewed).
+        let c = grid.world_corners();
+        let diameter = (0..4)
+            .map(|b| norm(sub(c[7 - b], c[b])))
+            .fold(0.0, f64::max);
+        1.02 * diameter
     }
 
     /// The world ray through the centre of pixel `(px, py)` of a `width x height` image.

@@ -19,6 +19,8 @@ pub enum Error {
     BadSpacing { axis: usize, value: f64 },
     #[error("origin along {} is {value}: it must be finite", axis_name(.axis))]
     BadOrigin { axis: usize, value: f64 },
+    #[error("axis directions: {0}")]
+    BadDirection(String),
     #[error("dimensions {dims:?} need {expected} samples but {found} were given")]
     CountMismatch {
         dims: [usize; 3],

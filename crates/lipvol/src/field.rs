@@ -21,7 +21,10 @@ pub struct Field<'a, T: Voxel> {
     cells: [usize; 3],
     stride_y: usize,
     stride_z: usize,
+    /// The spacing bounds divide by ([`Field::spacing`]).
     spacing: [f64; 3],
+    /// The grid's own spacing, for gradients.
+    axis_spacing: [f64; 3],
 }
 
 impl<'a, T: Voxel> Field<'a, T> {
@@ -38,7 +41,8 @@ impl<'a, T: Voxel> Field<'a, T> {
             cells: [d[0] - 1, d[1] - 1, d[2] - 1],
             stride_y: d[0],
             stride_z: d[0] * d[1],
-            spacing: grid.spacing,
+            spacing: grid.bound_spacing(),
+            axis_spacing: grid.spacing,
         }
     }
 
@@ -50,6 +54,9 @@ impl<'a, T: Voxel> Field<'a, T> {
         self.cells
     }
 
+    /// The spacing that gradient bounds divide by ([`Grid::bound_spacing`]): the grid's
+    /// spacing for orthonormal axes, shrunk for skewed ones so that the isotropic bounds
+    /// built from it still bound the derivative along any unit world direction.
     pub fn spacing(&self) -> [f64; 3] {
         self.spacing
     }
@@ -117,8 +124,9 @@ impl<'a, T: Voxel> Field<'a, T> {
         trilinear_gradient(&self.corners(c), local_coords(p, c))
     }
 
-    /// Central-difference gradient at sample `(i, j, k)` in world units (one-sided at the
-    /// volume's faces).
+    /// Central-difference gradient at sample `(i, j, k)` in world units per unit of distance
+    /// along each index axis (one-sided at the volume's faces); the world gradient for
+    /// axis-aligned grids, else through [`Grid::gradient_to_world`].
     #[inline]
     pub fn sample_gradient(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
         let idx = [i, j, k];
@@ -131,13 +139,13 @@ impl<'a, T: Voxel> Field<'a, T> {
             plo[a] = lo;
             phi[a] = hi;
             let diff = self.at(phi[0], phi[1], phi[2]) - self.at(plo[0], plo[1], plo[2]);
-            g[a] = diff / ((hi - lo) as f64 * self.spacing[a]);
+            g[a] = diff / ((hi - lo) as f64 * self.axis_spacing[a]);
         }
         g
     }
 
     /// The shading gradient: central-difference gradients at the 8 corners of the cell
-    /// holding `p`, trilinearly interpolated, in world units. Smooth across faces, unlike
+    /// holding `p`, trilinearly interpolated, per index axis as in [`Field::sample_gradient`]. Smooth across faces, unlike
     /// [`Field::analytic_gradient`].
     pub fn smooth_gradient(&self, p: [f64; 3]) -> [f64; 3] {
         let c = self.cell_of(p);

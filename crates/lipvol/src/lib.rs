@@ -14,6 +14,7 @@
 // the index reads closer to the math than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
+pub mod affine;
 pub mod bounds;
 pub mod camera;
 pub mod cell;

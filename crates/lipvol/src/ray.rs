@@ -2,9 +2,12 @@
 //!
 //! A world ray `x(t) = o + t d` has a unit direction `d`, so `t` is world distance. In index
 //! space (see [`crate::field`]) the same ray is `p(t) = o' + t d'` with
-//! `o' = (o - origin) / s` and `d' = d / s` per axis: the parameter `t` is unchanged, so
-//! every method reports world distances while walking integer cell boundaries.
+//! `o' = S^-1 D^-1 (o - origin)` and `d' = S^-1 D^-1 d` (the inverse of the grid's affine,
+//! [`Grid`]; per axis `(o - origin) / s` and `d / s` when `D = I`): the map is affine, so
+//! `p(t)` is the index point of `x(t)` for every `t`, the parameter is unchanged, and every
+//! method reports world distances while walking integer cell boundaries.
 
+use crate::affine::mul;
 use crate::volume::Grid;
 
 /// A world-space ray with a unit direction.
@@ -65,9 +68,18 @@ impl IndexRay {
         let mut abs_d = [0.0; 3];
         let mut t_min: f64 = 0.0;
         let mut t_max = f64::INFINITY;
+        // D^-1 first, then S^-1: for D = I the product is exact, so axis-aligned grids see
+        // the same bits as a plain per-axis division.
+        let rel = [0, 1, 2].map(|a| ray.origin[a] - grid.origin[a]);
+        let (rel, dir) = if grid.is_axis_aligned() {
+            (rel, ray.dir)
+        } else {
+            let inv = grid.inverse_direction();
+            (mul(inv, rel), mul(inv, ray.dir))
+        };
         for a in 0..3 {
-            o[a] = (ray.origin[a] - grid.origin[a]) / grid.spacing[a];
-            d[a] = ray.dir[a] / grid.spacing[a];
+            o[a] = rel[a] / grid.spacing[a];
+            d[a] = dir[a] / grid.spacing[a];
             if !(1.0 / d[a]).is_finite() {
                 // A subnormal component moves the ray by far less than one ulp of any cell
                 // coordinate over the whole volume; treat it as 0 so that `0 * inf` never

@@ -197,6 +197,6 @@ impl Prepared<'_> {
     /// World-space shading gradient at an index-space point.
     #[inline]
     pub fn gradient(&self, p: [f64; 3]) -> [f64; 3] {
-        self.gradient.gradient(p)
+        self.grid.gradient_to_world(self.gradient.gradient(p))
     }
 }

@@ -153,19 +153,36 @@ impl Voxel for f64 {
     }
 }
 
-/// Where the lattice sits in the world: sample counts, spacing and origin.
+/// Where the lattice sits in the world: sample counts, spacing, origin and the direction of
+/// each index axis.
+///
+/// The index-to-world map is the affine `x = origin + D S p`, with `p` the index-space point,
+/// `S = diag(spacing)` and `D` the direction matrix whose column `c` is the unit world
+/// direction of index axis `c` (`D = I` for axis-aligned data). `A = D S` is the affine's
+/// linear part; its inverse moves rays into index space ([`crate::IndexRay::new`]) and its
+/// inverse transpose moves gradients out ([`Grid::gradient_to_world`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     /// Samples along x, y, z; each at least 2.
     pub dims: [usize; 3],
-    /// World distance between neighbouring samples along x, y, z; finite and > 0.
+    /// World distance between neighbouring samples along each index axis; finite and > 0.
     pub spacing: [f64; 3],
     /// World position of sample (0, 0, 0).
     pub origin: [f64; 3],
+    /// `D`: `direction[r][c]` is world component `r` of the unit direction of index axis `c`.
+    direction: [[f64; 3]; 3],
+    /// `D^-1`, kept beside `D` so that no ray pays for an inversion.
+    inverse: [[f64; 3]; 3],
+    /// The smallest singular value of `D` (1 for orthonormal axes), see [`Grid::bound_spacing`].
+    sigma_min: f64,
 }
+
+/// The 3x3 identity: the direction matrix of axis-aligned data.
+pub const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 impl Grid {
     /// Checks the dimensions and spacing, so that every later computation may rely on them.
+    /// The axes are the world axes (`D = I`).
     pub fn new(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> Result<Grid, Error> {
         for (axis, &n) in dims.iter().enumerate() {
             if n < 2 {
@@ -187,7 +204,113 @@ impl Grid {
             dims,
             spacing,
             origin,
+            direction: IDENTITY,
+            inverse: IDENTITY,
+            sigma_min: 1.0,
         })
+    }
+
+    /// The same grid with index axis `c` pointing along column `c` of `direction` (each
+    /// column is normalised here; its length is ignored). Refused when a column is zero or
+    /// not finite, or the columns are (nearly) linearly dependent.
+    pub fn with_direction(mut self, direction: [[f64; 3]; 3]) -> Result<Grid, Error> {
+        let mut d = [[0.0; 3]; 3];
+        for c in 0..3 {
+            let col = [direction[0][c], direction[1][c], direction[2][c]];
+            let len = crate::affine::norm(col);
+            if !(len.is_finite() && len > 0.0) {
+                return Err(Error::BadDirection(format!(
+                    "axis {c} has direction {col:?}, which is zero or not finite"
+                )));
+            }
+            for r in 0..3 {
+                d[r][c] = col[r] / len;
+            }
+        }
+        let sigma_min = crate::affine::smallest_singular_value(&d);
+        // Below this the inverse amplifies rounding by > 1e6 and the walk loses exactness.
+        if sigma_min.is_nan() || sigma_min <= 1e-6 {
+            return Err(Error::BadDirection(format!(
+                "the axis directions {d:?} are (nearly) linearly dependent"
+            )));
+        }
+        let inverse = crate::affine::inverse(&d).ok_or_else(|| {
+            Error::BadDirection(format!("the axis directions {d:?} are not invertible"))
+        })?;
+        self.direction = d;
+        self.inverse = inverse;
+        self.sigma_min = sigma_min;
+        Ok(self)
+    }
+
+    /// `D`, the unit world direction of each index axis (columns).
+    pub fn direction(&self) -> &[[f64; 3]; 3] {
+        &self.direction
+    }
+
+    /// `D^-1`.
+    pub fn inverse_direction(&self) -> &[[f64; 3]; 3] {
+        &self.inverse
+    }
+
+    /// Whether the index axes are the world axes (`D = I`).
+    pub fn is_axis_aligned(&self) -> bool {
+        self.direction == IDENTITY
+    }
+
+    /// The 4x4 index-to-world affine `[[D S, origin], [0 0 0 1]]`, row-major.
+    pub fn affine(&self) -> [[f64; 4]; 4] {
+        let mut m = [[0.0; 4]; 4];
+        for r in 0..3 {
+            for c in 0..3 {
+                m[r][c] = self.direction[r][c] * self.spacing[c];
+            }
+            m[r][3] = self.origin[r];
+        }
+        m[3][3] = 1.0;
+        m
+    }
+
+    /// World position of index-space point `p`: `origin + D S p`.
+    pub fn index_to_world(&self, p: [f64; 3]) -> [f64; 3] {
+        let q = [
+            p[0] * self.spacing[0],
+            p[1] * self.spacing[1],
+            p[2] * self.spacing[2],
+        ];
+        let w = crate::affine::mul(&self.direction, q);
+        [
+            self.origin[0] + w[0],
+            self.origin[1] + w[1],
+            self.origin[2] + w[2],
+        ]
+    }
+
+    /// A world-space gradient from one per index axis in world units per unit of distance
+    /// along that axis (`g_a = (df/dp_a) / s_a`): `D^-T g`. For `D = I` it is `g` itself.
+    pub fn gradient_to_world(&self, g: [f64; 3]) -> [f64; 3] {
+        if self.is_axis_aligned() {
+            return g;
+        }
+        crate::affine::mul_transposed(&self.inverse, g)
+    }
+
+    /// The spacing that world gradient bounds divide by: `spacing * sigma_min(D)`, the
+    /// spacing itself for orthonormal axes. Along a unit world direction `d` the index-space
+    /// step is `S^-1 D^-1 d`, and `|D^-1 d| <= 1 / sigma_min(D)`, so the isotropic bound
+    /// `sqrt(sum (L_a / s_a)^2)` of an axis-aligned grid stays a bound on `|df/dt|` when
+    /// `s_a` is replaced by this.
+    pub fn bound_spacing(&self) -> [f64; 3] {
+        if self.sigma_min == 1.0 {
+            return self.spacing;
+        }
+        // A hair smaller than sigma_min, so that its rounding can only make steps shorter.
+        let f = self.sigma_min * (1.0 - 1e-12);
+        [
+            self.spacing[0] * f,
+            self.spacing[1] * f,
+            self.spacing[2] * f,
+        ]
     }
 
     pub fn sample_count(&self) -> usize {
@@ -199,13 +322,42 @@ impl Grid {
         [self.dims[0] - 1, self.dims[1] - 1, self.dims[2] - 1]
     }
 
-    /// World-space extent `(min corner, max corner)` of the volume's box.
-    pub fn world_bounds(&self) -> ([f64; 3], [f64; 3]) {
-        let mut hi = [0.0; 3];
-        for a in 0..3 {
-            hi[a] = self.origin[a] + (self.dims[a] - 1) as f64 * self.spacing[a];
+    /// The eight world corners of the volume's (oriented) box, corner `b` at index
+    /// `(b & 1, b >> 1 & 1, b >> 2 & 1) * (dims - 1)`.
+    pub fn world_corners(&self) -> [[f64; 3]; 8] {
+        let mut out = [[0.0; 3]; 8];
+        for (b, corner) in out.iter_mut().enumerate() {
+            let p = [0, 1, 2].map(|a| {
+                if (b >> a) & 1 == 1 {
+                    (self.dims[a] - 1) as f64
+                } else {
+                    0.0
+                }
+            });
+            *corner = self.index_to_world(p);
         }
-        (self.origin, hi)
+        out
+    }
+
+    /// World-space axis-aligned extent `(min corner, max corner)` of the volume's box (of
+    /// its eight corners when the axes are oblique).
+    pub fn world_bounds(&self) -> ([f64; 3], [f64; 3]) {
+        if self.is_axis_aligned() {
+            let mut hi = [0.0; 3];
+            for a in 0..3 {
+                hi[a] = self.origin[a] + (self.dims[a] - 1) as f64 * self.spacing[a];
+            }
+            return (self.origin, hi);
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for c in self.world_corners() {
+            for a in 0..3 {
+                lo[a] = lo[a].min(c[a]);
+                hi[a] = hi[a].max(c[a]);
+            }
+        }
+        (lo, hi)
     }
 
     /// Linear index of sample `(i, j, k)`.

@@ -2,6 +2,8 @@
 
 mod common;
 mod dispatch;
+mod metaimage;
+mod nifti;
 mod npy;
 mod nrrd;
 mod raw;

@@ -50,7 +50,7 @@ fn round_trip_every_dtype_raw_and_gzip() {
                 for (x, y) in a.iter().zip(&b) {
                     assert_eq!(x.to_bits(), y.to_bits(), "{d} gzip={gzip}");
                 }
-                assert!(r.orientation.is_none());
+                assert!(r.volume.grid().is_axis_aligned());
                 let h = header_text(&p);
                 assert!(h.starts_with("NRRD0004\n"));
                 assert!(
@@ -247,11 +247,13 @@ fn space_directions_diagonal() {
     let r = read_volume(&p, &opts()).unwrap();
     assert_eq!(r.volume.grid().spacing, [1.5, 2.0, 3.0]);
     assert_eq!(r.volume.grid().origin, [10.0, -20.0, 30.5]);
-    assert!(r.orientation.is_none());
-    assert!(
-        r.notes.iter().any(|n| n.contains("axis x points along -x")),
-        "{:?}",
-        r.notes
+    assert_eq!(r.frame, Some("LPS"));
+    // A negative diagonal step is a flipped axis, kept in the direction matrix.
+    let d = r.volume.grid().direction();
+    assert_eq!(*d, [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    assert_eq!(
+        r.volume.grid().index_to_world([1.0, 1.0, 1.0]),
+        [8.5, -18.0, 33.5]
     );
 }
 
@@ -272,12 +274,15 @@ fn space_directions_non_diagonal() {
         (s[0] - 1.0).abs() < 1e-12 && (s[1] - 2.0).abs() < 1e-12 && s[2] == 5.0,
         "{s:?}"
     );
-    let m = r.orientation.expect("non-diagonal orientation is reported");
-    // Columns are the direction vectors.
-    assert_eq!([m[0][0], m[1][0], m[2][0]], [0.6, 0.8, 0.0]);
-    assert_eq!([m[0][1], m[1][1], m[2][1]], [-1.6, 1.2, 0.0]);
-    assert_eq!([m[0][2], m[1][2], m[2][2]], [0.0, 0.0, 5.0]);
-    assert!(r.notes.iter().any(|n| n.contains("non-diagonal")));
+    // The affine's columns are the file's direction vectors.
+    let m = r.volume.grid().affine();
+    let col = |c: usize| [m[0][c], m[1][c], m[2][c]];
+    let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12);
+    assert!(close(col(0), [0.6, 0.8, 0.0]), "{m:?}");
+    assert!(close(col(1), [-1.6, 1.2, 0.0]), "{m:?}");
+    assert!(close(col(2), [0.0, 0.0, 5.0]), "{m:?}");
+    assert!(!r.volume.grid().is_axis_aligned());
+    assert_eq!(r.frame, None);
 }
 
 #[test]
@@ -791,4 +796,44 @@ fn missing_file_is_not_found() {
         matches!(&e, IoError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound)
     );
     names_file(&e, &p);
+}
+
+#[test]
+fn gzip_trailer_is_checked() {
+    // The samples all decompress, but the CRC-32 / length trailer is missing or wrong.
+    let t = TempDir::new("nrrd-trailer");
+    let fields = "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip\n";
+    let good = gz(&[1, 2, 3, 4, 5, 6, 7, 8]);
+    let n = good.len();
+    let cases: [(&str, Vec<u8>, &str); 4] = [
+        ("no-trailer", good[..n - 8].to_vec(), "cut off"),
+        ("half-trailer", good[..n - 3].to_vec(), "cut off"),
+        (
+            "bad-crc",
+            {
+                let mut b = good.clone();
+                b[n - 8] ^= 1;
+                b
+            },
+            "corrupt",
+        ),
+        (
+            "bad-length",
+            {
+                let mut b = good.clone();
+                b[n - 4] ^= 1;
+                b
+            },
+            "corrupt",
+        ),
+    ];
+    for (name, data, word) in cases {
+        let p = t.write(&format!("{name}.nrrd"), &nrrd(fields, &data));
+        let e = read_volume(&p, &opts()).unwrap_err();
+        names_file(&e, &p);
+        assert!(matches!(e, IoError::Format { .. }), "{name}: {e}");
+        assert!(e.to_string().contains(word), "{name}: {e}");
+    }
+    let p = t.write("good.nrrd", &nrrd(fields, &good));
+    assert_eq!(values(&read_volume(&p, &opts()).unwrap().volume).len(), 8);
 }

@@ -41,7 +41,7 @@ fn check(name: &str, dims: [usize; 3], dtype: DType, spacing: [f64; 3], range: (
     assert_eq!(g.dims, dims, "{name}");
     assert_eq!(g.spacing, spacing, "{name}");
     assert_eq!(g.origin, [0.0; 3]);
-    assert!(r.orientation.is_none());
+    assert!(g.is_axis_aligned());
     assert!(
         !r.comments.is_empty(),
         "{name}: the source comments are kept"

@@ -1,0 +1,223 @@
+//! The table of formats: for each, its name, extensions, how its first bytes look, and its
+//! reader and writer. Every choice of format (by `--format`, extension or content) and every
+//! list of formats shown to a user comes from [`FORMATS`].
+
+use std::fs::File;
+use std::io::Read;
+use std::path::Path;
+
+use lipvol::AnyVolume;
+
+use crate::error::IoError;
+use crate::{ReadOptions, ReadVolume, metaimage, nifti, npy, nrrd, raw};
+
+/// A volume file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    Nrrd,
+    Nifti,
+    MetaImage,
+    Npy,
+    Raw,
+}
+
+/// What the table knows about one format.
+pub struct FormatInfo {
+    pub format: Format,
+    /// The name used by `--format` and in [`ReadVolume::format`].
+    pub name: &'static str,
+    /// Lowercase file name endings, longest first where one ends another (`.nii.gz`).
+    pub extensions: &'static [&'static str],
+    /// Whether the first bytes of a file (up to [`SNIFF_BYTES`]) show this format.
+    sniff: fn(&[u8]) -> bool,
+    read: fn(&Path, &ReadOptions) -> Result<ReadVolume, IoError>,
+    /// Writes the volume keeping its type, spacing and affine (`None`: not writable).
+    write: Option<WriteFn>,
+}
+
+/// Writes a volume whose world is in the given anatomical frame (`None`: unstated).
+type WriteFn = fn(&Path, &AnyVolume, Option<&'static str>) -> Result<(), IoError>;
+
+/// Bytes read from the start of a file to tell its format by content.
+pub const SNIFF_BYTES: usize = 1024;
+
+fn never(_: &[u8]) -> bool {
+    false
+}
+
+fn read_raw(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoError> {
+    match &opts.raw {
+        Some(r) => raw::read(path, r, opts),
+        None => Err(IoError::unsupported(
+            path,
+            "raw data says nothing about itself: give its sizes and sample type (raw options)",
+        )),
+    }
+}
+
+/// Every format lipvol reads.
+pub static FORMATS: &[FormatInfo] = &[
+    FormatInfo {
+        format: Format::Nrrd,
+        name: "nrrd",
+        extensions: &[".nrrd", ".nhdr"],
+        sniff: |b| b.starts_with(b"NRRD000"),
+        read: nrrd::read,
+        write: Some(nrrd::write_for_table),
+    },
+    FormatInfo {
+        format: Format::Nifti,
+        name: "nifti",
+        extensions: &[".nii.gz", ".nii", ".hdr", ".img"],
+        sniff: nifti::sniff,
+        read: nifti::read,
+        write: Some(nifti::write_for_table),
+    },
+    FormatInfo {
+        format: Format::MetaImage,
+        name: "metaimage",
+        extensions: &[".mha", ".mhd"],
+        sniff: metaimage::sniff,
+        read: metaimage::read,
+        write: Some(metaimage::write_for_table),
+    },
+    FormatInfo {
+        format: Format::Npy,
+        name: "npy",
+        extensions: &[".npy"],
+        sniff: |b| b.starts_with(b"\x93NUMPY"),
+        read: npy::read,
+        write: Some(npy::write_volume),
+    },
+    FormatInfo {
+        format: Format::Raw,
+        name: "raw",
+        extensions: &[".raw"],
+        sniff: never,
+        read: read_raw,
+        write: None,
+    },
+];
+
+impl Format {
+    pub fn info(self) -> &'static FormatInfo {
+        FORMATS
+            .iter()
+            .find(|f| f.format == self)
+            .expect("every format is in the table")
+    }
+
+    pub fn name(self) -> &'static str {
+        self.info().name
+    }
+
+    /// The format named `name` (case-insensitive), as `--format` takes it.
+    pub fn parse(name: &str) -> Option<Format> {
+        let n = name.trim().to_ascii_lowercase();
+        let n = match n.as_str() {
+            "nii" => "nifti",
+            "mha" | "mhd" | "meta" => "metaimage",
+            other => other,
+        };
+        FORMATS.iter().find(|f| f.name == n).map(|f| f.format)
+    }
+
+    /// The format whose extension ends `path`'s name.
+    pub fn from_extension(path: &Path) -> Option<Format> {
+        let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+        FORMATS
+            .iter()
+            .find(|f| f.extensions.iter().any(|e| name.ends_with(e)))
+            .map(|f| f.format)
+    }
+
+    /// The format the first bytes show.
+    pub fn from_content(head: &[u8]) -> Option<Format> {
+        FORMATS.iter().find(|f| (f.sniff)(head)).map(|f| f.format)
+    }
+
+    /// The names of all formats, for messages and `--help`.
+    pub fn names() -> String {
+        FORMATS
+            .iter()
+            .map(|f| f.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Whether [`Format::write`] can write this format.
+    pub fn writable(self) -> bool {
+        self.info().write.is_some()
+    }
+
+    pub(crate) fn read(self, path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoError> {
+        (self.info().read)(path, opts)
+    }
+
+    /// Writes `volume` in this format atomically, keeping type, spacing and affine; `frame`
+    /// is the anatomical frame of its world (from [`ReadVolume::frame`]), turned into the
+    /// format's own where it has one (RAS for NIfTI, LPS for MetaImage).
+    pub fn write(
+        self,
+        path: &Path,
+        volume: &AnyVolume,
+        frame: Option<&'static str>,
+    ) -> Result<(), IoError> {
+        match self.info().write {
+            Some(w) => w(path, volume, frame),
+            None => Err(IoError::unsupported(
+                path,
+                format!("lipvol does not write {} files", self.name()),
+            )),
+        }
+    }
+}
+
+/// The format to read `path` in: forced, else by extension, else by content, else raw when
+/// raw options are given.
+pub(crate) fn choose(path: &Path, opts: &ReadOptions) -> Result<Format, IoError> {
+    if let Some(f) = opts.format {
+        return Ok(f);
+    }
+    if let Some(f) = Format::from_extension(path) {
+        // Given raw options, `.raw` and `.img` (also the name of many headerless files) are
+        // read as raw; every other extension of the table names its format.
+        let yields = matches!(extension(path).as_str(), "raw" | "img");
+        if opts.raw.is_none() || !yields {
+            return Ok(f);
+        }
+    }
+    if opts.raw.is_some() {
+        return Ok(Format::Raw);
+    }
+    let mut head = Vec::with_capacity(SNIFF_BYTES);
+    let file = File::open(path).map_err(|e| IoError::io(path, e))?;
+    file.take(SNIFF_BYTES as u64)
+        .read_to_end(&mut head)
+        .map_err(|e| IoError::io(path, e))?;
+    if let Some(f) = Format::from_content(&head) {
+        return Ok(f);
+    }
+    let ext = path
+        .extension()
+        .map(|e| format!("'.{}'", e.to_string_lossy()))
+        .unwrap_or_else(|| "(none)".into());
+    let known: Vec<&str> = FORMATS
+        .iter()
+        .flat_map(|f| f.extensions.iter().copied())
+        .collect();
+    Err(IoError::unsupported(
+        path,
+        format!(
+            "cannot tell the format from the extension {ext} or the content: lipvol reads {} \
+             files, and raw data when given its sizes and sample type",
+            known.join(", ")
+        ),
+    ))
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
