@@ -54,7 +54,9 @@ fn oblique_nrrd(dir: &Path) -> PathBuf {
     p
 }
 
-fn render(input: &Path, out: &Path) -> Vec<u8> {
+/// The depth image of a small render (float32 `.npy`, +inf where nothing is hit).
+fn depth(input: &Path, dir: &Path) -> Vec<f32> {
+    let (png, npy) = (dir.join("d.png"), dir.join("d.npy"));
     ok(&lipvol(&[
         "render",
         s(input),
@@ -63,10 +65,37 @@ fn render(input: &Path, out: &Path) -> Vec<u8> {
         "--size",
         "48",
         "-o",
-        s(out),
+        s(&png),
+        "--depth",
+        s(&npy),
         "-q",
     ]));
-    std::fs::read(out).unwrap()
+    let b = std::fs::read(&npy).unwrap();
+    let header = u16::from_le_bytes([b[8], b[9]]) as usize;
+    b[10 + header..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+/// Depth images of the same surface: hit where the other hits (but for a few grazing
+/// silhouette rays) at the same distance up to rounding of the stored affine.
+fn same_depth(a: &[f32], b: &[f32], what: &str) {
+    assert_eq!(a.len(), b.len());
+    let hits = a.iter().filter(|v| v.is_finite()).count();
+    assert!(hits > a.len() / 10, "{what}: too few hits ({hits})");
+    let mut flips = 0;
+    for (x, y) in a.iter().zip(b) {
+        match (x.is_finite(), y.is_finite()) {
+            (true, true) => assert!((x - y).abs() <= 1e-4 * x.abs(), "{what}: {x} vs {y}"),
+            (false, false) => {}
+            _ => flips += 1,
+        }
+    }
+    assert!(
+        flips * 200 <= a.len(),
+        "{what}: {flips} pixels hit in one image only"
+    );
 }
 
 #[test]
@@ -76,7 +105,7 @@ fn convert_keeps_type_spacing_and_affine() {
     let want = info(&src);
     assert_eq!(want["axis_aligned"], false);
     assert_eq!(want["frame"], "LPS");
-    let image = render(&src, &dir.path().join("src.png"));
+    let image = depth(&src, dir.path());
     for name in ["c.nii", "c.nii.gz", "c.mha", "c.mhd", "c.nrrd"] {
         let out = dir.path().join(name);
         ok(&lipvol(&["convert", s(&src), s(&out)]));
@@ -96,7 +125,7 @@ fn convert_keeps_type_spacing_and_affine() {
         // Same samples, same geometry: the same picture, except that NIfTI's world is
         // turned by 180 degrees about z, which the default camera sees differently.
         if flip == 1.0 {
-            assert_eq!(render(&out, &dir.path().join("c.png")), image, "{name}");
+            same_depth(&depth(&out, dir.path()), &image, name);
         }
     }
     // .npy keeps the samples only, and says so.

@@ -524,9 +524,18 @@ pub fn write_metaimage(
     let [nx, ny, nz] = g.dims;
     let mut h = String::new();
     h += "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\n";
+    // The unit directions themselves (not the affine over the spacing, which would round).
+    let mut dir = *g.direction();
+    if matches!(frame, Some(f) if f != "LPS") {
+        for row in dir.iter_mut().take(2) {
+            for v in row.iter_mut() {
+                *v = -*v;
+            }
+        }
+    }
     let tm: Vec<String> = (0..3)
         .flat_map(|axis| (0..3).map(move |comp| (axis, comp)))
-        .map(|(axis, comp)| format!("{}", m[comp][axis] / g.spacing[axis]))
+        .map(|(axis, comp)| format!("{}", dir[comp][axis]))
         .collect();
     h += &format!("TransformMatrix = {}\n", tm.join(" "));
     h += &format!("Offset = {} {} {}\n", m[0][3], m[1][3], m[2][3]);
