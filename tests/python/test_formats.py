@@ -61,7 +61,10 @@ def test_qform_only_and_pixdim_only(tmp_path):
     p = tmp_path / "none.nii"
     nib.save(img, str(p))
     vol = check(p, data, np.diag([0.5, 2.0, 3.0, 1.0]))
-    assert vol.info["frame"] is None
+    # nibabel may still write a qform code on save: a frame only when a code is set.
+    h = nib.load(str(p)).header
+    coded = int(h["sform_code"]) > 0 or int(h["qform_code"]) > 0
+    assert vol.info["frame"] == ("RAS" if coded else None)
 
 
 def test_scaling_gives_float32(tmp_path):
