@@ -3,6 +3,8 @@
 mod common;
 mod dispatch;
 mod independent_nrrd;
+mod metaimage;
+mod nifti;
 mod npy;
 mod nrrd;
 mod raw;

@@ -40,7 +40,7 @@ fn check(name: &str, dims: [usize; 3], dtype: DType, spacing: [f64; 3]) -> Vec<f
     assert_eq!(g.dims, oracle.sizes, "{name}");
     assert_eq!(g.spacing, spacing, "{name}");
     assert_eq!(g.origin, [0.0; 3]);
-    assert!(r.orientation.is_none());
+    assert!(g.is_axis_aligned());
     for c in &oracle.comments {
         assert!(
             r.comments.iter().any(|k| k.contains(c.as_str())),
