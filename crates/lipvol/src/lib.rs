@@ -21,6 +21,7 @@ pub mod error;
 pub mod field;
 pub mod generate;
 pub mod hierarchy;
+pub mod iso;
 pub mod method;
 pub mod ray;
 pub mod render;
@@ -28,6 +29,8 @@ pub mod scene;
 pub mod shading;
 pub mod stats;
 pub mod traversal;
+pub mod values;
+pub mod view;
 pub mod volume;
 
 pub use camera::{Camera, Projection};
