@@ -35,7 +35,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "paper")]
     pub suite: String,
     /// Methods to run (comma-separated; default: all).
-    #[arg(long, value_delimiter = ',', value_parser = crate::surface::parse_method)]
+    #[arg(long, value_delimiter = ',', value_parser = crate::surface::method_parser())]
     pub methods: Vec<Method>,
     /// Sampling step of `march` and `macrocell`, in cells along the ray.
     #[arg(long, default_value_t = lipvol::method::MethodOptions::DEFAULT_STEP)]

@@ -13,6 +13,33 @@ pub struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Bins of the value histogram.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u16).range(1..=4096))]
+    pub bins: u16,
+}
+
+/// What the samples hold: counts, histogram, percentiles, suggested iso-values.
+#[derive(Serialize)]
+struct Values {
+    samples: lipvol::values::ValueCounts,
+    histogram: Option<HistogramJson>,
+    percentiles: Vec<(String, f64)>,
+    suggested_iso: Option<lipvol::iso::Suggestions>,
+}
+
+#[derive(Serialize)]
+struct HistogramJson {
+    edges: Vec<f64>,
+    counts: Vec<u64>,
+}
+
+#[derive(Serialize)]
+struct HierarchyJson {
+    levels: usize,
+    stored_levels: usize,
+    hierarchy_bytes: usize,
+    hierarchy_percent_of_volume: f64,
+    hierarchy_build_ms: f64,
 }
 
 #[derive(Serialize)]
@@ -23,23 +50,77 @@ struct Info {
     dtype: &'static str,
     spacing: [f64; 3],
     origin: [f64; 3],
-    value_range: [f64; 2],
+    value_range: Option<[f64; 2]>,
+    #[serde(flatten)]
+    values: Values,
     volume_bytes: usize,
-    levels: usize,
-    hierarchy_bytes: usize,
-    hierarchy_percent_of_volume: f64,
-    hierarchy_build_ms: f64,
+    /// Absent when NaN/Inf samples leave no hierarchy to build.
+    #[serde(flatten)]
+    hierarchy: Option<HierarchyJson>,
     orientation: Option<[[f64; 3]; 3]>,
     notes: Vec<String>,
 }
 
+fn values(v: &lipvol::AnyVolume, bins: usize) -> Values {
+    let counts = lipvol::values::counts(v);
+    let histogram = lipvol::values::histogram(v, bins);
+    let qs = lipvol::values::REPORTED_PERCENTILES;
+    let percentiles = lipvol::values::percentiles(v, &qs)
+        .map(|p| qs.iter().map(|q| format!("p{q}")).zip(p).collect())
+        .unwrap_or_default();
+    Values {
+        samples: counts,
+        histogram: histogram.map(|h| HistogramJson {
+            edges: h.edges(),
+            counts: h.counts,
+        }),
+        percentiles,
+        suggested_iso: lipvol::iso::Suggestions::of(v).ok(),
+    }
+}
+
+/// One character per bin, height on a log scale (so that a CT's air peak leaves the
+/// tissue and bone modes visible).
+fn sparkline(counts: &[u64]) -> String {
+    const BARS: [char; 9] = [' ', '▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    let top = (1.0 + counts.iter().copied().max().unwrap_or(0) as f64).ln();
+    counts
+        .iter()
+        .map(|&c| {
+            if c == 0 {
+                return BARS[0];
+            }
+            let level = ((1.0 + c as f64).ln() / top * 8.0).round() as usize;
+            BARS[level.clamp(1, 8)]
+        })
+        .collect()
+}
+
+fn list(xs: &[f64]) -> String {
+    xs.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 pub fn run(a: InfoArgs) -> Result<(), CliError> {
-    let loaded = a.input.load()?;
-    let (scene, _) = loaded.scene()?;
+    let loaded = a.input.load_keeping_nan()?;
     let v = loaded.volume();
     let g = v.grid();
-    let (lo, hi) = v.value_range();
-    let h = scene.hierarchy();
+    let values = values(v, a.bins as usize);
+    let hierarchy = if values.samples.finite == g.sample_count() as u64 {
+        let (scene, _) = loaded.scene()?;
+        let h = scene.hierarchy();
+        Some(HierarchyJson {
+            levels: h.level_count(),
+            stored_levels: h.levels.len(),
+            hierarchy_bytes: h.memory_bytes(),
+            hierarchy_percent_of_volume: 100.0 * h.memory_bytes() as f64 / v.byte_size() as f64,
+            hierarchy_build_ms: 1e3 * h.build_seconds,
+        })
+    } else {
+        None
+    };
     let info = Info {
         file: loaded.name.clone(),
         format: loaded.read.format,
@@ -47,12 +128,10 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         dtype: v.dtype().name(),
         spacing: g.spacing,
         origin: g.origin,
-        value_range: [lo, hi],
+        value_range: values.samples.range.map(|(lo, hi)| [lo, hi]),
+        values,
         volume_bytes: v.byte_size(),
-        levels: h.level_count(),
-        hierarchy_bytes: h.memory_bytes(),
-        hierarchy_percent_of_volume: 100.0 * h.memory_bytes() as f64 / v.byte_size() as f64,
-        hierarchy_build_ms: 1e3 * h.build_seconds,
+        hierarchy,
         orientation: loaded.read.orientation,
         notes: loaded.read.notes.clone(),
     };
@@ -77,16 +156,67 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         "origin      {} {} {}",
         g.origin[0], g.origin[1], g.origin[2]
     );
-    println!("value range {lo} .. {hi}");
+    let vals = &info.values;
+    match info.value_range {
+        Some([lo, hi]) => println!("value range {lo} .. {hi}"),
+        None => println!("value range none: no sample is finite"),
+    }
+    let c = &vals.samples;
+    if c.nan + c.pos_inf + c.neg_inf > 0 {
+        println!(
+            "non-finite  {} NaN, {} +Inf, {} -Inf of {} samples (render with --replace-nan VALUE)",
+            c.nan,
+            c.pos_inf,
+            c.neg_inf,
+            g.sample_count()
+        );
+    }
+    if let Some(h) = &vals.histogram {
+        let (lo, hi) = (h.edges[0], h.edges[h.edges.len() - 1]);
+        let line = sparkline(&h.counts);
+        println!(
+            "histogram   |{line}| {} bins, log scale (counts: --json)",
+            h.counts.len()
+        );
+        let left = format!("{lo}");
+        let right = format!("{hi}");
+        let gap = (h.counts.len() + 2).saturating_sub(left.len() + right.len());
+        println!("            {left}{}{right}", " ".repeat(gap));
+    }
+    if !vals.percentiles.is_empty() {
+        let p: Vec<String> = vals
+            .percentiles
+            .iter()
+            .map(|(q, x)| format!("{q} {x}"))
+            .collect();
+        println!("percentiles {}", p.join("  "));
+    }
+    if let Some(s) = &vals.suggested_iso
+        && let Some(auto) = s.auto
+    {
+        let why = if s.valleys.is_empty() {
+            "Otsu's threshold: the histogram has one main mode".to_string()
+        } else {
+            format!(
+                "valleys {} between the modes at {}",
+                list(&s.valleys),
+                list(&s.modes)
+            )
+        };
+        println!("suggested   --iso {auto} (auto); {why}");
+    }
     println!("volume      {} bytes", info.volume_bytes);
-    println!(
-        "hierarchy   {} levels (cells + {} stored), {} bytes = {:.1}% of the volume, built in {:.1} ms",
-        info.levels,
-        h.levels.len(),
-        info.hierarchy_bytes,
-        info.hierarchy_percent_of_volume,
-        info.hierarchy_build_ms
-    );
+    match &info.hierarchy {
+        Some(h) => println!(
+            "hierarchy   {} levels (cells + {} stored), {} bytes = {:.1}% of the volume, built in {:.1} ms",
+            h.levels,
+            h.stored_levels,
+            h.hierarchy_bytes,
+            h.hierarchy_percent_of_volume,
+            h.hierarchy_build_ms
+        ),
+        None => println!("hierarchy   not built: the volume has NaN/Inf samples"),
+    }
     if let Some(m) = info.orientation {
         println!(
             "orientation non-diagonal space directions (columns = axis directions), rendered axis-aligned:"

@@ -82,24 +82,27 @@ impl VolumeArgs {
         })
     }
 
-    /// Reads the volume and applies the NaN policy.
+    /// Reads the volume and applies the NaN policy: refused unless `--replace-nan`.
     pub fn load(&self) -> Result<Loaded, CliError> {
+        let loaded = self.load_keeping_nan()?;
+        if let Some((count, first)) = loaded.read.volume.non_finite() {
+            return Err(CliError::core(
+                &loaded.name,
+                lipvol::Error::NonFinite { count, first },
+            ));
+        }
+        Ok(loaded)
+    }
+
+    /// Reads the volume, replacing NaN/Inf samples only when `--replace-nan` asks (for
+    /// `info`, which reports them rather than refusing).
+    pub fn load_keeping_nan(&self) -> Result<Loaded, CliError> {
         let mut read = lipvol_io::read_volume(&self.volume, &self.read_options()?)?;
         let name = self.name();
-        if let Some((count, first)) = read.volume.non_finite() {
-            match self.replace_nan {
-                Some(v) => {
-                    read.volume = read.volume.replace_non_finite(v);
-                    read.notes
-                        .push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
-                }
-                None => {
-                    return Err(CliError::core(
-                        &name,
-                        lipvol::Error::NonFinite { count, first },
-                    ));
-                }
-            }
+        if let (Some((count, _)), Some(v)) = (read.volume.non_finite(), self.replace_nan) {
+            read.volume = read.volume.replace_non_finite(v);
+            read.notes
+                .push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
         }
         Ok(Loaded { read, name })
     }

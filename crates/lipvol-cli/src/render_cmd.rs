@@ -4,9 +4,11 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use clap::Args;
-use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use lipvol::camera::DEFAULT_FOV;
 use lipvol::render::{self, Control};
-use lipvol::{Camera, Grid, Projection, Shading};
+use lipvol::view::{DEFAULT_MARGIN, Framing, NamedView, Resolved, ViewSpec};
+use lipvol::{Scene, Shading};
 use serde::Serialize;
 
 use crate::args;
@@ -14,7 +16,7 @@ use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::output::{check_writable, write_json, write_png};
 use crate::progress::Progress;
-use crate::surface::SurfaceArgs;
+use crate::surface::{SurfaceArgs, warn_if_missed};
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -53,78 +55,114 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
-/// Camera choice: an explicit eye/look-at, or an orbit around the volume's centre.
+/// Camera choice: an explicit eye/look-at, or an orbit around the surface or volume.
 #[derive(Args, Debug, Clone)]
 pub struct CameraArgs {
-    /// Eye position x,y,z (world units); with --look-at.
-    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    /// Eye position x,y,z (world units): an explicit camera, looking at --look-at.
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, value_name = "X,Y,Z", help_heading = "Camera")]
     pub eye: Option<[f64; 3]>,
-    /// Point the camera looks at (default: the volume's centre).
-    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    /// Point the camera looks at (default: the volume's centre with --eye or --distance,
+    /// else the centre of what is framed).
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, value_name = "X,Y,Z", help_heading = "Camera")]
     pub look_at: Option<[f64; 3]>,
-    /// Up vector for --eye (default 0,0,1).
-    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    /// Up vector (default 0,0,1; 0,1,0 looking straight along z; the face for --view top/bottom).
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, value_name = "X,Y,Z", help_heading = "Camera")]
     pub up: Option<[f64; 3]>,
+    /// Turn the camera about its viewing axis by this many degrees (the image turns
+    /// counter-clockwise).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "DEG",
+        help_heading = "Camera"
+    )]
+    pub roll: Option<f64>,
     /// Vertical field of view in degrees (perspective).
-    #[arg(long, default_value_t = DEFAULT_FOV, help_heading = "Camera")]
+    #[arg(long, default_value_t = DEFAULT_FOV, value_name = "DEG", help_heading = "Camera")]
     pub fov: f64,
-    /// Orbit: degrees around the z axis, from +x towards +y.
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_AZIMUTH, help_heading = "Camera")]
-    pub azimuth: f64,
-    /// Orbit: degrees above the xy plane.
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_ELEVATION, help_heading = "Camera")]
-    pub elevation: f64,
-    /// Orbit: distance from the centre (default: frames the whole volume).
-    #[arg(long, help_heading = "Camera")]
+    /// Orbit: degrees around the z axis, from +x towards +y [default: -90]; values outside
+    /// -180..180 are wrapped (with a note).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "DEG",
+        help_heading = "Camera"
+    )]
+    pub azimuth: Option<f64>,
+    /// Orbit: degrees above the xy plane, -90..90 [default: 55].
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "DEG",
+        help_heading = "Camera"
+    )]
+    pub elevation: Option<f64>,
+    /// Orbit: a named view in the patient frame (LPS: +x left, +y posterior, +z head),
+    /// head up; instead of --azimuth/--elevation.
+    #[arg(long, value_parser = PossibleValuesParser::new(NamedView::NAMES).map(|s| s.parse::<NamedView>().expect("listed")), help_heading = "Camera")]
+    pub view: Option<NamedView>,
+    /// Orbit: distance from the volume's centre (or --look-at). Without it the camera
+    /// stands where the framed box just fits the image (see --frame, --margin, --zoom).
+    #[arg(long, value_name = "WORLD", help_heading = "Camera")]
     pub distance: Option<f64>,
+    /// What the automatic framing fits in the image: the box of the nodes that can hold
+    /// the surface, or the whole volume.
+    #[arg(long, default_value = "surface", value_parser = PossibleValuesParser::new(Framing::NAMES).map(|s| s.parse::<Framing>().expect("listed")), help_heading = "Camera")]
+    pub frame: Framing,
+    /// Fraction of the image's width and height kept free on each side by the framing.
+    #[arg(long, default_value_t = DEFAULT_MARGIN, value_name = "FRACTION", help_heading = "Camera")]
+    pub margin: f64,
+    /// Magnify the framed view F times (narrows the field of view or orthographic height).
+    #[arg(long, value_name = "F", help_heading = "Camera")]
+    pub zoom: Option<f64>,
     /// Orthographic projection instead of perspective.
     #[arg(long, help_heading = "Camera")]
     pub ortho: bool,
-    /// Orthographic view height in world units (default: frames the volume).
-    #[arg(long, help_heading = "Camera")]
+    /// Orthographic view height in world units (default: fits the framed box; with --eye
+    /// or --distance, the volume's bounding-sphere diameter).
+    #[arg(long, value_name = "WORLD", help_heading = "Camera")]
     pub ortho_height: Option<f64>,
 }
 
 impl CameraArgs {
-    pub fn camera(&self, grid: &Grid) -> Result<Camera, CliError> {
-        let projection = if self.ortho {
-            Projection::Orthographic {
-                height: self
-                    .ortho_height
-                    .unwrap_or_else(|| Camera::framing_height(grid)),
+    pub fn spec(&self) -> ViewSpec {
+        ViewSpec {
+            eye: self.eye,
+            look_at: self.look_at,
+            up: self.up,
+            azimuth: self.azimuth,
+            elevation: self.elevation,
+            roll: self.roll,
+            distance: self.distance,
+            view: self.view,
+            fov: self.fov,
+            ortho: self.ortho,
+            ortho_height: self.ortho_height,
+            framing: self.frame,
+            zoom: self.zoom,
+            margin: self.margin,
+        }
+    }
+
+    /// The camera for a `width x height` image of the surface at `iso` (notes on stderr
+    /// unless `quiet`).
+    pub fn camera(
+        &self,
+        scene: &Scene,
+        iso: f64,
+        (width, height): (usize, usize),
+        quiet: bool,
+    ) -> Result<Resolved, CliError> {
+        let r = self
+            .spec()
+            .resolve(scene, iso, width, height)
+            .map_err(|e| CliError::core("", e))?;
+        if !quiet {
+            for n in &r.notes {
+                eprintln!("lipvol: note: {n}");
             }
-        } else {
-            Projection::Perspective { fov_deg: self.fov }
-        };
-        let cam = match self.eye {
-            Some(eye) => {
-                let (lo, hi) = grid.world_bounds();
-                let centre = [
-                    0.5 * (lo[0] + hi[0]),
-                    0.5 * (lo[1] + hi[1]),
-                    0.5 * (lo[2] + hi[2]),
-                ];
-                Camera::look_at(
-                    eye,
-                    self.look_at.unwrap_or(centre),
-                    self.up.unwrap_or([0.0, 0.0, 1.0]),
-                    projection,
-                )
-            }
-            None => {
-                if self.look_at.is_some() || self.up.is_some() {
-                    return Err(CliError::input("--look-at and --up need --eye"));
-                }
-                Camera::orbit(
-                    grid,
-                    self.azimuth,
-                    self.elevation,
-                    self.distance,
-                    projection,
-                )
-            }
-        };
-        cam.map_err(|e| CliError::core("", e))
+        }
+        Ok(r)
     }
 }
 
@@ -142,6 +180,8 @@ pub struct RenderRecord {
     pub build_once_ms: f64,
     pub build_per_iso_ms: f64,
     pub render_ms: f64,
+    /// The resolved camera, as the options that repeat it.
+    pub camera: String,
     #[serde(flatten)]
     pub stats: lipvol::stats::StatsSummary,
 }
@@ -160,8 +200,10 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         check_writable(p)?;
     }
     let loaded = a.input.load()?;
+    let iso = a
+        .surface
+        .resolve_iso(loaded.volume(), &loaded.name, a.quiet)?;
     let grid = *loaded.volume().grid();
-    let camera = a.camera.camera(&grid)?;
     let mut shading = Shading {
         background: a.background,
         ..Shading::default()
@@ -174,7 +216,10 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         ];
     }
     let (scene, build_once) = loaded.scene()?;
-    let prepared = a.surface.prepare(&scene)?;
+    let prepared = a.surface.prepare(&scene, iso)?;
+    let view = a.camera.camera(&scene, iso, a.size, a.quiet)?;
+    let camera = view.camera;
+
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);
@@ -192,15 +237,13 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     )
     .map_err(|e| CliError::core(&loaded.name, e))?;
     progress.finish();
+    warn_if_missed(&frame.stats, iso, loaded.volume());
 
     write_png(&a.output, width, height, &frame.rgba)?;
     if let Some(p) = &a.depth {
         lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;
     }
-    let title = format!(
-        "{} iso {} ({})",
-        loaded.name, a.surface.iso, a.surface.method
-    );
+    let title = format!("{} iso {} ({})", loaded.name, iso, a.surface.method);
     let plot_failed = |e: lipvol_plot::PlotError| CliError::failure(e.to_string());
     if let Some(p) = &a.work_image {
         lipvol_plot::work_image(p, width, height, &frame.work, &title).map_err(plot_failed)?;
@@ -214,7 +257,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         volume: loaded.name.clone(),
         dims: grid.dims,
         dtype: loaded.volume().dtype().name().to_string(),
-        iso: a.surface.iso,
+        iso,
         method: a.surface.method.name().to_string(),
         width,
         height,
@@ -222,6 +265,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         build_once_ms: 1e3 * build_once,
         build_per_iso_ms: 1e3 * prepared.build_seconds,
         render_ms: 1e3 * frame.render_seconds,
+        camera: view.repeat_options(),
         stats: frame.stats.summary(),
     };
     if let Some(p) = &a.stats {
@@ -229,14 +273,15 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     }
     if !a.quiet {
         eprintln!(
-            "{}: {} iso {} {}x{} in {:.1} ms: {}",
+            "{}: {} iso {} {}x{} in {:.1} ms: {}\n  camera: {}",
             a.output.display(),
             a.surface.method,
-            a.surface.iso,
+            iso,
             width,
             height,
             record.render_ms,
-            frame.stats.line()
+            frame.stats.line(),
+            record.camera
         );
     }
     Ok(())

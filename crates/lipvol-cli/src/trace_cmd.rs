@@ -8,7 +8,7 @@ use lipvol::render::{self, Control};
 use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::output::{check_writable, write_json};
-use crate::surface::SurfaceArgs;
+use crate::surface::{SurfaceArgs, warn_if_missed};
 
 #[derive(Args, Debug)]
 pub struct TraceArgs {
@@ -53,12 +53,16 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
         .collect();
     let rays = render::rays_from_rows(&rows).map_err(|e| CliError::core(&rays_name, e))?;
     let loaded = a.input.load()?;
+    let iso = a
+        .surface
+        .resolve_iso(loaded.volume(), &loaded.name, a.quiet)?;
     let (scene, build_once) = loaded.scene()?;
-    let prepared = a.surface.prepare(&scene)?;
+    let prepared = a.surface.prepare(&scene, iso)?;
     let start = std::time::Instant::now();
     let (t, stats) = render::trace(&prepared, &rays, &Control::default())
         .map_err(|e| CliError::core(&loaded.name, e))?;
     let trace_ms = 1e3 * start.elapsed().as_secs_f64();
+    warn_if_missed(&stats, iso, loaded.volume());
     if a.out_dtype == "float32" {
         let t32: Vec<f32> = t.iter().map(|&x| x as f32).collect();
         lipvol_io::write_npy_f32(&a.out, &[t.len()], &t32)?;
@@ -71,7 +75,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             &serde_json::json!({
                 "volume": loaded.name,
                 "dims": scene.grid().dims,
-                "iso": a.surface.iso,
+                "iso": iso,
                 "method": a.surface.method.name(),
                 "build_once_ms": 1e3 * build_once,
                 "build_per_iso_ms": 1e3 * prepared.build_seconds,
@@ -86,7 +90,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             "{}: {} iso {}: {}",
             a.out.display(),
             a.surface.method,
-            a.surface.iso,
+            iso,
             stats.line()
         );
     }

@@ -347,11 +347,7 @@ fn non_finite_iso_zero_image_and_degenerate_camera() {
         &["camera", "parallel"],
     );
     render_refused(&vol, &["--fov", "0"], &["camera", "field of view"]);
-    render_refused(
-        &vol,
-        &["--method", "magic"],
-        &["unknown method", "lipschitz+"],
-    );
+    render_refused(&vol, &["--method", "magic"], &["magic", "lipschitz+"]);
 }
 
 #[test]

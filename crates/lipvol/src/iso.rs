@@ -7,7 +7,11 @@
 //! soft tissue and bone are told apart:
 //!
 //! 1. the finite samples go into [`SUGGEST_BINS`] equal bins, smoothed by a Gaussian of
-//!    [`SMOOTH_SIGMA`] bins;
+//!    [`SMOOTH_SIGMA`] bins. Integer data with at most that many distinct values gets one
+//!    bin per value instead ([`crate::values::integer_levels`]), and other integer data
+//!    bins of a whole number of its value step ([`crate::values::value_step`]): data
+//!    stored in coarse steps would otherwise show empty bins between its levels, false
+//!    valleys;
 //! 2. every local maximum of the smoothed counts is a mode and the lowest point between
 //!    two neighbouring modes their valley;
 //! 3. modes are merged while some valley is shallow (its height above half the lower of
@@ -117,15 +121,46 @@ pub struct Suggestions {
 
 impl Suggestions {
     pub fn of(volume: &AnyVolume) -> Result<Suggestions, String> {
-        let h = values::histogram(volume, SUGGEST_BINS)
+        let (lo, hi) = values::counts(volume)
+            .range
             .ok_or_else(|| "no sample is finite, so there is nothing to suggest".to_string())?;
+        if let Some(levels) = values::integer_levels(volume, SUGGEST_BINS) {
+            // Few distinct values (data stored in coarse steps): one bin per value, so
+            // that no empty bins between the values make false valleys.
+            let counts: Vec<u64> = levels.iter().map(|l| l.1).collect();
+            let value = |i: usize| levels[i].0;
+            let between = |i: usize| 0.5 * (levels[i].0 + levels[(i + 1).min(levels.len() - 1)].0);
+            return Ok(Suggestions::from_counts(&counts, value, between, hi - lo));
+        }
+        // Integer data in whole steps: bins of a whole number of steps, for the same reason.
+        let h = match values::value_step(volume) {
+            Some(q) => {
+                let levels = ((hi - lo) / q).round() as usize + 1;
+                let per_bin = levels.div_ceil(SUGGEST_BINS);
+                let bins = levels.div_ceil(per_bin);
+                let start = lo - 0.5 * q;
+                values::histogram_over(volume, start, start + (bins * per_bin) as f64 * q, bins)
+            }
+            None => values::histogram_over(volume, lo, hi, SUGGEST_BINS),
+        };
         Ok(Suggestions::from_histogram(&h))
     }
 
     /// The suggestions read from a histogram of the samples.
     pub fn from_histogram(h: &Histogram) -> Suggestions {
-        let total = h.total();
-        let constant = h.counts.iter().filter(|&&c| c > 0).count() <= 1;
+        Suggestions::from_counts(&h.counts, |i| h.centre(i), |i| h.edge(i + 1), h.hi - h.lo)
+    }
+
+    /// The suggestions from ordered bin counts, with `value(i)` the value bin `i` stands
+    /// for, `between(i)` the boundary above it, and `width` the data's range.
+    fn from_counts(
+        counts: &[u64],
+        value: impl Fn(usize) -> f64,
+        between: impl Fn(usize) -> f64,
+        width: f64,
+    ) -> Suggestions {
+        let total: u64 = counts.iter().sum();
+        let constant = counts.iter().filter(|&&c| c > 0).count() <= 1;
         if total == 0 || constant {
             return Suggestions {
                 valleys: vec![],
@@ -134,12 +169,12 @@ impl Suggestions {
                 auto: None,
             };
         }
-        let s = smooth(&h.counts, SMOOTH_SIGMA);
-        let (peaks, valleys) = main_modes(&s, &h.counts);
-        let quantum = nice_quantum(h.hi - h.lo);
+        let s = smooth(counts, SMOOTH_SIGMA);
+        let (peaks, valleys) = main_modes(&s, counts);
+        let quantum = nice_quantum(width);
         let round = |x: f64| (x / quantum).round() * quantum;
-        let valleys: Vec<f64> = valleys.iter().map(|&v| round(h.centre(v))).collect();
-        let otsu = otsu_bin(&h.counts).map(|b| round(h.edge(b + 1)));
+        let valleys: Vec<f64> = valleys.iter().map(|&v| round(value(v))).collect();
+        let otsu = otsu_bin(counts).map(|b| round(between(b)));
         let auto = match otsu {
             Some(t) if !valleys.is_empty() => valleys
                 .iter()
@@ -149,7 +184,7 @@ impl Suggestions {
         };
         Suggestions {
             valleys,
-            modes: peaks.iter().map(|&p| round(h.centre(p))).collect(),
+            modes: peaks.iter().map(|&p| round(value(p))).collect(),
             otsu,
             auto,
         }
@@ -190,15 +225,17 @@ fn smooth(counts: &[u64], sigma: f64) -> Vec<f64> {
 fn main_modes(s: &[f64], counts: &[u64]) -> (Vec<usize>, Vec<usize>) {
     let n = s.len();
     let mut peaks: Vec<usize> = (0..n)
-        .filter(|&i| {
-            s[i] > 0.0 && (i == 0 || s[i] > s[i - 1]) && (i + 1 == n || s[i] >= s[i + 1])
-        })
+        .filter(|&i| s[i] > 0.0 && (i == 0 || s[i] > s[i - 1]) && (i + 1 == n || s[i] >= s[i + 1]))
         .collect();
     let total: u64 = counts.iter().sum();
     loop {
         let valleys: Vec<usize> = peaks
             .windows(2)
-            .map(|w| (w[0] + 1..w[1]).min_by(|&a, &b| s[a].total_cmp(&s[b])).unwrap_or(w[0]))
+            .map(|w| {
+                (w[0] + 1..w[1])
+                    .min_by(|&a, &b| s[a].total_cmp(&s[b]))
+                    .unwrap_or(w[0])
+            })
             .collect();
         if valleys.is_empty() {
             return (peaks, valleys);
@@ -210,18 +247,18 @@ fn main_modes(s: &[f64], counts: &[u64]) -> (Vec<usize>, Vec<usize>) {
             .expect("non-empty");
         if ratio(shallowest) > MAX_VALLEY_RATIO {
             let j = shallowest;
-            let lower = if s[peaks[j]] < s[peaks[j + 1]] { j } else { j + 1 };
+            let lower = if s[peaks[j]] < s[peaks[j + 1]] {
+                j
+            } else {
+                j + 1
+            };
             peaks.remove(lower);
             continue;
         }
         // The lightest mode: its samples between its valleys.
         let mass = |p: usize| -> u64 {
             let from = if p == 0 { 0 } else { valleys[p - 1] };
-            let to = if p == peaks.len() - 1 {
-                n
-            } else {
-                valleys[p]
-            };
+            let to = if p == peaks.len() - 1 { n } else { valleys[p] };
             counts[from..to].iter().sum()
         };
         let lightest = (0..peaks.len()).min_by_key(|&p| mass(p)).expect("peaks");
@@ -343,7 +380,10 @@ mod tests {
     #[test]
     fn miss_messages_say_where_the_iso_is() {
         let above = miss_message(300.0, Some((0.0, 255.0)));
-        assert!(above.contains("above") && above.contains("0 .. 255"), "{above}");
+        assert!(
+            above.contains("above") && above.contains("0 .. 255"),
+            "{above}"
+        );
         assert!(miss_message(-1.0, Some((0.0, 1.0))).contains("below"));
         assert!(miss_message(0.5, Some((0.0, 1.0))).contains("outside the view"));
     }

@@ -155,6 +155,67 @@ fn fill<T: Voxel>(h: &mut Histogram, samples: &[T]) {
     }
 }
 
+/// The distinct values of an integer volume and their counts, ascending, when there are
+/// at most `max` of them (and the range is small enough to count them in a table);
+/// `None` otherwise and for float volumes.
+pub fn integer_levels(volume: &AnyVolume, max: usize) -> Option<Vec<(f64, u64)>> {
+    const MAX_SPAN: f64 = (1u64 << 20) as f64;
+    if volume.dtype().is_float() {
+        return None;
+    }
+    let (lo, hi) = counts(volume).range?;
+    if hi - lo >= MAX_SPAN {
+        return None;
+    }
+    let mut table = vec![0u64; (hi - lo) as usize + 1];
+    with_volume!(volume, v => {
+        for s in v.samples() {
+            table[(s.to_f64() - lo) as usize] += 1;
+        }
+    });
+    let levels: Vec<(f64, u64)> = table
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c > 0)
+        .map(|(i, &c)| (lo + i as f64, c))
+        .collect();
+    (levels.len() <= max).then_some(levels)
+}
+
+/// The spacing of the values an integer volume can hold above its minimum: the greatest
+/// common divisor of `x - min` over the samples (1 for most data, larger for data stored
+/// in steps, such as a CT rescaled by a whole factor). `None` for float volumes and for
+/// constant ones.
+pub fn value_step(volume: &AnyVolume) -> Option<f64> {
+    if volume.dtype().is_float() {
+        return None;
+    }
+    let (lo, _) = counts(volume).range?;
+    let g = with_volume!(volume, v => gcd_above(v.samples(), lo));
+    (g > 0).then_some(g as f64)
+}
+
+fn gcd_above<T: Voxel>(samples: &[T], lo: f64) -> u64 {
+    let mut g = 0u64;
+    for s in samples {
+        let d = (s.to_f64() - lo) as u64;
+        if d != 0 {
+            g = gcd(g, d);
+            if g == 1 {
+                break;
+            }
+        }
+    }
+    g
+}
+
+fn gcd(mut a: u64, mut b: u64) -> u64 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
 /// Bins of the histogram that locates ranks for [`percentiles`]: fine enough that a bin
 /// holds few samples of a smooth distribution, small enough to stay in cache.
 const RANK_BINS: usize = 4096;
@@ -202,7 +263,11 @@ pub fn percentiles(volume: &AnyVolume, qs: &[f64]) -> Option<Vec<f64>> {
 /// NumPy's `_lerp`: exact at both ends, monotone in `t`.
 fn lerp(a: f64, b: f64, t: f64) -> f64 {
     let d = b - a;
-    if t >= 0.5 { b - d * (1.0 - t) } else { a + d * t }
+    if t >= 0.5 {
+        b - d * (1.0 - t)
+    } else {
+        a + d * t
+    }
 }
 
 fn gather<T: Voxel>(h: &Histogram, bin: usize, samples: &[T]) -> Vec<f64> {
@@ -266,6 +331,9 @@ mod tests {
         // Edges 0,1,2,3,4: [0,1) [1,2) [2,3) [3,4].
         assert_eq!(h.counts, vec![1, 2, 1, 4]);
         let flat = histogram(&vol(vec![2.0; 8]), 2).expect("finite");
-        assert_eq!((flat.lo, flat.hi, flat.counts.clone()), (1.5, 2.5, vec![0, 8]));
+        assert_eq!(
+            (flat.lo, flat.hi, flat.counts.clone()),
+            (1.5, 2.5, vec![0, 8])
+        );
     }
 }

@@ -160,6 +160,8 @@ impl Default for ViewSpec {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Resolved {
     pub camera: Camera,
+    /// The point looked at.
+    pub target: [f64; 3],
     pub notes: Vec<String>,
 }
 
@@ -169,11 +171,7 @@ impl Resolved {
     pub fn repeat_options(&self) -> String {
         let c = &self.camera;
         let t = |v: [f64; 3]| format!("{},{},{}", short(v[0]), short(v[1]), short(v[2]));
-        let target = [
-            c.eye[0] + c.forward[0],
-            c.eye[1] + c.forward[1],
-            c.eye[2] + c.forward[2],
-        ];
+        let target = self.target;
         let proj = match c.projection {
             Projection::Perspective { fov_deg } => format!("--fov {}", short(fov_deg)),
             Projection::Orthographic { height } => {
@@ -189,13 +187,11 @@ impl Resolved {
     }
 }
 
-/// A number with at most 9 significant digits, without trailing zeros (enough to repeat a
-/// view to well under a pixel).
+/// A number to 9 decimal places, without trailing zeros (enough to repeat a view to well
+/// under a pixel).
 fn short(x: f64) -> String {
-    let s = format!("{:.9e}", x);
-    let v: f64 = s.parse().unwrap_or(x);
-    let v = if v == 0.0 { 0.0 } else { v };
-    format!("{v}")
+    let v = (x * 1e9).round() / 1e9;
+    format!("{}", if v == 0.0 { 0.0 } else { v })
 }
 
 fn bad(msg: impl Into<String>) -> Error {
@@ -240,24 +236,24 @@ impl ViewSpec {
                 "--zoom scales the automatic framing; with --distance, change the distance (or --fov)",
             ));
         }
-        if let Some(e) = self.elevation {
-            if !(e.is_finite() && (-90.0..=90.0).contains(&e)) {
-                return Err(bad(format!(
-                    "elevation {e} degrees is outside -90 .. 90 (use --azimuth to go round, --up or --roll to turn the view)"
-                )));
-            }
+        if let Some(e) = self.elevation
+            && !(e.is_finite() && (-90.0..=90.0).contains(&e))
+        {
+            return Err(bad(format!(
+                "elevation {e} degrees is outside -90 .. 90 (use --azimuth to go round, --up or --roll to turn the view)"
+            )));
         }
         for (name, v) in [("azimuth", self.azimuth), ("roll", self.roll)] {
-            if let Some(v) = v {
-                if !v.is_finite() {
-                    return Err(bad(format!("{name} {v} is not a finite number of degrees")));
-                }
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(bad(format!("{name} {v} is not a finite number of degrees")));
             }
         }
-        if let Some(z) = self.zoom {
-            if !(z.is_finite() && z > 0.0) {
-                return Err(bad(format!("zoom {z} must be finite and > 0")));
-            }
+        if let Some(z) = self.zoom
+            && !(z.is_finite() && z > 0.0)
+        {
+            return Err(bad(format!("zoom {z} must be finite and > 0")));
         }
         if !(self.margin.is_finite() && (0.0..0.5).contains(&self.margin)) {
             return Err(bad(format!(
@@ -269,7 +265,13 @@ impl ViewSpec {
     }
 
     /// The camera for a `width x height` image of `scene`'s surface at `iso`.
-    pub fn resolve(&self, scene: &Scene, iso: f64, width: usize, height: usize) -> Result<Resolved> {
+    pub fn resolve(
+        &self,
+        scene: &Scene,
+        iso: f64,
+        width: usize,
+        height: usize,
+    ) -> Result<Resolved> {
         self.check()?;
         let grid = scene.grid();
         let mut notes = Vec::new();
@@ -284,14 +286,16 @@ impl ViewSpec {
         };
         let with_roll = |cam: Camera| self.roll.map_or(Ok(cam), |r| roll(&cam, r));
         if let Some(eye) = self.eye {
+            let target = self.look_at.unwrap_or_else(|| volume_centre(grid));
             let cam = Camera::look_at(
                 eye,
-                self.look_at.unwrap_or_else(|| volume_centre(grid)),
+                target,
                 self.up.unwrap_or([0.0, 0.0, 1.0]),
                 projection(Camera::framing_height(grid)),
             )?;
             return Ok(Resolved {
                 camera: with_roll(cam)?,
+                target,
                 notes,
             });
         }
@@ -329,6 +333,7 @@ impl ViewSpec {
             let cam = Camera::look_at(eye, centre, up, projection(Camera::framing_height(grid)))?;
             return Ok(Resolved {
                 camera: with_roll(cam)?,
+                target: centre,
                 notes,
             });
         }
@@ -354,7 +359,9 @@ impl ViewSpec {
             [centre[0] + dir[0], centre[1] + dir[1], centre[2] + dir[2]],
             centre,
             up,
-            Projection::Perspective { fov_deg: DEFAULT_FOV },
+            Projection::Perspective {
+                fov_deg: DEFAULT_FOV,
+            },
         )?;
         let probe = with_roll(probe)?;
         let aspect = width as f64 / height as f64;
@@ -403,7 +410,8 @@ impl ViewSpec {
                 d = d.max(dot(r, dir) + lateral);
                 radius = radius.max(dot(r, r).sqrt());
             }
-            if !(d > 0.0) {
+            // A box of no extent (a single node seen edge-on) still needs some distance.
+            if d <= 0.0 || d.is_nan() {
                 d = radius.max(1.0);
             }
             let fov = 2.0 * (tan_h / zoom).atan().to_degrees();
@@ -412,9 +420,18 @@ impl ViewSpec {
                 centre[1] + d * dir[1],
                 centre[2] + d * dir[2],
             ];
-            Camera::look_at(eye, centre, probe.up, Projection::Perspective { fov_deg: fov })?
+            Camera::look_at(
+                eye,
+                centre,
+                probe.up,
+                Projection::Perspective { fov_deg: fov },
+            )?
         };
-        Ok(Resolved { camera, notes })
+        Ok(Resolved {
+            camera,
+            target: centre,
+            notes,
+        })
     }
 }
 
@@ -506,7 +523,11 @@ pub fn surface_box(scene: &Scene, iso: f64) -> Option<([f64; 3], [f64; 3])> {
 pub fn project(camera: &Camera, p: [f64; 3], width: usize, height: usize) -> Option<[f64; 2]> {
     let aspect = width as f64 / height as f64;
     let r = sub(p, camera.eye);
-    let (x, y, z) = (dot(r, camera.right), dot(r, camera.up), dot(r, camera.forward));
+    let (x, y, z) = (
+        dot(r, camera.right),
+        dot(r, camera.up),
+        dot(r, camera.forward),
+    );
     match camera.projection {
         Projection::Perspective { fov_deg } => {
             if z <= 0.0 {

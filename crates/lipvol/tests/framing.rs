@@ -41,7 +41,10 @@ fn surface_box_holds_the_surface_and_little_more() {
     for k in 0..3 {
         assert!(lo[k] <= 24.0 - ISO && hi[k] >= 24.0 + ISO, "{lo:?} {hi:?}");
         // At most one 4-cell node beyond the cells the surface crosses.
-        assert!(lo[k] >= 24.0 - ISO - 5.0 && hi[k] <= 24.0 + ISO + 5.0, "{lo:?} {hi:?}");
+        assert!(
+            lo[k] >= 24.0 - ISO - 5.0 && hi[k] <= 24.0 + ISO + 5.0,
+            "{lo:?} {hi:?}"
+        );
     }
     assert_eq!(surface_box(&scene, 100.0), None);
 }
@@ -79,7 +82,9 @@ fn framed_box_touches_the_margin_at_every_aspect() {
 #[test]
 fn rendered_surface_fills_the_frame_and_nothing_is_cut_off() {
     let scene = cube_scene();
-    let prepared = scene.prepare(lipvol::Method::DEFAULT, ISO).expect("prepare");
+    let prepared = scene
+        .prepare(lipvol::Method::DEFAULT, ISO)
+        .expect("prepare");
     for ortho in [false, true] {
         for (w, h) in SIZES {
             let spec = ViewSpec {
@@ -87,8 +92,15 @@ fn rendered_surface_fills_the_frame_and_nothing_is_cut_off() {
                 ..ViewSpec::default()
             };
             let cam = spec.resolve(&scene, ISO, w, h).expect("camera").camera;
-            let frame = render::render(&prepared, &cam, w, h, &Shading::default(), &Control::default())
-                .expect("render");
+            let frame = render::render(
+                &prepared,
+                &cam,
+                w,
+                h,
+                &Shading::default(),
+                &Control::default(),
+            )
+            .expect("render");
             // Bounding box of the hit pixels, in pixels.
             let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
             for y in 0..h {
@@ -103,12 +115,7 @@ fn rendered_surface_fills_the_frame_and_nothing_is_cut_off() {
             }
             assert!(x0 <= x1, "{w}x{h}: nothing hit");
             // The exact cube's projection, in pixels.
-            let px = |q: [f64; 2]| {
-                (
-                    (q[0] + 1.0) * 0.5 * w as f64,
-                    (1.0 - q[1]) * 0.5 * h as f64,
-                )
-            };
+            let px = |q: [f64; 2]| ((q[0] + 1.0) * 0.5 * w as f64, (1.0 - q[1]) * 0.5 * h as f64);
             let (mut cx0, mut cx1, mut cy0, mut cy1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
             for p in cube_corners() {
                 let (x, y) = px(project(&cam, p, w, h).expect("in front"));
@@ -150,7 +157,10 @@ fn explicit_cameras_are_unchanged() {
     };
     let p = Projection::Perspective { fov_deg: 30.0 };
     let want = Camera::look_at(eye, [24.0, 24.0, 24.0], [0.0, 0.0, 1.0], p).expect("camera");
-    assert_eq!(spec.resolve(&scene, ISO, 64, 32).expect("camera").camera, want);
+    assert_eq!(
+        spec.resolve(&scene, ISO, 64, 32).expect("camera").camera,
+        want
+    );
     for ortho in [false, true] {
         let spec = ViewSpec {
             azimuth: Some(30.0),
@@ -182,7 +192,10 @@ fn explicit_cameras_are_unchanged() {
 fn conflicts_and_ranges_are_refused() {
     let scene = cube_scene();
     let bad = |spec: ViewSpec, needle: &str| {
-        let e = spec.resolve(&scene, ISO, 8, 8).expect_err("refused").to_string();
+        let e = spec
+            .resolve(&scene, ISO, 8, 8)
+            .expect_err("refused")
+            .to_string();
         assert!(e.contains(needle), "{e}");
     };
     bad(
@@ -220,7 +233,10 @@ fn conflicts_and_ranges_are_refused() {
 #[test]
 fn roll_turns_the_image() {
     let scene = cube_scene();
-    let base = ViewSpec::default().resolve(&scene, ISO, 8, 8).expect("camera").camera;
+    let base = ViewSpec::default()
+        .resolve(&scene, ISO, 8, 8)
+        .expect("camera")
+        .camera;
     let rolled = ViewSpec {
         roll: Some(90.0),
         ..ViewSpec::default()
