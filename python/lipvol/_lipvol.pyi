@@ -90,6 +90,18 @@ class Volume:
     @property
     def value_range(self) -> Tuple[float, float]:
         """``(min, max)`` of the samples (computed on each access)."""
+    def histogram(
+        self, bins: int = 64
+    ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        """``(counts, edges)`` of the finite samples, as ``numpy.histogram``."""
+    @overload
+    def percentile(self, q: float) -> float: ...
+    @overload
+    def percentile(self, q: Sequence[float]) -> list[float]: ...
+    def suggest_iso(self) -> float:
+        """The suggested iso-value (what ``iso="auto"`` uses)."""
+    def iso_suggestions(self) -> Dict[str, Any]:
+        """``valleys``, ``modes``, ``otsu`` and ``auto``, as ``lipvol info`` prints them."""
     @property
     def nbytes(self) -> int:
         """Bytes taken by the samples."""
@@ -178,10 +190,23 @@ class Camera:
     def kind(self) -> Literal["orbit", "look_at"]: ...
     @property
     def projection(self) -> Literal["perspective", "orthographic"]: ...
-    def resolve_for(self, volume: Volume) -> Dict[str, Any]:
-        """``eye``, ``forward``, ``right``, ``up`` and ``fov`` or ``height`` for ``volume``."""
+    def resolve_for(
+        self,
+        volume: Volume,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        iso: Optional[float] = None,
+    ) -> Dict[str, Any]:
+        """``eye``, ``forward``, ``right``, ``up`` and ``fov`` or ``height`` for ``volume``
+        (an orbit without a distance frames the surface at ``iso``, else the volume)."""
     def rays(
-        self, volume: Volume, width: Optional[int] = None, height: Optional[int] = None
+        self,
+        volume: Volume,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        iso: Optional[float] = None,
     ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The primary rays of a ``width`` x ``height`` image of ``volume``, row-major
         (row 0 at the top): ``(origins, directions)``, each ``(height * width, 3)``."""
@@ -264,7 +289,7 @@ class Renderer:
         """Seconds taken to build the hierarchy."""
     def render(
         self,
-        iso: float,
+        iso: Union[float, str],
         camera: Optional[Camera] = None,
         width: Optional[int] = None,
         height: Optional[int] = None,
@@ -290,7 +315,7 @@ class Renderer:
         self,
         origins: npt.ArrayLike,
         directions: npt.ArrayLike,
-        iso: float,
+        iso: Union[float, str],
         method: Optional[str] = None,
         *,
         step: Optional[float] = None,
@@ -301,7 +326,7 @@ class Renderer:
         self,
         origins: npt.ArrayLike,
         directions: npt.ArrayLike,
-        iso: float,
+        iso: Union[float, str],
         method: Optional[str] = None,
         *,
         step: Optional[float] = None,

@@ -67,7 +67,7 @@ def test_default_size(renderer):
 def test_trace_equals_render_depth(renderer, method):
     cam = lipvol.Camera.orbit(30, 20)
     res = renderer.render(60.0, camera=cam, width=W, height=H, method=method)
-    origins, dirs = cam.rays(renderer.volume, W, H)
+    origins, dirs = cam.rays(renderer.volume, W, H, iso=60.0)
     assert origins.shape == (W * H, 3) and dirs.shape == (W * H, 3)
     np.testing.assert_allclose(np.linalg.norm(dirs, axis=1), 1.0)
     t = renderer.trace(origins, dirs, 60.0, method=method)

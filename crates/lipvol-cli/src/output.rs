@@ -44,3 +44,29 @@ pub fn check_writable(path: &Path) -> Result<(), CliError> {
     }
     Ok(())
 }
+
+/// Refuses an output whose extension names a format other than `allowed` (lowercase,
+/// without the dot), before any work is done: a file's name should say what it holds.
+pub fn check_extension(path: &Path, allowed: &[&str], what: &str) -> Result<(), CliError> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if allowed.contains(&ext.as_str()) {
+        return Ok(());
+    }
+    let list = allowed
+        .iter()
+        .map(|e| format!(".{e}"))
+        .collect::<Vec<_>>()
+        .join(" or ");
+    let found = if ext.is_empty() {
+        "no extension".to_string()
+    } else {
+        format!("extension .{ext}")
+    };
+    Err(CliError::input(format!(
+        "{}: {found}, but {what} is written as {list}: name the file accordingly",
+        path.display()
+    )))
+}

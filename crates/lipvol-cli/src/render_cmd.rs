@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::args;
 use crate::error::CliError;
 use crate::input::VolumeArgs;
-use crate::output::{check_writable, write_json, write_png};
+use crate::output::{check_extension, check_writable, write_json, write_png};
 use crate::progress::Progress;
 use crate::surface::{SurfaceArgs, warn_if_missed};
 
@@ -24,7 +24,7 @@ pub struct RenderArgs {
     pub input: VolumeArgs,
     #[command(flatten)]
     pub surface: SurfaceArgs,
-    /// Output PNG (8-bit RGBA).
+    /// Output image: PNG (8-bit RGBA), named *.png (other extensions are refused).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image size WxH (or N for N x N).
@@ -190,6 +190,13 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (width, height) = a.size;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
     check_writable(&a.output)?;
+    check_extension(&a.output, &["png"], "the image")?;
+    if let Some(p) = &a.depth {
+        check_extension(p, &["npy"], "--depth")?;
+    }
+    for p in a.work_image.iter().chain(&a.step_histogram) {
+        check_extension(p, &["png"], "the plot")?;
+    }
     for p in a
         .depth
         .iter()

@@ -7,7 +7,7 @@ use lipvol::render::{self, Control};
 
 use crate::error::CliError;
 use crate::input::VolumeArgs;
-use crate::output::{check_writable, write_json};
+use crate::output::{check_extension, check_writable, write_json};
 use crate::surface::{SurfaceArgs, warn_if_missed};
 
 #[derive(Args, Debug)]
@@ -20,7 +20,7 @@ pub struct TraceArgs {
     /// coordinates; directions need not be unit length).
     #[arg(long)]
     pub rays: PathBuf,
-    /// Output .npy of shape (N,): distance t along the unit direction to the first hit,
+    /// Output .npy (the name must end in .npy) of shape (N,): distance t along the unit direction to the first hit,
     /// +inf for a miss.
     #[arg(long)]
     pub out: PathBuf,
@@ -37,6 +37,7 @@ pub struct TraceArgs {
 
 pub fn run(a: TraceArgs) -> Result<(), CliError> {
     check_writable(&a.out)?;
+    check_extension(&a.out, &["npy"], "the distances")?;
     if let Some(p) = &a.stats {
         check_writable(p)?;
     }

@@ -311,3 +311,39 @@ fn the_printed_camera_repeats_the_view() {
     // The same pixels are hit (depths may differ in the last digits of the eye).
     assert_eq!(hits(&x), hits(&y), "{camera}");
 }
+
+#[test]
+fn output_names_must_say_the_format() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let jpg = dir.path().join("x.jpg");
+    let o = run(&[
+        "render",
+        LOBSTER,
+        "--iso",
+        "40",
+        "-o",
+        jpg.to_str().expect("utf8"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err_text(&o).contains(".jpg") && err_text(&o).contains(".png"),
+        "{}",
+        err_text(&o)
+    );
+    assert!(!jpg.exists());
+    let csv = dir.path().join("t.csv");
+    let rays = dir.path().join("r.npy");
+    let o = run(&[
+        "trace",
+        LOBSTER,
+        "--iso",
+        "40",
+        "--rays",
+        rays.to_str().expect("utf8"),
+        "--out",
+        csv.to_str().expect("utf8"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err_text(&o).contains(".npy"), "{}", err_text(&o));
+    assert!(!csv.exists());
+}

@@ -7,7 +7,8 @@
 //! `_ortho` variants are `--ortho [--ortho-height]`.
 
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
-use lipvol::{Camera, Grid, Projection, Shading};
+use lipvol::view::{Framing, ViewSpec};
+use lipvol::{Camera, Grid, Projection, Scene, Shading};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -103,24 +104,81 @@ fn centre(grid: &Grid) -> [f64; 3] {
 }
 
 impl PyCamera {
-    /// The core camera for `grid`, exactly as the CLI builds it.
-    pub fn resolve(&self, grid: &Grid) -> lipvol::Result<Camera> {
-        let projection = match self.proj {
-            Proj::Perspective { fov } => Projection::Perspective { fov_deg: fov },
-            Proj::Orthographic { height } => Projection::Orthographic {
-                height: height.unwrap_or_else(|| Camera::framing_height(grid)),
-            },
-        };
+    /// The camera as the core's front-end policy spells it (what the CLI builds from its
+    /// options).
+    fn spec(&self) -> ViewSpec {
+        let mut v = ViewSpec::default();
+        match self.proj {
+            Proj::Perspective { fov } => v.fov = fov,
+            Proj::Orthographic { height } => {
+                v.ortho = true;
+                v.ortho_height = height;
+            }
+        }
         match self.spec {
             Spec::Orbit {
                 azimuth,
                 elevation,
                 distance,
-            } => Camera::orbit(grid, azimuth, elevation, distance, projection),
+            } => {
+                v.azimuth = Some(azimuth);
+                v.elevation = Some(elevation);
+                v.distance = distance;
+            }
             Spec::LookAt { eye, target, up } => {
-                Camera::look_at(eye, target.unwrap_or_else(|| centre(grid)), up, projection)
+                v.eye = Some(eye);
+                v.look_at = target;
+                v.up = Some(up);
             }
         }
+        v
+    }
+
+    /// The core camera for a `width x height` image of `scene`'s surface at `iso`, exactly
+    /// as the CLI builds it (an orbit without a distance frames the surface).
+    pub fn resolve_scene(
+        &self,
+        scene: &Scene,
+        iso: f64,
+        width: usize,
+        height: usize,
+    ) -> lipvol::Result<Camera> {
+        Ok(self.spec().resolve(scene, iso, width, height)?.camera)
+    }
+
+    /// The core camera for a `width x height` image of a volume on `grid` without an
+    /// iso-value: the framing fits the whole volume (`--frame volume`).
+    pub fn resolve(&self, grid: &Grid, width: usize, height: usize) -> lipvol::Result<Camera> {
+        let spec = ViewSpec {
+            framing: Framing::Volume,
+            ..self.spec()
+        };
+        Ok(spec
+            .resolve_in(grid, Ok(grid.world_bounds()), width, height)?
+            .camera)
+    }
+
+    /// The camera for `volume`, framing its surface at `iso` when given.
+    fn resolve_for_volume(
+        &self,
+        py: Python<'_>,
+        volume: &PyVolume,
+        iso: Option<f64>,
+        width: usize,
+        height: usize,
+    ) -> PyResult<Camera> {
+        let cam = match iso {
+            None => self.resolve(volume.grid(), width, height),
+            Some(iso) => {
+                let any = volume.any().clone();
+                let this = *self;
+                py.detach(move || {
+                    let scene = Scene::new(any)?;
+                    this.resolve_scene(&scene, iso, width, height)
+                })
+            }
+        };
+        cam.map_err(|e| core_err_in("Camera", e))
     }
 
     /// Builds and checks a camera: every check that does not depend on the volume is done
@@ -145,10 +203,23 @@ impl PyCamera {
             _ => cam,
         };
         probe
-            .resolve(&probe_grid)
+            .resolve(&probe_grid, 8, 8)
             .map_err(|e| core_err_in("Camera", e))?;
         Ok(cam)
     }
+}
+
+/// `width` and `height` (default the CLI's size), checked.
+fn sides(
+    width: Option<&Bound<'_, PyAny>>,
+    height: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(usize, usize)> {
+    let size = lipvol::camera::DEFAULT_IMAGE_SIZE;
+    let side = |v: Option<&Bound<'_, PyAny>>, name| match v.filter(|v| !v.is_none()) {
+        Some(v) => args::image_side(v, name),
+        None => Ok(size),
+    };
+    Ok((side(width, "width")?, side(height, "height")?))
 }
 
 /// A point away from `eye` in a direction not parallel to `up`, for checking a camera
@@ -288,16 +359,22 @@ impl PyCamera {
         }
     }
 
-    /// The eye, view axes and projection this camera has for `volume`, as a dict
-    /// (`eye`, `forward`, `right`, `up`, and `fov` or `height`).
+    /// The eye, view axes and projection this camera has for a `width x height` image
+    /// of `volume`, as a dict (`eye`, `forward`, `right`, `up`, and `fov` or `height`).
+    /// An orbit without a distance frames the surface at `iso` when given (as a render
+    /// does), else the whole volume.
+    #[pyo3(signature = (volume, width=None, height=None, *, iso=None))]
     fn resolve_for<'py>(
         &self,
         py: Python<'py>,
         volume: PyRef<'py, PyVolume>,
+        width: Option<&Bound<'py, PyAny>>,
+        height: Option<&Bound<'py, PyAny>>,
+        iso: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let cam = self
-            .resolve(volume.grid())
-            .map_err(|e| core_err_in("Camera", e))?;
+        let (w, h) = sides(width, height)?;
+        let iso = iso.map(|i| finite(i, "iso")).transpose()?;
+        let cam = self.resolve_for_volume(py, &volume, iso, w, h)?;
         let d = PyDict::new(py);
         d.set_item("eye", PyTuple::new(py, cam.eye)?)?;
         d.set_item("forward", PyTuple::new(py, cam.forward)?)?;
@@ -313,28 +390,21 @@ impl PyCamera {
     /// The primary rays of a `width x height` image of `volume`, one per pixel in row-major
     /// order (row 0 at the top): `(origins, directions)`, each `(height * width, 3)`
     /// float64, directions of unit length. `Renderer.trace` on these rays gives the
-    /// render's depth.
-    #[pyo3(signature = (volume, width=None, height=None))]
+    /// render's depth when the render's ``iso`` is given (an orbit without a distance
+    /// frames the surface at ``iso``; without it, the whole volume).
+    #[pyo3(signature = (volume, width=None, height=None, *, iso=None))]
     fn rays<'py>(
         &self,
         py: Python<'py>,
         volume: PyRef<'py, PyVolume>,
         width: Option<&Bound<'py, PyAny>>,
         height: Option<&Bound<'py, PyAny>>,
+        iso: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let size = lipvol::camera::DEFAULT_IMAGE_SIZE;
-        let w = match width {
-            Some(w) => args::image_side(w, "width")?,
-            None => size,
-        };
-        let h = match height {
-            Some(h) => args::image_side(h, "height")?,
-            None => size,
-        };
+        let (w, h) = sides(width, height)?;
         crate::renderer::check_image_memory(w, h, 48)?;
-        let cam = self
-            .resolve(volume.grid())
-            .map_err(|e| core_err_in("Camera", e))?;
+        let iso = iso.map(|i| finite(i, "iso")).transpose()?;
+        let cam = self.resolve_for_volume(py, &volume, iso, w, h)?;
         let (o, d) = py.detach(|| {
             let mut o = Vec::with_capacity(3 * w * h);
             let mut d = Vec::with_capacity(3 * w * h);

@@ -4,12 +4,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use lipvol::iso::IsoSpec;
 use lipvol::method::MethodOptions;
 use lipvol::render::{self, Control};
 use lipvol::stats::StepHistogram;
 use lipvol::{Scene, Shading};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyImportError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyImportError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
@@ -126,7 +127,7 @@ impl PyRenderer {
         step: Option<&Bound<'_, PyAny>>,
         step_histogram: bool,
     ) -> PyResult<PyRenderResult> {
-        let iso = args::number(iso, "iso")?;
+        let iso = iso_arg(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
         let camera = camera_arg(camera)?;
@@ -152,7 +153,7 @@ impl PyRenderer {
             ];
         }
         let camera = camera
-            .resolve(self.scene.grid())
+            .resolve_scene(&self.scene, iso, width, height)
             .map_err(|e| core_err_in("camera", e))?;
         let job = RenderJob {
             iso,
@@ -187,6 +188,7 @@ impl PyRenderer {
             core_err,
         )?;
 
+        warn_if_missed(py, &frame.stats, iso, &self.scene)?;
         let stats = stats_dict(py, &frame.stats)?;
         stats.set_item("build_once_ms", 1e3 * self.build_seconds)?;
         stats.set_item("build_per_iso_ms", 1e3 * build_per_iso)?;
@@ -232,7 +234,7 @@ impl PyRenderer {
         step: Option<&Bound<'py, PyAny>>,
         return_stats: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let iso = args::number(iso, "iso")?;
+        let iso = iso_arg(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
         let o = ray_array(py, origins, "origins")?;
@@ -275,6 +277,7 @@ impl PyRenderer {
             },
             core_err,
         )?;
+        warn_if_missed(py, &stats, iso, &self.scene)?;
         let t = PyArray1::from_vec(py, t).into_any();
         if return_stats {
             let s = stats_dict(py, &stats)?;
@@ -292,6 +295,38 @@ impl PyRenderer {
             self.build_seconds
         )
     }
+}
+
+/// `iso=`: a number, or a string `"p99"` / `"auto"` resolved on the volume's samples (the
+/// CLI's `--iso` forms).
+fn iso_arg(py: Python<'_>, iso: &Bound<'_, PyAny>, scene: &Arc<Scene>) -> PyResult<f64> {
+    if let Ok(text) = iso.extract::<String>() {
+        let spec = IsoSpec::parse(&text).map_err(|e| PyValueError::new_err(format!("iso: {e}")))?;
+        let scene = scene.clone();
+        return py
+            .detach(move || spec.resolve(scene.volume()))
+            .map_err(|e| PyValueError::new_err(format!("iso {text:?}: {e}")));
+    }
+    args::number(iso, "iso")
+}
+
+/// A `UserWarning` when no ray hit the surface, with the data's range.
+fn warn_if_missed(
+    py: Python<'_>,
+    stats: &lipvol::RenderStats,
+    iso: f64,
+    scene: &Scene,
+) -> PyResult<()> {
+    if stats.hit_rays > 0 {
+        return Ok(());
+    }
+    let range = Some(scene.volume().value_range());
+    let text = lipvol::iso::miss_message(iso, range).replace(
+        "a percentile (p99) or auto",
+        "a percentile (\"p99\") or \"auto\"",
+    );
+    let msg = std::ffi::CString::new(text).expect("no NUL in the message");
+    PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 1)
 }
 
 /// `step=` of the sampling methods (`None`: the core's default), checked by the core.

@@ -396,6 +396,77 @@ impl PyVolume {
         py.detach(move || v.value_range())
     }
 
+    /// ``(counts, edges)`` of the finite samples in ``bins`` equal bins over their range,
+    /// as ``numpy.histogram(a[np.isfinite(a)], bins)`` gives them (int64 and float64).
+    #[pyo3(signature = (bins=64))]
+    fn histogram<'py>(
+        &self,
+        py: Python<'py>,
+        bins: usize,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        if !(1..=1 << 20).contains(&bins) {
+            return Err(PyValueError::new_err(format!(
+                "bins must be 1 .. 1048576, got {bins}"
+            )));
+        }
+        let v = self.inner.clone();
+        let h = py
+            .detach(move || lipvol::values::histogram(&v, bins))
+            .ok_or_else(|| PyValueError::new_err("no sample is finite: there is no histogram"))?;
+        let counts: Vec<i64> = h.counts.iter().map(|&c| c as i64).collect();
+        Ok((
+            numpy::PyArray1::from_vec(py, counts).into_any(),
+            numpy::PyArray1::from_vec(py, h.edges()).into_any(),
+        ))
+    }
+
+    /// The ``q``-th percentile (0..100) of the finite samples, exactly as
+    /// ``numpy.percentile`` (``linear``); ``q`` may be a number or a sequence.
+    fn percentile(&self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        let (qs, one) = match q.extract::<f64>() {
+            Ok(x) => (vec![x], true),
+            Err(_) => (q.extract::<Vec<f64>>()?, false),
+        };
+        let v = self.inner.clone();
+        let qs2 = qs.clone();
+        let p = py
+            .detach(move || lipvol::values::percentiles(&v, &qs2))
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "percentiles {qs:?}: each must be in 0 .. 100, and some sample finite"
+                ))
+            })?;
+        Ok(if one {
+            p[0].into_pyobject(py)?.into_any().unbind()
+        } else {
+            PyList::new(py, p)?.into_any().unbind()
+        })
+    }
+
+    /// The suggested iso-value (what ``iso="auto"`` and the CLI's ``--iso auto`` use): the
+    /// boundary between the histogram's main modes nearest Otsu's threshold (see
+    /// ``iso_suggestions`` for all of them).
+    fn suggest_iso(&self, py: Python<'_>) -> PyResult<f64> {
+        let v = self.inner.clone();
+        py.detach(move || lipvol::iso::IsoSpec::Auto.resolve(&v))
+            .map_err(PyValueError::new_err)
+    }
+
+    /// Every suggestion, as ``lipvol info`` prints them: a dict of ``valleys`` (the
+    /// boundaries between the main modes), ``modes``, ``otsu`` and ``auto``.
+    fn iso_suggestions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let v = self.inner.clone();
+        let s = py
+            .detach(move || lipvol::iso::Suggestions::of(&v))
+            .map_err(PyValueError::new_err)?;
+        let d = PyDict::new(py);
+        d.set_item("valleys", PyList::new(py, &s.valleys)?)?;
+        d.set_item("modes", PyList::new(py, &s.modes)?)?;
+        d.set_item("otsu", s.otsu)?;
+        d.set_item("auto", s.auto)?;
+        Ok(d)
+    }
+
     /// Bytes taken by the samples.
     #[getter]
     fn nbytes(&self) -> usize {

@@ -272,8 +272,27 @@ impl ViewSpec {
         width: usize,
         height: usize,
     ) -> Result<Resolved> {
+        let framed = match self.framing {
+            Framing::Volume => Ok(scene.grid().world_bounds()),
+            Framing::Surface => surface_box(scene, iso).ok_or_else(|| {
+                format!(
+                    "no part of the volume can hold the surface at iso {iso}: framing the whole volume"
+                )
+            }),
+        };
+        self.resolve_in(scene.grid(), framed, width, height)
+    }
+
+    /// The camera for a `width x height` image of a volume on `grid`, the automatic framing
+    /// fitting the box `framed` (`Err(note)`: the whole volume, with that note).
+    pub fn resolve_in(
+        &self,
+        grid: &Grid,
+        framed: std::result::Result<([f64; 3], [f64; 3]), String>,
+        width: usize,
+        height: usize,
+    ) -> Result<Resolved> {
         self.check()?;
-        let grid = scene.grid();
         let mut notes = Vec::new();
         let projection = |height_default: f64| {
             if self.ortho {
@@ -337,18 +356,10 @@ impl ViewSpec {
                 notes,
             });
         }
-        let (lo, hi) = match self.framing {
-            Framing::Volume => grid.world_bounds(),
-            Framing::Surface => match surface_box(scene, iso) {
-                Some(b) => b,
-                None => {
-                    notes.push(format!(
-                        "no part of the volume can hold the surface at iso {iso}: framing the whole volume"
-                    ));
-                    grid.world_bounds()
-                }
-            },
-        };
+        let (lo, hi) = framed.unwrap_or_else(|note| {
+            notes.push(note);
+            grid.world_bounds()
+        });
         let centre = self.look_at.unwrap_or([
             0.5 * (lo[0] + hi[0]),
             0.5 * (lo[1] + hi[1]),
