@@ -59,6 +59,18 @@ pub(crate) fn read(
             raw.dtype
         )
     };
+    if found > expected {
+        // Extra bytes are most often a header the options did not skip: say how many.
+        let header = found - layout.bytes;
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            problem: format!(
+                "{} ({expected} bytes) but the file holds {found} bytes, {} more: a {header}-byte header would explain it (--header-skip {header})",
+                what(),
+                found - expected
+            ),
+        });
+    }
     if found != expected {
         return Err(IoError::DataSize {
             path: path.to_path_buf(),

@@ -49,14 +49,31 @@ fn size_must_match_exactly() {
         let p = t.write("v.raw", &vec![0; len]);
         let e = read_volume(&p, &with_raw(raw)).unwrap_err();
         names_file(&e, &p);
-        assert_eq!(
-            e.to_string(),
-            format!(
-                "{}: raw options say 10x10x10 uint16 after a 0-byte header skip (2000 bytes) but the file holds {len} bytes",
-                p.display()
-            )
+        let mut want = format!(
+            "{}: raw options say 10x10x10 uint16 after a 0-byte header skip (2000 bytes) but the file holds {len} bytes",
+            p.display()
         );
+        if len > 2000 {
+            // Too many bytes: the surplus is offered as a header to skip.
+            want += &format!(
+                ", {} more: a {}-byte header would explain it (--header-skip {})",
+                len - 2000,
+                len - 2000,
+                len - 2000
+            );
+        }
+        assert_eq!(e.to_string(), want);
     }
+    // With a skip already given, the hint counts it in.
+    let mut skipped = raw;
+    skipped.header_skip = 100;
+    let p = t.write("h.raw", &vec![0; 2352]);
+    let e = read_volume(&p, &with_raw(skipped)).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("252 more: a 352-byte header would explain it (--header-skip 352)"),
+        "{e}"
+    );
     let p = t.write("ok.dat", &[0; 2000]);
     let r = read_raw(&p, &raw, &ReadOptions::default()).unwrap();
     assert_eq!(r.volume.grid().spacing, [1.0; 3]);
