@@ -94,15 +94,6 @@ impl Default for PyCamera {
     }
 }
 
-fn centre(grid: &Grid) -> [f64; 3] {
-    let (lo, hi) = grid.world_bounds();
-    [
-        0.5 * (lo[0] + hi[0]),
-        0.5 * (lo[1] + hi[1]),
-        0.5 * (lo[2] + hi[2]),
-    ]
-}
-
 impl PyCamera {
     /// The camera as the core's front-end policy spells it (what the CLI builds from its
     /// options).
