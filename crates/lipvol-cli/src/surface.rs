@@ -60,7 +60,7 @@ impl SurfaceArgs {
 /// Says on stderr that nothing was hit, with the data range (always: an empty result is
 /// worth a line even under `--quiet`).
 pub fn warn_if_missed(stats: &RenderStats, iso: f64, volume: &AnyVolume) {
-    if stats.hit_rays == 0 {
+    if stats.hit_rays == 0 && stats.rays > 0 {
         let range = lipvol::values::counts(volume).range;
         eprintln!("lipvol: warning: {}", lipvol::iso::miss_message(iso, range));
     }

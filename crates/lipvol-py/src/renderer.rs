@@ -317,7 +317,8 @@ fn warn_if_missed(
     iso: f64,
     scene: &Scene,
 ) -> PyResult<()> {
-    if stats.hit_rays > 0 {
+    // No rays asked for is not a miss.
+    if stats.hit_rays > 0 || stats.rays == 0 {
         return Ok(());
     }
     let range = Some(scene.volume().value_range());
