@@ -4,18 +4,20 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use clap::Args;
-use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use lipvol::camera::DEFAULT_FOV;
 use lipvol::render::{self, Control};
-use lipvol::{Camera, Grid, Projection, Shading};
+use lipvol::view::{DEFAULT_MARGIN, Framing, NamedView, Resolved, ViewSpec};
+use lipvol::{Scene, Shading};
 use serde::Serialize;
 
 use crate::args;
 use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::look_args::LookArgs;
-use crate::output::{check_writable, write_json, write_png};
+use crate::output::{check_extension, check_writable, write_json, write_png};
 use crate::progress::Progress;
-use crate::surface::SurfaceArgs;
+use crate::surface::{SurfaceArgs, warn_if_missed};
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -25,7 +27,7 @@ pub struct RenderArgs {
     pub surface: SurfaceArgs,
     #[command(flatten)]
     pub look: LookArgs,
-    /// Output PNG (8-bit RGBA).
+    /// Output image: PNG (8-bit RGBA), named *.png (other extensions are refused).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image size WxH (or N for N x N).
@@ -56,70 +58,114 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
-/// Camera choice: an explicit eye/look-at, or an orbit around the volume's centre.
+/// Camera choice: an explicit eye/look-at, or an orbit around the surface or volume.
 #[derive(Args, Debug, Clone)]
 pub struct CameraArgs {
-    /// Eye position x,y,z (world units); with --look-at.
-    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    /// Eye position x,y,z (world units): an explicit camera, looking at --look-at.
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, value_name = "X,Y,Z", help_heading = "Camera")]
     pub eye: Option<[f64; 3]>,
-    /// Point the camera looks at (default: the volume's centre).
-    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    /// Point the camera looks at (default: the volume's centre with --eye or --distance,
+    /// else the centre of what is framed).
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, value_name = "X,Y,Z", help_heading = "Camera")]
     pub look_at: Option<[f64; 3]>,
-    /// Up vector for --eye (default 0,0,1).
-    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, help_heading = "Camera")]
+    /// Up vector (default 0,0,1; 0,1,0 looking straight along z; the face for --view top/bottom).
+    #[arg(long, value_parser = args::triple, allow_hyphen_values = true, value_name = "X,Y,Z", help_heading = "Camera")]
     pub up: Option<[f64; 3]>,
+    /// Turn the camera about its viewing axis by this many degrees (the image turns
+    /// counter-clockwise).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "DEG",
+        help_heading = "Camera"
+    )]
+    pub roll: Option<f64>,
     /// Vertical field of view in degrees (perspective).
-    #[arg(long, default_value_t = DEFAULT_FOV, help_heading = "Camera")]
+    #[arg(long, default_value_t = DEFAULT_FOV, value_name = "DEG", help_heading = "Camera")]
     pub fov: f64,
-    /// Orbit: degrees around the z axis, from +x towards +y.
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_AZIMUTH, help_heading = "Camera")]
-    pub azimuth: f64,
-    /// Orbit: degrees above the xy plane.
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_ELEVATION, help_heading = "Camera")]
-    pub elevation: f64,
-    /// Orbit: distance from the centre (default: frames the whole volume).
-    #[arg(long, help_heading = "Camera")]
+    /// Orbit: degrees around the z axis, from +x towards +y [default: -90]; values outside
+    /// -180..180 are wrapped (with a note).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "DEG",
+        help_heading = "Camera"
+    )]
+    pub azimuth: Option<f64>,
+    /// Orbit: degrees above the xy plane, -90..90 [default: 55].
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "DEG",
+        help_heading = "Camera"
+    )]
+    pub elevation: Option<f64>,
+    /// Orbit: a named view in the patient frame (LPS: +x left, +y posterior, +z head),
+    /// head up; instead of --azimuth/--elevation.
+    #[arg(long, value_parser = PossibleValuesParser::new(NamedView::NAMES).map(|s| s.parse::<NamedView>().expect("listed")), help_heading = "Camera")]
+    pub view: Option<NamedView>,
+    /// Orbit: distance from the volume's centre (or --look-at). Without it the camera
+    /// stands where the framed box just fits the image (see --frame, --margin, --zoom).
+    #[arg(long, value_name = "WORLD", help_heading = "Camera")]
     pub distance: Option<f64>,
+    /// What the automatic framing fits in the image: the box of the nodes that can hold
+    /// the surface, or the whole volume.
+    #[arg(long, default_value = "surface", value_parser = PossibleValuesParser::new(Framing::NAMES).map(|s| s.parse::<Framing>().expect("listed")), help_heading = "Camera")]
+    pub frame: Framing,
+    /// Fraction of the image's width and height kept free on each side by the framing.
+    #[arg(long, default_value_t = DEFAULT_MARGIN, value_name = "FRACTION", help_heading = "Camera")]
+    pub margin: f64,
+    /// Magnify the framed view F times (narrows the field of view or orthographic height).
+    #[arg(long, value_name = "F", help_heading = "Camera")]
+    pub zoom: Option<f64>,
     /// Orthographic projection instead of perspective.
     #[arg(long, help_heading = "Camera")]
     pub ortho: bool,
-    /// Orthographic view height in world units (default: frames the volume).
-    #[arg(long, help_heading = "Camera")]
+    /// Orthographic view height in world units (default: fits the framed box; with --eye
+    /// or --distance, the volume's bounding-sphere diameter).
+    #[arg(long, value_name = "WORLD", help_heading = "Camera")]
     pub ortho_height: Option<f64>,
 }
 
 impl CameraArgs {
-    pub fn camera(&self, grid: &Grid) -> Result<Camera, CliError> {
-        let projection = if self.ortho {
-            Projection::Orthographic {
-                height: self
-                    .ortho_height
-                    .unwrap_or_else(|| Camera::framing_height(grid)),
+    pub fn spec(&self) -> ViewSpec {
+        ViewSpec {
+            eye: self.eye,
+            look_at: self.look_at,
+            up: self.up,
+            azimuth: self.azimuth,
+            elevation: self.elevation,
+            roll: self.roll,
+            distance: self.distance,
+            view: self.view,
+            fov: self.fov,
+            ortho: self.ortho,
+            ortho_height: self.ortho_height,
+            framing: self.frame,
+            zoom: self.zoom,
+            margin: self.margin,
+        }
+    }
+
+    /// The camera for a `width x height` image of the surface at `iso` (notes on stderr
+    /// unless `quiet`).
+    pub fn camera(
+        &self,
+        scene: &Scene,
+        iso: f64,
+        (width, height): (usize, usize),
+        quiet: bool,
+    ) -> Result<Resolved, CliError> {
+        let r = self
+            .spec()
+            .resolve(scene, iso, width, height)
+            .map_err(|e| CliError::core("", e))?;
+        if !quiet {
+            for n in &r.notes {
+                eprintln!("lipvol: note: {n}");
             }
-        } else {
-            Projection::Perspective { fov_deg: self.fov }
-        };
-        let cam = match self.eye {
-            Some(eye) => Camera::look_at(
-                eye,
-                self.look_at.unwrap_or_else(|| grid.centre()),
-                self.up.unwrap_or([0.0, 0.0, 1.0]),
-                projection,
-            ),
-            None => {
-                if self.look_at.is_some() || self.up.is_some() {
-                    return Err(CliError::input("--look-at and --up need --eye"));
-                }
-                Camera::orbit(
-                    grid,
-                    self.azimuth,
-                    self.elevation,
-                    self.distance,
-                    projection,
-                )
-            }
-        };
-        cam.map_err(|e| CliError::core("", e))
+        }
+        Ok(r)
     }
 }
 
@@ -137,15 +183,25 @@ pub struct RenderRecord {
     pub build_once_ms: f64,
     pub build_per_iso_ms: f64,
     pub render_ms: f64,
+    /// The resolved camera, as the options that repeat it.
+    pub camera: String,
     #[serde(flatten)]
     pub stats: lipvol::stats::StatsSummary,
 }
 
 pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (width, height) = a.size;
-    let iso = a.surface.iso_or(&a.look.isos())?;
+    let surfaces = a.look.isos();
+    a.surface.check_given(&surfaces)?;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
     check_writable(&a.output)?;
+    check_extension(&a.output, &["png"], "the image")?;
+    if let Some(p) = &a.depth {
+        check_extension(p, &["npy"], "--depth")?;
+    }
+    for p in a.work_image.iter().chain(&a.step_histogram) {
+        check_extension(p, &["png"], "the plot")?;
+    }
     for p in a
         .depth
         .iter()
@@ -156,8 +212,16 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         check_writable(p)?;
     }
     let loaded = a.input.load()?;
+    let isos = a
+        .surface
+        .resolve_isos(loaded.volume(), &loaded.name, a.quiet, &surfaces)?;
+    if !a.surface.iso.is_empty() {
+        // --iso draws one surface; several are given with --surface.
+        SurfaceArgs::single(&isos)?;
+    }
+    // The first surface names the render in records and frames the default view.
+    let iso = isos[0];
     let grid = *loaded.volume().grid();
-    let camera = a.camera.camera(&grid)?;
     let mut shading = Shading {
         background: a.background,
         ..Shading::default()
@@ -170,9 +234,12 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         ];
     }
     let (scene, build_once) = loaded.scene()?;
-    let prepared = a.surface.prepare_isos(&scene, &a.look.isos())?;
+    let prepared = a.surface.prepare(&scene, &isos)?;
     let look = a.look.look(shading);
     look.check(&prepared).map_err(LookArgs::refused)?;
+    let view = a.camera.camera(&scene, iso, a.size, a.quiet)?;
+    let camera = view.camera;
+
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);
@@ -190,6 +257,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     )
     .map_err(|e| CliError::core(&loaded.name, e))?;
     progress.finish();
+    warn_if_missed(&frame.stats, &isos, loaded.volume());
 
     write_png(&a.output, width, height, &frame.rgba)?;
     if let Some(p) = &a.depth {
@@ -217,6 +285,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         build_once_ms: 1e3 * build_once,
         build_per_iso_ms: 1e3 * prepared.build_seconds,
         render_ms: 1e3 * frame.render_seconds,
+        camera: view.repeat_options(),
         stats: frame.stats.summary(),
     };
     if let Some(p) = &a.stats {
@@ -224,14 +293,15 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     }
     if !a.quiet {
         eprintln!(
-            "{}: {} iso {} {}x{} in {:.1} ms: {}",
+            "{}: {} iso {} {}x{} in {:.1} ms: {}\n  camera: {}",
             a.output.display(),
             a.surface.method,
             iso,
             width,
             height,
             record.render_ms,
-            frame.stats.line()
+            frame.stats.line(),
+            record.camera
         );
     }
     Ok(())

@@ -8,8 +8,8 @@ use lipvol::render::{self, Control};
 
 use crate::error::CliError;
 use crate::input::VolumeArgs;
-use crate::output::{check_writable, write_json};
-use crate::surface::SurfaceArgs;
+use crate::output::{check_extension, check_writable, write_json};
+use crate::surface::{SurfaceArgs, iso_label, warn_if_missed};
 
 #[derive(Args, Debug)]
 pub struct TraceArgs {
@@ -21,10 +21,11 @@ pub struct TraceArgs {
     /// coordinates; directions need not be unit length).
     #[arg(long)]
     pub rays: PathBuf,
-    /// Output .npy of shape (N,): distance t along the unit direction to the first hit (of
-    /// any of the iso-values), +inf for a miss. With --all-crossings: shape (M, 4), rows
-    /// [ray index, t, iso index, direction], sorted by ray then t (iso index into the
-    /// iso-values sorted ascending; direction +1 rising above the value, -1 falling below).
+    /// Output .npy (the name must end in .npy) of shape (N,): distance t along the unit
+    /// direction to the first hit (of any of the iso-values), +inf for a miss. With
+    /// --all-crossings: shape (M, 4), rows [ray index, t, iso index, direction], sorted by
+    /// ray then t (iso index into the iso-values sorted ascending; direction +1 rising above
+    /// the value, -1 falling below).
     #[arg(long)]
     pub out: PathBuf,
     /// Write every crossing of every iso-value, not only the first hit (exact methods).
@@ -42,8 +43,9 @@ pub struct TraceArgs {
 }
 
 pub fn run(a: TraceArgs) -> Result<(), CliError> {
-    a.surface.isos()?;
+    a.surface.check_given(&[])?;
     check_writable(&a.out)?;
+    check_extension(&a.out, &["npy"], "the distances")?;
     if let Some(p) = &a.stats {
         check_writable(p)?;
     }
@@ -60,8 +62,11 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
         .collect();
     let rays = render::rays_from_rows(&rows).map_err(|e| CliError::core(&rays_name, e))?;
     let loaded = a.input.load()?;
+    let isos = a
+        .surface
+        .resolve_isos(loaded.volume(), &loaded.name, a.quiet, &[])?;
     let (scene, build_once) = loaded.scene()?;
-    let prepared = a.surface.prepare(&scene)?;
+    let prepared = a.surface.prepare(&scene, &isos)?;
     let start = std::time::Instant::now();
     let control = Control::default();
     let core = |e| CliError::core(&loaded.name, e);
@@ -78,6 +83,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
         (t, vec![n], stats)
     };
     let trace_ms = 1e3 * start.elapsed().as_secs_f64();
+    warn_if_missed(&stats, &isos, loaded.volume());
     if a.out_dtype == "float32" {
         let v32: Vec<f32> = values.iter().map(|&x| x as f32).collect();
         lipvol_io::write_npy_f32(&a.out, &shape, &v32)?;
@@ -105,7 +111,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             "{}: {} iso {}: {}",
             a.out.display(),
             a.surface.method,
-            a.surface.iso_label(),
+            iso_label(&isos),
             stats.line()
         );
     }

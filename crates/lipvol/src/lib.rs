@@ -24,6 +24,7 @@ pub mod field;
 pub mod generate;
 pub mod hierarchy;
 pub mod integrator;
+pub mod iso;
 pub mod method;
 pub mod ray;
 pub mod render;
@@ -31,6 +32,8 @@ pub mod scene;
 pub mod shading;
 pub mod stats;
 pub mod traversal;
+pub mod values;
+pub mod view;
 pub mod volume;
 
 pub use camera::{Camera, Projection};
