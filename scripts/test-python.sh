@@ -17,13 +17,13 @@ cd "$(dirname "$0")/.."
 
 PY=${PYTHON:-python3}
 VENV=${LIPVOL_VENV:-.venv}
-DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile)
+DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile selenium)
 
 if [ ! -x "$VENV/bin/python" ]; then
     echo "== creating $VENV"
     "$PY" -m venv "$VENV"
 fi
-if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, selenium" 2>/dev/null; then
     echo "== installing ${DEPS[*]}"
     "$VENV/bin/python" -m pip install -q --upgrade pip
     "$VENV/bin/python" -m pip install -q "${DEPS[@]}"
@@ -38,5 +38,10 @@ echo "== building and installing lipvol (maturin develop --release)"
 VIRTUAL_ENV="$PWD/$VENV" CARGO_TARGET_DIR="$PWD/target/py" \
     "$VENV/bin/maturin" develop --release --quiet
 
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+    echo "== NOTE: no chromium/chromedriver: the viewer's browser tests (tests/python/test_viewer.py) will be SKIPPED"
+    echo "         (apt-get install -y chromium chromium-driver; .ci/run installs them)"
+fi
+
 echo "== pytest tests/python"
-exec "$VENV/bin/python" -m pytest tests/python "$@"
+exec "$VENV/bin/python" -m pytest -rs tests/python "$@"

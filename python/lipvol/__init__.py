@@ -29,10 +29,12 @@ from ._lipvol import (
     Renderer,
     RenderResult,
     Shading,
+    Viewer,
     Volume,
     __version__,
     open,
 )
+from ._view import view
 
 __all__ = [
     "Camera",
@@ -50,7 +52,9 @@ __all__ = [
     "RenderResult",
     "Renderer",
     "Shading",
+    "Viewer",
     "Volume",
     "__version__",
     "open",
+    "view",
 ]

@@ -307,3 +307,19 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: Literal[True],
     ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
+
+class Viewer:
+    """A running browser viewer (see ``lipvol.view``)."""
+
+    @property
+    def url(self) -> str:
+        """The page's address, with the access token."""
+    @property
+    def running(self) -> bool:
+        """Whether the server still runs."""
+    def close(self) -> None:
+        """Stops the server; safe to call twice."""
+    def __enter__(self) -> "Viewer": ...
+    def __exit__(self, *args: Any) -> None: ...
+
+def _view(renderer: Renderer, port: int = 0, host: str = "127.0.0.1", name: str = "volume") -> Viewer: ...

@@ -4,6 +4,7 @@
 //! - [`volume`]: `Volume.from_numpy` (zero-copy over C-contiguous arrays) and `open`.
 //! - [`renderer`]: `Renderer` (the hierarchy, built once), `render`, `trace`, `RenderResult`.
 //! - [`camera`]: `Camera` (orbit / look-at, perspective / orthographic) and `Shading`.
+//! - [`view`]: `lipvol.view`'s server (the browser viewer) on a background thread.
 //! - [`run`]: running core work with the GIL released while Ctrl-C stays responsive.
 //! - [`errors`]: core and I/O errors as Python exceptions.
 //!
@@ -15,6 +16,7 @@ mod camera;
 mod errors;
 mod renderer;
 mod run;
+mod view;
 mod volume;
 
 use pyo3::prelude::*;
@@ -30,6 +32,8 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::PyCamera>()?;
     m.add_class::<camera::PyShading>()?;
     m.add_function(wrap_pyfunction!(volume::open, m)?)?;
+    m.add_class::<view::PyViewer>()?;
+    m.add_function(wrap_pyfunction!(view::_view, m)?)?;
     m.add("FileFormatError", errors::file_format_error(py)?)?;
 
     m.add("DEFAULT_METHOD", lipvol::Method::DEFAULT.name())?;

@@ -62,6 +62,13 @@ struct RenderJob {
     shading: Shading,
 }
 
+impl PyRenderer {
+    /// The scene, shared with whoever else serves it (the viewer).
+    pub fn scene(&self) -> Arc<Scene> {
+        self.scene.clone()
+    }
+}
+
 #[pymethods]
 impl PyRenderer {
     #[new]
