@@ -236,10 +236,16 @@ fn work_colours_span_viridis_on_the_figure_scale() {
     let c = lipvol_plot::work_colours(&[3, 3, 10, 6]);
     assert_eq!((c.min, c.max, c.log), (3, 10, false));
     assert_eq!(c.rgba.len(), 16);
-    // Viridis runs from dark purple (68, 1, 84) to yellow (253, 231, 37).
-    assert_eq!(&c.rgba[0..4], &[68, 1, 84, 255]);
-    assert_eq!(&c.rgba[4..8], &[68, 1, 84, 255]);
-    assert_eq!(&c.rgba[8..12], &[253, 231, 37, 255]);
+    // Viridis runs from dark purple (68, 1, 84) to yellow (253, 231, 37); plotters'
+    // table rounds its ends within a level or two.
+    let near = |px: &[u8], want: [u8; 4]| px.iter().zip(want).all(|(&a, b)| a.abs_diff(b) <= 2);
+    assert!(near(&c.rgba[0..4], [68, 1, 84, 255]), "{:?}", &c.rgba[0..4]);
+    assert_eq!(&c.rgba[0..4], &c.rgba[4..8]);
+    assert!(
+        near(&c.rgba[8..12], [253, 231, 37, 255]),
+        "{:?}",
+        &c.rgba[8..12]
+    );
     let mid = &c.rgba[12..16];
     assert!(mid != &c.rgba[0..4] && mid != &c.rgba[8..12]);
     // A range over 64x switches to log1p, as the figure does.
