@@ -41,7 +41,8 @@ def test_stubs_cover_the_module():
             n for n in dir(getattr(_lipvol, cls)) if not n.startswith("__")
         } - set(dir(OSError))
         assert methods == runtime, cls
-    assert set(lipvol.__all__) == public
+    # The package adds the pure-Python helpers (python/lipvol/_view.py) to the module.
+    assert set(lipvol.__all__) == public | {"view"}
     assert (PKG / "py.typed").is_file()
 
 
