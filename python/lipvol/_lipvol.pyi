@@ -346,7 +346,7 @@ class Renderer:
         self,
         origins: npt.ArrayLike,
         directions: npt.ArrayLike,
-        iso: Union[float, Sequence[float]],
+        iso: Union[float, str, Sequence[float]],
         method: Optional[str] = None,
         *,
         step: Optional[float] = None,
@@ -359,3 +359,19 @@ class Renderer:
         ascending, float64 +1 rising above the value / -1 falling below); with
         ``return_stats=True``, that tuple and the statistics. Without ``all_crossings``
         the first hit of any of the values, as for one."""
+
+class Viewer:
+    """A running browser viewer (see ``lipvol.view``)."""
+
+    @property
+    def url(self) -> str:
+        """The page's address, with the access token."""
+    @property
+    def running(self) -> bool:
+        """Whether the server still runs."""
+    def close(self) -> None:
+        """Stops the server; safe to call twice."""
+    def __enter__(self) -> "Viewer": ...
+    def __exit__(self, *args: Any) -> None: ...
+
+def _view(renderer: Renderer, port: int = 0, host: str = "127.0.0.1", name: str = "volume") -> Viewer: ...
