@@ -103,7 +103,6 @@ impl Camera {
                 "azimuth and elevation must be finite".into(),
             ));
         }
-        let (lo, hi) = grid.world_bounds();
         let centre = grid.centre();
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];

@@ -514,9 +514,19 @@ pub fn surface_box(scene: &Scene, iso: f64) -> Option<([f64; 3], [f64; 3])> {
     if !any {
         return None;
     }
+    // The world box around the index box's eight corners (oblique grids included).
     let g = scene.grid();
-    let world = |c: [usize; 3]| std::array::from_fn(|k| g.origin[k] + c[k] as f64 * g.spacing[k]);
-    Some((world(lo), world(hi)))
+    let (lo, hi) = (lo.map(|c| c as f64), hi.map(|c| c as f64));
+    let mut wlo = [f64::INFINITY; 3];
+    let mut whi = [f64::NEG_INFINITY; 3];
+    for corner in box_corners(lo, hi) {
+        let w = g.index_to_world(corner);
+        for k in 0..3 {
+            wlo[k] = wlo[k].min(w[k]);
+            whi[k] = whi[k].max(w[k]);
+        }
+    }
+    Some((wlo, whi))
 }
 
 /// Where world point `p` lands in a `width x height` image of `camera`, in normalised

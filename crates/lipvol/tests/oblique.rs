@@ -7,7 +7,6 @@ mod common;
 
 use common::*;
 use lipvol::camera::{Camera, Projection};
-use lipvol::field::Field;
 use lipvol::ray::{IndexRay, Ray};
 use lipvol::render::{Control, render};
 use lipvol::stats::RayLog;
@@ -153,7 +152,7 @@ fn rays_through_the_inverse_affine_hit_the_transformed_points() {
     }
 }
 
-/// Every exact method against `dda` and `dda` against brute force, on an oblique grid.
+/// Every exact method against `dda` and `dda` against the independent oracle, on an oblique grid.
 fn check_methods(v: AnyVolume, isos: &[f64], seed: u64) {
     let scene = Scene::new(v).unwrap();
     let g = *scene.grid();
@@ -165,16 +164,16 @@ fn check_methods(v: AnyVolume, isos: &[f64], seed: u64) {
         for ray in &rays {
             let reference = first_hit(&scene, Method::Dda, iso, ray);
             let scale = IndexRay::new(&g, ray).map(|r| r.cells_per_t).unwrap_or(1.0);
-            with_volume!(scene.volume(), v => {
-                let brute = brute_force(&Field::new(v), &g, ray, iso, 64.0);
-                if let (Some(a), Some(b)) = (reference, brute) {
-                    // The sampler may miss a grazing double crossing, never the reverse order.
-                    assert!(a <= b + 1e-6 / scale, "dda {a} after brute force {b}");
-                }
-                if reference.is_none() {
-                    assert!(brute.is_none(), "dda missed the hit at {brute:?} on {ray:?}");
-                }
-            });
+            // The independent oracle (its own inverse affine, clipping and root search).
+            let exact = oracle::first_hit(scene.volume(), ray, iso);
+            match (reference, exact) {
+                (None, None) => {}
+                (Some(a), Some(b)) => assert!(
+                    ((a - b) * scale).abs() <= 1e-6,
+                    "dda {a} vs the oracle's {b} on {ray:?}"
+                ),
+                other => panic!("dda vs the oracle: {other:?} on {ray:?}"),
+            }
             hits += reference.is_some() as usize;
             for &m in Method::ALL.iter().filter(|m| m.is_exact()) {
                 let got = first_hit(&scene, m, iso, ray);

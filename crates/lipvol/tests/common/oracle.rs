@@ -35,10 +35,33 @@ impl Clipped {
     }
 }
 
+/// The inverse of a 3x3 matrix by its adjugate; `None` when singular.
+fn inverse3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let c = |r0: usize, c0: usize, r1: usize, c1: usize| m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
+    let adj = [
+        [c(1, 1, 2, 2), -c(0, 1, 2, 2), c(0, 1, 1, 2)],
+        [-c(1, 0, 2, 2), c(0, 0, 2, 2), -c(0, 0, 1, 2)],
+        [c(1, 0, 2, 1), -c(0, 0, 2, 1), c(0, 0, 1, 1)],
+    ];
+    let det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0] + m[0][2] * adj[2][0];
+    if det == 0.0 {
+        return None;
+    }
+    Some(adj.map(|row| row.map(|x| x / det)))
+}
+
 /// Clips `ray` to the closed box of the lattice; `None` when it does not meet it.
 pub fn clip(g: &Grid, ray: &Ray) -> Option<Clipped> {
-    let o: [f64; 3] = std::array::from_fn(|a| (ray.origin[a] - g.origin[a]) / g.spacing[a]);
-    let d: [f64; 3] = std::array::from_fn(|a| ray.dir[a] / g.spacing[a]);
+    // world = origin + M i with M = D S (the 3x3 part of the grid's affine), so
+    // i = M^-1 (world - origin): inverted here by cofactors, not by lipvol's own inverse.
+    let a4 = g.affine();
+    let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a4[r][c]));
+    let inv = inverse3(&m)?;
+    let apply = |v: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|r| inv[r][0] * v[0] + inv[r][1] * v[1] + inv[r][2] * v[2])
+    };
+    let o = apply(std::array::from_fn(|a| ray.origin[a] - a4[a][3]));
+    let d = apply(ray.dir);
     let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
     for a in 0..3 {
         let hi = (g.dims[a] - 1) as f64;
