@@ -120,6 +120,8 @@ def test_renderer_needs_a_volume(thing):
 def test_bad_iso(renderer, iso, exc, match):
     with pytest.raises(exc, match=match):
         renderer.render(iso, width=8, height=8)
+    if isinstance(iso, list):
+        return  # trace takes a list of iso-values (test_crossings.py)
     with pytest.raises(exc, match=match):
         renderer.trace([[0, 0, -1]], [[0, 0, 1]], iso)
 
