@@ -19,6 +19,8 @@ const OPTIONS = {
   work_image: ['work', (s) => s === '1', (v) => (v ? '1' : '0')],
   background: ['bg', hexToRgb, rgbToHex],
   color: ['fg', hexToRgb, rgbToHex],
+  shadows: ['shadows', (s) => s === '1', (v) => (v ? '1' : '0')],
+  ao: ['ao', Number, String],
 };
 
 const $ = (id) => document.getElementById(id);
@@ -284,6 +286,8 @@ function syncControls() {
   $('step').value = String(o.step);
   $('step-row').hidden = !['march', 'macrocell'].includes(o.method);
   $('work').checked = o.work_image;
+  $('shadows').checked = o.shadows;
+  $('ao').value = String(o.ao);
   $('color').value = rgbToHex(o.color);
   $('background').value = rgbToHex(o.background);
   $('ortho').checked = state.camera.ortho;
@@ -378,6 +382,15 @@ function wirePanel() {
   });
   $('work').addEventListener('change', () => {
     state.options.work_image = $('work').checked;
+    changed();
+  });
+  $('shadows').addEventListener('change', () => {
+    state.options.shadows = $('shadows').checked;
+    changed();
+  });
+  $('ao').addEventListener('change', () => {
+    const v = Math.round(Number($('ao').value));
+    if (Number.isFinite(v) && v >= 0 && v <= 64) state.options.ao = v;
     changed();
   });
   for (const id of ['color', 'background']) {

@@ -51,12 +51,15 @@ pub fn render_request(
     let prepare_ms = 1e3 * start.elapsed().as_secs_f64();
     let camera = req.camera.camera(scene.grid())?;
     let [w, h] = req.size;
-    let frame: Frame = render::render(
+    let look = o.look();
+    // Shadows and occlusion need an exact method (the crossings query): say so.
+    look.check(&prepared)?;
+    let frame: Frame = render::render_look(
         &prepared,
         &camera,
         w,
         h,
-        &o.shading(),
+        &look,
         &Control {
             cancel: Some(cancel),
             ..Control::default()

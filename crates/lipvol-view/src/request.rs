@@ -12,6 +12,7 @@
 //! working) and into the page's `OPTIONS` table in `assets/app.js`.
 
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::integrator::{Light, Look, Occlusion};
 use lipvol::method::MethodOptions;
 use lipvol::{Camera, Grid, Method, Projection, Shading};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -88,7 +89,19 @@ pub struct RenderOptions {
     pub work_image: bool,
     pub background: [u8; 3],
     pub color: [u8; 3],
+    /// Shadow rays towards [`SHADOW_LIGHT`] (exact: through the crossings query).
+    pub shadows: bool,
+    /// Ambient-occlusion rays per pixel (0: off), each up to [`AO_RADIUS`] cells.
+    pub ao: u32,
 }
+
+/// The viewer's light when shadows are on: far away, above the volume (+z, the orbit's
+/// up) and to one side, fixed in the world so the shadows stay put while the view orbits.
+pub const SHADOW_LIGHT: [f64; 3] = [0.4, -0.5, 1.0];
+/// Reach of the viewer's ambient-occlusion rays, in cells.
+pub const AO_RADIUS: f64 = 8.0;
+/// Most ambient-occlusion rays per pixel the viewer asks for (each is a full exact ray).
+pub const MAX_AO_RAYS: u32 = 64;
 
 impl Default for RenderOptions {
     fn default() -> Self {
@@ -99,6 +112,8 @@ impl Default for RenderOptions {
             work_image: false,
             background: [0, 0, 0],
             color: base.map(|c| (c * 255.0).round() as u8),
+            shadows: false,
+            ao: 0,
         }
     }
 }
@@ -124,6 +139,23 @@ impl RenderOptions {
             background: [r, g, b, 255],
             ..Shading::default()
         }
+    }
+
+    /// The integrator for these options: the headlight surface, or a key light with
+    /// shadows and/or ambient occlusion (the CLI's `--shadows`/`--ao`).
+    pub fn look(&self) -> Look {
+        let mut look = Look::headlight(self.shading());
+        if self.shadows {
+            look.light = Light::Directional(SHADOW_LIGHT);
+            look.shadows = true;
+        }
+        if self.ao > 0 {
+            look.occlusion = Some(Occlusion {
+                rays: self.ao,
+                radius: AO_RADIUS,
+            });
+        }
+        look
     }
 }
 
@@ -162,6 +194,12 @@ impl FrameRequest {
             return Err(format!(
                 "zoom {} is outside {}..{}",
                 c.zoom, ZOOM_RANGE.0, ZOOM_RANGE.1
+            ));
+        }
+        if self.options.ao > MAX_AO_RAYS {
+            return Err(format!(
+                "ao {} is more than the {MAX_AO_RAYS} occlusion rays per pixel allowed",
+                self.options.ao
             ));
         }
         self.options

@@ -443,3 +443,65 @@ fn close_stops_the_server() {
     v.close();
     assert!(TcpStream::connect(addr).is_err());
 }
+
+/// Shadows and ambient occlusion from the page's options: the screenshot is exactly the
+/// direct render of the same integrator (a key light with shadow rays, occlusion rays), and
+/// differs from the plain headlight image; an inexact method is refused for them.
+#[test]
+fn shadows_and_occlusion_are_the_core_integrators() {
+    use lipvol::integrator::{Light, Look, Occlusion};
+    use lipvol_view::request::{AO_RADIUS, SHADOW_LIGHT};
+    let sc = scene();
+    let v = start(sc.clone());
+    let (w, h) = (96, 72);
+    let mut q = request(0, 120.0, w, h, "lipschitz+");
+    q["options"]["shadows"] = json!(true);
+    q["options"]["ao"] = json!(4);
+    let url = format!("{}api/screenshot?q={}", v.url(), percent(&q.to_string()));
+    let dec = png::Decoder::new(std::io::Cursor::new(get(&url)));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let got: Vec<u8> = buf[..info.buffer_size()]
+        .chunks(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+
+    let prepared = sc.prepare(Method::LipschitzPlus, 120.0).unwrap();
+    let camera = Camera::orbit(
+        sc.grid(),
+        DEFAULT_AZIMUTH,
+        DEFAULT_ELEVATION,
+        None,
+        Projection::Perspective {
+            fov_deg: DEFAULT_FOV,
+        },
+    )
+    .unwrap();
+    let look = Look {
+        light: Light::Directional(SHADOW_LIGHT),
+        shadows: true,
+        occlusion: Some(Occlusion {
+            rays: 4,
+            radius: AO_RADIUS,
+        }),
+        ..Look::headlight(shading())
+    };
+    let f = render::render_look(&prepared, &camera, w, h, &look, &Control::default()).unwrap();
+    let want: Vec<u8> = f.rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    assert_eq!(got, want);
+    let plain = reference(&sc, 120.0, Method::LipschitzPlus, w, h, &shading());
+    assert!(
+        mean_abs_diff(&got, &plain) > 1.0,
+        "shadows and occlusion changed nothing"
+    );
+
+    let mut inexact = request(0, 120.0, w, h, "march");
+    inexact["options"]["shadows"] = json!(true);
+    let path = format!(
+        "{}api/screenshot?q={}",
+        token_path(&v),
+        percent(&inexact.to_string())
+    );
+    assert_eq!(status(&v, &path, &[]), 400);
+}

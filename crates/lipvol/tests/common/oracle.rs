@@ -54,15 +54,27 @@ fn inverse3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
 /// Clips `ray` to the closed box of the lattice; `None` when it does not meet it.
 pub fn clip(g: &Grid, ray: &Ray) -> Option<Clipped> {
     // world = origin + M i with M = D S (the 3x3 part of the grid's affine), so
-    // i = M^-1 (world - origin): inverted here by cofactors, not by lipvol's own inverse.
+    // i = M^-1 (world - origin). An axis-aligned M is divided per axis (a touch at a
+    // lattice point is decided by rounding, so the plain division is the documented
+    // arithmetic); an oblique one is inverted here by cofactors, not by lipvol's inverse.
     let a4 = g.affine();
     let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a4[r][c]));
-    let inv = inverse3(&m)?;
-    let apply = |v: [f64; 3]| -> [f64; 3] {
-        std::array::from_fn(|r| inv[r][0] * v[0] + inv[r][1] * v[1] + inv[r][2] * v[2])
+    let diagonal = (0..3).all(|r| (0..3).all(|c| r == c || m[r][c] == 0.0));
+    let (o, d): ([f64; 3], [f64; 3]) = if diagonal {
+        (
+            std::array::from_fn(|a| (ray.origin[a] - a4[a][3]) / m[a][a]),
+            std::array::from_fn(|a| ray.dir[a] / m[a][a]),
+        )
+    } else {
+        let inv = inverse3(&m)?;
+        let apply = |v: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|r| inv[r][0] * v[0] + inv[r][1] * v[1] + inv[r][2] * v[2])
+        };
+        (
+            apply(std::array::from_fn(|a| ray.origin[a] - a4[a][3])),
+            apply(ray.dir),
+        )
     };
-    let o = apply(std::array::from_fn(|a| ray.origin[a] - a4[a][3]));
-    let d = apply(ray.dir);
     let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
     for a in 0..3 {
         let hi = (g.dims[a] - 1) as f64;
