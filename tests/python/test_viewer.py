@@ -196,7 +196,10 @@ def _set_iso(driver, iso):
 def _server_render(renderer, driver, iso, w, h, **camera):
     opts = driver.execute_script("return structuredClone(window.lipvolView.info.defaults.options)")
     method = driver.execute_script("return document.getElementById('method').value")
-    cam = lipvol.Camera.orbit(**camera) if camera else lipvol.Camera.orbit()
+    # The page's orbit has a fixed radius (info.default_distance at zoom 1): an explicit
+    # distance, which Python reproduces exactly.
+    distance = driver.execute_script("return window.lipvolView.info.default_distance")
+    cam = lipvol.Camera.orbit(distance=distance, **camera)
     res = renderer.render(
         iso, camera=cam, width=w, height=h, method=method,
         color=tuple(opts["color"]), background=tuple(opts["background"]),
@@ -257,7 +260,12 @@ def test_a_link_with_a_hash_reproduces_the_view(driver, served, lobster_renderer
     assert driver.execute_script("return document.getElementById('iso').value") == "95"
     got = _canvas_rgb(driver)
     ref = lobster_renderer.render(
-        95.0, camera=lipvol.Camera.orbit(azimuth=30, elevation=20), width=h["width"],
+        95.0,
+        camera=lipvol.Camera.orbit(
+            azimuth=30, elevation=20,
+            distance=driver.execute_script("return window.lipvolView.info.default_distance"),
+        ),
+        width=h["width"],
         height=h["height"], method="dda", color=(200, 120, 80), background=(20, 32, 48),
     ).image[:, :, :3].astype(np.int16)
     assert np.abs(got - ref).mean() < 3.0

@@ -5,7 +5,7 @@
 use lipvol::Method;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyString};
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyString};
 
 /// A Python number as f64 (`int`, `float`, NumPy scalars; not `bool`, not strings).
 pub fn number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
@@ -25,7 +25,11 @@ pub fn numbers(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     if let Ok(v) = number(obj, name) {
         return Ok(vec![v]);
     }
-    if obj.is_instance_of::<PyString>() {
+    // Text and bytes iterate, but are not a list of iso-values.
+    if obj.is_instance_of::<PyString>()
+        || obj.is_instance_of::<PyBytes>()
+        || obj.is_instance_of::<PyByteArray>()
+    {
         return Err(PyTypeError::new_err(format!(
             "{name} must be a number or a sequence of numbers, got {}",
             type_name(obj)

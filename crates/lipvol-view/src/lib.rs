@@ -24,7 +24,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
-use lipvol::{Camera, Method, Projection, Scene};
+use lipvol::{Camera, Method, Scene};
 use serde_json::json;
 use tokio::sync::oneshot;
 
@@ -198,21 +198,7 @@ fn info(
 ) -> Result<serde_json::Value, String> {
     let grid = scene.grid();
     let centre = grid.centre();
-    let eye = Camera::orbit(
-        grid,
-        DEFAULT_AZIMUTH,
-        DEFAULT_ELEVATION,
-        None,
-        Projection::Perspective {
-            fov_deg: DEFAULT_FOV,
-        },
-    )
-    .map_err(|e| e.to_string())?
-    .eye;
-    let distance = (0..3)
-        .map(|a| (eye[a] - centre[a]).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let distance = request::default_distance(grid).map_err(|e| e.to_string())?;
     let methods: Vec<_> = Method::ALL
         .iter()
         .map(|m| json!({ "name": m.name(), "exact": m.is_exact() }))

@@ -209,6 +209,27 @@ impl FrameRequest {
     }
 }
 
+/// The viewer's orbit radius at zoom 1: the distance at which the default orbit
+/// (`lipvol render --frame volume`'s, at the default azimuth, elevation and field of view)
+/// frames the whole volume box.
+pub fn default_distance(grid: &Grid) -> lipvol::Result<f64> {
+    let eye = Camera::orbit(
+        grid,
+        DEFAULT_AZIMUTH,
+        DEFAULT_ELEVATION,
+        None,
+        Projection::Perspective {
+            fov_deg: DEFAULT_FOV,
+        },
+    )?
+    .eye;
+    let centre = grid.centre();
+    Ok((0..3)
+        .map(|a| (eye[a] - centre[a]).powi(2))
+        .sum::<f64>()
+        .sqrt())
+}
+
 impl CameraSpec {
     /// The camera for `grid`.
     pub fn camera(&self, grid: &Grid) -> lipvol::Result<Camera> {
@@ -219,7 +240,15 @@ impl CameraSpec {
         } else {
             Projection::Perspective { fov_deg: self.fov }
         };
-        let base = Camera::orbit(grid, self.azimuth, self.elevation, None, projection)?;
+        // A fixed orbit radius (orbiting does not change the zoom), and an explicit camera
+        // that the CLI and Python reproduce exactly with `--distance` / `distance=`.
+        let base = Camera::orbit(
+            grid,
+            self.azimuth,
+            self.elevation,
+            Some(default_distance(grid)?),
+            projection,
+        )?;
         if self.target.is_none() && (self.zoom == 1.0 || self.ortho) {
             return Ok(base);
         }
@@ -250,13 +279,27 @@ mod tests {
             &g,
             DEFAULT_AZIMUTH,
             DEFAULT_ELEVATION,
-            None,
+            Some(default_distance(&g).unwrap()),
             Projection::Perspective {
                 fov_deg: DEFAULT_FOV,
             },
         )
         .unwrap();
         assert_eq!(r.camera.camera(&g).unwrap(), want);
+        // ... which is the CLI's volume-framing orbit up to rounding of the distance.
+        let fitted = Camera::orbit(
+            &g,
+            DEFAULT_AZIMUTH,
+            DEFAULT_ELEVATION,
+            None,
+            Projection::Perspective {
+                fov_deg: DEFAULT_FOV,
+            },
+        )
+        .unwrap();
+        for a in 0..3 {
+            assert!((fitted.eye[a] - want.eye[a]).abs() <= 1e-9 * (1.0 + want.eye[a].abs()));
+        }
         assert_eq!(r.options.method, Method::DEFAULT);
         assert_eq!(
             r.options.shading().base,

@@ -9,6 +9,7 @@ use std::time::Duration;
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
 use lipvol::render::{self, Control};
 use lipvol::{Camera, Method, Projection, Scene, Shading};
+use lipvol_view::request::default_distance;
 use lipvol_view::{Viewer, ViewerConfig};
 use serde_json::{Value, json};
 use tungstenite::client::IntoClientRequest;
@@ -157,7 +158,7 @@ fn reference(
         scene.grid(),
         DEFAULT_AZIMUTH,
         DEFAULT_ELEVATION,
-        None,
+        Some(default_distance(scene.grid()).unwrap()),
         Projection::Perspective {
             fov_deg: DEFAULT_FOV,
         },
@@ -472,7 +473,7 @@ fn shadows_and_occlusion_are_the_core_integrators() {
         sc.grid(),
         DEFAULT_AZIMUTH,
         DEFAULT_ELEVATION,
-        None,
+        Some(default_distance(sc.grid()).unwrap()),
         Projection::Perspective {
             fov_deg: DEFAULT_FOV,
         },
