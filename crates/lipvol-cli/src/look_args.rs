@@ -52,13 +52,16 @@ impl LookArgs {
             shadows: self.shadows,
             occlusion: self.ao,
             spp: self.spp,
-            shading,
+            ..Look::headlight(shading)
         }
     }
 
     /// A core refusal of these options, named as the CLI spells them.
     pub fn refused(e: lipvol::Error) -> CliError {
-        CliError::core("--surface/--light/--shadows/--ao/--spp", e)
+        CliError::core(
+            "--surface/--light/--shadows/--ao/--spp/--clip-plane/--clip-box/--caps/--color-by",
+            e,
+        )
     }
 }
 

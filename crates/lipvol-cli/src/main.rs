@@ -5,6 +5,7 @@
 
 mod args;
 mod bench_cmd;
+mod clip_color_args;
 mod convert_cmd;
 mod error;
 mod gen_cmd;

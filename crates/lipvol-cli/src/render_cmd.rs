@@ -12,6 +12,7 @@ use lipvol::{Scene, Shading};
 use serde::Serialize;
 
 use crate::args;
+use crate::clip_color_args::ClipColorArgs;
 use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::look_args::LookArgs;
@@ -27,6 +28,8 @@ pub struct RenderArgs {
     pub surface: SurfaceArgs,
     #[command(flatten)]
     pub look: LookArgs,
+    #[command(flatten)]
+    pub clip_color: ClipColorArgs,
     /// Output image: PNG (8-bit RGBA), named *.png (other extensions are refused).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -235,7 +238,8 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     }
     let (scene, build_once) = loaded.scene()?;
     let prepared = a.surface.prepare(&scene, &isos)?;
-    let look = a.look.look(shading);
+    let mut look = a.look.look(shading);
+    let bar = a.clip_color.apply(&mut look, loaded.volume())?;
     look.check(&prepared).map_err(LookArgs::refused)?;
     let view = a.camera.camera(&scene, iso, a.size, a.quiet)?;
     let camera = view.camera;
@@ -243,7 +247,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let progress = Progress::new("rendering", a.quiet);
     let report = |done: usize, total: usize| progress.update(done, total);
     let cancel = AtomicBool::new(false);
-    let frame = render::render_look(
+    let mut frame = render::render_look(
         &prepared,
         &camera,
         width,
@@ -259,6 +263,17 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     progress.finish();
     warn_if_missed(&frame.stats, &isos, loaded.volume());
 
+    if let Some(bar) = &bar {
+        lipvol_plot::draw_colorbar(
+            &a.output,
+            &mut frame.rgba,
+            (width, height),
+            bar.map,
+            bar.range,
+            &bar.what,
+        )
+        .map_err(|e| CliError::failure(e.to_string()))?;
+    }
     write_png(&a.output, width, height, &frame.rgba)?;
     if let Some(p) = &a.depth {
         lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;

@@ -14,10 +14,14 @@
 //!   centre; on a log y axis, empty bins break the line. The first bin also holds all
 //!   shorter steps (zero-length ones included), the last all longer ones.
 //! - [`step_histogram_csv`]: the same numbers as a table, one row per bin.
+//! - [`draw_colorbar`]: a colormap's bar and range drawn over a rendered image's edge.
 //!
 //! Empty input (a 0 x 0 image, all-zero work, histograms with no steps) gives a figure
 //! with a note instead of an error; input that contradicts itself (work of the wrong
 //! length, a histogram with the wrong number of bins) is a [`PlotError::Data`].
+
+mod colorbar;
+pub use colorbar::draw_colorbar;
 
 use std::fmt::Display;
 use std::io::Write;

@@ -14,6 +14,7 @@
 mod args;
 mod camera;
 mod errors;
+mod look;
 mod renderer;
 mod run;
 mod view;

@@ -4,11 +4,12 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use lipvol::Scene;
+use lipvol::integrator::Look;
 use lipvol::iso::IsoSpec;
 use lipvol::method::MethodOptions;
 use lipvol::render::{self, Control};
 use lipvol::stats::StepHistogram;
-use lipvol::{Scene, Shading};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyImportError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
@@ -17,6 +18,7 @@ use pyo3::types::{PyBytes, PyDict, PyList};
 use crate::args;
 use crate::camera::{PyCamera, shading_arg};
 use crate::errors::{core_err, core_err_in, io_err};
+use crate::look::{ao_arg, light_arg, look, spp_arg, surface_items};
 use crate::run::{perf_counter, run_cancellable, run_detached};
 use crate::volume::PyVolume;
 
@@ -53,14 +55,14 @@ pub struct PyRenderer {
 
 /// Everything a render needs that is parsed from Python arguments.
 struct RenderJob {
-    iso: f64,
+    isos: Vec<f64>,
+    look: Look,
     method: lipvol::Method,
     options: MethodOptions,
     step_histogram: bool,
     camera: lipvol::Camera,
     width: usize,
     height: usize,
-    shading: Shading,
 }
 
 impl PyRenderer {
@@ -108,7 +110,7 @@ impl PyRenderer {
         self.build_seconds
     }
 
-    /// Renders the iso-surface ``f(x) = iso``.
+    /// Renders the iso-surface ``f(x) = iso``, or several ``surfaces``.
     ///
     /// ``camera``: a ``lipvol.Camera`` (default ``Camera.orbit()``, the CLI's default view);
     /// ``width`` x ``height`` pixels; ``method``: one of ``lipvol.METHODS``;
@@ -116,14 +118,23 @@ impl PyRenderer {
     /// colour in the same forms (the CLI's ``--color``); ``shading``: a ``lipvol.Shading``
     /// or a dict of its arguments (``color`` overrides its ``base``).
     ///
+    /// The integrator (the CLI's ``--surface``, ``--light``, ``--shadows``, ``--ao``,
+    /// ``--spp``): ``surfaces``, instead of ``iso``, a list of surfaces, each an iso-value,
+    /// ``(iso, color, opacity)`` or ``{"iso": ..., "color": ..., "opacity": ...}``
+    /// (several, or one with opacity below 1, are composited front to back); ``light``: a
+    /// direction ``(x, y, z)`` towards a light infinitely far away or ``{"point": (x, y,
+    /// z)}`` (default: a headlight); ``shadows``: shadow rays towards ``light``; ``ao``:
+    /// ``N`` or ``(N, radius)`` ambient-occlusion rays up to ``radius`` cells (default 8);
+    /// ``spp``: ``K`` for ``K x K`` samples per pixel.
+    ///
     /// Runs on all cores with the GIL released; Ctrl-C stops it within a tile and raises
     /// ``KeyboardInterrupt``.
-    #[pyo3(signature = (iso, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, step=None, step_histogram=false))]
+    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, step=None, step_histogram=false))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
         py: Python<'_>,
-        iso: &Bound<'_, PyAny>,
+        iso: Option<&Bound<'_, PyAny>>,
         camera: Option<&Bound<'_, PyAny>>,
         width: Option<&Bound<'_, PyAny>>,
         height: Option<&Bound<'_, PyAny>>,
@@ -131,10 +142,39 @@ impl PyRenderer {
         background: Option<&Bound<'_, PyAny>>,
         shading: Option<&Bound<'_, PyAny>>,
         color: Option<&Bound<'_, PyAny>>,
+        surfaces: Option<&Bound<'_, PyAny>>,
+        light: Option<&Bound<'_, PyAny>>,
+        shadows: bool,
+        ao: Option<&Bound<'_, PyAny>>,
+        spp: Option<&Bound<'_, PyAny>>,
         step: Option<&Bound<'_, PyAny>>,
         step_histogram: bool,
     ) -> PyResult<PyRenderResult> {
-        let iso = iso_arg(py, iso, &self.scene)?;
+        let iso = iso.filter(|i| !i.is_none());
+        let surfaces = surfaces.filter(|s| !s.is_none());
+        let styles: Vec<(f64, Option<[f64; 3]>, f64)> = match (iso, surfaces) {
+            (Some(iso), None) => vec![(iso_arg(py, iso, &self.scene)?, None, 1.0)],
+            (None, Some(list)) => surface_items(list)?
+                .into_iter()
+                .map(|s| Ok((iso_arg(py, &s.iso, &self.scene)?, s.color, s.opacity)))
+                .collect::<PyResult<_>>()?,
+            (None, None) => {
+                return Err(PyTypeError::new_err(
+                    "render needs iso (one surface) or surfaces (a list of them)",
+                ));
+            }
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "give iso for one surface or surfaces for each, not both",
+                ));
+            }
+        };
+        let isos: Vec<f64> = styles.iter().map(|s| s.0).collect();
+        // The first surface frames the default view and names the result, as in the CLI.
+        let iso = isos[0];
+        let light = light_arg(light)?;
+        let occlusion = ao_arg(ao)?;
+        let spp = spp_arg(spp)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
         let camera = camera_arg(camera)?;
@@ -159,31 +199,34 @@ impl PyRenderer {
                 c[2] as f64 / 255.0,
             ];
         }
+        // `iso=` is the plain surface (no styles), as `--iso` is in the CLI.
+        let styles = if surfaces.is_some() { &styles[..] } else { &[] };
+        let look = look(shading, styles, light, shadows, occlusion, spp);
         let camera = camera
             .resolve_scene(&self.scene, iso, width, height)
             .map_err(|e| core_err_in("camera", e))?;
         let job = RenderJob {
-            iso,
+            isos,
+            look,
             method,
             options,
             step_histogram,
             camera,
             width,
             height,
-            shading,
         };
         let scene = &*self.scene;
         let (frame, build_per_iso, start, end) = run_cancellable(
             py,
             |cancel| {
                 let start = Instant::now();
-                let prepared = scene.prepare_with(job.method, job.iso, &job.options)?;
-                let frame = render::render(
+                let prepared = scene.prepare_set(job.method, &job.isos, &job.options)?;
+                let frame = render::render_look(
                     &prepared,
                     &job.camera,
                     job.width,
                     job.height,
-                    &job.shading,
+                    &job.look,
                     &Control {
                         cancel: Some(cancel),
                         step_histogram: job.step_histogram,
@@ -195,7 +238,7 @@ impl PyRenderer {
             core_err,
         )?;
 
-        warn_if_missed(py, &frame.stats, &[iso], &self.scene)?;
+        warn_if_missed(py, &frame.stats, &job.isos, &self.scene)?;
         let stats = stats_dict(py, &frame.stats)?;
         stats.set_item("build_once_ms", 1e3 * self.build_seconds)?;
         stats.set_item("build_per_iso_ms", 1e3 * build_per_iso)?;
@@ -214,7 +257,8 @@ impl PyRenderer {
             depth: depth.into_any().unbind(),
             work: work.into_any().unbind(),
             stats: stats.unbind(),
-            iso: job.iso,
+            iso,
+            isos: job.isos,
             method: job.method.name(),
             width: w,
             height: h,
@@ -509,6 +553,7 @@ pub struct PyRenderResult {
     work: Py<PyAny>,
     stats: Py<PyDict>,
     iso: f64,
+    isos: Vec<f64>,
     method: &'static str,
     width: usize,
     height: usize,
@@ -553,9 +598,15 @@ impl PyRenderResult {
     fn stats(&self, py: Python<'_>) -> Py<PyDict> {
         self.stats.clone_ref(py)
     }
+    /// The (first) surface's iso-value.
     #[getter]
     fn iso(&self) -> f64 {
         self.iso
+    }
+    /// Every surface's iso-value, in the order given.
+    #[getter]
+    fn isos(&self) -> Vec<f64> {
+        self.isos.clone()
     }
     #[getter]
     fn method(&self) -> &'static str {

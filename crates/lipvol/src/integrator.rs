@@ -24,16 +24,30 @@
 //! - **Antialiasing**: `k x k` samples per pixel at the centres of a regular sub-grid,
 //!   averaged before rounding; depth is the nearest sample's, work their sum.
 //!
+//! - **Clip** ([`crate::clip`]): every ray's interval, primary and secondary, is cut to
+//!   the kept half-spaces before its traversal starts, so a clipped-away part is neither
+//!   drawn nor casts a shadow nor occludes.
+//! - **Caps**: where a primary ray enters the kept region through a clip plane at a point
+//!   on the solid side of the surfaces (see [`Caps`]), the cut face is drawn there, opaque,
+//!   coloured by the field's value through the caps' colormap and shaded with the plane's
+//!   normal (its shadow and occlusion rays start off no surface).
+//! - **Colour by a field** ([`crate::surface_color`]): each shaded point's base colour
+//!   from a colormap over the field's value, its gradient magnitude or a second volume,
+//!   instead of the surface's colour (opacity stays the surface's).
+//!
 //! Secondary rays need the crossings query, which the sampling methods do not answer:
 //! [`Look::check`] refuses those combinations before a render starts.
 
 use crate::camera::{Camera, cross, dot, normalize, sub};
+use crate::clip::Clip;
+use crate::colormap::Colormap;
 use crate::crossing::{Crossing, Flow, Segment, Sink};
 use crate::error::{Error, Result};
 use crate::ray::{IndexRay, Ray};
 use crate::scene::Prepared;
 use crate::shading::{Shading, quantize};
 use crate::stats::{RayLog, RenderStats, StepHistogram};
+use crate::surface_color::SurfaceColor;
 
 /// Where the light is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +75,25 @@ pub struct Occlusion {
     pub radius: f64,
 }
 
+/// Which side of the iso-values is solid, for caps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solid {
+    /// At or above the iso-value (densities: CT, MRI intensities).
+    Above,
+    /// At or below it (distances, `r^2`).
+    Below,
+}
+
+/// Caps on the clip planes: drawn where the field at the plane point is on the `solid`
+/// side of any prepared iso-value (inside the outermost surface: `f >= min T` for
+/// [`Solid::Above`], `f <= max T` for [`Solid::Below`]), coloured by `map` over `range`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Caps {
+    pub solid: Solid,
+    pub map: Colormap,
+    pub range: (f64, f64),
+}
+
 /// Opacity at which compositing stops.
 pub const OPAQUE: f64 = 0.99;
 
@@ -78,6 +111,12 @@ pub struct Look {
     pub occlusion: Option<Occlusion>,
     /// `k`: `k x k` samples per pixel.
     pub spp: u32,
+    /// The kept region (every ray, primary and secondary, is cut to it).
+    pub clip: Clip,
+    /// Caps on the clip planes.
+    pub caps: Option<Caps>,
+    /// Colour by a field instead of each surface's colour.
+    pub color: Option<SurfaceColor>,
 }
 
 impl Look {
@@ -90,6 +129,9 @@ impl Look {
             shadows: false,
             occlusion: None,
             spp: 1,
+            clip: Clip::none(),
+            caps: None,
+            color: None,
         }
     }
 
@@ -162,6 +204,14 @@ impl Look {
                 }
             }
         }
+        if self.caps.is_some() && self.clip.is_empty() {
+            return bad("caps are drawn on clip planes: give a clip plane or box".into());
+        }
+        if let Some(c) = &self.caps
+            && !(c.range.0.is_finite() && c.range.1.is_finite() && c.range.0 <= c.range.1)
+        {
+            return bad(format!("caps colour range {:?} is not finite", c.range));
+        }
         if self.needs_crossings() && !prepared.answers_crossings() {
             return bad(format!(
                 "method {} answers first hits only; composites, shadows and ambient occlusion need an exact method",
@@ -178,7 +228,11 @@ impl Look {
 
     /// The original renderer's look: one opaque surface, headlight, one sample.
     pub fn is_plain(&self) -> bool {
-        self.light == Light::Headlight && self.spp == 1 && !self.needs_crossings()
+        self.light == Light::Headlight
+            && self.spp == 1
+            && !self.needs_crossings()
+            && self.clip.is_empty()
+            && self.color.is_none()
     }
 
     fn needs_crossings(&self) -> bool {
@@ -251,10 +305,22 @@ impl Look {
             work: 0,
         };
         let seed = || hash3(at.0 as u64, at.1 as u64, at.2 as u64);
-        let Some(iray) = IndexRay::new(&prepared.grid, ray) else {
+        let Some((iray, entry)) =
+            IndexRay::new(&prepared.grid, ray).and_then(|r| self.clip.cut(ray, &r))
+        else {
             stats.add(&RayLog::new(), false, false, 0.0);
             return background;
         };
+        if let Some(plane) = entry
+            && let Some(caps) = &self.caps
+            && let Some(rgb) = self.cap(prepared, ray, &iray, plane, caps, seed, stats)
+        {
+            return Sample {
+                rgba: [rgb.0[0], rgb.0[1], rgb.0[2], 1.0],
+                depth: iray.t_min as f32,
+                work: rgb.1,
+            };
+        }
         let mut log = match steps {
             Some(h) => RayLog::with_histogram(h, iray.cells_per_t),
             None => RayLog::new(),
@@ -332,11 +398,34 @@ impl Look {
         seed: u64,
         work: &mut u32,
     ) -> [f64; 3] {
-        let grad = prepared.gradient(iray.at(c.t));
+        let p = iray.at(c.t);
+        let grad = prepared.gradient(p);
+        let base = match &self.color {
+            Some(sc) => sc.at(p, prepared.isos.values()[c.iso], grad),
+            None => base,
+        };
+        self.light_point(prepared, ray, c.t, grad, base, Some(c.iso), seed, work)
+    }
+
+    /// The colour at `ray.at(t)` with world normal `grad` and colour `base`: headlight, or
+    /// lit, shadowed and occluded as asked; `from` is the iso index of the surface the
+    /// point lies on (`None` for a cap), so that its secondary rays do not report it.
+    #[allow(clippy::too_many_arguments)]
+    fn light_point(
+        &self,
+        prepared: &Prepared<'_>,
+        ray: &Ray,
+        t: f64,
+        grad: [f64; 3],
+        base: [f64; 3],
+        from: Option<usize>,
+        seed: u64,
+        work: &mut u32,
+    ) -> [f64; 3] {
         if self.light == Light::Headlight && self.occlusion.is_none() {
             return self.shading.shade_linear(grad, ray.dir, base);
         }
-        let x = ray.at(c.t);
+        let x = ray.at(t);
         let v = [-ray.dir[0], -ray.dir[1], -ray.dir[2]];
         let (l, light_t) = match self.light {
             Light::Headlight => (v, f64::INFINITY),
@@ -348,7 +437,7 @@ impl Look {
             }
         };
         let lit = if self.shadows {
-            self.transmittance(prepared, x, l, c.iso, light_t, work)
+            self.transmittance(prepared, x, l, from, light_t, work)
         } else {
             1.0
         };
@@ -359,7 +448,7 @@ impl Look {
                     Some(g) => g,
                     None => v,
                 };
-                self.unoccluded(prepared, x, n, c.iso, o, seed, work)
+                self.unoccluded(prepared, x, n, from, o, seed, work)
             }
             None => 1.0,
         };
@@ -373,11 +462,11 @@ impl Look {
         prepared: &Prepared<'_>,
         x: [f64; 3],
         l: [f64; 3],
-        iso: usize,
+        from: Option<usize>,
         t1: f64,
         work: &mut u32,
     ) -> f64 {
-        let Some(r) = Ray::new(x, l).and_then(|r| IndexRay::new(&prepared.grid, &r)) else {
+        let Some(r) = self.secondary_ray(prepared, x, l) else {
             return 1.0;
         };
         let mut sink = Transmittance {
@@ -387,7 +476,7 @@ impl Look {
         };
         let mut log = RayLog::new();
         // `check` made sure the method answers the query.
-        let _ = prepared.crossings(&r, &Segment::leaving(iso, t1), &mut sink, &mut log);
+        let _ = prepared.crossings(&r, &leaving(from, t1), &mut sink, &mut log);
         *work = work.saturating_add(log.samples);
         sink.through
     }
@@ -399,7 +488,7 @@ impl Look {
         prepared: &Prepared<'_>,
         x: [f64; 3],
         n: [f64; 3],
-        iso: usize,
+        from: Option<usize>,
         o: Occlusion,
         seed: u64,
         work: &mut u32,
@@ -414,13 +503,13 @@ impl Look {
             let phi = std::f64::consts::TAU * (k as f64 * GOLDEN + w).fract();
             let d: [f64; 3] =
                 std::array::from_fn(|a| cos * n[a] + sin * (phi.cos() * b1[a] + phi.sin() * b2[a]));
-            let Some(r) = Ray::new(x, d).and_then(|r| IndexRay::new(&prepared.grid, &r)) else {
+            let Some(r) = self.secondary_ray(prepared, x, d) else {
                 open += 1;
                 continue;
             };
             let mut any = crate::crossing::AnyHit::default();
             let mut log = RayLog::new();
-            let seg = Segment::leaving(iso, o.radius / r.cells_per_t);
+            let seg = leaving(from, o.radius / r.cells_per_t);
             let _ = prepared.crossings(&r, &seg, &mut any, &mut log);
             *work = work.saturating_add(log.samples);
             if !any.hit {
@@ -428,6 +517,59 @@ impl Look {
             }
         }
         open as f64 / o.rays as f64
+    }
+
+    /// A secondary ray from `x` along `d`, in index space and cut to the kept region.
+    fn secondary_ray(&self, prepared: &Prepared<'_>, x: [f64; 3], d: [f64; 3]) -> Option<IndexRay> {
+        let ray = Ray::new(x, d)?;
+        let r = IndexRay::new(&prepared.grid, &ray)?;
+        self.clip.cut(&ray, &r).map(|(r, _)| r)
+    }
+
+    /// The cap where `iray` (cut by clip plane `plane`) starts, if the field there is on
+    /// the solid side: its colour and the samples its secondary rays took.
+    #[allow(clippy::too_many_arguments)]
+    fn cap(
+        &self,
+        prepared: &Prepared<'_>,
+        ray: &Ray,
+        iray: &IndexRay,
+        plane: usize,
+        caps: &Caps,
+        seed: impl Fn() -> u64,
+        stats: &mut RenderStats,
+    ) -> Option<([f64; 3], u32)> {
+        let p = iray.at(iray.t_min);
+        let value = prepared.value(p);
+        let isos = prepared.isos.values();
+        let inside = match caps.solid {
+            Solid::Above => value >= isos[0],
+            Solid::Below => value <= isos[isos.len() - 1],
+        };
+        if !inside {
+            return None;
+        }
+        // The cap is a hit of the ray, found with one field sample.
+        let mut log = RayLog::new();
+        log.samples = 1;
+        stats.add(&log, true, true, iray.cells_per_t);
+        let normal = self.clip.planes()[plane].normal;
+        let base = caps.map.of(value, caps.range);
+        let mut work = 1u32;
+        let seed = if self.occlusion.is_some() { seed() } else { 0 };
+        let rgb = self.light_point(
+            prepared, ray, iray.t_min, normal, base, None, seed, &mut work,
+        );
+        Some((rgb, work))
+    }
+}
+
+/// The segment of a secondary ray from a surface (`Some(iso index)`) or from a point on
+/// none (a cap): `[0, t1]`.
+fn leaving(from: Option<usize>, t1: f64) -> Segment {
+    match from {
+        Some(iso) => Segment::leaving(iso, t1),
+        None => Segment::new(0.0, t1),
     }
 }
 

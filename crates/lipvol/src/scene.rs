@@ -187,11 +187,16 @@ fn make_traversal<'a, T: Voxel>(
 /// The shading gradient at an index-space point, whatever the sample type.
 pub trait GradientSource: Sync {
     fn gradient(&self, p: [f64; 3]) -> [f64; 3];
+    /// The trilinear value (for caps and colour by value).
+    fn value(&self, p: [f64; 3]) -> f64;
 }
 
 impl<T: Voxel> GradientSource for Field<'_, T> {
     fn gradient(&self, p: [f64; 3]) -> [f64; 3] {
         self.smooth_gradient(p)
+    }
+    fn value(&self, p: [f64; 3]) -> f64 {
+        Field::value(self, p)
     }
 }
 
@@ -247,6 +252,12 @@ impl Prepared<'_> {
             "method {} samples the field and answers only the first hit from the ray's entry; use an exact method (dda, global, lipschitz, lipschitz+, minmax, levoy, distance)",
             self.method
         ))
+    }
+
+    /// The field's trilinear value at an index-space point (clamped into the volume).
+    #[inline]
+    pub fn value(&self, p: [f64; 3]) -> f64 {
+        self.gradient.value(p)
     }
 
     /// World-space shading gradient at an index-space point.

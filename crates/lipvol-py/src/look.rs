@@ -1,0 +1,226 @@
+//! `Renderer.render`'s integrator options, the CLI's `--surface`, `--light`, `--shadows`,
+//! `--ao` and `--spp` as keyword arguments, turned into a [`lipvol::integrator::Look`].
+//!
+//! - `surfaces`: a list whose items are an iso-value (a number, `"pN"`, `"auto"`), a tuple
+//!   `(iso[, color[, opacity]])`, or a dict with the keys `iso`, `color`, `opacity`;
+//! - `light`: three numbers (a direction towards a light infinitely far away), or a dict
+//!   `{"direction": (x, y, z)}` or `{"point": (x, y, z)}` (a light at a world position);
+//! - `shadows`: bool; `ao`: `N` or `(N, radius)` (radius in cells, default 8, as the CLI);
+//! - `spp`: `K` for `K x K` samples per pixel.
+//!
+//! Ranges (opacity, ray counts, the light needed by shadows) are checked by
+//! [`lipvol::integrator::Look::check`], the one rule the CLI also follows.
+
+use lipvol::Shading;
+use lipvol::integrator::{Light, Look, Occlusion, SurfaceStyle};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
+
+use crate::args;
+
+/// The CLI's default occlusion radius in cells (`--ao N`).
+pub const DEFAULT_AO_RADIUS: f64 = 8.0;
+
+/// One `surfaces` item before its iso-value is resolved: the iso object, colour, opacity.
+pub struct SurfaceItem<'py> {
+    pub iso: Bound<'py, PyAny>,
+    pub color: Option<[f64; 3]>,
+    pub opacity: f64,
+}
+
+/// The items of `surfaces=`.
+pub fn surface_items<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Vec<SurfaceItem<'py>>> {
+    let seq = obj
+        .cast::<PyList>()
+        .map(|l| l.iter().collect::<Vec<_>>())
+        .or_else(|_| obj.cast::<PyTuple>().map(|t| t.iter().collect::<Vec<_>>()))
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "surfaces must be a list of surfaces, got {}",
+                args::type_name(obj)
+            ))
+        })?;
+    if seq.is_empty() {
+        return Err(PyValueError::new_err(
+            "surfaces is empty: give at least one surface",
+        ));
+    }
+    seq.iter()
+        .enumerate()
+        .map(|(i, item)| surface_item(item, &format!("surfaces[{i}]")))
+        .collect()
+}
+
+fn surface_item<'py>(item: &Bound<'py, PyAny>, name: &str) -> PyResult<SurfaceItem<'py>> {
+    let (iso, color, opacity) = if let Ok(d) = item.cast::<PyDict>() {
+        for key in d.keys() {
+            let k: String = key.extract().unwrap_or_default();
+            if !matches!(k.as_str(), "iso" | "color" | "opacity") {
+                return Err(PyValueError::new_err(format!(
+                    "{name}: unknown key {}: use iso, color, opacity",
+                    args::repr(&key)
+                )));
+            }
+        }
+        let iso = d
+            .get_item("iso")?
+            .ok_or_else(|| PyValueError::new_err(format!("{name} has no 'iso'")))?;
+        (iso, d.get_item("color")?, d.get_item("opacity")?)
+    } else if let Ok(t) = item.cast::<PyTuple>() {
+        if t.is_empty() || t.len() > 3 {
+            return Err(PyValueError::new_err(format!(
+                "{name} must be (iso[, color[, opacity]]), got {}",
+                args::repr(item)
+            )));
+        }
+        (t.get_item(0)?, t.get_item(1).ok(), t.get_item(2).ok())
+    } else {
+        (item.clone(), None, None)
+    };
+    let color = match color.filter(|c| !c.is_none()) {
+        None => None,
+        Some(c) => {
+            let rgba = args::color(&c, &format!("{name} color"))?;
+            Some([0, 1, 2].map(|k| rgba[k] as f64 / 255.0))
+        }
+    };
+    let opacity = match opacity.filter(|o| !o.is_none()) {
+        None => 1.0,
+        Some(o) => args::finite(&o, &format!("{name} opacity"))?,
+    };
+    Ok(SurfaceItem {
+        iso,
+        color,
+        opacity,
+    })
+}
+
+/// `light=`.
+pub fn light_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Light> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(Light::Headlight);
+    };
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let bad = || {
+            PyValueError::new_err(format!(
+                "light {} must be {{'direction': (x, y, z)}} or {{'point': (x, y, z)}}",
+                args::repr(obj)
+            ))
+        };
+        if d.len() != 1 {
+            return Err(bad());
+        }
+        if let Some(v) = d.get_item("direction")? {
+            return Ok(Light::Directional(args::finite_triple(
+                &v,
+                "light direction",
+                "(towards the light)",
+            )?));
+        }
+        if let Some(v) = d.get_item("point")? {
+            return Ok(Light::Point(args::finite_triple(
+                &v,
+                "light point",
+                "(world position)",
+            )?));
+        }
+        return Err(bad());
+    }
+    Ok(Light::Directional(args::finite_triple(
+        obj,
+        "light",
+        "(a direction towards the light; or a dict {'point': (x, y, z)})",
+    )?))
+}
+
+/// `ao=`: `N` or `(N, radius)`.
+pub fn ao_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Occlusion>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let rays = |o: &Bound<'_, PyAny>| -> PyResult<u32> {
+        if o.is_instance_of::<PyBool>() || o.is_instance_of::<PyString>() {
+            return Err(PyTypeError::new_err(format!(
+                "ao rays must be a whole number, got {}",
+                args::repr(o)
+            )));
+        }
+        let n: i64 = o
+            .call_method0("__index__")
+            .and_then(|i| i.extract())
+            .map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "ao rays must be a whole number, got {}",
+                    args::repr(o)
+                ))
+            })?;
+        // Out-of-range counts reach the core's check, which names the range.
+        Ok(u32::try_from(n).unwrap_or(if n < 0 { 0 } else { u32::MAX }))
+    };
+    if let Ok(t) = obj.cast::<PyTuple>() {
+        if t.len() != 2 {
+            return Err(PyValueError::new_err(format!(
+                "ao must be N or (N, radius), got {}",
+                args::repr(obj)
+            )));
+        }
+        return Ok(Some(Occlusion {
+            rays: rays(&t.get_item(0)?)?,
+            radius: args::finite(&t.get_item(1)?, "ao radius")?,
+        }));
+    }
+    Ok(Some(Occlusion {
+        rays: rays(obj)?,
+        radius: DEFAULT_AO_RADIUS,
+    }))
+}
+
+/// `spp=`: the side `K` of `K x K` samples.
+pub fn spp_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<u32> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(1);
+    };
+    if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "spp must be a whole number, got {}",
+            args::repr(obj)
+        )));
+    }
+    let k: i64 = obj
+        .call_method0("__index__")
+        .and_then(|i| i.extract())
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "spp must be a whole number, got {}",
+                args::repr(obj)
+            ))
+        })?;
+    Ok(u32::try_from(k).unwrap_or(0))
+}
+
+/// The look: `styles` are the resolved surfaces (empty for `iso=`).
+pub fn look(
+    shading: Shading,
+    styles: &[(f64, Option<[f64; 3]>, f64)],
+    light: Light,
+    shadows: bool,
+    occlusion: Option<Occlusion>,
+    spp: u32,
+) -> Look {
+    Look {
+        surfaces: styles
+            .iter()
+            .map(|&(iso, color, opacity)| SurfaceStyle {
+                iso,
+                color: color.unwrap_or(shading.base),
+                opacity,
+            })
+            .collect(),
+        light,
+        shadows,
+        occlusion,
+        spp,
+        ..Look::headlight(shading)
+    }
+}
