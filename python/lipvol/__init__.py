@@ -14,6 +14,7 @@ interrupts them. The defaults (image size, camera, method, shading) are the CLI'
 """
 
 from ._lipvol import (
+    COLORMAPS,
     DEFAULT_AZIMUTH,
     DEFAULT_ELEVATION,
     DEFAULT_FOV,
@@ -37,6 +38,7 @@ from ._lipvol import (
 from ._view import view
 
 __all__ = [
+    "COLORMAPS",
     "Camera",
     "DEFAULT_AZIMUTH",
     "DEFAULT_ELEVATION",

@@ -12,6 +12,8 @@ DEFAULT_METHOD: str
 """The method used when none is named (``"lipschitz+"``)."""
 METHODS: Tuple[str, ...]
 """Names accepted by ``method=``."""
+COLORMAPS: Tuple[str, ...]
+"""The colormap names of ``Renderer.render(colormap=...)`` (the CLI's ``--colormap``)."""
 EXACT_METHODS: Tuple[str, ...]
 """The methods that find exactly the reference's (``dda``'s) first hits; the others sample."""
 DEFAULT_STEP: float
@@ -263,6 +265,9 @@ class RenderResult:
     @property
     def iso(self) -> float: ...
     @property
+    def isos(self) -> List[float]:
+        """Every surface's iso-value, in the order given."""
+    @property
     def method(self) -> str: ...
     @property
     def width(self) -> int: ...
@@ -296,7 +301,7 @@ class Renderer:
         """Seconds taken to build the hierarchy."""
     def render(
         self,
-        iso: Union[float, str],
+        iso: Union[float, str, None] = None,
         camera: Optional[Camera] = None,
         width: Optional[int] = None,
         height: Optional[int] = None,
@@ -305,10 +310,32 @@ class Renderer:
         shading: Union[Shading, Mapping[str, Any], None] = None,
         color: Optional[_Color] = None,
         *,
+        surfaces: Optional[Sequence[Union[float, str, Tuple[Any, ...], Mapping[str, Any]]]] = None,
+        light: Union[Sequence[float], Mapping[str, Sequence[float]], None] = None,
+        shadows: bool = False,
+        ao: Union[int, Tuple[int, float], None] = None,
+        spp: Optional[int] = None,
+        clip_planes: Optional[Sequence[Sequence[float]]] = None,
+        clip_box: Optional[Sequence[float]] = None,
+        caps: Union[bool, Literal["above", "below"], None] = None,
+        color_by: Union[Literal["value", "gradient"], Volume, None] = None,
+        colormap: Optional[str] = None,
+        color_range: Optional[Tuple[float, float]] = None,
+        colorbar: bool = False,
         step: Optional[float] = None,
         step_histogram: bool = False,
     ) -> RenderResult:
-        """Renders the iso-surface ``f(x) = iso``.
+        """Renders the iso-surface ``f(x) = iso``, or several ``surfaces``.
+
+        The integrator and clip/colour options are the CLI's ``--surface``, ``--light``,
+        ``--shadows``, ``--ao``, ``--spp``, ``--clip-plane``, ``--clip-box``, ``--caps``,
+        ``--color-by``, ``--colormap``, ``--color-range``, ``--colorbar``: ``surfaces`` is
+        a list of iso-values, ``(iso, color, opacity)`` tuples or dicts with those keys;
+        ``light`` a direction ``(x, y, z)`` or ``{"point": (x, y, z)}``; ``ao`` ``N`` or
+        ``(N, radius)``; ``clip_planes`` a list of ``(nx, ny, nz, d)`` keeping
+        ``n . x <= d``; ``clip_box`` ``(x0, y0, z0, x1, y1, z1)``; ``caps`` ``True``,
+        ``"above"`` or ``"below"``; ``color_by`` ``"value"``, ``"gradient"`` or a
+        ``Volume`` on the same grid; ``colormap`` one of ``COLORMAPS``.
 
         ``camera`` defaults to ``Camera.orbit()``; ``width`` and ``height`` to
         ``DEFAULT_IMAGE_SIZE``; ``method`` to ``DEFAULT_METHOD`` (see ``METHODS``).

@@ -7,10 +7,10 @@ use std::sync::Arc;
 
 use clap::Args;
 use lipvol::AnyVolume;
-use lipvol::clip::Clip;
 use lipvol::colormap::Colormap;
-use lipvol::integrator::{Caps, Look, Solid};
-use lipvol::surface_color::{ColorSource, SurfaceColor};
+use lipvol::integrator::{Look, Solid};
+use lipvol::look_options::{BarScale, ClipColorOptions, Which};
+use lipvol::surface_color::ColorSource;
 
 use crate::args;
 use crate::error::CliError;
@@ -51,73 +51,55 @@ pub struct ClipColorArgs {
 
 /// What the colour bar shows, once the look is built.
 pub struct Bar {
-    pub map: Colormap,
-    pub range: (f64, f64),
+    pub scale: BarScale,
     pub what: String,
 }
 
 impl ClipColorArgs {
     /// Adds the clip, caps and colour to `look` for `volume`; the bar to draw, if asked.
     pub fn apply(&self, look: &mut Look, volume: &AnyVolume) -> Result<Option<Bar>, CliError> {
-        let mut clip = Clip::none();
-        for &(n, d) in &self.clip_planes {
-            clip.add_plane(n, d)
-                .map_err(|e| CliError::core("--clip-plane", e))?;
-        }
-        if let Some((lo, hi)) = self.clip_box {
-            clip.add_box(lo, hi)
-                .map_err(|e| CliError::core("--clip-box", e))?;
-        }
-        if self.caps.is_some() && clip.is_empty() {
-            return Err(CliError::input(
-                "--caps draws the cut faces of --clip-plane or --clip-box: give one",
-            ));
-        }
-        look.clip = clip;
-        let field_range = self.color_range.unwrap_or_else(|| volume.value_range());
-        look.caps = self.caps.as_deref().map(|side| Caps {
-            solid: if side == "below" {
-                Solid::Below
-            } else {
-                Solid::Above
-            },
-            map: self.colormap,
-            range: field_range,
-        });
-        let mut bar_what = "value".to_string();
-        if let Some(by) = &self.color_by {
-            let source = match by.as_str() {
-                "value" => ColorSource::Value,
-                "gradient" => {
-                    bar_what = "gradient".into();
-                    ColorSource::Gradient
+        let (color_by, what) = match self.color_by.as_deref() {
+            None => (None, "value".to_string()),
+            Some("value") => (Some(ColorSource::Value), "value".into()),
+            Some("gradient") => (Some(ColorSource::Gradient), "gradient".into()),
+            Some(file) => (
+                Some(ColorSource::Volume(Arc::new(read_color_volume(file)?))),
+                file.to_string(),
+            ),
+        };
+        let options = ClipColorOptions {
+            planes: self.clip_planes.clone(),
+            clip_box: self.clip_box,
+            caps: self.caps.as_deref().map(|side| {
+                if side == "below" {
+                    Solid::Below
+                } else {
+                    Solid::Above
                 }
-                file => {
-                    bar_what = file.to_string();
-                    ColorSource::Volume(Arc::new(read_color_volume(file)?))
-                }
+            }),
+            color_by,
+            colormap: Some(self.colormap),
+            range: self.color_range,
+        };
+        let scale = options.apply(look, volume).map_err(|(which, e)| {
+            let flag = match which {
+                Which::ClipPlane(i) => format!("--clip-plane #{}", i + 1),
+                Which::ClipBox => "--clip-box".into(),
+                Which::Caps => "--caps (needs --clip-plane or --clip-box)".into(),
+                Which::ColorBy => format!("--color-by {}", self.color_by.as_deref().unwrap_or("")),
+                Which::ColorRange => "--color-range".into(),
             };
-            let sc = SurfaceColor::new(source, self.colormap, volume, self.color_range)
-                .map_err(|e| CliError::core(&format!("--color-by {by}"), e))?;
-            look.color = Some(sc);
-        }
+            CliError::core(&flag, e)
+        })?;
         if !self.colorbar {
             return Ok(None);
         }
-        let range = match (&look.color, &look.caps) {
-            (Some(sc), _) => sc.range,
-            (None, Some(c)) => c.range,
-            (None, None) => {
-                return Err(CliError::input(
-                    "--colorbar shows the colormap of --color-by or --caps: give one",
-                ));
-            }
-        };
-        Ok(Some(Bar {
-            map: self.colormap,
-            range,
-            what: bar_what,
-        }))
+        match scale {
+            Some(scale) => Ok(Some(Bar { scale, what })),
+            None => Err(CliError::input(
+                "--colorbar shows the colormap of --color-by or --caps: give one",
+            )),
+        }
     }
 }
 

@@ -268,8 +268,8 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
             &a.output,
             &mut frame.rgba,
             (width, height),
-            bar.map,
-            bar.range,
+            bar.scale.map,
+            bar.scale.range,
             &bar.what,
         )
         .map_err(|e| CliError::failure(e.to_string()))?;

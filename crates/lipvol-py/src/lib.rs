@@ -46,6 +46,11 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|m| m.name())
         .collect();
     m.add("EXACT_METHODS", pyo3::types::PyTuple::new(py, exact)?)?;
+    let maps: Vec<&str> = lipvol::colormap::Colormap::ALL
+        .iter()
+        .map(|m| m.name())
+        .collect();
+    m.add("COLORMAPS", pyo3::types::PyTuple::new(py, maps)?)?;
     m.add("DEFAULT_STEP", lipvol::method::MethodOptions::DEFAULT_STEP)?;
     m.add("DEFAULT_FOV", lipvol::camera::DEFAULT_FOV)?;
     m.add("DEFAULT_AZIMUTH", lipvol::camera::DEFAULT_AZIMUTH)?;

@@ -6,18 +6,27 @@
 //! - `light`: three numbers (a direction towards a light infinitely far away), or a dict
 //!   `{"direction": (x, y, z)}` or `{"point": (x, y, z)}` (a light at a world position);
 //! - `shadows`: bool; `ao`: `N` or `(N, radius)` (radius in cells, default 8, as the CLI);
-//! - `spp`: `K` for `K x K` samples per pixel.
+//! - `spp`: `K` for `K x K` samples per pixel;
+//! - `clip_planes`, `clip_box`, `caps`, `color_by`, `colormap`, `color_range`,
+//!   `colorbar`: the clip and colour options (`--clip-plane` ...), applied through
+//!   [`lipvol::look_options`] as in the CLI.
 //!
 //! Ranges (opacity, ray counts, the light needed by shadows) are checked by
 //! [`lipvol::integrator::Look::check`], the one rule the CLI also follows.
 
+use std::sync::Arc;
+
 use lipvol::Shading;
-use lipvol::integrator::{Light, Look, Occlusion, SurfaceStyle};
+use lipvol::colormap::Colormap;
+use lipvol::integrator::{Light, Look, Occlusion, Solid, SurfaceStyle};
+use lipvol::look_options::Which;
+use lipvol::surface_color::ColorSource;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 
 use crate::args;
+use crate::volume::PyVolume;
 
 /// The CLI's default occlusion radius in cells (`--ao N`).
 pub const DEFAULT_AO_RADIUS: f64 = 8.0;
@@ -223,4 +232,134 @@ pub fn look(
         spp,
         ..Look::headlight(shading)
     }
+}
+
+/// `clip_planes=`: a list of `(nx, ny, nz, d)`, each keeping `n . x <= d`.
+pub fn clip_planes_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<([f64; 3], f64)>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(Vec::new());
+    };
+    let items: Vec<Bound<'_, PyAny>> = obj
+        .cast::<PyList>()
+        .map(|l| l.iter().collect())
+        .or_else(|_| obj.cast::<PyTuple>().map(|t| t.iter().collect()))
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "clip_planes must be a list of (nx, ny, nz, d), got {}",
+                args::type_name(obj)
+            ))
+        })?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let v = finite_numbers::<4>(item, &format!("clip_planes[{i}]"), "(nx, ny, nz, d)")?;
+            Ok(([v[0], v[1], v[2]], v[3]))
+        })
+        .collect()
+}
+
+/// `clip_box=`: `(x0, y0, z0, x1, y1, z1)`.
+pub fn clip_box_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<([f64; 3], [f64; 3])>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let v = finite_numbers::<6>(obj, "clip_box", "(x0, y0, z0, x1, y1, z1)")?;
+    Ok(Some(([v[0], v[1], v[2]], [v[3], v[4], v[5]])))
+}
+
+/// `color_range=`: `(lo, hi)`.
+pub fn color_range_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(f64, f64)>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let v = finite_numbers::<2>(obj, "color_range", "(lo, hi)")?;
+    Ok(Some((v[0], v[1])))
+}
+
+/// `caps=`: `False`/`None` (none), `True` or `"above"` (solid above the iso-value),
+/// `"below"`.
+pub fn caps_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Solid>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(b.is_true().then_some(Solid::Above));
+    }
+    match obj.extract::<String>().as_deref() {
+        Ok("above") => Ok(Some(Solid::Above)),
+        Ok("below") => Ok(Some(Solid::Below)),
+        _ => Err(PyValueError::new_err(format!(
+            "caps must be True, False, 'above' or 'below' (the solid side), got {}",
+            args::repr(obj)
+        ))),
+    }
+}
+
+/// `color_by=`: `"value"`, `"gradient"` or a `lipvol.Volume` on the same grid; and the
+/// name the colour bar gives it.
+pub fn color_by_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Option<ColorSource>, String)> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok((None, "value".into()));
+    };
+    if let Ok(v) = obj.cast::<PyVolume>() {
+        return Ok((
+            Some(ColorSource::Volume(Arc::new(v.get().any().clone()))),
+            "volume".into(),
+        ));
+    }
+    match obj.extract::<String>().as_deref() {
+        Ok("value") => Ok((Some(ColorSource::Value), "value".into())),
+        Ok("gradient") => Ok((Some(ColorSource::Gradient), "gradient".into())),
+        _ => Err(PyTypeError::new_err(format!(
+            "color_by must be 'value', 'gradient' or a lipvol.Volume on the same grid, got {}",
+            args::repr(obj)
+        ))),
+    }
+}
+
+/// `colormap=`: a name of `lipvol.COLORMAPS`.
+pub fn colormap_arg(name: Option<&str>) -> PyResult<Option<Colormap>> {
+    name.map(|n| Colormap::parse(n).map_err(|e| PyValueError::new_err(format!("colormap: {e}"))))
+        .transpose()
+}
+
+/// A refusal of the clip and colour options, named as Python spells them.
+pub fn clip_color_err((which, e): (Which, lipvol::Error)) -> PyErr {
+    let name = match which {
+        Which::ClipPlane(i) => format!("clip_planes[{i}]"),
+        Which::ClipBox => "clip_box".into(),
+        Which::Caps => "caps (needs clip_planes or clip_box)".into(),
+        Which::ColorBy => "color_by".into(),
+        Which::ColorRange => "color_range".into(),
+    };
+    PyValueError::new_err(format!("{name}: {e}"))
+}
+
+fn finite_numbers<const N: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    what: &str,
+) -> PyResult<[f64; N]> {
+    let bad = || {
+        PyValueError::new_err(format!(
+            "{name} must be {N} finite numbers {what}, got {}",
+            args::repr(obj)
+        ))
+    };
+    if obj.is_instance_of::<PyString>() {
+        return Err(bad());
+    }
+    let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
+        Ok(it) => it.collect::<PyResult<_>>().map_err(|_| bad())?,
+        Err(_) => return Err(bad()),
+    };
+    if items.len() != N {
+        return Err(bad());
+    }
+    let mut out = [0.0; N];
+    for (o, item) in out.iter_mut().zip(&items) {
+        *o = args::finite(item, name).map_err(|_| bad())?;
+    }
+    Ok(out)
 }

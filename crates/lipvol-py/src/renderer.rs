@@ -18,7 +18,11 @@ use pyo3::types::{PyBytes, PyDict, PyList};
 use crate::args;
 use crate::camera::{PyCamera, shading_arg};
 use crate::errors::{core_err, core_err_in, io_err};
-use crate::look::{ao_arg, light_arg, look, spp_arg, surface_items};
+use crate::look::{
+    ao_arg, caps_arg, clip_box_arg, clip_color_err, clip_planes_arg, color_by_arg,
+    color_range_arg, colormap_arg, light_arg, look, spp_arg, surface_items,
+};
+use lipvol::look_options::ClipColorOptions;
 use crate::run::{perf_counter, run_cancellable, run_detached};
 use crate::volume::PyVolume;
 
@@ -127,9 +131,20 @@ impl PyRenderer {
     /// ``N`` or ``(N, radius)`` ambient-occlusion rays up to ``radius`` cells (default 8);
     /// ``spp``: ``K`` for ``K x K`` samples per pixel.
     ///
+    /// Clip and colour (the CLI's ``--clip-plane`` ... ``--colorbar``): ``clip_planes``, a
+    /// list of ``(nx, ny, nz, d)`` each keeping the world points with ``n . x <= d``;
+    /// ``clip_box``: ``(x0, y0, z0, x1, y1, z1)``, keeping its inside (every ray, shadow
+    /// and occlusion rays too, is cut to the kept part); ``caps``: ``True``/``"above"``
+    /// or ``"below"`` (the solid side of the iso-value), the cut faces drawn where the
+    /// planes pass inside the surface, coloured by the field through ``colormap``;
+    /// ``color_by``: ``"value"``, ``"gradient"`` or a ``lipvol.Volume`` on the same grid,
+    /// sampled at the hit; ``colormap``: one of ``lipvol.COLORMAPS``; ``color_range``:
+    /// ``(lo, hi)`` the colormap spans (default: the coloured quantity's range);
+    /// ``colorbar``: a labelled colour bar at the image's right edge.
+    ///
     /// Runs on all cores with the GIL released; Ctrl-C stops it within a tile and raises
     /// ``KeyboardInterrupt``.
-    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, step=None, step_histogram=false))]
+    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, clip_planes=None, clip_box=None, caps=None, color_by=None, colormap=None, color_range=None, colorbar=false, step=None, step_histogram=false))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -147,6 +162,13 @@ impl PyRenderer {
         shadows: bool,
         ao: Option<&Bound<'_, PyAny>>,
         spp: Option<&Bound<'_, PyAny>>,
+        clip_planes: Option<&Bound<'_, PyAny>>,
+        clip_box: Option<&Bound<'_, PyAny>>,
+        caps: Option<&Bound<'_, PyAny>>,
+        color_by: Option<&Bound<'_, PyAny>>,
+        colormap: Option<&str>,
+        color_range: Option<&Bound<'_, PyAny>>,
+        colorbar: bool,
         step: Option<&Bound<'_, PyAny>>,
         step_histogram: bool,
     ) -> PyResult<PyRenderResult> {
@@ -201,7 +223,34 @@ impl PyRenderer {
         }
         // `iso=` is the plain surface (no styles), as `--iso` is in the CLI.
         let styles = if surfaces.is_some() { &styles[..] } else { &[] };
-        let look = look(shading, styles, light, shadows, occlusion, spp);
+        let mut look = look(shading, styles, light, shadows, occlusion, spp);
+        let (color_source, bar_what) = color_by_arg(color_by)?;
+        let clip_color = ClipColorOptions {
+            planes: clip_planes_arg(clip_planes)?,
+            clip_box: clip_box_arg(clip_box)?,
+            caps: caps_arg(caps)?,
+            color_by: color_source,
+            colormap: colormap_arg(colormap)?,
+            range: color_range_arg(color_range)?,
+        };
+        let scale = {
+            let rendered = self.scene.volume().clone();
+            let options = clip_color.clone();
+            let mut l = look.clone();
+            let s = py.detach(move || options.apply(&mut l, &rendered).map(|s| (s, l)));
+            let (s, l) = s.map_err(clip_color_err)?;
+            look = l;
+            s
+        };
+        let bar = match (colorbar, scale) {
+            (false, _) => None,
+            (true, Some(scale)) => Some(scale),
+            (true, None) => {
+                return Err(PyValueError::new_err(
+                    "colorbar shows the colormap of color_by or caps: give one",
+                ));
+            }
+        };
         let camera = camera
             .resolve_scene(&self.scene, iso, width, height)
             .map_err(|e| core_err_in("camera", e))?;
@@ -249,6 +298,18 @@ impl PyRenderer {
             None => None,
         };
         let (w, h) = (frame.width, frame.height);
+        let mut frame = frame;
+        if let Some(scale) = bar {
+            lipvol_plot::draw_colorbar(
+                std::path::Path::new("colorbar"),
+                &mut frame.rgba,
+                (w, h),
+                scale.map,
+                scale.range,
+                &bar_what,
+            )
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        }
         let image = PyArray1::from_vec(py, frame.rgba).reshape([h, w, 4])?;
         let depth = PyArray1::from_vec(py, frame.depth).reshape([h, w])?;
         let work = PyArray1::from_vec(py, frame.work).reshape([h, w])?;

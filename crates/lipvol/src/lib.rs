@@ -27,6 +27,7 @@ pub mod generate;
 pub mod hierarchy;
 pub mod integrator;
 pub mod iso;
+pub mod look_options;
 pub mod method;
 pub mod ray;
 pub mod render;

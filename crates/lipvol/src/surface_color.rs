@@ -64,14 +64,7 @@ impl SurfaceColor {
             check_same_grid(rendered.grid(), v.grid())?;
         }
         let range = match range {
-            Some((lo, hi)) => {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(Error::Invalid(format!(
-                        "colour range {lo} to {hi}: give two finite values, the first below the second"
-                    )));
-                }
-                (lo, hi)
-            }
+            Some(r) => check_range(r)?,
             None => match &source {
                 ColorSource::Value => rendered.value_range(),
                 ColorSource::Volume(v) => v.value_range(),
@@ -94,6 +87,16 @@ impl SurfaceColor {
         };
         self.map.of(v, self.range)
     }
+}
+
+/// A colormap range: finite, low below high.
+pub fn check_range((lo, hi): (f64, f64)) -> Result<(f64, f64)> {
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(Error::Invalid(format!(
+            "colour range {lo} to {hi}: give two finite values, the first below the second"
+        )));
+    }
+    Ok((lo, hi))
 }
 
 /// Refuses a colour volume whose lattice is not the rendered one's.
