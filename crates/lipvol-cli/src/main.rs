@@ -3,6 +3,7 @@
 //! Each subcommand lives in its own module; this file only parses arguments and turns
 //! errors into messages and exit codes: 2 for bad input or usage, 1 for anything else.
 
+mod animate_cmd;
 mod args;
 mod bench_cmd;
 mod clip_color_args;
@@ -44,6 +45,8 @@ struct Cli {
 enum Command {
     /// Render the iso-surface to a PNG image.
     Render(render_cmd::RenderArgs),
+    /// Write a turntable or a threshold sweep as GIF, animated PNG or numbered PNGs.
+    Animate(animate_cmd::AnimateArgs),
     /// Cast explicit rays from a .npy file and write the first-hit distances.
     Trace(trace_cmd::TraceArgs),
     /// Print a volume's size, type, spacing, value range and hierarchy.
@@ -62,6 +65,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Render(a) => render_cmd::run(a),
         Command::Trace(a) => trace_cmd::run(a),
+        Command::Animate(a) => animate_cmd::run(a),
         Command::Info(a) => info::run(a),
         Command::Gen(a) => gen_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),

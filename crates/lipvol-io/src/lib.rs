@@ -29,6 +29,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod affine;
+mod animation;
 mod atomic;
 mod compressed;
 pub mod error;
@@ -46,6 +47,7 @@ use std::path::Path;
 
 use lipvol::{AnyVolume, Grid, Volume};
 
+pub use animation::{AnimationFormat, write_animation};
 pub use atomic::write_atomically;
 pub use error::IoError;
 pub use format::{FORMATS, Format, FormatInfo};

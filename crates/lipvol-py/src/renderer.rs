@@ -19,12 +19,12 @@ use crate::args;
 use crate::camera::{PyCamera, shading_arg};
 use crate::errors::{core_err, core_err_in, io_err};
 use crate::look::{
-    ao_arg, caps_arg, clip_box_arg, clip_color_err, clip_planes_arg, color_by_arg,
-    color_range_arg, colormap_arg, light_arg, look, spp_arg, surface_items,
+    ao_arg, caps_arg, clip_box_arg, clip_color_err, clip_planes_arg, color_by_arg, color_range_arg,
+    colormap_arg, light_arg, look, spp_arg, surface_items,
 };
-use lipvol::look_options::ClipColorOptions;
 use crate::run::{perf_counter, run_cancellable, run_detached};
 use crate::volume::PyVolume;
+use lipvol::look_options::ClipColorOptions;
 
 /// Refuses an image whose buffers would not fit in the available memory (the core accepts
 /// any side up to `MAX_IMAGE_SIDE`, but 32768 x 32768 needs tens of GiB), before any
