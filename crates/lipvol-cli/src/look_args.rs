@@ -3,7 +3,7 @@
 
 use clap::Args;
 use lipvol::Shading;
-use lipvol::integrator::{Light, Look, Occlusion, SurfaceStyle};
+use lipvol::integrator::{Light, Look, Occlusion};
 
 use crate::args;
 use crate::error::CliError;
@@ -38,22 +38,14 @@ impl LookArgs {
     }
 
     pub fn look(&self, shading: Shading) -> Look {
-        Look {
-            surfaces: self
-                .surfaces
-                .iter()
-                .map(|&(iso, color, opacity)| SurfaceStyle {
-                    iso,
-                    color: color.unwrap_or(shading.base),
-                    opacity,
-                })
-                .collect(),
-            light: self.light.unwrap_or(Light::Headlight),
-            shadows: self.shadows,
-            occlusion: self.ao,
-            spp: self.spp,
-            ..Look::headlight(shading)
-        }
+        Look::styled(
+            shading,
+            &self.surfaces,
+            self.light.unwrap_or(Light::Headlight),
+            self.shadows,
+            self.ao,
+            self.spp,
+        )
     }
 
     /// A core refusal of these options, named as the CLI spells them.

@@ -18,7 +18,7 @@ use std::sync::Arc;
 
 use lipvol::Shading;
 use lipvol::colormap::Colormap;
-use lipvol::integrator::{Light, Look, Occlusion, Solid, SurfaceStyle};
+use lipvol::integrator::{Light, Look, Occlusion, Solid};
 use lipvol::look_options::Which;
 use lipvol::surface_color::ColorSource;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -148,25 +148,8 @@ pub fn ao_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Occlusion>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(None);
     };
-    let rays = |o: &Bound<'_, PyAny>| -> PyResult<u32> {
-        if o.is_instance_of::<PyBool>() || o.is_instance_of::<PyString>() {
-            return Err(PyTypeError::new_err(format!(
-                "ao rays must be a whole number, got {}",
-                args::repr(o)
-            )));
-        }
-        let n: i64 = o
-            .call_method0("__index__")
-            .and_then(|i| i.extract())
-            .map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "ao rays must be a whole number, got {}",
-                    args::repr(o)
-                ))
-            })?;
-        // Out-of-range counts reach the core's check, which names the range.
-        Ok(u32::try_from(n).unwrap_or(if n < 0 { 0 } else { u32::MAX }))
-    };
+    // Out-of-range counts reach the core's check, which names the range.
+    let rays = |o: &Bound<'_, PyAny>| whole(o, "ao rays");
     if let Ok(t) = obj.cast::<PyTuple>() {
         if t.len() != 2 {
             return Err(PyValueError::new_err(format!(
@@ -190,22 +173,26 @@ pub fn spp_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<u32> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(1);
     };
-    if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyString>() {
-        return Err(PyTypeError::new_err(format!(
-            "spp must be a whole number, got {}",
+    whole(obj, "spp")
+}
+
+/// A whole number as `u32`, saturated (negative: 0), so that the core's range check
+/// names the range.
+fn whole(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u32> {
+    let bad = || {
+        PyTypeError::new_err(format!(
+            "{name} must be a whole number, got {}",
             args::repr(obj)
-        )));
+        ))
+    };
+    if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyString>() {
+        return Err(bad());
     }
-    let k: i64 = obj
+    let n: i64 = obj
         .call_method0("__index__")
         .and_then(|i| i.extract())
-        .map_err(|_| {
-            PyTypeError::new_err(format!(
-                "spp must be a whole number, got {}",
-                args::repr(obj)
-            ))
-        })?;
-    Ok(u32::try_from(k).unwrap_or(0))
+        .map_err(|_| bad())?;
+    Ok(u32::try_from(n).unwrap_or(if n < 0 { 0 } else { u32::MAX }))
 }
 
 /// The look: `styles` are the resolved surfaces (empty for `iso=`).
@@ -217,21 +204,7 @@ pub fn look(
     occlusion: Option<Occlusion>,
     spp: u32,
 ) -> Look {
-    Look {
-        surfaces: styles
-            .iter()
-            .map(|&(iso, color, opacity)| SurfaceStyle {
-                iso,
-                color: color.unwrap_or(shading.base),
-                opacity,
-            })
-            .collect(),
-        light,
-        shadows,
-        occlusion,
-        spp,
-        ..Look::headlight(shading)
-    }
+    Look::styled(shading, styles, light, shadows, occlusion, spp)
 }
 
 /// `clip_planes=`: a list of `(nx, ny, nz, d)`, each keeping `n . x <= d`.

@@ -182,7 +182,7 @@ impl PyRenderer {
                 .collect::<PyResult<_>>()?,
             (None, None) => {
                 return Err(PyTypeError::new_err(
-                    "render needs iso (one surface) or surfaces (a list of them)",
+                    "iso must be a number, \"pN\" or \"auto\" for one surface, got None; or give surfaces=[...] for several",
                 ));
             }
             (Some(_), Some(_)) => {

@@ -135,6 +135,33 @@ impl Look {
         }
     }
 
+    /// The front-ends' look: `styles` are `(iso, colour, opacity)` of `--surface` (empty
+    /// for `--iso`; a missing colour is `shading.base`).
+    pub fn styled(
+        shading: Shading,
+        styles: &[(f64, Option<[f64; 3]>, f64)],
+        light: Light,
+        shadows: bool,
+        occlusion: Option<Occlusion>,
+        spp: u32,
+    ) -> Look {
+        Look {
+            surfaces: styles
+                .iter()
+                .map(|&(iso, color, opacity)| SurfaceStyle {
+                    iso,
+                    color: color.unwrap_or(shading.base),
+                    opacity,
+                })
+                .collect(),
+            light,
+            shadows,
+            occlusion,
+            spp,
+            ..Look::headlight(shading)
+        }
+    }
+
     /// Largest `k` of `k x k` samples.
     pub const MAX_SPP: u32 = 16;
     /// Most occlusion rays per sample.

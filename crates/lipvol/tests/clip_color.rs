@@ -15,18 +15,7 @@ use lipvol::integrator::{Caps, Light, Look, Occlusion, Solid, SurfaceStyle};
 use lipvol::method::MethodOptions;
 use lipvol::render::{self, Control, Frame};
 use lipvol::surface_color::{ColorSource, SurfaceColor};
-use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading};
-
-fn ortho_down(eye: [f64; 3], height: f64) -> Camera {
-    let target = [eye[0], eye[1], eye[2] - 1.0];
-    Camera::look_at(
-        eye,
-        target,
-        [0.0, 1.0, 0.0],
-        Projection::Orthographic { height },
-    )
-    .unwrap()
-}
+use lipvol::{Camera, Method, Projection, Scene, Shading};
 
 fn draw(
     scene: &Scene,
@@ -46,19 +35,6 @@ fn draw(
 /// The headlight colour of a surface facing the viewer head-on (the formula written out).
 fn facing(s: &Shading, base: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|k| base[k] * (s.ambient + s.diffuse) + s.specular)
-}
-
-fn close(got: &[u8], want: [f64; 3], tol: f64) -> bool {
-    (0..3).all(|k| (got[k] as f64 - 255.0 * want[k].clamp(0.0, 1.0)).abs() <= tol)
-}
-
-/// `f = |x - c|` on an `n^3` lattice: the sphere of radius `R` is `f = R`, solid below.
-fn distance_sphere(n: usize) -> (AnyVolume, f64) {
-    let c = (n - 1) as f64 / 2.0;
-    let v = volume_f32([n; 3], [1.0; 3], |x, y, z| {
-        ((x - c).powi(2) + (y - c).powi(2) + (z - c).powi(2)).sqrt()
-    });
-    (v, c)
 }
 
 /// Seen from above along -z, the plane `z <= c + 9` cuts the sphere's top: where the plane

@@ -9,18 +9,7 @@ use common::*;
 use lipvol::integrator::{Light, Look, Occlusion, SurfaceStyle};
 use lipvol::method::MethodOptions;
 use lipvol::render::{self, Control, Frame};
-use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading};
-
-fn ortho_down(eye: [f64; 3], height: f64) -> Camera {
-    let target = [eye[0], eye[1], eye[2] - 1.0];
-    Camera::look_at(
-        eye,
-        target,
-        [0.0, 1.0, 0.0],
-        Projection::Orthographic { height },
-    )
-    .unwrap()
-}
+use lipvol::{Camera, Method, Projection, Scene, Shading};
 
 fn draw(scene: &Scene, m: Method, look: &Look, cam: &Camera, w: usize, h: usize) -> Frame {
     let isos: Vec<f64> = if look.surfaces.is_empty() {
@@ -42,21 +31,9 @@ fn headlight(s: &Shading, base: [f64; 3], c: f64) -> [f64; 3] {
     })
 }
 
-fn close(got: &[u8], want: [f64; 3], tol: f64) -> bool {
-    (0..3).all(|k| (got[k] as f64 - 255.0 * want[k].clamp(0.0, 1.0)).abs() <= tol)
-}
-
-fn spheres(n: usize) -> (AnyVolume, f64) {
-    let c = (n - 1) as f64 / 2.0;
-    let v = volume_f32([n; 3], [1.0; 3], |x, y, z| {
-        ((x - c).powi(2) + (y - c).powi(2) + (z - c).powi(2)).sqrt()
-    });
-    (v, c)
-}
-
 #[test]
 fn nested_spheres_composite_front_to_back() {
-    let (vol, c) = spheres(41);
+    let (vol, c) = distance_sphere(41);
     let scene = Scene::new(vol).unwrap();
     let (r1, r2) = (8.0, 15.0);
     let (a1, a2) = (0.5, 0.3);
@@ -340,7 +317,7 @@ fn every_exact_method_draws_the_same_image_with_every_integrator() {
 
 #[test]
 fn k_by_k_samples_are_the_box_filtered_larger_image() {
-    let (vol, c) = spheres(25);
+    let (vol, c) = distance_sphere(25);
     let scene = Scene::new(vol).unwrap();
     let p = scene.prepare(Method::LipschitzPlus, 9.0).unwrap();
     let cam = Camera::look_at(

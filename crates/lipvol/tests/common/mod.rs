@@ -5,7 +5,7 @@
 pub mod oracle;
 
 use lipvol::ray::Ray;
-use lipvol::{AnyVolume, Grid, Volume};
+use lipvol::{AnyVolume, Camera, Grid, Projection, Volume};
 
 /// A tiny deterministic generator (xorshift), so failures reproduce.
 pub struct Rng(pub u64);
@@ -157,4 +157,31 @@ pub fn inside_rays(g: &Grid, rng: &mut Rng, n: usize) -> Vec<Ray> {
             Ray::new(origin, dir).unwrap_or(Ray::new(origin, [0.0, 0.0, 1.0]).unwrap())
         })
         .collect()
+}
+
+/// An orthographic camera at `eye` looking down -z, `height` world units tall, +y up.
+pub fn ortho_down(eye: [f64; 3], height: f64) -> Camera {
+    let target = [eye[0], eye[1], eye[2] - 1.0];
+    Camera::look_at(
+        eye,
+        target,
+        [0.0, 1.0, 0.0],
+        Projection::Orthographic { height },
+    )
+    .unwrap()
+}
+
+/// Whether 8-bit `got` is within `tol` of the linear colour `want` (clamped) per channel.
+pub fn close(got: &[u8], want: [f64; 3], tol: f64) -> bool {
+    (0..3).all(|k| (got[k] as f64 - 255.0 * want[k].clamp(0.0, 1.0)).abs() <= tol)
+}
+
+/// `f = |x - c|` around the centre `c` of an `n^3` lattice (the sphere of radius `R` is
+/// `f = R`); returns the volume and `c`.
+pub fn distance_sphere(n: usize) -> (AnyVolume, f64) {
+    let c = (n - 1) as f64 / 2.0;
+    let v = volume_f32([n; 3], [1.0; 3], |x, y, z| {
+        ((x - c).powi(2) + (y - c).powi(2) + (z - c).powi(2)).sqrt()
+    });
+    (v, c)
 }
