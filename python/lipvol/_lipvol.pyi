@@ -133,6 +133,7 @@ def open(
     header_skip: Optional[int] = None,
     replace_nan: Optional[float] = None,
     max_bytes: Optional[int] = None,
+    mmap: bool = False,
 ) -> Volume:
     """Reads a volume file: ``.nrrd``/``.nhdr`` (NRRD), ``.nii``/``.nii.gz``/``.hdr``/``.img``
     (NIfTI-1/2), ``.mha``/``.mhd`` (MetaImage), ``.npy`` (a 3-D array ``[z, y, x]``), or
@@ -140,7 +141,11 @@ def open(
     given (with ``endian`` and ``header_skip``). The keywords are the CLI's options:
     ``spacing``/``origin`` override the file's; ``replace_nan`` replaces NaN/Inf samples
     instead of refusing them; ``max_bytes`` limits the sample allocation (default: the
-    available memory).
+    available memory). ``mmap=True`` maps the samples instead of reading them (raw,
+    ``.npy``, raw-encoded NRRD, uncompressed NIfTI and MetaImage whose samples are in the
+    machine's byte order and aligned): the file is not read at open and the samples do not
+    count against ``max_bytes``; elsewhere it reads as usual and ``info["notes"]`` says why.
+    The file must not be changed while the volume is in use.
 
     Raises ``FileNotFoundError`` for a missing file, other ``OSError`` subclasses for
     system failures, :class:`FileFormatError` for unusable contents, ``MemoryError`` when
@@ -286,9 +291,16 @@ class RenderResult:
 class Renderer:
     """Casts rays through one volume. The constructor builds the threshold-independent
     hierarchy once (GIL released); ``render`` and ``trace`` then work for any iso-value
-    and method, from several threads at once. Ctrl-C interrupts them."""
+    and method, from several threads at once. Ctrl-C interrupts them.
 
-    def __init__(self, volume: Volume) -> None: ...
+    ``index``: a saved hierarchy (``Renderer.save_index`` or ``lipvol index VOLUME -o
+    FILE``) loaded instead of building one; a file that is damaged or was built from other
+    samples raises :class:`FileFormatError` naming it."""
+
+    def __init__(self, volume: Volume, index: Optional[_Path] = None) -> None: ...
+    def save_index(self, path: _Path) -> None:
+        """Writes the hierarchy to ``path`` (atomically), for ``Renderer(volume, index=path)``
+        and the CLI's ``--index``."""
     @property
     def volume(self) -> Volume: ...
     @property

@@ -38,6 +38,11 @@ fn parse_writable(s: &str) -> Result<Format, String> {
 }
 
 pub fn run(a: ConvertArgs) -> Result<(), CliError> {
+    if a.input.index.is_some() {
+        return Err(CliError::input(
+            "--index is for the commands that cast rays (render, trace, info, view), not convert",
+        ));
+    }
     let out = &a.output;
     let format = match a.to.or_else(|| Format::from_extension(out)) {
         Some(f) if f.writable() => f,

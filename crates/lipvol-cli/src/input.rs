@@ -40,6 +40,15 @@ pub struct VolumeArgs {
     /// Replace NaN/Inf samples by this value instead of refusing the volume.
     #[arg(long, value_parser = args::finite, value_name = "VALUE")]
     pub replace_nan: Option<f64>,
+    /// Memory-map the samples instead of reading them (raw, .npy, raw NRRD, uncompressed
+    /// NIfTI and MetaImage in the machine's byte order): opens without reading the file and
+    /// is not held to the memory limit. The file must not change while lipvol runs.
+    #[arg(long)]
+    pub mmap: bool,
+    /// A saved hierarchy of this volume (`lipvol index`), used instead of building one;
+    /// refused when it does not belong to these samples.
+    #[arg(long, value_name = "FILE")]
+    pub index: Option<PathBuf>,
 }
 
 fn parse_format(s: &str) -> Result<Format, String> {
@@ -56,6 +65,8 @@ fn parse_dtype(s: &str) -> Result<DType, String> {
 pub struct Loaded {
     pub read: ReadVolume,
     pub name: String,
+    /// `--index`: the saved hierarchy to load instead of building one.
+    pub index: Option<PathBuf>,
 }
 
 impl VolumeArgs {
@@ -87,6 +98,7 @@ impl VolumeArgs {
             raw,
             spacing: self.spacing,
             origin: self.origin,
+            mmap: self.mmap,
             ..ReadOptions::default()
         })
     }
@@ -105,14 +117,27 @@ impl VolumeArgs {
     /// Reads the volume, replacing NaN/Inf samples only when `--replace-nan` asks (for
     /// `info`, which reports them rather than refusing).
     pub fn load_keeping_nan(&self) -> Result<Loaded, CliError> {
-        let mut read = lipvol_io::read_volume(&self.volume, &self.read_options()?)?;
+        let opts = self.read_options()?;
+        let mut read = lipvol_io::read_volume(&self.volume, &opts).map_err(|e| {
+            let too_large = matches!(e, lipvol_io::IoError::TooLarge { .. });
+            let mut e = CliError::from(e);
+            if too_large && !opts.mmap {
+                e.message
+                    .push_str(" (--mmap maps the samples instead of reading them)");
+            }
+            e
+        })?;
         let name = self.name();
         if let (Some((count, _)), Some(v)) = (read.volume.non_finite(), self.replace_nan) {
             read.volume = read.volume.replace_non_finite(v);
             read.notes
                 .push(format!("replaced {count} NaN/Inf sample(s) by {v}"));
         }
-        Ok(Loaded { read, name })
+        Ok(Loaded {
+            read,
+            name,
+            index: self.index.clone(),
+        })
     }
 }
 
@@ -121,11 +146,19 @@ impl Loaded {
         &self.read.volume
     }
 
-    /// Builds the scene (the threshold-independent hierarchy), timing it.
+    /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from
+    /// `--index`, timing it.
     pub fn scene(&self) -> Result<(Scene, f64), CliError> {
         let start = Instant::now();
-        let scene =
-            Scene::new(self.read.volume.clone()).map_err(|e| CliError::core(&self.name, e))?;
+        let volume = self.read.volume.clone();
+        let scene = match &self.index {
+            None => Scene::new(volume).map_err(|e| CliError::core(&self.name, e))?,
+            Some(path) => {
+                let hierarchy = lipvol_io::read_index(path, &volume)?;
+                Scene::with_hierarchy(volume, hierarchy)
+                    .map_err(|e| CliError::core(&self.name, e))?
+            }
+        };
         Ok((scene, start.elapsed().as_secs_f64()))
     }
 }

@@ -8,6 +8,7 @@ mod bench_cmd;
 mod convert_cmd;
 mod error;
 mod gen_cmd;
+mod index_cmd;
 mod info;
 mod input;
 mod look_args;
@@ -53,6 +54,8 @@ enum Command {
     Convert(convert_cmd::ConvertArgs),
     /// Time every method on the same rays: volumes x thresholds x views.
     Bench(bench_cmd::BenchArgs),
+    /// Build a volume's hierarchy once and save it (`--index FILE` then loads it).
+    Index(index_cmd::IndexArgs),
     /// Explore thresholds live in the browser: serve a page with frames from this renderer.
     View(view_cmd::ViewArgs),
 }
@@ -66,6 +69,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bench(a) => bench_cmd::run(a),
         Command::View(a) => view_cmd::run(a),
         Command::Convert(a) => convert_cmd::run(a),
+        Command::Index(a) => index_cmd::run(a),
     }
 }
 

@@ -33,7 +33,9 @@ mod atomic;
 mod compressed;
 pub mod error;
 mod format;
+mod index_file;
 mod limits;
+pub mod mapped;
 pub mod metaimage;
 pub mod nifti;
 pub mod npy;
@@ -43,12 +45,14 @@ pub mod raw;
 mod samples;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use lipvol::{AnyVolume, Grid, Volume};
 
 pub use atomic::write_atomically;
 pub use error::IoError;
 pub use format::{FORMATS, Format, FormatInfo};
+pub use index_file::{read_index, write_index};
 pub use limits::{FALLBACK_MAX_BYTES, default_max_bytes};
 pub use metaimage::write_metaimage;
 pub use nifti::write_nifti;
@@ -73,6 +77,17 @@ pub struct ReadOptions {
     /// The most bytes of samples a read may allocate; larger volumes are refused with
     /// [`IoError::TooLarge`] before any allocation.
     pub max_bytes: u64,
+    /// Memory-map the samples instead of reading them, where the file's bytes are native
+    /// samples (see [`mapped`]); the samples then do not count against `max_bytes`.
+    pub mmap: bool,
+}
+
+impl ReadOptions {
+    /// The limit a header's sizes are checked against: `max_bytes`, or only overflow when
+    /// the samples will be mapped (a declined map checks `max_bytes` again before reading).
+    pub(crate) fn sample_limit(&self) -> u64 {
+        if self.mmap { u64::MAX } else { self.max_bytes }
+    }
 }
 
 impl Default for ReadOptions {
@@ -83,6 +98,7 @@ impl Default for ReadOptions {
             spacing: None,
             origin: None,
             max_bytes: default_max_bytes(),
+            mmap: false,
         }
     }
 }
@@ -168,9 +184,23 @@ pub(crate) fn placement(
 pub(crate) fn finish_volume<T: lipvol::Voxel>(
     path: &Path,
     dims: [usize; 3],
-    (spacing, origin): ([f64; 3], [f64; 3]),
+    placement: ([f64; 3], [f64; 3]),
     direction: Option<[[f64; 3]; 3]>,
     samples: Vec<T>,
+) -> Result<AnyVolume, IoError>
+where
+    Volume<T>: Into<AnyVolume>,
+{
+    finish_volume_store(path, dims, placement, direction, Arc::new(samples))
+}
+
+/// [`finish_volume`] over any sample store (a memory map, see [`mapped`]).
+pub(crate) fn finish_volume_store<T: lipvol::Voxel>(
+    path: &Path,
+    dims: [usize; 3],
+    (spacing, origin): ([f64; 3], [f64; 3]),
+    direction: Option<[[f64; 3]; 3]>,
+    store: Arc<dyn lipvol::volume::SampleStore<T>>,
 ) -> Result<AnyVolume, IoError>
 where
     Volume<T>: Into<AnyVolume>,
@@ -181,7 +211,7 @@ where
             .with_direction(d)
             .map_err(|e| IoError::from_core(path, e))?;
     }
-    Volume::new(grid, samples)
+    Volume::from_store(grid, store)
         .map(Into::into)
         .map_err(|e| IoError::from_core(path, e))
 }

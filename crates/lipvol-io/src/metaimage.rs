@@ -24,8 +24,12 @@ use lipvol::{AnyVolume, DType};
 
 use crate::atomic::write_atomically;
 use crate::error::IoError;
+use crate::mapped::{Spot, map_samples};
 use crate::samples::{self, Endian, read_binary, with_dtype, write_le};
-use crate::{ReadOptions, ReadVolume, affine, compressed, finish_volume, limits, placement};
+use crate::{
+    ReadOptions, ReadVolume, affine, compressed, finish_volume, finish_volume_store, limits,
+    placement,
+};
 
 /// Longest header accepted, in bytes (a LIST of many slice names included).
 const MAX_HEADER: u64 = 16 << 20;
@@ -73,7 +77,7 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
     let mut r = BufReader::with_capacity(1 << 16, file);
     let h = parse_header(path, &mut r)?;
     drop(r);
-    let layout = limits::check_volume(path, &h.dims, h.dtype.size(), opts.max_bytes)?;
+    let layout = limits::check_volume(path, &h.dims, h.dtype.size(), opts.sample_limit())?;
     let mut m = [[0.0; 4]; 3];
     for row in 0..3 {
         for c in 0..3 {
@@ -103,7 +107,22 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
     let [nx, ny, nz] = layout.dims;
     let what = format!("header says {nx}x{ny}x{nz} {}", h.dtype);
     let mut notes = h.notes;
+    let spot = if h.compressed {
+        Err("the data is zlib-compressed")
+    } else if h.header_size < 0 {
+        Err("HeaderSize = -1")
+    } else if files.len() > 1 {
+        Err("the samples are split over several data files")
+    } else {
+        Ok(Spot {
+            file: &files[0].0,
+            offset: files[0].1.saturating_add(h.header_size as u64),
+        })
+    };
     let volume = with_dtype!(h.dtype, T => {
+        if let Some(store) = map_samples::<T>(path, spot, layout.count, h.endian, opts, &mut notes)? {
+            finish_volume_store::<T>(path, layout.dims, place, direction, store)?
+        } else {
         let mut out = samples::alloc::<T>(layout.count)
             .map_err(|s| crate::short_read_error(path, s, &what, layout.bytes, "bytes", ""))?;
         for (file_path, start) in &files {
@@ -163,6 +182,7 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
             }
         }
         finish_volume::<T>(path, layout.dims, place, direction, out)?
+        }
     });
     Ok(ReadVolume {
         volume,

@@ -23,8 +23,12 @@ use lipvol::{AnyVolume, DType};
 
 use crate::atomic::write_atomically;
 use crate::error::IoError;
+use crate::mapped::{Spot, map_samples};
 use crate::samples::{self, Endian, read_binary, with_dtype, write_le};
-use crate::{ReadOptions, ReadVolume, affine, compressed, finish_volume, limits, placement};
+use crate::{
+    ReadOptions, ReadVolume, affine, compressed, finish_volume, finish_volume_store, limits,
+    placement,
+};
 
 /// What the header says.
 #[derive(Debug)]
@@ -128,7 +132,7 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
         bytes.truncate(348 + more);
     }
     let h = parse_header(path, &bytes)?;
-    let layout = limits::check_volume(path, &h.sizes, h.dtype.size(), opts.max_bytes)?;
+    let layout = limits::check_volume(path, &h.sizes, h.dtype.size(), opts.sample_limit())?;
     let header_len = if h.version == 1 { 348 } else { 540 };
     // The data: after the header in a .nii, in the .img of a pair.
     let (mut data, data_path, skip) = if pair {
@@ -169,22 +173,41 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
     let place = placement(path, spacing, origin, opts)?;
     let scaled = h.slope.is_finite() && h.slope != 0.0 && !(h.slope == 1.0 && h.inter == 0.0);
     let mut notes = h.notes;
-    let volume = with_dtype!(h.dtype, T => {
-        let mut out = samples::alloc::<T>(layout.count)
-            .map_err(|s| crate::short_read_error(path, s, &what, layout.bytes, "bytes", ""))?;
-        read_binary::<T>(&mut data, layout.count, h.endian, &mut out)
-            .map_err(|s| crate::short_read_error(path, s, &what, layout.bytes, "bytes", "the data holds"))?;
-        if scaled {
-            let f: Vec<f32> = out
-                .iter()
-                .map(|v| (h.slope * lipvol::Voxel::to_f64(*v) + h.inter) as f32)
-                .collect();
-            drop(out);
-            finish_volume::<f32>(path, layout.dims, place, direction, f)?
-        } else {
-            finish_volume::<T>(path, layout.dims, place, direction, out)?
-        }
+    let spot = if gz(&data_path) {
+        Err("the data is gzip-compressed")
+    } else if scaled {
+        Err("scl_slope/scl_inter values are converted")
+    } else {
+        Ok(Spot {
+            file: &data_path,
+            offset: h.vox_offset,
+        })
+    };
+    let mapped = with_dtype!(h.dtype, T => {
+        map_samples::<T>(path, spot, layout.count, h.endian, opts, &mut notes)?
+            .map(|store| finish_volume_store::<T>(path, layout.dims, place, direction, store))
+            .transpose()?
     });
+    let volume = if let Some(v) = mapped {
+        v
+    } else {
+        with_dtype!(h.dtype, T => {
+            let mut out = samples::alloc::<T>(layout.count)
+                .map_err(|s| crate::short_read_error(path, s, &what, layout.bytes, "bytes", ""))?;
+            read_binary::<T>(&mut data, layout.count, h.endian, &mut out)
+                .map_err(|s| crate::short_read_error(path, s, &what, layout.bytes, "bytes", "the data holds"))?;
+            if scaled {
+                let f: Vec<f32> = out
+                    .iter()
+                    .map(|v| (h.slope * lipvol::Voxel::to_f64(*v) + h.inter) as f32)
+                    .collect();
+                drop(out);
+                finish_volume::<f32>(path, layout.dims, place, direction, f)?
+            } else {
+                finish_volume::<T>(path, layout.dims, place, direction, out)?
+            }
+        })
+    };
     if gz(&data_path) {
         let extra = compressed::finish(path, &mut data, "the gzip data")?;
         if extra > 0 {

@@ -23,8 +23,12 @@ use lipvol::{AnyVolume, DType, Voxel};
 
 use crate::atomic::write_atomically;
 use crate::error::IoError;
+use crate::mapped::{Spot, map_samples};
 use crate::samples::{self, Endian, Sample, fill, read_binary, with_dtype, write_le};
-use crate::{ReadOptions, ReadVolume, finish_volume, limits, placement, short_read_error};
+use crate::{
+    ReadOptions, ReadVolume, finish_volume, finish_volume_store, limits, placement,
+    short_read_error,
+};
 
 const MAGIC: &[u8; 6] = b"\x93NUMPY";
 /// NumPy itself refuses headers over 10 000 bytes by default; this is more lenient.
@@ -75,7 +79,7 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
         });
     }
     let sizes = [h.shape[2], h.shape[1], h.shape[0]];
-    let layout = limits::check_volume(path, &sizes, h.dtype.size(), opts.max_bytes)?;
+    let layout = limits::check_volume(path, &sizes, h.dtype.size(), opts.sample_limit())?;
     if h.fortran_order && layout.bytes.saturating_mul(2) > opts.max_bytes {
         // Reordering needs the file's order and the volume's at once.
         return Err(IoError::TooLarge {
@@ -97,10 +101,22 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
         notes.push("Fortran-ordered array reordered to x fastest".into());
     }
     let shape: Vec<usize> = vec![layout.dims[2], layout.dims[1], layout.dims[0]];
+    let spot = if h.fortran_order {
+        Err("a Fortran-ordered array is reordered")
+    } else {
+        Ok(Spot {
+            file: path,
+            offset: h.data_offset,
+        })
+    };
     let volume = with_dtype!(h.dtype, T => {
-        let data = read_data::<T>(path, &mut r, &h, layout.count, layout.bytes)?;
-        let data = if h.fortran_order { fortran_to_c(path, &data, &shape)? } else { data };
-        finish_volume::<T>(path, layout.dims, (spacing, origin), None, data)?
+        if let Some(store) = map_samples::<T>(path, spot, layout.count, h.endian, opts, &mut notes)? {
+            finish_volume_store::<T>(path, layout.dims, (spacing, origin), None, store)?
+        } else {
+            let data = read_data::<T>(path, &mut r, &h, layout.count, layout.bytes)?;
+            let data = if h.fortran_order { fortran_to_c(path, &data, &shape)? } else { data };
+            finish_volume::<T>(path, layout.dims, (spacing, origin), None, data)?
+        }
     });
     Ok(ReadVolume {
         volume,

@@ -8,8 +8,12 @@ use std::path::Path;
 use lipvol::DType;
 
 use crate::error::IoError;
+use crate::mapped::{Spot, map_samples};
 use crate::samples::{Endian, read_binary, with_dtype};
-use crate::{ReadOptions, ReadVolume, finish_volume, limits, placement, short_read_error};
+use crate::{
+    ReadOptions, ReadVolume, finish_volume, finish_volume_store, limits, placement,
+    short_read_error,
+};
 
 /// How to read a raw file, which says nothing about itself.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +45,7 @@ pub(crate) fn read(
     opts: &ReadOptions,
 ) -> Result<ReadVolume, IoError> {
     let sizes: Vec<u64> = raw.dims.iter().map(|&d| d as u64).collect();
-    let layout = limits::check_volume(path, &sizes, raw.dtype.size(), opts.max_bytes)?;
+    let layout = limits::check_volume(path, &sizes, raw.dtype.size(), opts.sample_limit())?;
     let (spacing, origin) = placement(path, [1.0; 3], [0.0; 3], opts)?;
     let file = File::open(path).map_err(|e| IoError::io(path, e))?;
     let found = file.metadata().map_err(|e| IoError::io(path, e))?.len();
@@ -81,17 +85,25 @@ pub(crate) fn read(
             unit: "bytes",
         });
     }
+    let mut notes = Vec::new();
     let mut r = BufReader::with_capacity(1 << 16, file);
     r.seek(SeekFrom::Start(skip))
         .map_err(|e| IoError::io(path, e))?;
+    let spot = Ok(Spot {
+        file: path,
+        offset: skip,
+    });
     let volume = with_dtype!(raw.dtype, T => {
+        if let Some(store) = map_samples::<T>(path, spot, layout.count, raw.endian, opts, &mut notes)? {
+            finish_volume_store::<T>(path, layout.dims, (spacing, origin), None, store)?
+        } else {
         let mut out = crate::samples::alloc::<T>(layout.count)
             .map_err(|s| short_read_error(path, s, &what(), layout.bytes, "bytes", "the file holds"))?;
         read_binary::<T>(&mut r, layout.count, raw.endian, &mut out)
             .map_err(|s| short_read_error(path, s, &what(), layout.bytes, "bytes", "the file holds"))?;
         finish_volume::<T>(path, layout.dims, (spacing, origin), None, out)?
+        }
     });
-    let mut notes = Vec::new();
     if raw.dtype.size() > 1 {
         notes.push(format!("{}-endian samples", raw.endian.name()));
     }

@@ -73,7 +73,12 @@ impl PyRenderer {
 #[pymethods]
 impl PyRenderer {
     #[new]
-    fn new(py: Python<'_>, volume: &Bound<'_, PyAny>) -> PyResult<PyRenderer> {
+    #[pyo3(signature = (volume, index=None))]
+    fn new(
+        py: Python<'_>,
+        volume: &Bound<'_, PyAny>,
+        index: Option<std::path::PathBuf>,
+    ) -> PyResult<PyRenderer> {
         let vol = volume.cast::<PyVolume>().map_err(|_| {
             PyTypeError::new_err(format!(
                 "Renderer needs a lipvol.Volume (from lipvol.Volume.from_numpy or lipvol.open), got {}",
@@ -81,19 +86,45 @@ impl PyRenderer {
             ))
         })?;
         let any = vol.get().any().clone();
+        // Built here, or loaded from a saved index (checked against these samples).
+        enum Failed {
+            Core(lipvol::Error),
+            Io(lipvol_io::IoError),
+        }
         let (scene, build_seconds) = run_detached(
             py,
             move || {
                 let start = Instant::now();
-                Scene::new(any).map(|s| (s, start.elapsed().as_secs_f64()))
+                let scene = match index {
+                    None => Scene::new(any).map_err(Failed::Core)?,
+                    Some(path) => {
+                        let h = lipvol_io::read_index(&path, &any).map_err(Failed::Io)?;
+                        Scene::with_hierarchy(any, h).map_err(Failed::Core)?
+                    }
+                };
+                Ok((scene, start.elapsed().as_secs_f64()))
             },
-            core_err,
+            |e| match e {
+                Failed::Core(e) => core_err(e),
+                Failed::Io(e) => crate::errors::io_err(py, e),
+            },
         )?;
         Ok(PyRenderer {
             scene: Arc::new(scene),
             volume: vol.clone().unbind(),
             build_seconds,
         })
+    }
+
+    /// Writes the hierarchy to ``path`` (atomically) for ``Renderer(volume, index=path)``
+    /// and the CLI's ``--index``.
+    fn save_index(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let scene = self.scene.clone();
+        run_detached(
+            py,
+            move || lipvol_io::write_index(&path, &scene),
+            |e| crate::errors::io_err(py, e),
+        )
     }
 
     /// The volume this renderer draws.

@@ -628,7 +628,7 @@ fn dims_arg(obj: &Bound<'_, PyAny>) -> PyResult<[usize; 3]> {
 /// ``ValueError``) for contents lipvol cannot use, and ``ValueError`` for bad arguments and
 /// NaN samples. Every message names the file.
 #[pyfunction]
-#[pyo3(signature = (path, *, format=None, spacing=None, origin=None, dims=None, dtype=None, endian=None, header_skip=None, replace_nan=None, max_bytes=None))]
+#[pyo3(signature = (path, *, format=None, spacing=None, origin=None, dims=None, dtype=None, endian=None, header_skip=None, replace_nan=None, max_bytes=None, mmap=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn open(
     py: Python<'_>,
@@ -642,6 +642,7 @@ pub fn open(
     header_skip: Option<&Bound<'_, PyAny>>,
     replace_nan: Option<&Bound<'_, PyAny>>,
     max_bytes: Option<&Bound<'_, PyAny>>,
+    mmap: bool,
 ) -> PyResult<PyVolume> {
     let none = |o: Option<&Bound<'_, PyAny>>| o.is_none_or(|o| o.is_none());
     let endian = match endian {
@@ -704,6 +705,7 @@ pub fn open(
         } else {
             Some(triple(origin.unwrap(), "origin", "(x, y, z)", false)?)
         },
+        mmap,
         ..ReadOptions::default()
     };
     if let Some(m) = max_bytes.filter(|m| !m.is_none()) {

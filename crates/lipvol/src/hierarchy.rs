@@ -29,6 +29,8 @@
 //! The quantised isotropic bound is `q * scale` with `scale = root / 65535` and
 //! `q = ceil(L / scale)`: never below the true bound, at most `root / 65535` above it.
 
+mod file;
+
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -36,6 +38,8 @@ use rayon::prelude::*;
 use crate::bounds::{CellBounds, f32_down, f32_up, isotropic_bound};
 use crate::field::Field;
 use crate::volume::{DType, Voxel};
+
+pub use file::{HASH_CHUNK, INDEX_VERSION, samples_checksum};
 
 /// Finest stored level: nodes of `2^2 = 4` cells per side.
 pub const DEFAULT_FIRST_SHIFT: u32 = 2;

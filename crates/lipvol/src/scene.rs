@@ -59,6 +59,26 @@ impl Scene {
         })
     }
 
+    /// A scene over a hierarchy built before (a loaded index, see
+    /// [`Hierarchy::from_index_bytes`], which checks that it belongs to `volume`).
+    pub fn with_hierarchy(volume: AnyVolume, hierarchy: Hierarchy) -> Result<Scene> {
+        if let Some((count, first)) = volume.non_finite() {
+            return Err(Error::NonFinite { count, first });
+        }
+        if hierarchy.cell_dims != volume.grid().cell_dims() {
+            return Err(Error::Invalid(format!(
+                "the hierarchy covers {:?} cells, the volume has {:?}",
+                hierarchy.cell_dims,
+                volume.grid().cell_dims()
+            )));
+        }
+        Ok(Scene {
+            volume,
+            hierarchy,
+            macrocells: OnceLock::new(),
+        })
+    }
+
     pub fn volume(&self) -> &AnyVolume {
         &self.volume
     }

@@ -33,10 +33,14 @@ use lipvol::{AnyVolume, DType};
 
 use crate::atomic::write_atomically;
 use crate::error::IoError;
+use crate::mapped::{Spot, map_samples};
 use crate::samples::{
     self, Endian, Sample, ShortRead, read_binary, read_text, with_dtype, write_le,
 };
-use crate::{ReadOptions, ReadVolume, finish_volume, limits, placement, short_read_error};
+use crate::{
+    ReadOptions, ReadVolume, finish_volume, finish_volume_store, limits, placement,
+    short_read_error,
+};
 use data::read_data;
 use fields::interpret;
 use header::read_lines;
@@ -114,11 +118,16 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
     let mut notes = Vec::new();
     let comments = lines.comments.clone();
     let h = interpret(path, lines, &mut notes)?;
-    let layout = limits::check_volume(path, &h.sizes, h.dtype.size(), opts.max_bytes)?;
+    let layout = limits::check_volume(path, &h.sizes, h.dtype.size(), opts.sample_limit())?;
     let (spacing, origin) = placement(path, h.spacing, h.origin, opts)?;
+    let spot = map_spot(path, &h);
     let volume = with_dtype!(h.dtype, T => {
-        let data = read_data::<T>(path, &h, layout.count, &mut notes)?;
-        finish_volume::<T>(path, layout.dims, (spacing, origin), h.direction, data)?
+        if let Some(store) = map_samples::<T>(path, spot, layout.count, h.endian, opts, &mut notes)? {
+            finish_volume_store::<T>(path, layout.dims, (spacing, origin), h.direction, store)?
+        } else {
+            let data = read_data::<T>(path, &h, layout.count, &mut notes)?;
+            finish_volume::<T>(path, layout.dims, (spacing, origin), h.direction, data)?
+        }
     });
     Ok(ReadVolume {
         volume,
@@ -128,6 +137,28 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
         comments,
         notes,
     })
+}
+
+/// Where the samples of `h` lie as one run of raw bytes, or why they do not.
+fn map_spot<'a>(path: &'a Path, h: &'a Header) -> Result<Spot<'a>, &'static str> {
+    if h.encoding != Encoding::Raw {
+        return Err("the data is not raw-encoded");
+    }
+    if h.line_skip > 0 || h.byte_skip < 0 {
+        return Err("line skip or byte skip -1");
+    }
+    let skip = h.byte_skip as u64;
+    match &h.data {
+        DataFiles::Attached(off) => Ok(Spot {
+            file: path,
+            offset: off.saturating_add(skip),
+        }),
+        DataFiles::Detached(files) if files.len() == 1 => Ok(Spot {
+            file: &files[0],
+            offset: skip,
+        }),
+        DataFiles::Detached(_) => Err("the samples are split over several data files"),
+    }
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 mod common;
 mod dispatch;
 mod independent_nrrd;
+mod mapped;
 mod metaimage;
 mod nifti;
 mod npy;

@@ -1,0 +1,216 @@
+//! Volumes larger than memory, end to end: `--mmap` renders the image a read renders, byte
+//! for byte; `info` says whether the samples were mapped; a truncated file is refused at
+//! open (exit 2, the file named).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn lipvol(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lipvol"))
+        .args(args)
+        .output()
+        .expect("run lipvol")
+}
+
+fn ok(o: Output) -> Output {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Asserts exit code 2 and a message mentioning every one of `needles`.
+fn refused(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr should mention {n:?}: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// A u16 ball (distance from an off-centre point, times 7) as a little-endian `.npy`
+/// `[19, 17, 23]`; NumPy's header layout (64-byte aligned data).
+pub fn ball_npy(dir: &Path, name: &str) -> PathBuf {
+    let (nx, ny, nz) = (23usize, 17usize, 19usize);
+    let mut data = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let (x, y, z) = (i as f64 - 10.3, j as f64 - 8.1, k as f64 - 9.7);
+                let v = ((x * x + y * y + z * z).sqrt() * 7.0).round() as u16;
+                data.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+    let mut header =
+        format!("{{'descr': '<u2', 'fortran_order': False, 'shape': ({nz}, {ny}, {nx}), }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out.extend_from_slice(&data);
+    let p = dir.join(name);
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+#[test]
+fn mmap_renders_the_same_bytes_and_info_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy");
+    let mut outputs = Vec::new();
+    for (tag, extra) in [("read", &[][..]), ("map", &["--mmap"][..])] {
+        let png = dir.path().join(format!("{tag}.png"));
+        let depth = dir.path().join(format!("{tag}.npy"));
+        let mut args = vec![
+            "render",
+            s(&vol),
+            "--iso",
+            "42",
+            "--size",
+            "64x48",
+            "-o",
+            s(&png),
+            "--depth",
+            s(&depth),
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        ok(lipvol(&args));
+        outputs.push((std::fs::read(&png).unwrap(), std::fs::read(&depth).unwrap()));
+    }
+    assert_eq!(outputs[0].1, outputs[1].1, "depth images differ");
+    assert_eq!(outputs[0].0, outputs[1].0, "PNG images differ");
+
+    let info = String::from_utf8(ok(lipvol(&["info", s(&vol), "--mmap"])).stdout).unwrap();
+    assert!(info.contains("samples memory-mapped"), "{info}");
+    let info = String::from_utf8(ok(lipvol(&["info", s(&vol)])).stdout).unwrap();
+    assert!(!info.contains("memory-mapped"), "{info}");
+}
+
+#[test]
+fn mmap_refuses_a_truncated_file_at_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "cut.npy");
+    let len = std::fs::metadata(&vol).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&vol)
+        .unwrap()
+        .set_len(len - 7)
+        .unwrap();
+    let out = dir.path().join("out.png");
+    let o = lipvol(&[
+        "render",
+        s(&vol),
+        "--iso",
+        "42",
+        "-o",
+        s(&out),
+        "--mmap",
+        "-q",
+    ]);
+    refused(&o, &[s(&vol), "bytes"]);
+    assert!(!out.exists());
+}
+
+fn render_png(vol: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "render",
+        s(vol),
+        "--iso",
+        "42",
+        "--size",
+        "64x48",
+        "-o",
+        s(out),
+        "-q",
+    ];
+    args.extend_from_slice(extra);
+    lipvol(&args)
+}
+
+#[test]
+fn a_saved_index_renders_the_same_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy");
+    let index = dir.path().join("ball.lvh");
+    let o = ok(lipvol(&["index", s(&vol), "-o", s(&index)]));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("wrote"));
+    let (a, b, c) = (
+        dir.path().join("a.png"),
+        dir.path().join("b.png"),
+        dir.path().join("c.png"),
+    );
+    ok(render_png(&vol, &a, &[]));
+    ok(render_png(&vol, &b, &["--index", s(&index)]));
+    ok(render_png(&vol, &c, &["--index", s(&index), "--mmap"]));
+    let a = std::fs::read(a).unwrap();
+    assert_eq!(a, std::fs::read(b).unwrap());
+    assert_eq!(a, std::fs::read(c).unwrap());
+    // info and trace take it too.
+    let info =
+        String::from_utf8(ok(lipvol(&["info", s(&vol), "--index", s(&index)])).stdout).unwrap();
+    assert!(info.contains("hierarchy"), "{info}");
+}
+
+#[test]
+fn bad_indexes_are_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy");
+    let index = dir.path().join("ball.lvh");
+    ok(lipvol(&["index", s(&vol), "-o", s(&index), "-q"]));
+    let bytes = std::fs::read(&index).unwrap();
+    let out = dir.path().join("out.png");
+
+    let cut = dir.path().join("cut.lvh");
+    std::fs::write(&cut, &bytes[..bytes.len() - 10]).unwrap();
+    refused(
+        &render_png(&vol, &out, &["--index", s(&cut)]),
+        &[s(&cut), "cut short or damaged"],
+    );
+
+    let damaged = dir.path().join("damaged.lvh");
+    let mut b = bytes.clone();
+    b[bytes.len() / 2] ^= 0xff;
+    std::fs::write(&damaged, &b).unwrap();
+    refused(
+        &render_png(&vol, &out, &["--index", s(&damaged)]),
+        &[s(&damaged), "damaged"],
+    );
+
+    let junk = dir.path().join("junk.lvh");
+    std::fs::write(&junk, b"hello").unwrap();
+    refused(
+        &render_png(&vol, &out, &["--index", s(&junk)]),
+        &[s(&junk), "lipvol index"],
+    );
+
+    let missing = dir.path().join("missing.lvh");
+    refused(
+        &render_png(&vol, &out, &["--index", s(&missing)]),
+        &[s(&missing)],
+    );
+
+    // The index of another volume: other spacing, and other samples of the same shape.
+    refused(
+        &render_png(&vol, &out, &["--index", s(&index), "--spacing", "1,1,2"]),
+        &[s(&index), "spacing"],
+    );
+    let other = ball_npy(dir.path(), "other.npy");
+    let mut b = std::fs::read(&other).unwrap();
+    let last = b.len() - 1;
+    b[last] ^= 1;
+    std::fs::write(&other, &b).unwrap();
+    refused(
+        &render_png(&other, &out, &["--index", s(&index)]),
+        &[s(&index), "samples changed"],
+    );
+    assert!(!out.exists(), "no output after a refusal");
+}

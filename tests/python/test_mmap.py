@@ -1,0 +1,98 @@
+"""lipvol.open(path, mmap=True): the same samples and the same render as a read, without
+reading the file; truncated files refused at open; maps declined (and said so) where the
+bytes are not native samples."""
+
+import numpy as np
+import pytest
+
+import lipvol
+
+
+def ball(dtype, shape=(19, 17, 23)):
+    z, y, x = np.mgrid[0 : shape[0], 0 : shape[1], 0 : shape[2]].astype(np.float64)
+    r = np.sqrt((x - 10.3) ** 2 + (y - 8.1) ** 2 + (z - 9.7) ** 2)
+    return (r if np.dtype(dtype).kind == "f" else r * 7).astype(dtype)
+
+
+def mapped(v):
+    return any(n.startswith("samples memory-mapped") for n in v.info["notes"])
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.float32, np.float64])
+def test_mapped_npy_renders_like_a_read(tmp_path, dtype):
+    a = ball(dtype)
+    p = tmp_path / "a.npy"
+    np.save(p, a)
+    read = lipvol.open(p)
+    mm = lipvol.open(p, mmap=True)
+    assert not mapped(read) and mapped(mm), mm.info["notes"]
+    # The samples are the file's, viewed in place (read-only), equal to NumPy's reading.
+    view = mm.to_numpy()
+    assert not view.flags.writeable
+    np.testing.assert_array_equal(view, np.load(p))
+    iso = 6.0 if np.dtype(dtype).kind == "f" else 42.0
+    cam = lipvol.Camera.orbit(30, 20)
+    r1 = lipvol.Renderer(read).render(iso, cam, 48, 40)
+    r2 = lipvol.Renderer(mm).render(iso, cam, 48, 40)
+    assert np.isfinite(r1.depth).any()
+    np.testing.assert_array_equal(r1.depth, r2.depth)
+    np.testing.assert_array_equal(r1.image, r2.image)
+
+
+def test_mapped_raw_is_not_held_to_max_bytes(tmp_path):
+    a = ball(np.uint16)
+    p = tmp_path / "a.raw"
+    a.tofile(p)
+    kw = dict(dims=(23, 17, 19), dtype="uint16", max_bytes=1000)
+    with pytest.raises(MemoryError):
+        lipvol.open(p, **kw)
+    v = lipvol.open(p, mmap=True, **kw)
+    assert mapped(v)
+    np.testing.assert_array_equal(v.to_numpy(), a)
+
+
+def test_truncated_file_refused_at_open(tmp_path):
+    p = tmp_path / "cut.npy"
+    np.save(p, ball(np.uint16))
+    data = p.read_bytes()
+    p.write_bytes(data[:-5])
+    with pytest.raises(lipvol.FileFormatError, match="cut.npy: .*bytes"):
+        lipvol.open(p, mmap=True)
+
+
+def test_big_endian_is_read_not_mapped(tmp_path):
+    a = ball(np.dtype(">u2"))
+    p = tmp_path / "big.npy"
+    np.save(p, a)
+    v = lipvol.open(p, mmap=True)
+    assert not mapped(v)
+    assert any("big-endian" in n for n in v.info["notes"]), v.info["notes"]
+    np.testing.assert_array_equal(v.to_numpy(), a.astype(np.uint16))
+
+
+def test_saved_index_renders_the_same_and_bad_ones_are_refused(tmp_path):
+    a = ball(np.uint16)
+    p = tmp_path / "a.npy"
+    np.save(p, a)
+    v = lipvol.open(p)
+    built = lipvol.Renderer(v)
+    idx = tmp_path / "a.lvh"
+    built.save_index(idx)
+    loaded = lipvol.Renderer(lipvol.open(p, mmap=True), index=idx)
+    cam = lipvol.Camera.orbit(30, 20)
+    for iso in (42.0, 60.0):
+        r1 = built.render(iso, cam, 48, 40)
+        r2 = loaded.render(iso, cam, 48, 40)
+        np.testing.assert_array_equal(r1.depth, r2.depth)
+        np.testing.assert_array_equal(r1.image, r2.image)
+    # Other samples of the same shape: refused, naming the index.
+    b = a.copy()
+    b[3, 4, 5] += 1
+    with pytest.raises(lipvol.FileFormatError, match="a.lvh: .*samples changed"):
+        lipvol.Renderer(lipvol.Volume.from_numpy(b), index=idx)
+    cut = tmp_path / "cut.lvh"
+    cut.write_bytes(idx.read_bytes()[:-9])
+    with pytest.raises(lipvol.FileFormatError, match="cut.lvh: .*cut short or damaged"):
+        lipvol.Renderer(v, index=cut)
+    with pytest.raises(FileNotFoundError):
+        lipvol.Renderer(v, index=tmp_path / "missing.lvh")
