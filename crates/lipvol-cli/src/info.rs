@@ -16,6 +16,10 @@ pub struct InfoArgs {
     /// Bins of the value histogram.
     #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u16).range(1..=4096))]
     pub bins: u16,
+    /// Also say what a render will hold: samples, hierarchy, per-threshold structures
+    /// (built once for the suggested iso-value to measure them) and image buffers.
+    #[arg(long)]
+    pub memory: bool,
 }
 
 /// What the samples hold: counts, histogram, percentiles, suggested iso-values.
@@ -66,6 +70,9 @@ struct Info {
     /// `[slope, intercept]` applied to the stored values, when not the identity.
     rescale: Option<[f64; 2]>,
     notes: Vec<String>,
+    /// `--memory`: what a render holds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    memory: Option<crate::memory::Memory>,
 }
 
 fn values(v: &lipvol::AnyVolume, bins: usize) -> Values {
@@ -115,8 +122,23 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
     let v = loaded.volume();
     let g = v.grid();
     let values = values(v, a.bins as usize);
+    let mut memory = None;
     let hierarchy = if values.samples.finite == g.sample_count() as u64 {
         let (scene, _) = loaded.scene()?;
+        if a.memory {
+            let iso = values
+                .suggested_iso
+                .as_ref()
+                .and_then(|s| s.auto)
+                .or(values.samples.range.map(|(lo, hi)| 0.5 * (lo + hi)))
+                .unwrap_or(0.0);
+            let mapped = loaded
+                .read
+                .notes
+                .iter()
+                .any(|n| n.starts_with("samples memory-mapped"));
+            memory = Some(crate::memory::measure(&scene, mapped, iso));
+        }
         let h = scene.hierarchy();
         Some(HierarchyJson {
             levels: h.level_count(),
@@ -144,6 +166,7 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         frame: loaded.read.frame,
         rescale: loaded.read.rescale.map(|(a, b)| [a, b]),
         notes: loaded.read.notes.clone(),
+        memory,
     };
     if a.json {
         println!(
@@ -244,6 +267,9 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
             "            {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
             row[0], row[1], row[2], row[3]
         );
+    }
+    if let Some(m) = &info.memory {
+        crate::memory::print(m);
     }
     if let Some([a, b]) = info.rescale {
         println!("rescale     stored values x {a} + {b} (float32 in memory)");

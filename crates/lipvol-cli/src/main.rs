@@ -12,6 +12,7 @@ mod index_cmd;
 mod info;
 mod input;
 mod look_args;
+mod memory;
 mod output;
 mod progress;
 mod render_cmd;

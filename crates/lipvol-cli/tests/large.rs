@@ -214,3 +214,42 @@ fn bad_indexes_are_refused_naming_the_file() {
     );
     assert!(!out.exists(), "no output after a refusal");
 }
+
+#[test]
+fn info_memory_accounts_for_each_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy");
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["info", s(&vol), "--json", "--memory"];
+        args.extend_from_slice(extra);
+        serde_json::from_slice(&ok(lipvol(&args)).stdout).unwrap()
+    };
+    let read = json(&[]);
+    let m = &read["memory"];
+    let (nx, ny, nz) = (23u64, 17u64, 19u64);
+    assert_eq!(m["samples_bytes"], nx * ny * nz * 2);
+    assert_eq!(m["samples_mapped"], false);
+    assert_eq!(m["hierarchy_bytes"], read["hierarchy_bytes"]);
+    assert_eq!(m["distance_map_bytes"], (nx - 1) * (ny - 1) * (nz - 1));
+    assert!(m["levoy_occupancy_bytes"].as_u64().unwrap() > 0);
+    assert_eq!(m["image_bytes"], 512 * 512 * 24);
+    let resident = m["samples_bytes"].as_u64().unwrap()
+        + m["hierarchy_bytes"].as_u64().unwrap()
+        + m["image_bytes"].as_u64().unwrap();
+    assert_eq!(m["default_render_resident_bytes"], resident);
+    let mapped = json(&["--mmap"]);
+    assert_eq!(mapped["memory"]["samples_mapped"], true);
+    assert_eq!(
+        mapped["memory"]["default_render_resident_bytes"]
+            .as_u64()
+            .unwrap(),
+        resident - nx * ny * nz * 2
+    );
+    let text = String::from_utf8(ok(lipvol(&["info", s(&vol), "--memory"])).stdout).unwrap();
+    assert!(text.contains("per threshold"), "{text}");
+    assert!(
+        !String::from_utf8(ok(lipvol(&["info", s(&vol)])).stdout)
+            .unwrap()
+            .contains("per threshold")
+    );
+}

@@ -1,0 +1,99 @@
+//! `lipvol info --memory`: what a render of this volume will hold, by part.
+//!
+//! - samples: the volume's bytes; resident when read, paged in from the file (and evictable)
+//!   when memory-mapped;
+//! - hierarchy: the stored levels' bytes (threshold-independent, built once or loaded);
+//! - per-threshold structures, measured by building them for one iso-value: `levoy`'s
+//!   occupancy pyramid (bits per node per level), `distance`'s map (one byte per cell);
+//!   the default `lipschitz+`, `lipschitz`, `minmax`, `global` and `dda` build none;
+//!   `macrocell`'s block ranges are threshold-independent but built on first use;
+//! - image buffers: 24 bytes per pixel while a render runs (RGBA, depth and work, per tile
+//!   and in the assembled frame; `render.rs`), here for the default 512 x 512.
+
+use lipvol::crossing::IsoSet;
+use lipvol::field::Field;
+use lipvol::traversal::levoy::Occupancy;
+use lipvol::{Scene, with_volume};
+use serde::Serialize;
+
+/// Bytes per pixel a render holds at its peak (see `lipvol::render::MAX_IMAGE_PIXELS`).
+pub const RENDER_BYTES_PER_PIXEL: u64 = 24;
+
+#[derive(Serialize)]
+pub struct Memory {
+    pub samples_bytes: u64,
+    /// Whether the samples are a map of the file (paged in as rays read them).
+    pub samples_mapped: bool,
+    pub hierarchy_bytes: u64,
+    /// The iso-value the per-threshold structures were built for.
+    pub per_threshold_iso: f64,
+    pub levoy_occupancy_bytes: u64,
+    pub distance_map_bytes: u64,
+    pub macrocell_bytes: u64,
+    pub image_side: usize,
+    pub image_bytes: u64,
+    /// Samples (when read) + hierarchy + image: what a default `lipschitz+` render holds.
+    pub default_render_resident_bytes: u64,
+}
+
+pub fn measure(scene: &Scene, mapped: bool, iso: f64) -> Memory {
+    let v = scene.volume();
+    let cells = v.grid().cell_dims();
+    let levoy = IsoSet::new(&[iso])
+        .map(|isos| with_volume!(v, v => Occupancy::build(&Field::new(v), isos).memory_bytes()))
+        .unwrap_or(0) as u64;
+    let side = lipvol::camera::DEFAULT_IMAGE_SIZE;
+    let image_bytes = (side * side) as u64 * RENDER_BYTES_PER_PIXEL;
+    let samples_bytes = v.byte_size() as u64;
+    let hierarchy_bytes = scene.hierarchy().memory_bytes() as u64;
+    Memory {
+        samples_bytes,
+        samples_mapped: mapped,
+        hierarchy_bytes,
+        per_threshold_iso: iso,
+        levoy_occupancy_bytes: levoy,
+        distance_map_bytes: (cells[0] * cells[1] * cells[2]) as u64,
+        macrocell_bytes: scene.macrocells().memory_bytes() as u64,
+        image_side: side,
+        image_bytes,
+        default_render_resident_bytes: if mapped { 0 } else { samples_bytes }
+            + hierarchy_bytes
+            + image_bytes,
+    }
+}
+
+pub fn print(m: &Memory) {
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    println!(
+        "memory      samples {:.1} MiB ({}); hierarchy {:.1} MiB",
+        mib(m.samples_bytes),
+        if m.samples_mapped {
+            "memory-mapped: paged in from the file as rays read them"
+        } else {
+            "read into memory"
+        },
+        mib(m.hierarchy_bytes)
+    );
+    println!(
+        "            per threshold (built for iso {}): levoy {:.1} MiB, distance {:.1} MiB; lipschitz+ (default), lipschitz, minmax, global, dda: none",
+        m.per_threshold_iso,
+        mib(m.levoy_occupancy_bytes),
+        mib(m.distance_map_bytes)
+    );
+    println!(
+        "            macrocell blocks {:.1} MiB (on first use); image {}x{} {:.1} MiB (24 bytes per pixel)",
+        mib(m.macrocell_bytes),
+        m.image_side,
+        m.image_side,
+        mib(m.image_bytes)
+    );
+    println!(
+        "            a default render holds {:.1} MiB resident{}",
+        mib(m.default_render_resident_bytes),
+        if m.samples_mapped {
+            " plus the pages of the file it reads"
+        } else {
+            ""
+        }
+    );
+}
