@@ -10,9 +10,11 @@ mod clip_color_args;
 mod convert_cmd;
 mod error;
 mod gen_cmd;
+mod index_cmd;
 mod info;
 mod input;
 mod look_args;
+mod memory;
 mod output;
 mod progress;
 mod render_cmd;
@@ -57,6 +59,8 @@ enum Command {
     Convert(convert_cmd::ConvertArgs),
     /// Time every method on the same rays: volumes x thresholds x views.
     Bench(bench_cmd::BenchArgs),
+    /// Build a volume's hierarchy once and save it (`--index FILE` then loads it).
+    Index(index_cmd::IndexArgs),
     /// Explore thresholds live in the browser: serve a page with frames from this renderer.
     View(view_cmd::ViewArgs),
 }
@@ -71,6 +75,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bench(a) => bench_cmd::run(a),
         Command::View(a) => view_cmd::run(a),
         Command::Convert(a) => convert_cmd::run(a),
+        Command::Index(a) => index_cmd::run(a),
     }
 }
 
