@@ -279,7 +279,9 @@ class RenderResult:
     def _repr_png_(self) -> bytes:
         """The image as PNG bytes."""
     def save(self, path: _Path) -> None:
-        """Writes the image as an 8-bit RGBA PNG (the CLI's writer)."""
+        """Writes the image in the format the extension names (the CLI's writer, atomic):
+        ``.png`` (8-bit RGBA) or ``.jpg``/``.jpeg`` (RGB, quality 90, alpha dropped);
+        another extension raises ValueError before anything is written."""
     def to_pil(self) -> Any:
         """The image as a ``PIL.Image.Image`` (RGBA). Needs Pillow."""
 

@@ -53,26 +53,10 @@ pub fn image_size(s: &str) -> Result<(usize, usize), String> {
     }
 }
 
-/// Parses a colour: `#rrggbb`, `#rrggbbaa`, or `r,g,b[,a]` with 0..255 components.
+/// Parses a colour in the one convention of [`lipvol::color`]: `#rrggbb[aa]`, `r,g,b[,a]`
+/// with 0-255 components, or a CSS name.
 pub fn color(s: &str) -> Result<[u8; 4], String> {
-    let bad = || format!("'{s}' is not a colour: use #rrggbb, #rrggbbaa or r,g,b[,a] (0-255)");
-    if let Some(hex) = s.strip_prefix('#') {
-        if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
-            return Err(bad());
-        }
-        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
-        let a = if hex.len() == 8 { byte(6)? } else { 255 };
-        return Ok([byte(0)?, byte(2)?, byte(4)?, a]);
-    }
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if !(parts.len() == 3 || parts.len() == 4) {
-        return Err(bad());
-    }
-    let mut out = [255u8; 4];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse::<u8>().map_err(|_| bad())?;
-    }
-    Ok(out)
+    lipvol::color::parse(s)
 }
 
 /// Parses a finite number (for `--iso` and friends).
@@ -100,9 +84,6 @@ mod tests {
         assert_eq!(image_size("640x480").unwrap(), (640, 480));
         assert_eq!(image_size("64").unwrap(), (64, 64));
         assert!(image_size("axb").is_err());
-        assert_eq!(color("#ff8000").unwrap(), [255, 128, 0, 255]);
-        assert_eq!(color("1,2,3,4").unwrap(), [1, 2, 3, 4]);
-        assert!(color("#ff80").is_err());
         assert!(finite("inf").is_err());
         assert_eq!(dims("3,4,5").unwrap(), [3, 4, 5]);
     }

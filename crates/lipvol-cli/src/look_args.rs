@@ -10,9 +10,10 @@ use crate::error::CliError;
 
 #[derive(Args, Debug, Clone)]
 pub struct LookArgs {
-    /// A surface ISO[:COLOR[:OPACITY]] (repeatable; instead of --iso): colour #rrggbb or
-    /// r/g/b with 0-255 components, opacity in (0, 1] (default 1). Several surfaces, or
-    /// one with opacity below 1, are composited front to back.
+    /// A surface ISO[:COLOR[:OPACITY]] (repeatable; instead of --iso): colour as for
+    /// --color (#rrggbb, r,g,b or r/g/b with 0-255 components, or a CSS name), opacity in
+    /// (0, 1] (default 1). Several surfaces, or one with opacity below 1, are composited
+    /// front to back.
     #[arg(long = "surface", value_parser = surface, allow_hyphen_values = true, help_heading = "Integrator")]
     pub surfaces: Vec<(f64, Option<[f64; 3]>, f64)>,
     /// Light: a direction X,Y,Z towards a light infinitely far away, or point:X,Y,Z for a
@@ -62,16 +63,20 @@ impl LookArgs {
     }
 }
 
-/// `ISO[:COLOR[:OPACITY]]`; the colour in the `--color` syntax with `/` between
-/// components (`,` is taken by nothing here, but `:` separates the fields).
+/// `ISO[:COLOR[:OPACITY]]`; the colour in the `--color` syntax (`:` separates the
+/// fields), or with `/` between its components (the form this option took first).
 fn surface(s: &str) -> Result<(f64, Option<[f64; 3]>, f64), String> {
     let mut parts = s.split(':');
     let iso = args::finite(parts.next().unwrap_or(""))?;
     let color = match parts.next() {
         None | Some("") => None,
         Some(c) => {
-            let rgba = args::color(&c.replace('/', ","))?;
-            Some([0, 1, 2].map(|k| rgba[k] as f64 / 255.0))
+            let text = if c.contains('(') {
+                c.to_string()
+            } else {
+                c.replace('/', ",")
+            };
+            Some(lipvol::color::unit_rgb(args::color(&text)?))
         }
     };
     let opacity = match parts.next() {
@@ -119,6 +124,9 @@ mod tests {
         assert_eq!(surface("1:0/255/0").unwrap().1, Some([0.0, 1.0, 0.0]));
         assert!(surface("1::0").is_err());
         assert!(surface("1:red:2").is_err());
+        assert_eq!(surface("1:red").unwrap().1, Some([1.0, 0.0, 0.0]));
+        assert_eq!(surface("1:0,0,255:0.5").unwrap().1, Some([0.0, 0.0, 1.0]));
+        assert!(surface("1:reddish").is_err());
         assert!(surface("x").is_err());
         assert_eq!(light("1,0,2").unwrap(), Light::Directional([1.0, 0.0, 2.0]));
         assert_eq!(light("point:1,2,3").unwrap(), Light::Point([1.0, 2.0, 3.0]));

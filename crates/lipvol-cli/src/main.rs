@@ -14,6 +14,7 @@ mod look_args;
 mod output;
 mod progress;
 mod render_cmd;
+mod shading_args;
 mod surface;
 mod trace_cmd;
 mod view_cmd;
@@ -35,13 +36,16 @@ use crate::error::CliError;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Worker threads for rendering, tracing and building (default: one per core).
+    #[arg(long, global = true, allow_hyphen_values = true, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=4096))]
+    threads: Option<u16>,
 }
 
 // Parsed once per process: the size difference between variants costs nothing worth boxing.
 #[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
-    /// Render the iso-surface to a PNG image.
+    /// Render the iso-surface to a PNG or JPEG image.
     Render(render_cmd::RenderArgs),
     /// Cast explicit rays from a .npy file and write the first-hit distances.
     Trace(trace_cmd::TraceArgs),
@@ -69,9 +73,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
     }
 }
 
+/// Sizes rayon's global pool, which every command (and the viewer's frames) runs on,
+/// before anything uses it.
+fn set_threads(n: Option<u16>) -> Result<(), CliError> {
+    let Some(n) = n else { return Ok(()) };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n as usize)
+        .build_global()
+        .map_err(|e| CliError::failure(format!("cannot start {n} threads: {e}")))
+}
+
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = run(cli) {
+    if let Err(e) = set_threads(cli.threads).and_then(|()| run(cli)) {
         eprintln!("lipvol: error: {}", e.message);
         std::process::exit(e.code);
     }

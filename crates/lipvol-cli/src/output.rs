@@ -1,4 +1,4 @@
-//! Writing results: PNG images, JSON statistics and NumPy arrays, each atomically (a
+//! Writing results: pictures (PNG or JPEG), JSON statistics and NumPy arrays, each atomically (a
 //! temporary file renamed into place), so a failed run leaves no partial file.
 
 use std::io::Write;
@@ -18,9 +18,23 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), CliError> {
     Ok(())
 }
 
-pub fn write_png(path: &Path, width: usize, height: usize, rgba: &[u8]) -> Result<(), CliError> {
-    lipvol_io::write_png_rgba(path, width, height, rgba)?;
+/// Writes a picture in the format its extension names ([`check_picture`] first).
+pub fn write_picture(
+    path: &Path,
+    width: usize,
+    height: usize,
+    rgba: &[u8],
+) -> Result<(), CliError> {
+    lipvol_io::write_image_rgba(path, width, height, rgba)?;
     Ok(())
+}
+
+/// Refuses a picture output whose extension names no format lipvol writes (the message
+/// lists the choices), before any work is done.
+pub fn check_picture(path: &Path, what: &str) -> Result<(), CliError> {
+    lipvol_io::ImageFormat::from_path(path)
+        .map(|_| ())
+        .map_err(|problem| CliError::input(format!("{}: {what}: {problem}", path.display())))
 }
 
 /// Refuses an output path whose directory does not exist, before any work is done.

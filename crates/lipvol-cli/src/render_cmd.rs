@@ -5,18 +5,19 @@ use std::sync::atomic::AtomicBool;
 
 use clap::Args;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
+use lipvol::Scene;
 use lipvol::camera::DEFAULT_FOV;
 use lipvol::render::{self, Control};
 use lipvol::view::{DEFAULT_MARGIN, Framing, NamedView, Resolved, ViewSpec};
-use lipvol::{Scene, Shading};
 use serde::Serialize;
 
 use crate::args;
 use crate::error::CliError;
 use crate::input::VolumeArgs;
 use crate::look_args::LookArgs;
-use crate::output::{check_extension, check_writable, write_json, write_png};
+use crate::output::{check_extension, check_picture, check_writable, write_json, write_picture};
 use crate::progress::Progress;
+use crate::shading_args::ShadingArgs;
 use crate::surface::{SurfaceArgs, warn_if_missed};
 
 #[derive(Args, Debug)]
@@ -27,7 +28,8 @@ pub struct RenderArgs {
     pub surface: SurfaceArgs,
     #[command(flatten)]
     pub look: LookArgs,
-    /// Output image: PNG (8-bit RGBA), named *.png (other extensions are refused).
+    /// Output image; the extension picks the format: .png (8-bit RGBA) or .jpg/.jpeg
+    /// (RGB, quality 90, alpha dropped). Other extensions are refused.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image size WxH (or N for N x N).
@@ -35,22 +37,20 @@ pub struct RenderArgs {
     pub size: (usize, usize),
     #[command(flatten)]
     pub camera: CameraArgs,
-    /// Background colour (#rrggbb[aa] or r,g,b[,a]).
-    #[arg(long, value_parser = args::color, default_value = "0,0,0,255")]
-    pub background: [u8; 4],
-    /// Surface colour (#rrggbb or r,g,b).
-    #[arg(long, value_parser = args::color)]
-    pub color: Option<[u8; 4]>,
+    #[command(flatten)]
+    pub shading: ShadingArgs,
     /// Also write the depth (float32 H x W of t, +inf for background) as .npy.
     #[arg(long)]
     pub depth: Option<PathBuf>,
     /// Also write render statistics as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
-    /// Also write the work image: field samples per pixel, colour-mapped (paper Fig. 8).
+    /// Also write the work image: field samples per pixel, colour-mapped (paper Fig. 8);
+    /// .png or .jpg/.jpeg.
     #[arg(long)]
     pub work_image: Option<PathBuf>,
-    /// Also write the histogram of step lengths (paper Fig. 7) as PNG, and as CSV beside it.
+    /// Also write the histogram of step lengths (paper Fig. 7) as a picture (.png or
+    /// .jpg/.jpeg), and as CSV beside it.
     #[arg(long)]
     pub step_histogram: Option<PathBuf>,
     /// No progress bar and no summary line.
@@ -194,13 +194,17 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let surfaces = a.look.isos();
     a.surface.check_given(&surfaces)?;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
+    let shading = a.shading.shading()?;
     check_writable(&a.output)?;
-    check_extension(&a.output, &["png"], "the image")?;
+    check_picture(&a.output, "the image")?;
     if let Some(p) = &a.depth {
         check_extension(p, &["npy"], "--depth")?;
     }
-    for p in a.work_image.iter().chain(&a.step_histogram) {
-        check_extension(p, &["png"], "the plot")?;
+    if let Some(p) = &a.work_image {
+        check_picture(p, "--work-image")?;
+    }
+    if let Some(p) = &a.step_histogram {
+        check_picture(p, "--step-histogram")?;
     }
     for p in a
         .depth
@@ -222,17 +226,6 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     // The first surface names the render in records and frames the default view.
     let iso = isos[0];
     let grid = *loaded.volume().grid();
-    let mut shading = Shading {
-        background: a.background,
-        ..Shading::default()
-    };
-    if let Some(c) = a.color {
-        shading.base = [
-            c[0] as f64 / 255.0,
-            c[1] as f64 / 255.0,
-            c[2] as f64 / 255.0,
-        ];
-    }
     let (scene, build_once) = loaded.scene()?;
     let prepared = a.surface.prepare(&scene, &isos)?;
     let look = a.look.look(shading);
@@ -259,7 +252,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     progress.finish();
     warn_if_missed(&frame.stats, &isos, loaded.volume());
 
-    write_png(&a.output, width, height, &frame.rgba)?;
+    write_picture(&a.output, width, height, &frame.rgba)?;
     if let Some(p) = &a.depth {
         lipvol_io::write_npy_f32(p, &[height, width], &frame.depth)?;
     }

@@ -1,7 +1,8 @@
 //! `lipvol trace`: explicit rays in, first-hit distances out (for verification and scripts),
 //! or with `--all-crossings` every crossing of a set of iso-values.
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use lipvol::render::{self, Control};
@@ -17,21 +18,24 @@ pub struct TraceArgs {
     pub input: VolumeArgs,
     #[command(flatten)]
     pub surface: SurfaceArgs,
-    /// Rays: .npy of shape (N, 6), float32 or float64: origin xyz then direction xyz (world
-    /// coordinates; directions need not be unit length).
+    /// Rays: .npy of shape (N, 6), float32 or float64 (integer dtypes are read exactly, as
+    /// float64; bool is refused): origin xyz then direction xyz (world coordinates;
+    /// directions need not be unit length).
     #[arg(long)]
     pub rays: PathBuf,
-    /// Output .npy (the name must end in .npy) of shape (N,): distance t along the unit
-    /// direction to the first hit (of any of the iso-values), +inf for a miss. With
-    /// --all-crossings: shape (M, 4), rows [ray index, t, iso index, direction], sorted by
-    /// ray then t (iso index into the iso-values sorted ascending; direction +1 rising above
-    /// the value, -1 falling below).
+    /// Output, .npy or .csv by its extension (others are refused): for each ray the
+    /// distance t along the unit direction to the first hit (of any of the iso-values),
+    /// +inf (`inf` in CSV) for a miss: .npy shape (N,), CSV columns `ray,t`. With
+    /// --all-crossings, every crossing: .npy shape (M, 4), rows [ray index, t, iso index,
+    /// direction], CSV columns `ray,t,iso_index,direction`; sorted by ray then t (iso index
+    /// into the iso-values sorted ascending; direction +1 rising above the value, -1
+    /// falling below).
     #[arg(long)]
     pub out: PathBuf,
     /// Write every crossing of every iso-value, not only the first hit (exact methods).
     #[arg(long)]
     pub all_crossings: bool,
-    /// Element type of the output.
+    /// Element type of the output (CSV: the precision its numbers are printed with).
     #[arg(long, value_parser = ["float64", "float32"], default_value = "float64")]
     pub out_dtype: String,
     /// Also write statistics as JSON.
@@ -45,7 +49,7 @@ pub struct TraceArgs {
 pub fn run(a: TraceArgs) -> Result<(), CliError> {
     a.surface.check_given(&[])?;
     check_writable(&a.out)?;
-    check_extension(&a.out, &["npy"], "the distances")?;
+    check_extension(&a.out, &["npy", "csv"], "trace output")?;
     if let Some(p) = &a.stats {
         check_writable(p)?;
     }
@@ -84,7 +88,10 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     };
     let trace_ms = 1e3 * start.elapsed().as_secs_f64();
     warn_if_missed(&stats, &isos, loaded.volume());
-    if a.out_dtype == "float32" {
+    let float32 = a.out_dtype == "float32";
+    if is_csv(&a.out) {
+        write_trace_csv(&a.out, a.all_crossings, &values, float32)?;
+    } else if float32 {
         let v32: Vec<f32> = values.iter().map(|&x| x as f32).collect();
         lipvol_io::write_npy_f32(&a.out, &shape, &v32)?;
     } else {
@@ -125,4 +132,50 @@ fn iso_json(isos: &lipvol::IsoSet) -> serde_json::Value {
         [one] => serde_json::json!(one),
         many => serde_json::json!(many),
     }
+}
+
+fn is_csv(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
+/// The trace as CSV with a header row: `ray,t` per ray (first hits) or
+/// `ray,t,iso_index,direction` per crossing. Indices and directions are integers; `t` is
+/// the shortest decimal that reads back as the same float64 (or float32), `inf` for a miss
+/// (as NumPy's `loadtxt` and pandas read it).
+fn write_trace_csv(
+    path: &Path,
+    all_crossings: bool,
+    values: &[f64],
+    float32: bool,
+) -> Result<(), CliError> {
+    let t = |x: f64| {
+        if float32 {
+            format!("{}", x as f32)
+        } else {
+            format!("{x}")
+        }
+    };
+    lipvol_io::write_atomically(path, |w| {
+        if all_crossings {
+            writeln!(w, "ray,t,iso_index,direction")?;
+            for r in values.chunks_exact(4) {
+                writeln!(
+                    w,
+                    "{},{},{},{}",
+                    r[0] as u64,
+                    t(r[1]),
+                    r[2] as u64,
+                    r[3] as i64
+                )?;
+            }
+        } else {
+            writeln!(w, "ray,t")?;
+            for (i, &x) in values.iter().enumerate() {
+                writeln!(w, "{i},{}", t(x))?;
+            }
+        }
+        Ok(())
+    })?;
+    Ok(())
 }

@@ -314,15 +314,16 @@ fn the_printed_camera_repeats_the_view() {
 
 #[test]
 fn output_names_must_say_the_format() {
+    // Formats are chosen by extension (tests/outputs.rs); one no writer knows is refused.
     let dir = tempfile::tempdir().expect("tmp");
-    let jpg = dir.path().join("x.jpg");
+    let bmp = dir.path().join("x.bmp");
     let o = run(&[
         "render",
         LOBSTER,
         "--iso",
         "40",
         "-o",
-        jpg.to_str().expect("utf8"),
+        bmp.to_str().expect("utf8"),
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -330,8 +331,8 @@ fn output_names_must_say_the_format() {
         "{}",
         err_text(&o)
     );
-    assert!(!jpg.exists());
-    let csv = dir.path().join("t.csv");
+    assert!(!bmp.exists());
+    let txt = dir.path().join("t.txt");
     let rays = dir.path().join("r.npy");
     let o = run(&[
         "trace",
@@ -341,9 +342,9 @@ fn output_names_must_say_the_format() {
         "--rays",
         rays.to_str().expect("utf8"),
         "--out",
-        csv.to_str().expect("utf8"),
+        txt.to_str().expect("utf8"),
     ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(err_text(&o).contains(".npy"), "{}", err_text(&o));
-    assert!(!csv.exists());
+    assert!(err_text(&o).contains(".npy or .csv"), "{}", err_text(&o));
+    assert!(!txt.exists());
 }

@@ -33,6 +33,7 @@ mod atomic;
 mod compressed;
 pub mod error;
 mod format;
+mod image_file;
 mod limits;
 pub mod metaimage;
 pub mod nifti;
@@ -49,6 +50,9 @@ use lipvol::{AnyVolume, Grid, Volume};
 pub use atomic::write_atomically;
 pub use error::IoError;
 pub use format::{FORMATS, Format, FormatInfo};
+pub use image_file::{
+    ImageFormat, JPEG_QUALITY, encode_jpeg_rgba, write_image_rgba, write_jpeg_rgba,
+};
 pub use limits::{FALLBACK_MAX_BYTES, default_max_bytes};
 pub use metaimage::write_metaimage;
 pub use nifti::write_nifti;

@@ -91,7 +91,7 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
         notes.push(format!("{trailing} bytes after the array data ignored"));
     }
     if h.is_bool {
-        notes.push("boolean array read as uint8 (0 and 1)".into());
+        notes.push(BOOL_NOTE.into());
     }
     if h.fortran_order {
         notes.push("Fortran-ordered array reordered to x fastest".into());
@@ -112,9 +112,15 @@ pub(crate) fn read(path: &Path, opts: &ReadOptions) -> Result<ReadVolume, IoErro
     })
 }
 
-/// Reads a `.npy` array of any shape and numeric dtype (meant for float32/float64 ray and
-/// depth arrays) as `f64` values in C order (last index fastest), whatever the file's order
-/// and byte order. Returns `(shape, values)`. The limit is [`default_max_bytes`](crate::default_max_bytes).
+/// What every front-end says of a boolean array: it is read as uint8 0/1 (NumPy's own
+/// `array.view(numpy.uint8)`, no copy), the same in the CLI, `lipvol.open` and
+/// `Volume.from_numpy`.
+pub const BOOL_NOTE: &str = "boolean array read as uint8 (0 and 1)";
+
+/// Reads a `.npy` array of any shape and numeric dtype (integer or float: ray and depth
+/// arrays) as `f64` values in C order (last index fastest), whatever the file's order
+/// and byte order; a boolean array is refused (it holds truth values, not coordinates,
+/// as Python's `Renderer.trace` says too). Returns `(shape, values)`. The limit is [`default_max_bytes`](crate::default_max_bytes).
 pub fn read_npy_array_f64(path: impl AsRef<Path>) -> Result<(Vec<usize>, Vec<f64>), IoError> {
     read_npy_array_f64_limited(path.as_ref(), crate::default_max_bytes())
 }
@@ -129,6 +135,13 @@ pub fn read_npy_array_f64_limited(
     let file_len = file.metadata().map_err(|e| IoError::io(path, e))?.len();
     let mut r = BufReader::with_capacity(1 << 16, file);
     let h = read_header(path, &mut r)?;
+    if h.is_bool {
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            problem: "the array must hold real numbers (an integer or float dtype), got dtype bool"
+                .into(),
+        });
+    }
     // Room for the values as f64, and (for other dtypes or Fortran order) one more copy.
     let (count, bytes) = limits::check_count(path, &h.shape, h.dtype.size(), u64::MAX)?;
     let needed = (count as u64).saturating_mul(8).saturating_add(

@@ -1,5 +1,5 @@
-//! Figures for lipvol, drawn with [`plotters`] into an RGB buffer and written as PNG by
-//! [`lipvol_io::write_png_rgba`] (atomically). Text uses the embedded DejaVu Sans
+//! Figures for lipvol, drawn with [`plotters`] into an RGB buffer and written as PNG or
+//! JPEG, as the file's extension says, by [`lipvol_io::write_image_rgba`] (atomically). Text uses the embedded DejaVu Sans
 //! (`assets/`), so no system font or library is needed.
 //!
 //! - [`work_image`] (the paper's Fig. 8): the *work* of a render, the number of field
@@ -97,12 +97,18 @@ fn data_err(path: &Path, problem: String) -> PlotError {
     }
 }
 
-/// Draws into a white `w` x `h` RGB canvas with `paint`, then writes it as PNG.
+/// Draws into a white `w` x `h` RGB canvas with `paint`, then writes it (PNG or JPEG, by
+/// the extension).
 fn render_png(
     path: &Path,
     (w, h): (u32, u32),
     paint: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
+    // An extension that names no picture format is refused before anything is drawn.
+    lipvol_io::ImageFormat::from_path(path).map_err(|problem| IoError::Format {
+        path: path.to_path_buf(),
+        problem,
+    })?;
     ensure_font(path)?;
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
     {
@@ -114,7 +120,7 @@ fn render_png(
         .chunks_exact(3)
         .flat_map(|p| [p[0], p[1], p[2], 255])
         .collect();
-    lipvol_io::write_png_rgba(path, w as usize, h as usize, &rgba)?;
+    lipvol_io::write_image_rgba(path, w as usize, h as usize, &rgba)?;
     Ok(())
 }
 

@@ -590,13 +590,17 @@ impl PyRenderResult {
         Ok(PyBytes::new(py, &png))
     }
 
-    /// Writes the image as an 8-bit RGBA PNG (the CLI's writer; atomic).
+    /// Writes the image in the format the extension names, as the CLI's ``-o`` does:
+    /// ``.png`` (8-bit RGBA) or ``.jpg``/``.jpeg`` (RGB, quality 90, alpha dropped);
+    /// another extension raises ``ValueError`` before anything is written. Atomic.
     fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        lipvol_io::ImageFormat::from_path(&path)
+            .map_err(|problem| PyValueError::new_err(format!("{}: {problem}", path.display())))?;
         let rgba = self.rgba(py)?;
         let (w, h) = (self.width, self.height);
         run_detached(
             py,
-            move || lipvol_io::write_png_rgba(&path, w, h, &rgba),
+            move || lipvol_io::write_image_rgba(&path, w, h, &rgba),
             |e| io_err(py, e),
         )
     }

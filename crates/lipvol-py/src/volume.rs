@@ -212,7 +212,7 @@ impl PyVolume {
     /// A volume over a 3-D NumPy array indexed ``array[z, y, x]``.
     ///
     /// Supported dtypes: uint8, int8, uint16, int16, uint32, int32, float32, float64 (never
-    /// converted). A C-contiguous, aligned, native-byte-order array is used in place (no
+    /// converted); bool is read as uint8 0/1 (a view, as the CLI reads a bool ``.npy``). A C-contiguous, aligned, native-byte-order array is used in place (no
     /// copy; see ``zero_copy``); any other layout is copied once. NaN/Inf samples are
     /// refused with ``ValueError`` unless ``replace_nan`` gives a value for them (which
     /// makes a copy).
@@ -274,6 +274,16 @@ impl PyVolume {
                 shape_text(&shape)
             )));
         }
+        // A bool array is read as uint8 0/1, as the CLI and lipvol.open read a bool .npy:
+        // the same bytes, viewed without a copy.
+        let is_bool = arr.dtype().kind() == b'b';
+        let arr = if is_bool {
+            arr.call_method1("view", (np.getattr("uint8")?,))?
+                .cast_into::<PyUntypedArray>()
+                .map_err(|e| PyTypeError::new_err(e.to_string()))?
+        } else {
+            arr
+        };
         let descr = arr.dtype();
         let dtype_name = descr
             .str()
@@ -335,6 +345,9 @@ impl PyVolume {
             format: "numpy".into(),
             ..Info::default()
         };
+        if is_bool {
+            info.notes.push(lipvol_io::npy::BOOL_NOTE.into());
+        }
         let (volume, replaced) = nan_policy(py, volume, replace_nan, &mut info.notes)?;
         if !in_place && !replaced {
             info.notes.push("copied once into a C-ordered array (the input was not C-contiguous, aligned and native-endian)".into());

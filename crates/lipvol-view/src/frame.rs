@@ -92,15 +92,7 @@ pub fn render_request(
 pub fn jpeg_message(mut r: Rendered, quality: u8) -> Result<Vec<u8>, String> {
     let start = Instant::now();
     let (w, h) = (r.header.width, r.header.height);
-    let too_big = || format!("{w} x {h} is too large for JPEG");
-    let (w16, h16) = (
-        u16::try_from(w).map_err(|_| too_big())?,
-        u16::try_from(h).map_err(|_| too_big())?,
-    );
-    let mut jpeg = Vec::with_capacity(w * h / 4);
-    jpeg_encoder::Encoder::new(&mut jpeg, quality)
-        .encode(&r.rgba, w16, h16, jpeg_encoder::ColorType::Rgba)
-        .map_err(|e| format!("JPEG encoding failed: {e}"))?;
+    let jpeg = lipvol_io::encode_jpeg_rgba(w, h, &r.rgba, quality)?;
     r.header.encode_ms = 1e3 * start.elapsed().as_secs_f64();
     let head = serde_json::to_vec(&r.header).map_err(|e| e.to_string())?;
     let mut msg = Vec::with_capacity(4 + head.len() + jpeg.len());

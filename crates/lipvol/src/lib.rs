@@ -18,6 +18,7 @@ pub mod affine;
 pub mod bounds;
 pub mod camera;
 pub mod cell;
+pub mod color;
 pub mod crossing;
 pub mod error;
 pub mod field;

@@ -25,20 +25,50 @@ pub struct Shading {
     pub background: [u8; 4],
 }
 
+impl Shading {
+    /// The default look (what `Shading::default()` gives; a constant so that help texts
+    /// can print it).
+    pub const DEFAULT: Shading = Shading {
+        base: [0.92, 0.80, 0.62],
+        ambient: 0.12,
+        diffuse: 0.78,
+        specular: 0.25,
+        shininess: 32.0,
+        background: [0, 0, 0, 255],
+    };
+}
+
 impl Default for Shading {
     fn default() -> Self {
-        Shading {
-            base: [0.92, 0.80, 0.62],
-            ambient: 0.12,
-            diffuse: 0.78,
-            specular: 0.25,
-            shininess: 32.0,
-            background: [0, 0, 0, 255],
-        }
+        Shading::DEFAULT
     }
 }
 
 impl Shading {
+    /// Refuses weights that are not finite or negative and a base colour outside 0..1
+    /// (the message names the parameter as every front-end spells it).
+    pub fn check(&self) -> crate::Result<()> {
+        for (name, v) in [
+            ("ambient", self.ambient),
+            ("diffuse", self.diffuse),
+            ("specular", self.specular),
+            ("shininess", self.shininess),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(crate::Error::Invalid(format!(
+                    "{name} is {v}: it must be a finite number >= 0"
+                )));
+            }
+        }
+        if self.base.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(crate::Error::Invalid(format!(
+                "the surface colour {:?} must have channels from 0 to 1",
+                self.base
+            )));
+        }
+        Ok(())
+    }
+
     /// RGBA of a surface point with world gradient `grad`, seen along world `dir`.
     pub fn shade(&self, grad: [f64; 3], dir: [f64; 3]) -> [u8; 4] {
         let c = self.shade_linear(grad, dir, self.base);
