@@ -157,39 +157,62 @@ class Camera:
         elevation: Optional[float] = None,
         distance: Optional[float] = None,
         fov: Optional[float] = None,
+        *,
+        view: Optional[Literal["front", "back", "left", "right", "top", "bottom"]] = None,
+        up: Optional[_Triple] = None,
+        roll: Optional[float] = None,
+        zoom: Optional[float] = None,
+        margin: Optional[float] = None,
+        frame: Optional[Literal["surface", "volume"]] = None,
     ) -> "Camera":
-        """``None`` for any argument means its default.
+        """``None`` for any argument means its default (the CLI's).
 
         Orbit the volume's centre: ``azimuth`` degrees around +z from +x towards +y
-        (default ``DEFAULT_AZIMUTH``), ``elevation`` degrees above the xy plane (default
-        ``DEFAULT_ELEVATION``), ``distance`` world units from the centre (default: the
-        volume fills the view), perspective with vertical field of view ``fov`` degrees
-        (default ``DEFAULT_FOV``). Up is +z."""
+        (default ``DEFAULT_AZIMUTH``; wrapped into -180..180), ``elevation`` degrees above
+        the xy plane, -90..90 (default ``DEFAULT_ELEVATION``), ``distance`` world units from
+        the centre (default: the surface's box, or with ``frame="volume"`` the volume's,
+        just fits the image less ``margin`` (0.05) on each side, magnified ``zoom``
+        times), perspective with vertical field of view ``fov`` degrees (default
+        ``DEFAULT_FOV``). ``view`` names a direction instead of the angles (head up);
+        ``up`` replaces the up vector (+z); ``roll`` turns the image about the viewing axis
+        (degrees, counter-clockwise). Conflicts (``view`` with angles, ``zoom`` with
+        ``distance``) raise ValueError."""
     @staticmethod
     def orbit_ortho(
         azimuth: Optional[float] = None,
         elevation: Optional[float] = None,
         distance: Optional[float] = None,
         height: Optional[float] = None,
+        *,
+        view: Optional[Literal["front", "back", "left", "right", "top", "bottom"]] = None,
+        up: Optional[_Triple] = None,
+        roll: Optional[float] = None,
+        zoom: Optional[float] = None,
+        margin: Optional[float] = None,
+        frame: Optional[Literal["surface", "volume"]] = None,
     ) -> "Camera":
         """``orbit`` with an orthographic projection ``height`` world units tall (default:
-        frames the volume)."""
+        fits the framed box)."""
     @staticmethod
     def look_at(
         eye: _Triple,
         target: Optional[_Triple] = None,
         up: Optional[_Triple] = None,
         fov: Optional[float] = None,
+        *,
+        roll: Optional[float] = None,
     ) -> "Camera":
         """A camera at ``eye`` looking at ``target`` (default: the volume's centre) with
-        ``up`` (default ``(0, 0, 1)``) giving the roll, perspective with vertical field of
-        view ``fov`` degrees."""
+        ``up`` (default ``(0, 0, 1)``) giving the roll (``roll`` degrees more about the
+        viewing axis), perspective with vertical field of view ``fov`` degrees."""
     @staticmethod
     def look_at_ortho(
         eye: _Triple,
         target: Optional[_Triple] = None,
         up: Optional[_Triple] = None,
         height: Optional[float] = None,
+        *,
+        roll: Optional[float] = None,
     ) -> "Camera":
         """``look_at`` with an orthographic projection ``height`` world units tall
         (default: frames the volume)."""
@@ -220,8 +243,10 @@ class Camera:
     def __eq__(self, other: object) -> bool: ...
 
 class Shading:
-    """Blinn-Phong shading with a headlight. ``base`` is the surface colour (linear RGB,
-    0..1); the defaults are the core's (and the CLI's)."""
+    """Blinn-Phong shading with a headlight. ``color`` is the surface colour in the one
+    colour convention (0-255 components, ``"#rrggbb"``, a CSS name, as ``render(color=)``
+    and the CLI's ``--color``); ``base``, its old spelling as linear 0..1 floats, still
+    works with a DeprecationWarning. The defaults are the core's (and the CLI's)."""
 
     def __init__(
         self,
@@ -230,9 +255,15 @@ class Shading:
         diffuse: Optional[float] = None,
         specular: Optional[float] = None,
         shininess: Optional[float] = None,
+        *,
+        color: Optional[_Color] = None,
     ) -> None: ...
     @property
-    def base(self) -> Tuple[float, float, float]: ...
+    def color(self) -> Tuple[int, int, int]:
+        """The surface colour, 0-255."""
+    @property
+    def base(self) -> Tuple[float, float, float]:
+        """The surface colour as linear 0..1 channels (what the shading formula uses)."""
     @property
     def ambient(self) -> float: ...
     @property
@@ -309,15 +340,19 @@ class Renderer:
         *,
         step: Optional[float] = None,
         step_histogram: bool = False,
+        threads: Optional[int] = None,
     ) -> RenderResult:
         """Renders the iso-surface ``f(x) = iso``.
 
         ``camera`` defaults to ``Camera.orbit()``; ``width`` and ``height`` to
         ``DEFAULT_IMAGE_SIZE``; ``method`` to ``DEFAULT_METHOD`` (see ``METHODS``).
         ``background`` (default opaque black) and ``color`` (the surface; overrides
-        ``shading.base``) are ``(r, g, b[, a])`` with 0-255 integers or ``"#rrggbb[aa]"``.
+        ``shading.color``) are ``(r, g, b[, a])`` with 0-255 integers, ``"#rrggbb[aa]"``,
+        ``"r,g,b"`` or a CSS colour name (``"white"``).
         ``step`` is the sampling step of ``march``/``macrocell`` in cells (default
         ``DEFAULT_STEP``); ``step_histogram=True`` also collects ``result.step_histogram``.
+        ``threads=N`` renders on a pool of N workers built for the call (default: all
+        cores).
         """
     @overload
     def trace(
@@ -330,6 +365,7 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: Literal[False] = False,
         all_crossings: Literal[False] = False,
+        threads: Optional[int] = None,
     ) -> npt.NDArray[np.float64]: ...
     @overload
     def trace(
@@ -342,6 +378,7 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: Literal[True],
         all_crossings: Literal[False] = False,
+        threads: Optional[int] = None,
     ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
     @overload
     def trace(
@@ -354,6 +391,7 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: bool = False,
         all_crossings: Literal[True],
+        threads: Optional[int] = None,
     ) -> Any:
         """Every crossing of the iso-values (one, or a sequence) along the rays, with an
         exact method: ``(ray, t, iso, direction)``, four arrays sorted by ray then ``t``

@@ -55,6 +55,22 @@ CASES = [
         dict(background="#204060", color=(200, 80, 40)),
     ),
     (["--background", "10,20,30,0"], dict(background=(10, 20, 30, 0))),
+    # The camera controls of the CLI's ViewSpec, as Camera keywords.
+    (["--view", "left", "--zoom", "1.5"], dict(camera=lipvol.Camera.orbit(view="left", zoom=1.5))),
+    (
+        ["--azimuth", "30", "--up", "0,1,0", "--roll", "20", "--margin", "0.1"],
+        dict(camera=lipvol.Camera.orbit(30, up=(0, 1, 0), roll=20, margin=0.1)),
+    ),
+    (["--frame", "volume", "--ortho"], dict(camera=lipvol.Camera.orbit_ortho(frame="volume"))),
+    (["--eye", "400,-300,250", "--roll", "45"], dict(camera=lipvol.Camera.look_at((400, -300, 250), roll=45))),
+    # Shading weights and colour names.
+    (
+        ["--color", "steelblue", "--background", "white", "--ambient", "0.3", "--diffuse", "0.6",
+         "--specular", "0.5", "--shininess", "8"],
+        dict(color="steelblue", background="white",
+             shading=lipvol.Shading(ambient=0.3, diffuse=0.6, specular=0.5, shininess=8)),
+    ),
+    (["--threads", "1"], dict(threads=1)),
 ]
 
 

@@ -65,17 +65,17 @@ SCRIPT = textwrap.dedent(
         ]]
         for k in ("spacing", "origin", "dims", "dtype", "endian", "header_skip", "replace_nan", "max_bytes"):
             calls.append((nowhere, lambda k=k, j=j: lipvol.open(path, **{k: j})))
-        for k in ("camera", "width", "height", "method", "background", "shading", "color", "step", "step_histogram"):
+        for k in ("camera", "width", "height", "method", "background", "shading", "color", "step", "step_histogram", "threads"):
             kw = dict(width=8, height=8)
             kw[k] = j
             calls.append((nowhere, lambda kw=kw: r.render(0.5, **kw)))
-        for k in ("azimuth", "elevation", "distance", "fov"):
+        for k in ("azimuth", "elevation", "distance", "fov", "view", "up", "roll", "zoom", "margin", "frame"):
             calls.append((nowhere, lambda k=k, j=j: lipvol.Camera.orbit(**{k: j})))
         for k in ("azimuth", "elevation", "distance", "height"):
             calls.append((nowhere, lambda k=k, j=j: lipvol.Camera.orbit_ortho(**{k: j})))
         for k in ("target", "up", "fov"):
             calls.append((nowhere, lambda k=k, j=j: lipvol.Camera.look_at((20, 20, 20), **{k: j})))
-        for k in ("base", "ambient", "diffuse", "specular", "shininess"):
+        for k in ("base", "color", "ambient", "diffuse", "specular", "shininess"):
             calls.append((nowhere, lambda k=k, j=j: lipvol.Shading(**{k: j})))
 
     raised = ok = 0

@@ -186,8 +186,8 @@ def test_background_color_and_shading(renderer):
     as_dict = renderer.render(60.0, width=W, height=H, shading={"ambient": 1.0, "diffuse": 0.0, "specular": 0.0})
     np.testing.assert_array_equal(as_dict.image, flat.image)
     s = lipvol.Shading()
-    assert s == lipvol.Shading(base=s.base, ambient=s.ambient, diffuse=s.diffuse, specular=s.specular, shininess=s.shininess)
-    assert "Shading(base=(" in repr(s)
+    assert s == lipvol.Shading(color=s.color, ambient=s.ambient, diffuse=s.diffuse, specular=s.specular, shininess=s.shininess)
+    assert repr(s).startswith("Shading(color=(235, 204, 158), ")
 
 
 def test_repr_png_to_pil_and_save(renderer, tmp_path):

@@ -138,6 +138,37 @@ pub fn image_side(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     }
 }
 
+/// The most worker threads a call may ask for (the CLI's `--threads` range).
+pub const MAX_THREADS: i128 = 4096;
+
+/// `threads=`: `None` (one per core) or a whole number from 1 to [`MAX_THREADS`].
+pub fn threads(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let bad = || {
+        PyValueError::new_err(format!(
+            "threads {} is invalid: give a whole number from 1 to {MAX_THREADS}, or None for one per core",
+            repr(obj)
+        ))
+    };
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(
+            "threads must be a whole number, got a bool",
+        ));
+    }
+    let index = obj.call_method0("__index__").map_err(|_| {
+        PyTypeError::new_err(format!(
+            "threads must be a whole number, got {}",
+            type_name(obj)
+        ))
+    })?;
+    match index.extract::<i128>() {
+        Ok(v) if (1..=MAX_THREADS).contains(&v) => Ok(Some(v as usize)),
+        _ => Err(bad()),
+    }
+}
+
 /// A traversal method by name (`None`: the core's default).
 pub fn method(name: Option<&str>) -> PyResult<Method> {
     match name {
@@ -148,19 +179,22 @@ pub fn method(name: Option<&str>) -> PyResult<Method> {
     }
 }
 
-/// A colour as the CLI reads it: `"#rrggbb"`, `"#rrggbbaa"`, `"r,g,b[,a]"`, or a sequence
-/// of 3 or 4 integers from 0 to 255 (alpha 255 when omitted).
+/// A colour in the one convention of [`lipvol::color`] (the CLI's): a string
+/// `"#rrggbb[aa]"`, `"r,g,b[,a]"` or a CSS name (`"red"`), or a sequence of 3 or 4
+/// integers from 0 to 255 (alpha 255 when omitted).
 pub fn color(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[u8; 4]> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return lipvol::color::parse(&s.to_cow()?)
+            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")));
+    }
     let bad = || {
         PyValueError::new_err(format!(
             "{name} {} is not a colour: use (r, g, b) or (r, g, b, a) with integers 0-255, \
-             or a string '#rrggbb', '#rrggbbaa' or 'r,g,b[,a]'",
-            repr(obj)
+             or a string: {}",
+            repr(obj),
+            lipvol::color::FORMS
         ))
     };
-    if let Ok(s) = obj.cast::<PyString>() {
-        return parse_color(&s.to_cow()?).ok_or_else(bad);
-    }
     let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
         Ok(it) => it.collect::<PyResult<_>>().map_err(|_| bad())?,
         Err(_) => return Err(bad()),
@@ -182,28 +216,6 @@ pub fn color(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[u8; 4]> {
     Ok(out)
 }
 
-/// The CLI's colour syntax (crates/lipvol-cli/src/args.rs).
-fn parse_color(s: &str) -> Option<[u8; 4]> {
-    let s = s.trim();
-    if let Some(hex) = s.strip_prefix('#') {
-        if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
-            return None;
-        }
-        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
-        let a = if hex.len() == 8 { byte(6)? } else { 255 };
-        return Some([byte(0)?, byte(2)?, byte(4)?, a]);
-    }
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if !(parts.len() == 3 || parts.len() == 4) {
-        return None;
-    }
-    let mut out = [255u8; 4];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse::<u8>().ok()?;
-    }
-    Some(out)
-}
-
 pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()
         .name()
@@ -221,21 +233,5 @@ pub fn repr(obj: &Bound<'_, PyAny>) -> String {
         format!("{short}...")
     } else {
         r
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::parse_color;
-
-    #[test]
-    fn colours_as_the_cli() {
-        assert_eq!(parse_color("#ff8000"), Some([255, 128, 0, 255]));
-        assert_eq!(parse_color("#ff800010"), Some([255, 128, 0, 16]));
-        assert_eq!(parse_color("1, 2,3"), Some([1, 2, 3, 255]));
-        assert_eq!(parse_color("1,2,3,4"), Some([1, 2, 3, 4]));
-        assert_eq!(parse_color("#ff80"), None);
-        assert_eq!(parse_color("256,0,0"), None);
-        assert_eq!(parse_color("#ééé"), None);
     }
 }

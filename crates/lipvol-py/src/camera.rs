@@ -6,11 +6,11 @@
 //! --distance/--fov`, `Camera.look_at(eye, target, up)` is `--eye/--look-at/--up`, and the
 //! `_ortho` variants are `--ortho [--ortho-height]`.
 
-use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
-use lipvol::view::{Framing, ViewSpec};
+use lipvol::camera::DEFAULT_FOV;
+use lipvol::view::{DEFAULT_MARGIN, Framing, NamedView, ViewSpec};
 use lipvol::{Camera, Grid, Projection, Scene, Shading};
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyDeprecationWarning, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -31,9 +31,10 @@ enum Proj {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Spec {
+    /// Angles `None`: the CLI's defaults (or the direction of a named `view`).
     Orbit {
-        azimuth: f64,
-        elevation: f64,
+        azimuth: Option<f64>,
+        elevation: Option<f64>,
         distance: Option<f64>,
     },
     LookAt {
@@ -52,8 +53,8 @@ impl Spec {
         distance: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Spec> {
         Ok(Spec::Orbit {
-            azimuth: num_or(azimuth, "azimuth", DEFAULT_AZIMUTH)?,
-            elevation: num_or(elevation, "elevation", DEFAULT_ELEVATION)?,
+            azimuth: opt_number(azimuth, "azimuth")?,
+            elevation: opt_number(elevation, "elevation")?,
             distance: opt_positive(distance, "distance")?,
         })
     }
@@ -72,6 +73,87 @@ impl Spec {
     }
 }
 
+/// The controls beyond position and projection, as the CLI's `ViewSpec` has them: a
+/// named view, the up vector of an orbit, the roll, and the automatic framing (zoom,
+/// margin, what is framed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Aim {
+    view: Option<NamedView>,
+    /// An orbit's up vector (`look_at` keeps its own in `Spec::LookAt`).
+    up: Option<[f64; 3]>,
+    roll: Option<f64>,
+    zoom: Option<f64>,
+    margin: f64,
+    frame: Framing,
+}
+
+impl Default for Aim {
+    fn default() -> Self {
+        Aim {
+            view: None,
+            up: None,
+            roll: None,
+            zoom: None,
+            margin: DEFAULT_MARGIN,
+            frame: Framing::Surface,
+        }
+    }
+}
+
+impl Aim {
+    #[allow(clippy::too_many_arguments)]
+    fn parse(
+        view: Option<&str>,
+        up: Option<&Bound<'_, PyAny>>,
+        roll: Option<&Bound<'_, PyAny>>,
+        zoom: Option<&Bound<'_, PyAny>>,
+        margin: Option<&Bound<'_, PyAny>>,
+        frame: Option<&str>,
+    ) -> PyResult<Aim> {
+        let d = Aim::default();
+        Ok(Aim {
+            view: view
+                .map(|v| v.parse::<NamedView>())
+                .transpose()
+                .map_err(|e| PyValueError::new_err(format!("view: {e}")))?,
+            up: opt_triple(up, "up", "(x, y, z)")?,
+            roll: opt_number(roll, "roll")?,
+            zoom: opt_number(zoom, "zoom")?,
+            margin: opt_number(margin, "margin")?.unwrap_or(d.margin),
+            frame: frame
+                .map(|f| f.parse::<Framing>())
+                .transpose()
+                .map_err(|e| PyValueError::new_err(format!("frame: {e}")))?
+                .unwrap_or(d.frame),
+        })
+    }
+
+    /// The non-default controls as keyword arguments, for `repr`.
+    fn repr_args(&self) -> String {
+        let d = Aim::default();
+        let mut out = String::new();
+        if let Some(v) = self.view {
+            out += &format!(", view='{}'", NamedView::NAMES[v as usize]);
+        }
+        if let Some(u) = self.up {
+            out += &format!(", up={}", fmt3(u));
+        }
+        if let Some(r) = self.roll {
+            out += &format!(", roll={r:?}");
+        }
+        if let Some(z) = self.zoom {
+            out += &format!(", zoom={z:?}");
+        }
+        if self.margin != d.margin {
+            out += &format!(", margin={:?}", self.margin);
+        }
+        if self.frame != d.frame {
+            out += ", frame='volume'";
+        }
+        out
+    }
+}
+
 /// A camera: where the eye is, where it looks, and the projection. Build one with
 /// `Camera.orbit`, `Camera.orbit_ortho`, `Camera.look_at` or `Camera.look_at_ortho`.
 #[pyclass(name = "Camera", module = "lipvol", frozen, eq)]
@@ -79,17 +161,19 @@ impl Spec {
 pub struct PyCamera {
     spec: Spec,
     proj: Proj,
+    aim: Aim,
 }
 
 impl Default for PyCamera {
     fn default() -> Self {
         PyCamera {
             spec: Spec::Orbit {
-                azimuth: DEFAULT_AZIMUTH,
-                elevation: DEFAULT_ELEVATION,
+                azimuth: None,
+                elevation: None,
                 distance: None,
             },
             proj: Proj::Perspective { fov: DEFAULT_FOV },
+            aim: Aim::default(),
         }
     }
 }
@@ -112,9 +196,10 @@ impl PyCamera {
                 elevation,
                 distance,
             } => {
-                v.azimuth = Some(azimuth);
-                v.elevation = Some(elevation);
+                v.azimuth = azimuth;
+                v.elevation = elevation;
                 v.distance = distance;
+                v.up = self.aim.up;
             }
             Spec::LookAt { eye, target, up } => {
                 v.eye = Some(eye);
@@ -122,6 +207,11 @@ impl PyCamera {
                 v.up = Some(up);
             }
         }
+        v.view = self.aim.view;
+        v.roll = self.aim.roll;
+        v.zoom = self.aim.zoom;
+        v.margin = self.aim.margin;
+        v.framing = self.aim.frame;
         v
     }
 
@@ -174,8 +264,8 @@ impl PyCamera {
 
     /// Builds and checks a camera: every check that does not depend on the volume is done
     /// now, so that a bad argument fails where it is written.
-    fn checked(spec: Spec, proj: Proj) -> PyResult<PyCamera> {
-        let cam = PyCamera { spec, proj };
+    fn checked(spec: Spec, proj: Proj, aim: Aim) -> PyResult<PyCamera> {
+        let cam = PyCamera { spec, proj, aim };
         let probe_grid = Grid::new([2, 2, 2], [1.0; 3], [0.0; 3]).expect("a valid grid");
         let probe = match spec {
             // Without a target the centre is unknown yet: check with a point off the eye.
@@ -190,6 +280,7 @@ impl PyCamera {
                     up,
                 },
                 proj,
+                aim,
             },
             _ => cam,
         };
@@ -257,77 +348,117 @@ fn num_or(obj: Option<&Bound<'_, PyAny>>, name: &str, default: f64) -> PyResult<
     }
 }
 
+fn opt_number(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(None),
+        Some(o) => Ok(Some(args::number(o, name)?)),
+    }
+}
+
 #[pymethods]
 impl PyCamera {
     /// Orbit the volume's centre: `azimuth` degrees around +z from +x towards +y,
-    /// `elevation` degrees above the xy plane, at `distance` world units (default: the
-    /// whole volume fills the view), perspective with vertical field of view `fov` degrees.
+    /// `elevation` degrees above the xy plane (-90..90), at `distance` world units
+    /// (default: the surface, or with `frame="volume"` the whole volume, just fits the
+    /// image less `margin` on each side, magnified `zoom` times), perspective with vertical
+    /// field of view `fov` degrees. `view` names a direction instead of the angles
+    /// (`"front"`, `"back"`, `"left"`, `"right"`, `"top"`, `"bottom"`, head up); `up` the
+    /// up vector; `roll` turns the image about the viewing axis (degrees,
+    /// counter-clockwise). The CLI's `--azimuth --elevation --distance --fov --view --up
+    /// --roll --zoom --margin --frame`, with the same conflicts refused.
     #[staticmethod]
-    #[pyo3(signature = (azimuth=None, elevation=None, distance=None, fov=None))]
+    #[pyo3(signature = (azimuth=None, elevation=None, distance=None, fov=None, *, view=None, up=None, roll=None, zoom=None, margin=None, frame=None))]
+    #[allow(clippy::too_many_arguments)]
     fn orbit(
         azimuth: Option<&Bound<'_, PyAny>>,
         elevation: Option<&Bound<'_, PyAny>>,
         distance: Option<&Bound<'_, PyAny>>,
         fov: Option<&Bound<'_, PyAny>>,
+        view: Option<&str>,
+        up: Option<&Bound<'_, PyAny>>,
+        roll: Option<&Bound<'_, PyAny>>,
+        zoom: Option<&Bound<'_, PyAny>>,
+        margin: Option<&Bound<'_, PyAny>>,
+        frame: Option<&str>,
     ) -> PyResult<PyCamera> {
         Self::checked(
             Spec::orbit(azimuth, elevation, distance)?,
             Proj::Perspective {
                 fov: num_or(fov, "fov", DEFAULT_FOV)?,
             },
+            Aim::parse(view, up, roll, zoom, margin, frame)?,
         )
     }
 
-    /// `orbit` with an orthographic projection `height` world units tall (default: frames
-    /// the volume).
+    /// `orbit` with an orthographic projection `height` world units tall (default: fits
+    /// the framed box, as `orbit` does).
     #[staticmethod]
-    #[pyo3(signature = (azimuth=None, elevation=None, distance=None, height=None))]
+    #[pyo3(signature = (azimuth=None, elevation=None, distance=None, height=None, *, view=None, up=None, roll=None, zoom=None, margin=None, frame=None))]
+    #[allow(clippy::too_many_arguments)]
     fn orbit_ortho(
         azimuth: Option<&Bound<'_, PyAny>>,
         elevation: Option<&Bound<'_, PyAny>>,
         distance: Option<&Bound<'_, PyAny>>,
         height: Option<&Bound<'_, PyAny>>,
+        view: Option<&str>,
+        up: Option<&Bound<'_, PyAny>>,
+        roll: Option<&Bound<'_, PyAny>>,
+        zoom: Option<&Bound<'_, PyAny>>,
+        margin: Option<&Bound<'_, PyAny>>,
+        frame: Option<&str>,
     ) -> PyResult<PyCamera> {
         Self::checked(
             Spec::orbit(azimuth, elevation, distance)?,
             Proj::Orthographic {
                 height: opt_positive(height, "height")?,
             },
+            Aim::parse(view, up, roll, zoom, margin, frame)?,
         )
     }
 
     /// A camera at `eye` looking at `target` (default: the volume's centre), with `up`
-    /// giving the roll, perspective with vertical field of view `fov` degrees.
+    /// giving the roll (or `roll` degrees about the viewing axis on top), perspective with
+    /// vertical field of view `fov` degrees.
     #[staticmethod]
-    #[pyo3(signature = (eye, target=None, up=None, fov=None))]
+    #[pyo3(signature = (eye, target=None, up=None, fov=None, *, roll=None))]
     fn look_at(
         eye: &Bound<'_, PyAny>,
         target: Option<&Bound<'_, PyAny>>,
         up: Option<&Bound<'_, PyAny>>,
         fov: Option<&Bound<'_, PyAny>>,
+        roll: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCamera> {
         Self::checked(
             Spec::look_at(eye, target, up)?,
             Proj::Perspective {
                 fov: num_or(fov, "fov", DEFAULT_FOV)?,
             },
+            Aim {
+                roll: opt_number(roll, "roll")?,
+                ..Aim::default()
+            },
         )
     }
 
     /// `look_at` with an orthographic projection `height` world units tall (default:
-    /// frames the volume).
+    /// the volume's bounding-sphere diameter).
     #[staticmethod]
-    #[pyo3(signature = (eye, target=None, up=None, height=None))]
+    #[pyo3(signature = (eye, target=None, up=None, height=None, *, roll=None))]
     fn look_at_ortho(
         eye: &Bound<'_, PyAny>,
         target: Option<&Bound<'_, PyAny>>,
         up: Option<&Bound<'_, PyAny>>,
         height: Option<&Bound<'_, PyAny>>,
+        roll: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyCamera> {
         Self::checked(
             Spec::look_at(eye, target, up)?,
             Proj::Orthographic {
                 height: opt_positive(height, "height")?,
+            },
+            Aim {
+                roll: opt_number(roll, "roll")?,
+                ..Aim::default()
             },
         )
     }
@@ -429,17 +560,22 @@ impl PyCamera {
                 azimuth,
                 elevation,
                 distance,
-            } => format!(
-                "Camera.orbit{ortho}(azimuth={azimuth:?}, elevation={elevation:?}, distance={}, {proj})",
-                distance
-                    .map(|d| format!("{d:?}"))
-                    .unwrap_or_else(|| "None".into())
-            ),
+            } => {
+                let opt = |v: Option<f64>| v.map_or_else(|| "None".into(), |x| format!("{x:?}"));
+                format!(
+                    "Camera.orbit{ortho}(azimuth={}, elevation={}, distance={}, {proj}{})",
+                    opt(azimuth),
+                    opt(elevation),
+                    opt(distance),
+                    self.aim.repr_args()
+                )
+            }
             Spec::LookAt { eye, target, up } => format!(
-                "Camera.look_at{ortho}(eye={}, target={}, up={}, {proj})",
+                "Camera.look_at{ortho}(eye={}, target={}, up={}, {proj}{})",
                 fmt3(eye),
                 target.map(fmt3).unwrap_or_else(|| "None".into()),
-                fmt3(up)
+                fmt3(up),
+                self.aim.repr_args()
             ),
         }
     }
@@ -449,8 +585,10 @@ fn fmt3(v: [f64; 3]) -> String {
     format!("({:?}, {:?}, {:?})", v[0], v[1], v[2])
 }
 
-/// Blinn-Phong shading with a headlight (the core's `Shading`). `base` is the surface
-/// colour in linear 0..1 RGB; the others are the usual weights and exponent.
+/// Blinn-Phong shading with a headlight (the core's `Shading`). `color` is the surface
+/// colour in the one colour convention of the CLI and `render(color=...)` (0-255
+/// components, `"#rrggbb"`, a CSS name); `base`, the old spelling in linear 0..1 floats,
+/// is still read with a `DeprecationWarning`.
 #[pyclass(name = "Shading", module = "lipvol", frozen, eq)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PyShading {
@@ -460,51 +598,67 @@ pub struct PyShading {
 #[pymethods]
 impl PyShading {
     #[new]
-    #[pyo3(signature = (base=None, ambient=None, diffuse=None, specular=None, shininess=None))]
+    #[pyo3(signature = (base=None, ambient=None, diffuse=None, specular=None, shininess=None, *, color=None))]
     fn new(
+        py: Python<'_>,
         base: Option<&Bound<'_, PyAny>>,
         ambient: Option<&Bound<'_, PyAny>>,
         diffuse: Option<&Bound<'_, PyAny>>,
         specular: Option<&Bound<'_, PyAny>>,
         shininess: Option<&Bound<'_, PyAny>>,
+        color: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyShading> {
         let d = Shading::default();
         let weight = |o: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
-            let v = match o {
-                None => default,
-                Some(o) => finite(o, name)?,
-            };
-            if v < 0.0 {
-                return Err(PyValueError::new_err(format!(
-                    "{name} is {v}: it must be >= 0"
-                )));
+            match o {
+                None => Ok(default),
+                Some(o) => finite(o, name),
             }
-            Ok(v)
         };
-        let base = match base {
-            None => d.base,
-            Some(b) => {
+        let color = color.filter(|c| !c.is_none());
+        let base = match (base.filter(|b| !b.is_none()), color) {
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "give the surface colour once: color=(r, g, b) 0-255 (base= is its deprecated 0..1 spelling)",
+                ));
+            }
+            (None, Some(c)) => lipvol::color::unit_rgb(args::color(c, "color")?),
+            (Some(b), None) => {
                 let v = finite_triple(b, "base", "(r, g, b) from 0 to 1")?;
                 if v.iter().any(|c| !(0.0..=1.0).contains(c)) {
                     return Err(PyValueError::new_err(format!(
-                        "base must be three numbers (r, g, b) from 0 to 1, got {v:?}"
+                        "base must be three numbers (r, g, b) from 0 to 1, got {v:?} \
+                         (for 0-255 components use color=)"
                     )));
                 }
+                let msg = c"Shading(base=...) in 0..1 is deprecated: use color=(r, g, b) with 0-255 components, '#rrggbb' or a colour name, as render(color=...) and the CLI's --color";
+                PyErr::warn(py, &py.get_type::<PyDeprecationWarning>(), msg, 1)?;
                 v
             }
+            (None, None) => d.base,
         };
-        Ok(PyShading {
-            inner: Shading {
-                base,
-                ambient: weight(ambient, "ambient", d.ambient)?,
-                diffuse: weight(diffuse, "diffuse", d.diffuse)?,
-                specular: weight(specular, "specular", d.specular)?,
-                shininess: weight(shininess, "shininess", d.shininess)?,
-                background: d.background,
-            },
-        })
+        let inner = Shading {
+            base,
+            ambient: weight(ambient, "ambient", d.ambient)?,
+            diffuse: weight(diffuse, "diffuse", d.diffuse)?,
+            specular: weight(specular, "specular", d.specular)?,
+            shininess: weight(shininess, "shininess", d.shininess)?,
+            background: d.background,
+        };
+        inner
+            .check()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(PyShading { inner })
     }
 
+    /// The surface colour as ``(r, g, b)`` 0-255 (rounded from the linear value).
+    #[getter]
+    fn color(&self) -> (u8, u8, u8) {
+        let c = lipvol::color::rgb8(self.inner.base);
+        (c[0], c[1], c[2])
+    }
+
+    /// The surface colour in linear 0..1 channels, as the shading formula uses it.
     #[getter]
     fn base(&self) -> (f64, f64, f64) {
         let b = self.inner.base;
@@ -529,13 +683,10 @@ impl PyShading {
 
     fn __repr__(&self) -> String {
         let s = &self.inner;
+        let c = lipvol::color::rgb8(s.base);
         format!(
-            "Shading(base={}, ambient={:?}, diffuse={:?}, specular={:?}, shininess={:?})",
-            fmt3(s.base),
-            s.ambient,
-            s.diffuse,
-            s.specular,
-            s.shininess
+            "Shading(color=({}, {}, {}), ambient={:?}, diffuse={:?}, specular={:?}, shininess={:?})",
+            c[0], c[1], c[2], s.ambient, s.diffuse, s.specular, s.shininess
         )
     }
 }

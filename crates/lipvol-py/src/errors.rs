@@ -73,7 +73,8 @@ pub fn core_err_in(context: &str, e: lipvol::Error) -> PyErr {
 /// An I/O error as the fitting `OSError` subclass (or `FileFormatError`, `MemoryError`),
 /// with the message that names the file and, where known, `errno` set.
 pub fn io_err(py: Python<'_>, e: IoError) -> PyErr {
-    let message = e.to_string();
+    // The raw reader's hint names the CLI option; here it is lipvol.open's argument.
+    let message = e.to_string().replace("(--header-skip ", "(header_skip=");
     let (err, errno) = match &e {
         IoError::Io { source, .. } => {
             let err = match source.kind() {

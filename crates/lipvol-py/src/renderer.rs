@@ -17,7 +17,7 @@ use pyo3::types::{PyBytes, PyDict, PyList};
 use crate::args;
 use crate::camera::{PyCamera, shading_arg};
 use crate::errors::{core_err, core_err_in, io_err};
-use crate::run::{perf_counter, run_cancellable, run_detached};
+use crate::run::{in_pool, perf_counter, run_cancellable, run_detached};
 use crate::volume::PyVolume;
 
 /// Refuses an image whose buffers would not fit in the available memory (the core accepts
@@ -116,9 +116,9 @@ impl PyRenderer {
     /// colour in the same forms (the CLI's ``--color``); ``shading``: a ``lipvol.Shading``
     /// or a dict of its arguments (``color`` overrides its ``base``).
     ///
-    /// Runs on all cores with the GIL released; Ctrl-C stops it within a tile and raises
-    /// ``KeyboardInterrupt``.
-    #[pyo3(signature = (iso, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, step=None, step_histogram=false))]
+    /// Runs on all cores (``threads=N``: on a pool of N workers built for the call) with
+    /// the GIL released; Ctrl-C stops it within a tile and raises ``KeyboardInterrupt``.
+    #[pyo3(signature = (iso, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, step=None, step_histogram=false, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -133,7 +133,9 @@ impl PyRenderer {
         color: Option<&Bound<'_, PyAny>>,
         step: Option<&Bound<'_, PyAny>>,
         step_histogram: bool,
+        threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyRenderResult> {
+        let threads = args::threads(threads)?;
         let iso = iso_arg(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
@@ -152,12 +154,7 @@ impl PyRenderer {
             shading.background = args::color(bg, "background")?;
         }
         if let Some(c) = color.filter(|c| !c.is_none()) {
-            let c = args::color(c, "color")?;
-            shading.base = [
-                c[0] as f64 / 255.0,
-                c[1] as f64 / 255.0,
-                c[2] as f64 / 255.0,
-            ];
+            shading.base = lipvol::color::unit_rgb(args::color(c, "color")?);
         }
         let camera = camera
             .resolve_scene(&self.scene, iso, width, height)
@@ -176,21 +173,23 @@ impl PyRenderer {
         let (frame, build_per_iso, start, end) = run_cancellable(
             py,
             |cancel| {
-                let start = Instant::now();
-                let prepared = scene.prepare_with(job.method, job.iso, &job.options)?;
-                let frame = render::render(
-                    &prepared,
-                    &job.camera,
-                    job.width,
-                    job.height,
-                    &job.shading,
-                    &Control {
-                        cancel: Some(cancel),
-                        step_histogram: job.step_histogram,
-                        ..Control::default()
-                    },
-                )?;
-                Ok((frame, prepared.build_seconds, start, Instant::now()))
+                in_pool(threads, || {
+                    let start = Instant::now();
+                    let prepared = scene.prepare_with(job.method, job.iso, &job.options)?;
+                    let frame = render::render(
+                        &prepared,
+                        &job.camera,
+                        job.width,
+                        job.height,
+                        &job.shading,
+                        &Control {
+                            cancel: Some(cancel),
+                            step_histogram: job.step_histogram,
+                            ..Control::default()
+                        },
+                    )?;
+                    Ok((frame, prepared.build_seconds, start, Instant::now()))
+                })
             },
             core_err,
         )?;
@@ -200,7 +199,10 @@ impl PyRenderer {
         stats.set_item("build_once_ms", 1e3 * self.build_seconds)?;
         stats.set_item("build_per_iso_ms", 1e3 * build_per_iso)?;
         stats.set_item("render_ms", 1e3 * frame.render_seconds)?;
-        stats.set_item("threads", rayon::current_num_threads())?;
+        stats.set_item(
+            "threads",
+            threads.unwrap_or_else(rayon::current_num_threads),
+        )?;
         let steps = match &frame.steps {
             Some(hist) => Some(histogram(py, hist)?),
             None => None,
@@ -228,8 +230,10 @@ impl PyRenderer {
     /// arrays of world coordinates (or one ``(3,)`` row for all rays; directions need not
     /// be unit length). Returns ``(N,)`` float64: the world distance along the normalised
     /// direction to the first point where the field equals ``iso``, ``inf`` for a miss.
-    /// With ``return_stats=True``, returns ``(distances, stats)``.
-    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false))]
+    /// With ``return_stats=True``, returns ``(distances, stats)``. Integer arrays are read
+    /// exactly (as float64); bool arrays are refused. ``threads=N`` runs it on a pool of N
+    /// workers built for the call.
+    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn trace<'py>(
         &self,
@@ -241,7 +245,9 @@ impl PyRenderer {
         step: Option<&Bound<'py, PyAny>>,
         return_stats: bool,
         all_crossings: bool,
+        threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let threads = args::threads(threads)?;
         let isos = iso_args(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
@@ -272,19 +278,21 @@ impl PyRenderer {
         let (out, stats, per_iso) = run_cancellable(
             py,
             |cancel| {
-                let prepared = scene.prepare_set(method, &isos, &options)?;
-                let control = Control {
-                    cancel: Some(cancel),
-                    ..Control::default()
-                };
-                let (out, stats) = if all_crossings {
-                    let (c, stats) = render::trace_crossings(&prepared, &rays, &control)?;
-                    (Traced::Crossings(c), stats)
-                } else {
-                    let (t, stats) = render::trace(&prepared, &rays, &control)?;
-                    (Traced::FirstHits(t), stats)
-                };
-                Ok((out, stats, prepared.build_seconds))
+                in_pool(threads, || {
+                    let prepared = scene.prepare_set(method, &isos, &options)?;
+                    let control = Control {
+                        cancel: Some(cancel),
+                        ..Control::default()
+                    };
+                    let (out, stats) = if all_crossings {
+                        let (c, stats) = render::trace_crossings(&prepared, &rays, &control)?;
+                        (Traced::Crossings(c), stats)
+                    } else {
+                        let (t, stats) = render::trace(&prepared, &rays, &control)?;
+                        (Traced::FirstHits(t), stats)
+                    };
+                    Ok((out, stats, prepared.build_seconds))
+                })
             },
             core_err,
         )?;
@@ -310,6 +318,10 @@ impl PyRenderer {
         if return_stats {
             let s = stats_dict(py, &stats)?;
             s.set_item("build_per_iso_ms", 1e3 * per_iso)?;
+            s.set_item(
+                "threads",
+                threads.unwrap_or_else(rayon::current_num_threads),
+            )?;
             Ok((result, s).into_pyobject(py)?.into_any())
         } else {
             Ok(result)

@@ -191,3 +191,20 @@ pub fn perf_counter(t: Instant) -> f64 {
         None => 0.0,
     }
 }
+
+/// Runs `work` on a rayon pool of `threads` workers built for this call (`None`: the
+/// global pool, one worker per core), as the CLI's `--threads` sizes its pool.
+pub fn in_pool<R: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> lipvol::Result<R> + Send,
+) -> lipvol::Result<R> {
+    match threads {
+        None => work(),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .thread_name(|i| format!("lipvol-{i}"))
+            .build()
+            .map_err(|e| lipvol::Error::Invalid(format!("cannot start {n} threads: {e}")))?
+            .install(work),
+    }
+}
