@@ -178,7 +178,7 @@ def test_absurd_image_sizes(renderer, size, exc, match):
         (dict(background=(0, 0, -1)), ValueError, "not a colour"),
         (dict(background=(0.5, 0, 0)), ValueError, "not a colour"),
         (dict(background="#12345"), ValueError, "not a colour"),
-        (dict(background="red"), ValueError, "not a colour"),
+        (dict(background="reddish"), ValueError, "background 'reddish' is not a CSS colour name"),
         (dict(background=7), ValueError, "not a colour"),
         (dict(color="#zzzzzz"), ValueError, "color .* is not a colour"),
         (dict(shading="matte"), TypeError, "shading must be a lipvol.Shading"),

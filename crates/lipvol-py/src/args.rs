@@ -185,7 +185,7 @@ pub fn method(name: Option<&str>) -> PyResult<Method> {
 pub fn color(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[u8; 4]> {
     if let Ok(s) = obj.cast::<PyString>() {
         return lipvol::color::parse(&s.to_cow()?)
-            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")));
+            .map_err(|e| PyValueError::new_err(format!("{name} {e}")));
     }
     let bad = || {
         PyValueError::new_err(format!(

@@ -6,7 +6,7 @@
 //! --distance/--fov`, `Camera.look_at(eye, target, up)` is `--eye/--look-at/--up`, and the
 //! `_ortho` variants are `--ortho [--ortho-height]`.
 
-use lipvol::camera::DEFAULT_FOV;
+use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
 use lipvol::view::{DEFAULT_MARGIN, Framing, NamedView, ViewSpec};
 use lipvol::{Camera, Grid, Projection, Scene, Shading};
 use numpy::{PyArray1, PyArrayMethods};
@@ -168,8 +168,8 @@ impl Default for PyCamera {
     fn default() -> Self {
         PyCamera {
             spec: Spec::Orbit {
-                azimuth: None,
-                elevation: None,
+                azimuth: Some(DEFAULT_AZIMUTH),
+                elevation: Some(DEFAULT_ELEVATION),
                 distance: None,
             },
             proj: Proj::Perspective { fov: DEFAULT_FOV },
@@ -265,6 +265,20 @@ impl PyCamera {
     /// Builds and checks a camera: every check that does not depend on the volume is done
     /// now, so that a bad argument fails where it is written.
     fn checked(spec: Spec, proj: Proj, aim: Aim) -> PyResult<PyCamera> {
+        // Without a named view the angles take their defaults now, so that `orbit()`
+        // equals `orbit(DEFAULT_AZIMUTH, DEFAULT_ELEVATION)` and shows them.
+        let spec = match spec {
+            Spec::Orbit {
+                azimuth,
+                elevation,
+                distance,
+            } if aim.view.is_none() => Spec::Orbit {
+                azimuth: azimuth.or(Some(DEFAULT_AZIMUTH)),
+                elevation: elevation.or(Some(DEFAULT_ELEVATION)),
+                distance,
+            },
+            other => other,
+        };
         let cam = PyCamera { spec, proj, aim };
         let probe_grid = Grid::new([2, 2, 2], [1.0; 3], [0.0; 3]).expect("a valid grid");
         let probe = match spec {

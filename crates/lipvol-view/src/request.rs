@@ -111,7 +111,8 @@ impl Default for RenderOptions {
             step: MethodOptions::DEFAULT_STEP,
             work_image: false,
             background: [0, 0, 0],
-            color: base.map(|c| (c * 255.0).round() as u8),
+            // The page's colours are 0-255, the convention of lipvol::color.
+            color: lipvol::color::rgb8(base),
             shadows: false,
             ao: 0,
         }
@@ -135,7 +136,7 @@ impl RenderOptions {
     pub fn shading(&self) -> Shading {
         let [r, g, b] = self.background;
         Shading {
-            base: self.color.map(|c| c as f64 / 255.0),
+            base: lipvol::color::unit_rgb([self.color[0], self.color[1], self.color[2], 255]),
             background: [r, g, b, 255],
             ..Shading::default()
         }

@@ -88,6 +88,7 @@ mod tests {
         assert_eq!(parse("#ff8000"), Ok([255, 128, 0, 255]));
         assert_eq!(parse("#FF800010"), Ok([255, 128, 0, 16]));
         assert_eq!(parse("#f80"), Ok([255, 136, 0, 255]));
+        assert_eq!(parse("#f808"), Ok([255, 136, 0, 136]));
         assert_eq!(parse(" 1, 2,3 "), Ok([1, 2, 3, 255]));
         assert_eq!(parse("1,2,3,4"), Ok([1, 2, 3, 4]));
         assert_eq!(parse("red"), Ok([255, 0, 0, 255]));
@@ -97,7 +98,7 @@ mod tests {
         assert_eq!(parse("rgb(255 128 0)"), Ok([255, 128, 0, 255]));
         for bad in [
             "",
-            "#ff80",
+            "#ff80f",
             "256,0,0",
             "1,2",
             "1,2,3,4,5",

@@ -29,7 +29,8 @@ impl Shading {
     /// The default look (what `Shading::default()` gives; a constant so that help texts
     /// can print it).
     pub const DEFAULT: Shading = Shading {
-        base: [0.92, 0.80, 0.62],
+        // 235, 204, 158 in the 0-255 convention of `crate::color`, exactly.
+        base: [235.0 / 255.0, 204.0 / 255.0, 158.0 / 255.0],
         ambient: 0.12,
         diffuse: 0.78,
         specular: 0.25,
