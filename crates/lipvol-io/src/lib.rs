@@ -34,6 +34,7 @@ mod atomic;
 mod compressed;
 pub mod error;
 mod format;
+mod image_file;
 mod index_file;
 mod limits;
 pub mod mapped;
@@ -54,6 +55,9 @@ pub use animation::{AnimationFormat, write_animation};
 pub use atomic::write_atomically;
 pub use error::IoError;
 pub use format::{FORMATS, Format, FormatInfo};
+pub use image_file::{
+    ImageFormat, JPEG_QUALITY, encode_jpeg_rgba, write_image_rgba, write_jpeg_rgba,
+};
 pub use index_file::{read_index, write_index};
 pub use limits::{FALLBACK_MAX_BYTES, default_max_bytes};
 pub use metaimage::write_metaimage;

@@ -22,7 +22,7 @@ use crate::look::{
     ao_arg, caps_arg, clip_box_arg, clip_color_err, clip_planes_arg, color_by_arg, color_range_arg,
     colormap_arg, light_arg, look, spp_arg, surface_items,
 };
-use crate::run::{perf_counter, run_cancellable, run_detached};
+use crate::run::{in_pool, perf_counter, run_cancellable, run_detached};
 use crate::volume::PyVolume;
 use lipvol::look_options::ClipColorOptions;
 
@@ -173,9 +173,9 @@ impl PyRenderer {
     /// ``(lo, hi)`` the colormap spans (default: the coloured quantity's range);
     /// ``colorbar``: a labelled colour bar at the image's right edge.
     ///
-    /// Runs on all cores with the GIL released; Ctrl-C stops it within a tile and raises
-    /// ``KeyboardInterrupt``.
-    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, clip_planes=None, clip_box=None, caps=None, color_by=None, colormap=None, color_range=None, colorbar=false, step=None, step_histogram=false))]
+    /// Runs on all cores (``threads=N``: on a pool of N workers built for the call) with
+    /// the GIL released; Ctrl-C stops it within a tile and raises ``KeyboardInterrupt``.
+    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, clip_planes=None, clip_box=None, caps=None, color_by=None, colormap=None, color_range=None, colorbar=false, step=None, step_histogram=false, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -202,7 +202,9 @@ impl PyRenderer {
         colorbar: bool,
         step: Option<&Bound<'_, PyAny>>,
         step_histogram: bool,
+        threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyRenderResult> {
+        let threads = args::threads(threads)?;
         let iso = iso.filter(|i| !i.is_none());
         let surfaces = surfaces.filter(|s| !s.is_none());
         let styles: Vec<(f64, Option<[f64; 3]>, f64)> = match (iso, surfaces) {
@@ -245,12 +247,7 @@ impl PyRenderer {
             shading.background = args::color(bg, "background")?;
         }
         if let Some(c) = color.filter(|c| !c.is_none()) {
-            let c = args::color(c, "color")?;
-            shading.base = [
-                c[0] as f64 / 255.0,
-                c[1] as f64 / 255.0,
-                c[2] as f64 / 255.0,
-            ];
+            shading.base = lipvol::color::unit_rgb(args::color(c, "color")?);
         }
         // `iso=` is the plain surface (no styles), as `--iso` is in the CLI.
         let styles = if surfaces.is_some() { &styles[..] } else { &[] };
@@ -299,21 +296,23 @@ impl PyRenderer {
         let (frame, build_per_iso, start, end) = run_cancellable(
             py,
             |cancel| {
-                let start = Instant::now();
-                let prepared = scene.prepare_set(job.method, &job.isos, &job.options)?;
-                let frame = render::render_look(
-                    &prepared,
-                    &job.camera,
-                    job.width,
-                    job.height,
-                    &job.look,
-                    &Control {
-                        cancel: Some(cancel),
-                        step_histogram: job.step_histogram,
-                        ..Control::default()
-                    },
-                )?;
-                Ok((frame, prepared.build_seconds, start, Instant::now()))
+                in_pool(threads, || {
+                    let start = Instant::now();
+                    let prepared = scene.prepare_set(job.method, &job.isos, &job.options)?;
+                    let frame = render::render_look(
+                        &prepared,
+                        &job.camera,
+                        job.width,
+                        job.height,
+                        &job.look,
+                        &Control {
+                            cancel: Some(cancel),
+                            step_histogram: job.step_histogram,
+                            ..Control::default()
+                        },
+                    )?;
+                    Ok((frame, prepared.build_seconds, start, Instant::now()))
+                })
             },
             core_err,
         )?;
@@ -323,7 +322,10 @@ impl PyRenderer {
         stats.set_item("build_once_ms", 1e3 * self.build_seconds)?;
         stats.set_item("build_per_iso_ms", 1e3 * build_per_iso)?;
         stats.set_item("render_ms", 1e3 * frame.render_seconds)?;
-        stats.set_item("threads", rayon::current_num_threads())?;
+        stats.set_item(
+            "threads",
+            threads.unwrap_or_else(rayon::current_num_threads),
+        )?;
         let steps = match &frame.steps {
             Some(hist) => Some(histogram(py, hist)?),
             None => None,
@@ -364,8 +366,10 @@ impl PyRenderer {
     /// arrays of world coordinates (or one ``(3,)`` row for all rays; directions need not
     /// be unit length). Returns ``(N,)`` float64: the world distance along the normalised
     /// direction to the first point where the field equals ``iso``, ``inf`` for a miss.
-    /// With ``return_stats=True``, returns ``(distances, stats)``.
-    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false))]
+    /// With ``return_stats=True``, returns ``(distances, stats)``. Integer arrays are read
+    /// exactly (as float64); bool arrays are refused. ``threads=N`` runs it on a pool of N
+    /// workers built for the call.
+    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn trace<'py>(
         &self,
@@ -377,7 +381,9 @@ impl PyRenderer {
         step: Option<&Bound<'py, PyAny>>,
         return_stats: bool,
         all_crossings: bool,
+        threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let threads = args::threads(threads)?;
         let isos = iso_args(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
@@ -408,19 +414,21 @@ impl PyRenderer {
         let (out, stats, per_iso) = run_cancellable(
             py,
             |cancel| {
-                let prepared = scene.prepare_set(method, &isos, &options)?;
-                let control = Control {
-                    cancel: Some(cancel),
-                    ..Control::default()
-                };
-                let (out, stats) = if all_crossings {
-                    let (c, stats) = render::trace_crossings(&prepared, &rays, &control)?;
-                    (Traced::Crossings(c), stats)
-                } else {
-                    let (t, stats) = render::trace(&prepared, &rays, &control)?;
-                    (Traced::FirstHits(t), stats)
-                };
-                Ok((out, stats, prepared.build_seconds))
+                in_pool(threads, || {
+                    let prepared = scene.prepare_set(method, &isos, &options)?;
+                    let control = Control {
+                        cancel: Some(cancel),
+                        ..Control::default()
+                    };
+                    let (out, stats) = if all_crossings {
+                        let (c, stats) = render::trace_crossings(&prepared, &rays, &control)?;
+                        (Traced::Crossings(c), stats)
+                    } else {
+                        let (t, stats) = render::trace(&prepared, &rays, &control)?;
+                        (Traced::FirstHits(t), stats)
+                    };
+                    Ok((out, stats, prepared.build_seconds))
+                })
             },
             core_err,
         )?;
@@ -446,6 +454,10 @@ impl PyRenderer {
         if return_stats {
             let s = stats_dict(py, &stats)?;
             s.set_item("build_per_iso_ms", 1e3 * per_iso)?;
+            s.set_item(
+                "threads",
+                threads.unwrap_or_else(rayon::current_num_threads),
+            )?;
             Ok((result, s).into_pyobject(py)?.into_any())
         } else {
             Ok(result)
@@ -733,13 +745,17 @@ impl PyRenderResult {
         Ok(PyBytes::new(py, &png))
     }
 
-    /// Writes the image as an 8-bit RGBA PNG (the CLI's writer; atomic).
+    /// Writes the image in the format the extension names, as the CLI's ``-o`` does:
+    /// ``.png`` (8-bit RGBA) or ``.jpg``/``.jpeg`` (RGB, quality 90, alpha dropped);
+    /// another extension raises ``ValueError`` before anything is written. Atomic.
     fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        lipvol_io::ImageFormat::from_path(&path)
+            .map_err(|problem| PyValueError::new_err(format!("{}: {problem}", path.display())))?;
         let rgba = self.rgba(py)?;
         let (w, h) = (self.width, self.height);
         run_detached(
             py,
-            move || lipvol_io::write_png_rgba(&path, w, h, &rgba),
+            move || lipvol_io::write_image_rgba(&path, w, h, &rgba),
             |e| io_err(py, e),
         )
     }

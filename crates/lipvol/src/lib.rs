@@ -19,6 +19,7 @@ pub mod bounds;
 pub mod camera;
 pub mod cell;
 pub mod clip;
+pub mod color;
 pub mod colormap;
 pub mod crossing;
 pub mod error;
