@@ -9,7 +9,7 @@ use std::path::Path;
 use lipvol::AnyVolume;
 
 use crate::error::IoError;
-use crate::{ReadOptions, ReadVolume, metaimage, nifti, npy, nrrd, raw};
+use crate::{ReadOptions, ReadVolume, metaimage, nifti, npy, nrrd, raw, vti};
 
 /// A volume file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -18,6 +18,7 @@ pub enum Format {
     Nifti,
     MetaImage,
     Npy,
+    Vti,
     Raw,
 }
 
@@ -90,6 +91,14 @@ pub static FORMATS: &[FormatInfo] = &[
         write: Some(npy::write_volume),
     },
     FormatInfo {
+        format: Format::Vti,
+        name: "vti",
+        extensions: &[".vti"],
+        sniff: vti::sniff,
+        read: vti::read,
+        write: None,
+    },
+    FormatInfo {
         format: Format::Raw,
         name: "raw",
         extensions: &[".raw"],
@@ -117,6 +126,7 @@ impl Format {
         let n = match n.as_str() {
             "nii" => "nifti",
             "mha" | "mhd" | "meta" => "metaimage",
+            "vtk" | "imagedata" => "vti",
             other => other,
         };
         FORMATS.iter().find(|f| f.name == n).map(|f| f.format)

@@ -41,6 +41,7 @@ pub mod nrrd;
 mod png_image;
 pub mod raw;
 mod samples;
+pub mod vti;
 
 use std::path::Path;
 
@@ -57,6 +58,7 @@ pub use nrrd::write_nrrd;
 pub use png_image::{encode_png_rgba, write_png_rgba};
 pub use raw::RawOptions;
 pub use samples::Endian;
+pub use vti::read_vti_bytes;
 
 /// How to read a volume.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,6 +75,11 @@ pub struct ReadOptions {
     /// The most bytes of samples a read may allocate; larger volumes are refused with
     /// [`IoError::TooLarge`] before any allocation.
     pub max_bytes: u64,
+    /// The point data array to read from a VTK ImageData file (default: the `Scalars` one,
+    /// else the first).
+    pub array: Option<String>,
+    /// The SeriesInstanceUID to read from a DICOM directory holding several series.
+    pub series: Option<String>,
 }
 
 impl Default for ReadOptions {
@@ -83,6 +90,8 @@ impl Default for ReadOptions {
             spacing: None,
             origin: None,
             max_bytes: default_max_bytes(),
+            array: None,
+            series: None,
         }
     }
 }

@@ -10,3 +10,4 @@ mod nrrd;
 mod raw;
 mod real_data;
 mod robustness;
+mod vti;
