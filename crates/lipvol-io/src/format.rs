@@ -9,7 +9,7 @@ use std::path::Path;
 use lipvol::AnyVolume;
 
 use crate::error::IoError;
-use crate::{ReadOptions, ReadVolume, metaimage, nifti, npy, nrrd, raw, vti};
+use crate::{ReadOptions, ReadVolume, metaimage, nifti, npy, nrrd, raw, slices, tiff, vti};
 
 /// A volume file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -18,6 +18,7 @@ pub enum Format {
     Nifti,
     MetaImage,
     Npy,
+    Tiff,
     Vti,
     Raw,
 }
@@ -91,6 +92,14 @@ pub static FORMATS: &[FormatInfo] = &[
         write: Some(npy::write_volume),
     },
     FormatInfo {
+        format: Format::Tiff,
+        name: "tiff",
+        extensions: &[".ome.tiff", ".ome.tif", ".tiff", ".tif", ".btf", ".tf8"],
+        sniff: tiff::sniff,
+        read: tiff::read,
+        write: None,
+    },
+    FormatInfo {
         format: Format::Vti,
         name: "vti",
         extensions: &[".vti"],
@@ -127,6 +136,7 @@ impl Format {
             "nii" => "nifti",
             "mha" | "mhd" | "meta" => "metaimage",
             "vtk" | "imagedata" => "vti",
+            "tif" | "ome-tiff" | "ometiff" | "bigtiff" => "tiff",
             other => other,
         };
         FORMATS.iter().find(|f| f.name == n).map(|f| f.format)
@@ -153,6 +163,11 @@ impl Format {
             .map(|f| f.name)
             .collect::<Vec<_>>()
             .join(", ")
+    }
+
+    /// Whether a volume of this format may be a directory or glob pattern of files.
+    pub fn reads_many(self) -> bool {
+        matches!(self, Format::Tiff)
     }
 
     /// Whether [`Format::write`] can write this format.
@@ -200,6 +215,9 @@ pub(crate) fn choose(path: &Path, opts: &ReadOptions) -> Result<Format, IoError>
     if opts.raw.is_some() {
         return Ok(Format::Raw);
     }
+    if slices::is_many(path) {
+        return many_format(path);
+    }
     let mut head = Vec::with_capacity(SNIFF_BYTES);
     let file = File::open(path).map_err(|e| IoError::io(path, e))?;
     file.take(SNIFF_BYTES as u64)
@@ -222,6 +240,39 @@ pub(crate) fn choose(path: &Path, opts: &ReadOptions) -> Result<Format, IoError>
             "cannot tell the format from the extension {ext} or the content: lipvol reads {} \
              files, and raw data when given its sizes and sample type",
             known.join(", ")
+        ),
+    ))
+}
+
+/// The format of the files a directory or glob pattern names: the first file whose extension
+/// or content tells.
+fn many_format(path: &Path) -> Result<Format, IoError> {
+    let files = slices::list(path)?;
+    for f in &files {
+        if let Some(fmt) = Format::from_extension(f).filter(|f| f.reads_many()) {
+            return Ok(fmt);
+        }
+    }
+    for f in files.iter().take(16) {
+        let mut head = Vec::with_capacity(SNIFF_BYTES);
+        if let Ok(file) = File::open(f)
+            && file.take(SNIFF_BYTES as u64).read_to_end(&mut head).is_ok()
+            && let Some(fmt) = Format::from_content(&head).filter(|f| f.reads_many())
+        {
+            return Ok(fmt);
+        }
+    }
+    let kinds: Vec<&str> = FORMATS
+        .iter()
+        .filter(|f| f.format.reads_many())
+        .map(|f| f.name)
+        .collect();
+    Err(IoError::unsupported(
+        path,
+        format!(
+            "none of its {} file(s) is a slice lipvol reads from a directory or pattern ({})",
+            files.len(),
+            kinds.join(", ")
         ),
     ))
 }

@@ -41,6 +41,8 @@ pub mod nrrd;
 mod png_image;
 pub mod raw;
 mod samples;
+mod slices;
+pub mod tiff;
 pub mod vti;
 
 use std::path::Path;
@@ -58,6 +60,7 @@ pub use nrrd::write_nrrd;
 pub use png_image::{encode_png_rgba, write_png_rgba};
 pub use raw::RawOptions;
 pub use samples::Endian;
+pub use tiff::read_tiff_bytes;
 pub use vti::read_vti_bytes;
 
 /// How to read a volume.

@@ -10,4 +10,5 @@ mod nrrd;
 mod raw;
 mod real_data;
 mod robustness;
+mod tiff;
 mod vti;
