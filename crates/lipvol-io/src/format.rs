@@ -9,7 +9,7 @@ use std::path::Path;
 use lipvol::AnyVolume;
 
 use crate::error::IoError;
-use crate::{ReadOptions, ReadVolume, metaimage, nifti, npy, nrrd, raw, slices, tiff, vti};
+use crate::{ReadOptions, ReadVolume, dicom, metaimage, nifti, npy, nrrd, raw, slices, tiff, vti};
 
 /// A volume file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -19,6 +19,7 @@ pub enum Format {
     MetaImage,
     Npy,
     Tiff,
+    Dicom,
     Vti,
     Raw,
 }
@@ -100,6 +101,14 @@ pub static FORMATS: &[FormatInfo] = &[
         write: None,
     },
     FormatInfo {
+        format: Format::Dicom,
+        name: "dicom",
+        extensions: &[".dcm", ".dicom"],
+        sniff: dicom::sniff,
+        read: dicom::read,
+        write: None,
+    },
+    FormatInfo {
         format: Format::Vti,
         name: "vti",
         extensions: &[".vti"],
@@ -136,6 +145,7 @@ impl Format {
             "nii" => "nifti",
             "mha" | "mhd" | "meta" => "metaimage",
             "vtk" | "imagedata" => "vti",
+            "dcm" => "dicom",
             "tif" | "ome-tiff" | "ometiff" | "bigtiff" => "tiff",
             other => other,
         };
@@ -167,7 +177,7 @@ impl Format {
 
     /// Whether a volume of this format may be a directory or glob pattern of files.
     pub fn reads_many(self) -> bool {
-        matches!(self, Format::Tiff)
+        matches!(self, Format::Tiff | Format::Dicom)
     }
 
     /// Whether [`Format::write`] can write this format.

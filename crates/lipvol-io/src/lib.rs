@@ -31,8 +31,10 @@
 mod affine;
 mod atomic;
 mod compressed;
+pub mod dicom;
 pub mod error;
 mod format;
+mod fuzzing;
 mod limits;
 pub mod metaimage;
 pub mod nifti;
@@ -50,8 +52,10 @@ use std::path::Path;
 use lipvol::{AnyVolume, Grid, Volume};
 
 pub use atomic::write_atomically;
+pub use dicom::read_dicom_bytes;
 pub use error::IoError;
 pub use format::{FORMATS, Format, FormatInfo};
+pub use fuzzing::{FUZZ_MAX_BYTES, fuzz_read};
 pub use limits::{FALLBACK_MAX_BYTES, default_max_bytes};
 pub use metaimage::write_metaimage;
 pub use nifti::write_nifti;

@@ -1,6 +1,7 @@
 //! Integration tests of lipvol-io (one test binary; modules by format).
 
 mod common;
+mod dicom;
 mod dispatch;
 mod independent_nrrd;
 mod metaimage;

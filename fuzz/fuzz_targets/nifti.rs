@@ -1,0 +1,7 @@
+//! Fuzzes the nifti reader: any bytes must give a volume or an error, never a panic, an abort or
+//! an allocation beyond the limit.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    lipvol_io::fuzz_read(lipvol_io::Format::parse("nifti").expect("a format"), data);
+});
