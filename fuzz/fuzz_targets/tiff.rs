@@ -3,5 +3,5 @@
 #![no_main]
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    lipvol_io::fuzz_read(lipvol_io::Format::parse("tiff").expect("a format"), data);
+    let _ = lipvol_io::fuzz_read(lipvol_io::Format::parse("tiff").expect("a format"), data);
 });

@@ -125,6 +125,8 @@ def open(
     path: _Path,
     *,
     format: Optional[str] = None,
+    series: Optional[str] = None,
+    array: Optional[str] = None,
     spacing: Union[float, _Triple, None] = None,
     origin: Optional[_Triple] = None,
     dims: Optional[Sequence[int]] = None,
@@ -135,9 +137,11 @@ def open(
     max_bytes: Optional[int] = None,
 ) -> Volume:
     """Reads a volume file: ``.nrrd``/``.nhdr`` (NRRD), ``.nii``/``.nii.gz``/``.hdr``/``.img``
-    (NIfTI-1/2), ``.mha``/``.mhd`` (MetaImage), ``.npy`` (a 3-D array ``[z, y, x]``), or
-    headerless raw data when ``dims=(nx, ny, nz)`` and ``dtype`` are
-    given (with ``endian`` and ``header_skip``). The keywords are the CLI's options:
+    (NIfTI-1/2), ``.mha``/``.mhd`` (MetaImage), ``.npy`` (a 3-D array ``[z, y, x]``),
+    ``.vti`` (VTK ImageData; ``array`` picks a point data array), ``.tif`` (multi-page,
+    OME-TIFF, BigTIFF), ``.dcm``; a directory or glob pattern of TIFF slices or DICOM files
+    (``series`` picks a SeriesInstanceUID when they hold several); or headerless raw data
+    when ``dims=(nx, ny, nz)`` and ``dtype`` are given (with ``endian`` and ``header_skip``). The keywords are the CLI's options:
     ``spacing``/``origin`` override the file's; ``replace_nan`` replaces NaN/Inf samples
     instead of refusing them; ``max_bytes`` limits the sample allocation (default: the
     available memory).

@@ -13,12 +13,19 @@ use crate::error::CliError;
 
 #[derive(Args, Clone, Debug)]
 pub struct VolumeArgs {
-    /// Volume file: .nrrd, .nhdr, .nii, .nii.gz, .hdr/.img, .mha, .mhd, .npy, or raw data
-    /// with --dims and --dtype.
+    /// Volume file: .nrrd, .nhdr, .nii, .nii.gz, .hdr/.img, .mha, .mhd, .npy, .vti, .tif
+    /// (multi-page, OME-TIFF, BigTIFF), .dcm; a directory or quoted glob ('slices/*.tif') of
+    /// TIFF slices or DICOM files; or raw data with --dims and --dtype.
     pub volume: PathBuf,
     /// Read the file as this format, whatever its extension and content say.
     #[arg(long, value_parser = parse_format, value_name = "FORMAT")]
     pub format: Option<Format>,
+    /// DICOM: the series to read (its SeriesInstanceUID) when the files hold several.
+    #[arg(long, value_name = "UID")]
+    pub series: Option<String>,
+    /// VTK ImageData: the point data array to read (default: the Scalars one, else the first).
+    #[arg(long, value_name = "NAME")]
+    pub array: Option<String>,
     /// Sample spacing sx,sy,sz in world units (overrides the file's).
     #[arg(long, value_parser = args::triple, value_name = "SX,SY,SZ")]
     pub spacing: Option<[f64; 3]>,
@@ -87,6 +94,8 @@ impl VolumeArgs {
             raw,
             spacing: self.spacing,
             origin: self.origin,
+            series: self.series.clone(),
+            array: self.array.clone(),
             ..ReadOptions::default()
         })
     }

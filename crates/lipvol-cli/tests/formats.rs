@@ -272,3 +272,97 @@ fn convert_refuses_formats_it_cannot_write() {
         assert!(!p.exists());
     }
 }
+
+fn fixture(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../lipvol-io/tests/fixtures")
+        .join(rel)
+}
+
+#[test]
+fn info_of_vti_tiff_and_dicom() {
+    // VTK: the Direction (30 degrees about z) is in the affine; no frame.
+    let v = info(&fixture("vti/appended_base64_zlib.vti"));
+    assert_eq!(v["format"], "vti");
+    assert_eq!(v["axis_aligned"], false);
+    assert!(v["frame"].is_null());
+    let a = &v["affine"];
+    let c = 30f64.to_radians().cos();
+    assert!((a[0][0].as_f64().unwrap() - 0.5 * c).abs() < 1e-12, "{a}");
+    // OME-TIFF: the physical sizes are the spacing.
+    let t = info(&fixture("tiff/ome.ome.tif"));
+    assert_eq!(t["format"], "tiff");
+    assert_eq!(t["affine"][2][2], 2.0);
+    // DICOM: the chosen series, in LPS, oblique, rescaled.
+    let dir = fixture("dicom/series");
+    let o = ok(&lipvol(&[
+        "info",
+        s(&dir),
+        "--series",
+        "1.2.826.0.1.3680043.8.498.100",
+        "--json",
+    ]))
+    .stdout
+    .clone();
+    let d: serde_json::Value = serde_json::from_slice(&o).unwrap();
+    assert_eq!(d["format"], "dicom");
+    assert_eq!(d["frame"], "LPS");
+    assert_eq!(d["axis_aligned"], false);
+    assert_eq!(d["affine"][0][3], -10.0);
+    let text = ok(&lipvol(&[
+        "info",
+        s(&dir),
+        "--series",
+        "1.2.826.0.1.3680043.8.498.100",
+    ]))
+    .stdout
+    .clone();
+    let text = String::from_utf8(text).unwrap();
+    assert!(text.contains("LPS") && text.contains("affine"), "{text}");
+    // A VTK array chosen by name.
+    let w = info_args(&[s(&fixture("vti/two_arrays.vti")), "--array", "v"]);
+    assert_eq!(w["dtype"], "float32");
+}
+
+fn info_args(args: &[&str]) -> serde_json::Value {
+    let mut a = vec!["info", "--json"];
+    a.extend_from_slice(args);
+    serde_json::from_slice(&ok(&lipvol(&a)).stdout).unwrap()
+}
+
+#[test]
+fn bad_vti_tiff_and_dicom_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let put = |name: &str, bytes: &[u8]| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    };
+    let vti = std::fs::read(fixture("vti/binary_zlib.vti")).unwrap();
+    refused(&put("cut.vti", &vti[..vti.len() / 2]), &["XML"]);
+    let text = String::from_utf8(vti.clone()).unwrap();
+    refused(
+        &put(
+            "lz4.vti",
+            text.replace("vtkZLibDataCompressor", "vtkLZ4DataCompressor")
+                .as_bytes(),
+        ),
+        &["vtkLZ4DataCompressor"],
+    );
+    let tif = std::fs::read(fixture("tiff/stack_zlib_f32.tif")).unwrap();
+    refused(&put("cut.tif", &tif[..tif.len() - 200]), &["TIFF"]);
+    refused(&put("head.tif", &tif[..8]), &["TIFF"]);
+    let dcm = std::fs::read(fixture("dicom/series/a.dcm")).unwrap();
+    refused(&put("cut.dcm", &dcm[..300]), &["DICOM"]);
+    refused(&fixture("dicom/jpeg2000.dcm"), &["JPEG 2000"]);
+    refused(&fixture("dicom/series"), &["2 series", "--series"]);
+    // A DICOM series with a missing slice.
+    let gap = dir.path().join("gap");
+    std::fs::create_dir(&gap).unwrap();
+    for f in ["a.dcm", "b.dcm", "d.dcm"] {
+        std::fs::copy(fixture("dicom/series").join(f), gap.join(f)).unwrap();
+    }
+    refused(&gap, &["uneven slice spacing"]);
+    // A TIFF pattern that names no file.
+    refused(&dir.path().join("none*.tif"), &["0 TIFF slice file(s)"]);
+}

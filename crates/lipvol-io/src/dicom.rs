@@ -61,11 +61,24 @@ impl Source<'_> {
         if header_only {
             o = o.read_until(tags::PIXEL_DATA);
         }
-        match self {
-            Source::File(p) => o.open_file(p),
-            Source::Bytes(_, b) => o.from_reader(*b),
-        }
-        .map_err(|e| e.to_string())
+        let owned;
+        let bytes = match self {
+            Source::File(p) => {
+                let mut head = [0u8; 132];
+                let mut f = std::fs::File::open(p).map_err(|e| e.to_string())?;
+                let n = crate::samples::fill(&mut f, &mut head).map_err(|e| e.to_string())?;
+                if !sniff(&head[..n]) {
+                    return Err(
+                        "no DICOM file: it does not have 'DICM' after a 128-byte preamble".into(),
+                    );
+                }
+                owned = std::fs::read(p).map_err(|e| e.to_string())?;
+                &owned[..]
+            }
+            Source::Bytes(_, b) => b,
+        };
+        crate::dicom_lengths::check(bytes)?;
+        o.from_reader(bytes).map_err(|e| e.to_string())
     }
 }
 

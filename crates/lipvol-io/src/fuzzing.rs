@@ -22,18 +22,52 @@ fn scratch() -> &'static Path {
     })
 }
 
+/// Separates the files of a fuzzed DICOM series.
+pub const DICOM_SEPARATOR: &[u8] = b"\0LIPVOL-NEXT-FILE\0";
+
+fn split<'a>(data: &'a [u8], sep: &'a [u8]) -> impl Iterator<Item = &'a [u8]> + 'a {
+    let mut rest = Some(data);
+    std::iter::from_fn(move || {
+        let r = rest?;
+        match r.windows(sep.len()).position(|w| w == sep) {
+            Some(i) => {
+                rest = Some(&r[i + sep.len()..]);
+                Some(&r[..i])
+            }
+            None => {
+                rest = None;
+                Some(r)
+            }
+        }
+    })
+}
+
 /// Reads `data` as `format`; any outcome but a panic or an abort is a pass.
 #[doc(hidden)]
 pub fn fuzz_read(format: Format, data: &[u8]) -> Result<ReadVolume, IoError> {
+    // Every field named: `ReadOptions::default()` would read /proc/meminfo on each input.
     let opts = ReadOptions {
         format: Some(format),
+        raw: None,
+        spacing: None,
+        origin: None,
         max_bytes: FUZZ_MAX_BYTES,
-        ..ReadOptions::default()
+        array: None,
+        series: None,
     };
     let name = Path::new("fuzz-input");
     match format {
         Format::Vti => crate::vti::read_vti_bytes(name, data, &opts),
         Format::Tiff => crate::tiff::read_tiff_bytes(name, data, &opts),
+        Format::Dicom => {
+            // Several files, separated by DICOM_SEPARATOR, so that a series (and its pixel
+            // data, read only for two slices or more) is reached.
+            let files: Vec<(std::path::PathBuf, &[u8])> = split(data, DICOM_SEPARATOR)
+                .enumerate()
+                .map(|(i, b)| (format!("slice{i}.dcm").into(), b))
+                .collect();
+            crate::dicom::read_dicom_bytes(name, &files, &opts)
+        }
         _ => {
             // The single-file form of each format (`.nii` rather than `.nii.gz` or `.hdr`).
             let ext = match format {

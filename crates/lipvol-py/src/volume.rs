@@ -614,12 +614,16 @@ fn dims_arg(obj: &Bound<'_, PyAny>) -> PyResult<[usize; 3]> {
 
 /// Reads a volume file: ``.nrrd`` / ``.nhdr`` (NRRD), ``.nii`` / ``.nii.gz`` / ``.hdr`` /
 /// ``.img`` (NIfTI-1 and -2), ``.mha`` / ``.mhd`` (MetaImage), ``.npy`` (a 3-D array
-/// ``[z, y, x]``), or headerless raw data when ``dims`` and ``dtype`` are given. The axis
-/// directions the file states are kept: see ``Volume.affine``.
+/// ``[z, y, x]``), ``.vti`` (VTK ImageData), ``.tif`` (multi-page, OME-TIFF, BigTIFF),
+/// ``.dcm``; a directory or glob pattern of TIFF slices or of a DICOM series; or headerless
+/// raw data when ``dims`` and ``dtype`` are given. The axis directions the file states are
+/// kept: see ``Volume.affine``.
 ///
 /// Keyword arguments are the CLI's options: ``format`` (read as this format, whatever the
 /// extension says), ``spacing``, ``origin`` (override the file's),
-/// ``dims=(nx, ny, nz)``, ``dtype``, ``endian`` (``"little"``/``"big"``), ``header_skip``
+/// ``series`` (the SeriesInstanceUID to read from DICOM files holding several), ``array``
+/// (the point data array of a ``.vti`` file), ``dims=(nx, ny, nz)``, ``dtype``, ``endian``
+/// (``"little"``/``"big"``), ``header_skip``
 /// (raw data), ``replace_nan`` (a value for NaN/Inf samples instead of refusing them), and
 /// ``max_bytes`` (largest sample allocation; default: the available memory).
 ///
@@ -628,12 +632,14 @@ fn dims_arg(obj: &Bound<'_, PyAny>) -> PyResult<[usize; 3]> {
 /// ``ValueError``) for contents lipvol cannot use, and ``ValueError`` for bad arguments and
 /// NaN samples. Every message names the file.
 #[pyfunction]
-#[pyo3(signature = (path, *, format=None, spacing=None, origin=None, dims=None, dtype=None, endian=None, header_skip=None, replace_nan=None, max_bytes=None))]
+#[pyo3(signature = (path, *, format=None, series=None, array=None, spacing=None, origin=None, dims=None, dtype=None, endian=None, header_skip=None, replace_nan=None, max_bytes=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn open(
     py: Python<'_>,
     path: PathBuf,
     format: Option<&str>,
+    series: Option<String>,
+    array: Option<String>,
     spacing: Option<&Bound<'_, PyAny>>,
     origin: Option<&Bound<'_, PyAny>>,
     dims: Option<&Bound<'_, PyAny>>,
@@ -704,6 +710,8 @@ pub fn open(
         } else {
             Some(triple(origin.unwrap(), "origin", "(x, y, z)", false)?)
         },
+        series,
+        array,
         ..ReadOptions::default()
     };
     if let Some(m) = max_bytes.filter(|m| !m.is_none()) {

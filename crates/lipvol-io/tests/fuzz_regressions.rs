@@ -1,0 +1,60 @@
+//! Replays, on stable, every input the fuzzers (fuzz/, cargo-fuzz) found to crash a reader,
+//! kept in fuzz/regressions/TARGET/, and the seed corpus fuzz/seeds/TARGET/: each must give a
+//! volume or an error, never a panic. The seeds are real files, so most must read.
+
+use std::path::{Path, PathBuf};
+
+use lipvol_io::{Format, fuzz_read};
+
+fn fuzz_dir(sub: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz")
+        .join(sub)
+}
+
+/// `(format, file)` for every file under `dir/TARGET/`.
+fn inputs(dir: &Path) -> Vec<(Format, PathBuf)> {
+    let mut out = Vec::new();
+    let Ok(targets) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    for t in targets.flatten() {
+        let name = t.file_name().to_string_lossy().into_owned();
+        let format = Format::parse(&name)
+            .unwrap_or_else(|| panic!("{}: not a format's name", t.path().display()));
+        for f in std::fs::read_dir(t.path()).unwrap().flatten() {
+            out.push((format, f.path()));
+        }
+    }
+    out.sort_by(|a, b| a.1.cmp(&b.1));
+    out
+}
+
+#[test]
+fn crashing_inputs_are_refused_cleanly() {
+    for (format, path) in inputs(&fuzz_dir("regressions")) {
+        let bytes = std::fs::read(&path).unwrap();
+        // A panic fails the test with the input's name in the backtrace; print it first.
+        eprintln!("replaying {}", path.display());
+        let _ = fuzz_read(format, &bytes);
+    }
+}
+
+#[test]
+fn seeds_read() {
+    let seeds = inputs(&fuzz_dir("seeds"));
+    assert!(seeds.len() >= 20, "only {} seeds", seeds.len());
+    let mut failed = Vec::new();
+    for (format, path) in &seeds {
+        let bytes = std::fs::read(path).unwrap();
+        if let Err(e) = fuzz_read(*format, &bytes) {
+            failed.push(format!("{}: {e}", path.display()));
+        }
+    }
+    // The two seeds made to be refused: a single DICOM slice and a JPEG 2000 one.
+    assert_eq!(failed.len(), 2, "{failed:#?}");
+    assert!(
+        failed.iter().any(|f| f.contains("JPEG 2000")),
+        "{failed:#?}"
+    );
+}
