@@ -133,7 +133,7 @@ def test_pydicom_oblique_series(tmp_path):
 def test_pydicom_two_series_and_a_gap(tmp_path):
     pytest.importorskip("pydicom")
     r, c = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
-    write_series(tmp_path, "1.2.3.1", 3, r, c, np.zeros(3), 2.0, (1, 1), np.uint16, 1, 0, [0, 1, 2])
+    write_series(tmp_path, "1.2.3.1", 4, r, c, np.zeros(3), 2.0, (1, 1), np.uint16, 1, 0, [0, 1, 2, 3])
     other = tmp_path / "other"
     other.mkdir()
     write_series(other, "1.2.3.2", 3, r, c, np.zeros(3), 3.0, (1, 1), np.uint16, 1, 0, [0, 1, 2])
@@ -145,7 +145,7 @@ def test_pydicom_two_series_and_a_gap(tmp_path):
     vol = lipvol.open(tmp_path, series="1.2.3.2")
     assert vol.spacing == pytest.approx((1, 1, 3))
     assert vol.to_numpy().dtype == np.uint16
-    (tmp_path / "IM0001").unlink()  # slice 1 of series 1.2.3.1: a gap
+    (tmp_path / "IM0001").unlink()  # slice 1 of series 1.2.3.1: gaps 4, 2
     with pytest.raises(lipvol.FileFormatError, match="uneven slice spacing"):
         lipvol.open(tmp_path, series="1.2.3.1")
 
