@@ -32,8 +32,11 @@ mod affine;
 mod animation;
 mod atomic;
 mod compressed;
+pub mod dicom;
+mod dicom_lengths;
 pub mod error;
 mod format;
+mod fuzzing;
 mod image_file;
 mod index_file;
 mod limits;
@@ -45,6 +48,9 @@ pub mod nrrd;
 mod png_image;
 pub mod raw;
 mod samples;
+mod slices;
+pub mod tiff;
+pub mod vti;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -53,8 +59,10 @@ use lipvol::{AnyVolume, Grid, Volume};
 
 pub use animation::{AnimationFormat, write_animation};
 pub use atomic::write_atomically;
+pub use dicom::read_dicom_bytes;
 pub use error::IoError;
 pub use format::{FORMATS, Format, FormatInfo};
+pub use fuzzing::{DICOM_SEPARATOR, FUZZ_MAX_BYTES, fuzz_read};
 pub use image_file::{
     ImageFormat, JPEG_QUALITY, encode_jpeg_rgba, write_image_rgba, write_jpeg_rgba,
 };
@@ -67,6 +75,8 @@ pub use nrrd::write_nrrd;
 pub use png_image::{encode_png_rgba, write_png_rgba};
 pub use raw::RawOptions;
 pub use samples::Endian;
+pub use tiff::read_tiff_bytes;
+pub use vti::read_vti_bytes;
 
 /// How to read a volume.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,6 +96,11 @@ pub struct ReadOptions {
     /// Memory-map the samples instead of reading them, where the file's bytes are native
     /// samples (see [`mapped`]); the samples then do not count against `max_bytes`.
     pub mmap: bool,
+    /// The point data array to read from a VTK ImageData file (default: the `Scalars` one,
+    /// else the first).
+    pub array: Option<String>,
+    /// The SeriesInstanceUID to read from a DICOM directory holding several series.
+    pub series: Option<String>,
 }
 
 impl ReadOptions {
@@ -105,6 +120,8 @@ impl Default for ReadOptions {
             origin: None,
             max_bytes: default_max_bytes(),
             mmap: false,
+            array: None,
+            series: None,
         }
     }
 }
