@@ -11,7 +11,8 @@ pub enum Method {
     Dda,
     Global,
     Lipschitz,
-    /// The hybrid: range skips plus directional Lipschitz steps on one octree (issue 5).
+    /// The hybrid: leaps between the octree's finest nodes by a per-threshold distance map
+    /// built from their ranges, directional Lipschitz steps inside them (issues 5, 10).
     LipschitzPlus,
     /// Uniform ray marching, exact cell tests only where consecutive samples change side
     /// (inexact: may step over thin features).
@@ -68,7 +69,10 @@ impl Method {
     /// Whether [`crate::Scene::prepare`] builds a structure for each threshold (timed in
     /// [`crate::Prepared::build_seconds`]).
     pub fn builds_per_threshold(self) -> bool {
-        matches!(self, Method::Levoy | Method::Distance)
+        matches!(
+            self,
+            Method::LipschitzPlus | Method::Levoy | Method::Distance
+        )
     }
 
     pub fn names() -> String {

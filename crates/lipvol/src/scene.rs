@@ -28,9 +28,10 @@ use crate::traversal::Traversal;
 use crate::traversal::dda::Dda;
 use crate::traversal::distance::Distance;
 use crate::traversal::global::Global;
+use crate::traversal::leap::LeapCache;
 use crate::traversal::levoy::Levoy;
 use crate::traversal::lipschitz::Lipschitz;
-use crate::traversal::lipschitz_plus::lipschitz_plus;
+use crate::traversal::lipschitz_plus::LipschitzPlus;
 use crate::traversal::macrocell::{Macrocell, MacrocellGrid};
 use crate::traversal::march::March;
 use crate::traversal::minmax::minmax;
@@ -43,7 +44,13 @@ pub struct Scene {
     /// The `macrocell` method's block ranges, built on first use (most scenes never need
     /// them, and a `OnceLock` lets a shared `&Scene` build them once across threads).
     macrocells: OnceLock<MacrocellGrid>,
+    /// `lipschitz+`'s leap maps of the iso-sets used last (bounded; see [`LEAP_CACHE_SHARE`]).
+    leap_maps: LeapCache,
 }
+
+/// The share of the volume's bytes the cached leap maps may hold (one map is always kept):
+/// a map takes 1/64 byte per cell, so 5% holds three maps of a `u8` volume, twelve of `f32`.
+pub const LEAP_CACHE_SHARE: f64 = 0.05;
 
 impl Scene {
     /// Checks that every sample is finite and builds the hierarchy.
@@ -52,10 +59,12 @@ impl Scene {
             return Err(Error::NonFinite { count, first });
         }
         let hierarchy = with_volume!(&volume, v => Hierarchy::build(&Field::new(v)));
+        let budget = (LEAP_CACHE_SHARE * volume.byte_size() as f64) as usize;
         Ok(Scene {
             volume,
             hierarchy,
             macrocells: OnceLock::new(),
+            leap_maps: LeapCache::new(budget),
         })
     }
 
@@ -126,7 +135,7 @@ impl Scene {
         let start = Instant::now();
         let (traversal, gradient) = with_volume!(&self.volume, v => {
             let field = Field::new(v);
-            let parts = Parts { hierarchy: &self.hierarchy, macrocells: &self.macrocells };
+            let parts = Parts { hierarchy: &self.hierarchy, macrocells: &self.macrocells, leap_maps: &self.leap_maps };
             (make_traversal(field, parts, method, &isos, options), Box::new(field) as Box<dyn GradientSource + '_>)
         });
         Ok(Prepared {
@@ -147,6 +156,7 @@ impl Scene {
 struct Parts<'a> {
     hierarchy: &'a Hierarchy,
     macrocells: &'a OnceLock<MacrocellGrid>,
+    leap_maps: &'a LeapCache,
 }
 
 /// Builds the traversal; per-threshold structures are built here (inside the timed part).
@@ -169,7 +179,10 @@ fn make_traversal<'a, T: Voxel>(
             bound: hierarchy.global_isotropic(),
         }),
         Method::Lipschitz => Box::new(Lipschitz::new(field, hierarchy, isos)),
-        Method::LipschitzPlus => Box::new(lipschitz_plus(field, hierarchy, isos)),
+        Method::LipschitzPlus => {
+            let map = parts.leap_maps.get_or_build(hierarchy, &isos);
+            Box::new(LipschitzPlus::new(field, hierarchy, map))
+        }
         Method::March => Box::new(March::new(field, iso, options)),
         Method::MinMax => Box::new(minmax(field, hierarchy, isos)),
         Method::Levoy => Box::new(Levoy::with_isos(field, isos)),

@@ -1,41 +1,110 @@
-//! `lipschitz+`: lipvol's default — one threshold-independent octree used two ways.
+//! `lipschitz+`: lipvol's default — leaps over empty space from a per-threshold map of the
+//! hierarchy's finest nodes, Lipschitz steps over the nodes that may hold the surface, and
+//! the exact cell solve where neither proves a cell empty.
 //!
-//! Every node stores its value range and its per-axis Lipschitz bounds (issue 5). The ray
-//! walks the octree top-down (the [`super::skeleton`]):
+//! Every node of the threshold-independent hierarchy stores its value range and per-axis
+//! Lipschitz bounds (issue 5). For a threshold set the [`LeapMap`] (built from those ranges
+//! alone, about 1 ms for a 512^2 x 56 volume) gives each 4^3-cell node its Chebyshev
+//! distance `k` in nodes to the nearest node whose range holds a value of the set. The ray:
 //!
-//! 1. a node whose range excludes every value of the set is left to its exit, unsampled;
-//! 2. a node of the finest stored level (4^3 cells) whose range holds `T` takes one
-//!    directional Lipschitz step from the walker's position: with
-//!    `B = min(|d'x| Lx + |d'y| Ly + |d'z| Lz, L_iso)` (NOTES.md section 2; the per-axis
-//!    maxima of a node may come from different cells, so the isotropic bound can be the
-//!    smaller), no crossing lies within `|f - T| / B`; if that reaches past the node's exit
-//!    the node is left without testing any of its cells;
-//! 3. otherwise its cells are visited in order and each one whose range holds `T` is solved
-//!    exactly ([`crate::cell`]); the sample of step 2 is reused for the first of them.
+//! 1. in a node with `k > 0`, leaves the box of nodes within `k - 1` of it, which no
+//!    surface enters (proof in [`super::leap`]), unsampled, in one move;
+//! 2. in an *active* node (`k = 0`), takes one directional Lipschitz step from its position:
+//!    with `B = min(|d'x| Lx + |d'y| Ly + |d'z| Lz, L_iso)` over the node (NOTES.md section
+//!    2; the per-axis maxima of a node may come from different cells, so the isotropic bound
+//!    can be the smaller), no crossing lies within `min_i |f - T_i| / B`; if that reaches
+//!    past the node's exit the node is left;
+//! 3. otherwise solves the current cell exactly ([`super::tracker`]; a cell whose corner
+//!    range holds no `T_i` is rejected there), reusing step 2's sample, and moves to the
+//!    next cell, where step 1 or 2 is asked again.
 //!
-//! Why the Lipschitz step only at the finest level, and not at every level as the paper's
-//! Fig. 5 does: a sample at a coarse node that holds `T` rarely buys a step that leaves it
-//! (its bound is the largest gradient anywhere inside), while a range test costs no sample;
-//! at single cells the exact test is as cheap as the Lipschitz test it would replace. The
-//! measurements behind this are in docs/PERFORMANCE.md.
+//! Before issue 10 the method walked the octree top-down (the [`super::skeleton`], still
+//! `minmax`): a miss ray descended and climbed the levels node by node, and those visits
+//! cost more than its samples on CT data (docs/PERFORMANCE.md). The map replaces the
+//! coarse levels by one look-up per empty box; the levels above the finest are not read.
 
-use super::skeleton::RangeOctree;
-use crate::crossing::IsoSet;
+use std::sync::Arc;
+
+use super::leap::LeapMap;
+use super::tracker::Tracker;
+use super::{Probe, Traversal, Unsupported, Walker};
+use crate::bounds::{directional_bound, safe_step};
+use crate::crossing::{Flow, Segment, Sink};
 use crate::field::Field;
-use crate::hierarchy::Hierarchy;
+use crate::hierarchy::{Hierarchy, Level};
+use crate::ray::IndexRay;
+use crate::stats::RayLog;
 use crate::volume::Voxel;
 
-/// Level index (1 = the finest stored level) at which Lipschitz steps are tried.
-pub const STEP_LEVEL: usize = 1;
-
-/// `lipschitz+` is the range octree with Lipschitz steps at [`STEP_LEVEL`].
-pub type LipschitzPlus<'a, T> = RangeOctree<'a, T>;
-
-/// The `lipschitz+` method for `isos`.
-pub fn lipschitz_plus<'a, T: Voxel>(
+pub struct LipschitzPlus<'a, T: Voxel> {
     field: Field<'a, T>,
-    hierarchy: &'a Hierarchy,
-    isos: IsoSet,
-) -> LipschitzPlus<'a, T> {
-    RangeOctree::new(field, hierarchy, isos, Some(STEP_LEVEL))
+    /// The finest stored level: its bounds give the Lipschitz steps.
+    level: &'a Level,
+    map: Arc<LeapMap>,
+}
+
+impl<'a, T: Voxel> LipschitzPlus<'a, T> {
+    /// The method over `hierarchy` with the leap map of its iso-set (built from the same
+    /// hierarchy).
+    pub fn new(field: Field<'a, T>, hierarchy: &'a Hierarchy, map: Arc<LeapMap>) -> Self {
+        debug_assert_eq!(hierarchy.levels[0].shift, map.shift());
+        LipschitzPlus {
+            field,
+            level: &hierarchy.levels[0],
+            map,
+        }
+    }
+
+    pub fn map(&self) -> &LeapMap {
+        &self.map
+    }
+}
+
+impl<T: Voxel> Traversal for LipschitzPlus<'_, T> {
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        let map = &*self.map;
+        let shift = map.shift();
+        let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
+        let Some((mut q, first)) = Tracker::begin(&self.field, ray, &w, &map.isos, seg, sink, log)
+        else {
+            return Ok(());
+        };
+        // The start sample read the start cell's corners: reused until the walker moves.
+        let mut probe = Some(first);
+        loop {
+            let c = w.cell_usize();
+            let k = map.get(c);
+            let moved = if k > 0 {
+                let (lo, hi) = map.empty_box(w.cell(), k);
+                w.leave_box(ray, lo, hi)
+            } else {
+                let p = match probe {
+                    Some(p) => p,
+                    None => Probe::take(&self.field, ray, &w, log),
+                };
+                let i = self.level.index_of_cell(c);
+                let bound = directional_bound(self.level.axis(i), ray.abs_d).min(self.level.iso(i));
+                let step = safe_step(q.gap(p.value), bound);
+                if w.t() + step > w.node_exit(ray, shift) {
+                    w.leave_node(ray, shift)
+                } else {
+                    if q.solve_cell(ray, w.cell(), &p.corners) == Flow::Stop {
+                        return Ok(());
+                    }
+                    w.leave_node(ray, 0)
+                }
+            };
+            if !moved || q.past_end(w.t()) {
+                log.exit(q.end());
+                return Ok(());
+            }
+            probe = None;
+        }
+    }
 }

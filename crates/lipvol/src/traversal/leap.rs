@@ -1,0 +1,276 @@
+//! The per-threshold leap map: for every node of the hierarchy's finest stored level
+//! (4^3 cells), the Chebyshev distance in nodes to the nearest node that may hold a
+//! crossing of the iso-set. It is derived from the threshold-independent hierarchy, never
+//! from the samples, so building it reads 1/64 as many numbers as the volume has cells.
+//!
+//! A node is *active* for a set `T_0 < ... < T_{n-1}` when its stored value range
+//! `[lo, hi]` (rounded outward, over every corner of its cells) holds some `T_i` — the one
+//! range test of [`IsoSet::any_in`]. The map stores, for every node `m`,
+//!
+//! ```text
+//! D(m) = min over active nodes a of max(|m_x - a_x|, |m_y - a_y|, |m_z - a_z|)
+//! ```
+//!
+//! capped at 255, computed by the exact two-pass chamfer of `distance`
+//! ([`super::distance::chessboard_transform`]) on the node grid.
+//!
+//! **Why a leap is safe.** If `D(m) = k > 0`, every node `a` with `|a - m|_inf <= k - 1`
+//! is inactive: no value of the set lies in its range, so no cell of it has a corner range
+//! holding one, and the trilinear field inside a cell stays within its corner range — no
+//! crossing lies in any of those nodes. Their union is the box of nodes
+//! `m - (k-1) ..= m + (k-1)` (clipped to the grid), a box of whole cells that holds the
+//! walker's cell; [`super::Walker::leave_box`] leaves it exactly (the exit axes step past
+//! the box by integer arithmetic), so every cell the ray crosses is either inside a box
+//! proven empty or visited.
+//!
+//! Cost and memory: one byte per node (1/64 byte per cell, 1.6% of a `u8` volume); the build
+//! is one parallel pass over the node ranges and two sequential raster passes.
+
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::distance::{CAP, chessboard_transform};
+use crate::crossing::IsoSet;
+use crate::hierarchy::Hierarchy;
+
+/// Distances to the nearest active finest-level node, one byte per node, x fastest.
+#[derive(Clone, Debug)]
+pub struct LeapMap {
+    pub isos: IsoSet,
+    /// log2 of the node side in cells.
+    shift: u32,
+    /// Nodes per axis.
+    dims: [usize; 3],
+    /// Cells per axis (the box a leap is clipped to).
+    cell_dims: [i64; 3],
+    dist: Vec<u8>,
+    /// Wall-clock time of the build.
+    pub build_seconds: f64,
+}
+
+impl LeapMap {
+    /// Builds the map for `isos` from the finest stored level of `hierarchy`.
+    pub fn build(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
+        let start = Instant::now();
+        let level = &hierarchy.levels[0];
+        let dims = level.dims;
+        let plane = dims[0] * dims[1];
+        let mut dist = vec![CAP; level.len()];
+        dist.par_chunks_mut(plane.max(1))
+            .enumerate()
+            .for_each(|(z, p)| {
+                let base = z * plane;
+                for (j, d) in p.iter_mut().enumerate() {
+                    let (lo, hi) = level.range(base + j);
+                    if isos.any_in(lo, hi) {
+                        *d = 0;
+                    }
+                }
+            });
+        chessboard_transform(&mut dist, dims);
+        let cd = hierarchy.cell_dims;
+        LeapMap {
+            isos,
+            shift: level.shift,
+            dims,
+            cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
+            dist,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// log2 of the node side in cells.
+    #[inline(always)]
+    pub fn shift(&self) -> u32 {
+        self.shift
+    }
+
+    /// `D` of the node holding cell `c` (inside the grid): 0 when that node is active.
+    #[inline(always)]
+    pub fn get(&self, c: [usize; 3]) -> u8 {
+        let s = self.shift;
+        self.dist[(c[0] >> s) + self.dims[0] * ((c[1] >> s) + self.dims[1] * (c[2] >> s))]
+    }
+
+    /// The cell box `[lo, hi)` proven empty around cell `c` when its node has `D = k > 0`:
+    /// the nodes within `k - 1` of it, clipped to the grid.
+    #[inline(always)]
+    pub fn empty_box(&self, c: [i64; 3], k: u8) -> ([i64; 3], [i64; 3]) {
+        let s = self.shift;
+        let r = k as i64 - 1;
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for a in 0..3 {
+            let node = c[a] >> s;
+            lo[a] = ((node - r) << s).max(0);
+            hi[a] = ((node + r + 1) << s).min(self.cell_dims[a]);
+        }
+        (lo, hi)
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.dist.len()
+    }
+
+    /// Fraction of the nodes that are active (0 to 1).
+    pub fn active_fraction(&self) -> f64 {
+        if self.dist.is_empty() {
+            return 0.0;
+        }
+        self.dist.iter().filter(|&&d| d == 0).count() as f64 / self.dist.len() as f64
+    }
+}
+
+/// The leap maps of the iso-sets used last, kept by a scene so that returning to a
+/// threshold (a slider dragged back, the next frame of an orbit) rebuilds nothing. The
+/// bytes held are bounded: at most `budget_bytes` of maps (but always the newest one),
+/// dropping the least recently used first.
+#[derive(Debug)]
+pub struct LeapCache {
+    maps: Mutex<Vec<Arc<LeapMap>>>,
+    budget_bytes: usize,
+}
+
+impl LeapCache {
+    /// A cache holding at most `budget_bytes` of maps (and never fewer than one map).
+    pub fn new(budget_bytes: usize) -> LeapCache {
+        LeapCache {
+            maps: Mutex::new(Vec::new()),
+            budget_bytes,
+        }
+    }
+
+    /// The map of `isos`: the cached one, or one built now (and cached).
+    pub fn get_or_build(&self, hierarchy: &Hierarchy, isos: &IsoSet) -> Arc<LeapMap> {
+        {
+            let mut maps = self.lock();
+            if let Some(i) = maps.iter().position(|m| &m.isos == isos) {
+                let m = maps.remove(i);
+                maps.push(m.clone());
+                return m;
+            }
+        }
+        // Built without the lock: another thread may build the same map meanwhile, which
+        // costs time but not correctness (both are equal).
+        let map = Arc::new(LeapMap::build(hierarchy, isos.clone()));
+        let mut maps = self.lock();
+        if !maps.iter().any(|m| &m.isos == isos) {
+            maps.push(map.clone());
+        }
+        while maps.len() > 1
+            && maps.iter().map(|m| m.memory_bytes()).sum::<usize>() > self.budget_bytes
+        {
+            maps.remove(0);
+        }
+        map
+    }
+
+    /// Maps held now, and their bytes.
+    pub fn usage(&self) -> (usize, usize) {
+        let maps = self.lock();
+        (maps.len(), maps.iter().map(|m| m.memory_bytes()).sum())
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<Arc<LeapMap>>> {
+        // A panic while holding the lock leaves the list valid (pushes and removes only).
+        self.maps.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::Field;
+    use crate::volume::{Grid, Volume};
+
+    /// The map against its definition, recomputed by brute force from the node ranges.
+    #[test]
+    fn distances_match_the_definition() {
+        let dims = [23usize, 17, 14];
+        let n = dims[0] * dims[1] * dims[2];
+        let data: Vec<f32> = (0..n)
+            .map(|i| {
+                let (x, y, z) = (
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                );
+                ((x * 7 + y * 3) % 11) as f32 + if z > 9 { 40.0 } else { 0.0 }
+            })
+            .collect();
+        let v = Volume::new(Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap(), data).unwrap();
+        let field = Field::new(&v);
+        let h = Hierarchy::build(&field);
+        for iso in [-1.0, 3.5, 10.0, 44.0, 45.5, 60.0] {
+            let map = LeapMap::build(&h, IsoSet::one(iso));
+            let level = &h.levels[0];
+            let nd = level.dims;
+            let active: Vec<[usize; 3]> = (0..level.len())
+                .filter(|&i| {
+                    let (lo, hi) = level.range(i);
+                    lo <= iso && iso <= hi
+                })
+                .map(|i| [i % nd[0], (i / nd[0]) % nd[1], i / (nd[0] * nd[1])])
+                .collect();
+            for z in 0..nd[2] {
+                for y in 0..nd[1] {
+                    for x in 0..nd[0] {
+                        let want = active
+                            .iter()
+                            .map(|a| a[0].abs_diff(x).max(a[1].abs_diff(y)).max(a[2].abs_diff(z)))
+                            .min()
+                            .unwrap_or(255)
+                            .min(255);
+                        let cell = [x << 2, y << 2, z << 2];
+                        assert_eq!(map.get(cell) as usize, want, "iso {iso} node {x},{y},{z}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cache_reuses_maps_and_bounds_its_bytes() {
+        let v = Volume::new(
+            Grid::new([33, 33, 33], [1.0; 3], [0.0; 3]).unwrap(),
+            (0..33u32 * 33 * 33).map(|i| (i % 200) as u8).collect(),
+        )
+        .unwrap();
+        let h = Hierarchy::build(&Field::new(&v));
+        let one = LeapMap::build(&h, IsoSet::one(1.0)).memory_bytes();
+        let cache = LeapCache::new(2 * one);
+        let a = cache.get_or_build(&h, &IsoSet::one(10.0));
+        let b = cache.get_or_build(&h, &IsoSet::one(10.0));
+        assert!(Arc::ptr_eq(&a, &b));
+        cache.get_or_build(&h, &IsoSet::one(20.0));
+        cache.get_or_build(&h, &IsoSet::one(30.0));
+        assert_eq!(cache.usage(), (2, 2 * one));
+        // 10 was the least recently used: dropped, so asking again builds a new map.
+        let c = cache.get_or_build(&h, &IsoSet::one(10.0));
+        assert!(!Arc::ptr_eq(&a, &c));
+        // A budget below one map still keeps the newest.
+        let tiny = LeapCache::new(0);
+        tiny.get_or_build(&h, &IsoSet::one(10.0));
+        assert_eq!(tiny.usage(), (1, one));
+    }
+
+    #[test]
+    fn empty_box_is_clipped_and_holds_the_cell() {
+        let v = Volume::new(
+            Grid::new([10, 9, 30], [1.0; 3], [0.0; 3]).unwrap(),
+            vec![0u8; 10 * 9 * 30],
+        )
+        .unwrap();
+        let h = Hierarchy::build(&Field::new(&v));
+        let map = LeapMap::build(&h, IsoSet::one(100.0));
+        // Nothing is active: every node is at the cap.
+        assert_eq!(map.get([0, 0, 0]), CAP);
+        let (lo, hi) = map.empty_box([5, 3, 17], 2);
+        assert_eq!(lo, [0, 0, 12]);
+        assert_eq!(hi, [9, 8, 24]);
+        let (lo, hi) = map.empty_box([5, 3, 17], 1);
+        assert_eq!((lo, hi), ([4, 0, 16], [8, 4, 20]));
+    }
+}
