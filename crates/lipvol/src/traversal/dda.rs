@@ -3,7 +3,7 @@
 //! iso-value of the set).
 
 use super::tracker::Tracker;
-use super::{Probe, Traversal, Unsupported, Walker};
+use super::{Probe, Walk, Walker};
 use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::ray::IndexRay;
@@ -15,27 +15,27 @@ pub struct Dda<'a, T: Voxel> {
     pub isos: IsoSet,
 }
 
-impl<T: Voxel> Traversal for Dda<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for Dda<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
         let Some((mut q, mut probe)) =
             Tracker::begin(&self.field, ray, &w, &self.isos, seg, sink, log)
         else {
-            return Ok(());
+            return;
         };
         loop {
             if q.solve_cell(ray, w.cell(), &probe.corners) == Flow::Stop {
-                return Ok(());
+                return;
             }
             if !w.leave_node(ray, 0) || q.past_end(w.t()) {
                 log.exit(q.end());
-                return Ok(());
+                return;
             }
             probe = Probe::take(&self.field, ray, &w, log);
         }

@@ -65,7 +65,7 @@ use rayon::prelude::*;
 
 use super::levoy::RowOccupancy;
 use super::tracker::Tracker;
-use super::{Traversal, Unsupported, Walker};
+use super::{Walk, Walker};
 use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::ray::IndexRay;
@@ -235,20 +235,20 @@ impl<'a, T: Voxel> Distance<'a, T> {
     }
 }
 
-impl<T: Voxel> Traversal for Distance<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for Distance<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let dims = self.map.dims;
         let mut w = Walker::start_at(ray, seg.t0, dims);
         let Some((mut q, first)) =
             Tracker::begin(&self.field, ray, &w, &self.map.isos, seg, sink, log)
         else {
-            return Ok(());
+            return;
         };
         // Corners read by the start sample, valid until the walker moves.
         let mut entry = Some(first);
@@ -260,7 +260,7 @@ impl<T: Voxel> Traversal for Distance<'_, T> {
                     None => self.field.corners(w.cell_usize()),
                 };
                 if q.solve_cell(ray, w.cell(), &corners) == Flow::Stop {
-                    return Ok(());
+                    return;
                 }
                 w.leave_node(ray, 0)
             } else {
@@ -277,7 +277,7 @@ impl<T: Voxel> Traversal for Distance<'_, T> {
             };
             if !moved || q.past_end(w.t()) {
                 log.exit(q.end());
-                return Ok(());
+                return;
             }
             entry = None;
             log.sample(w.t());

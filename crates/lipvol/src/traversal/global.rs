@@ -4,7 +4,7 @@
 //! solved exactly instead (and left if it holds no more crossings).
 
 use super::tracker::Tracker;
-use super::{Probe, Traversal, Unsupported, Walker};
+use super::{Probe, Walk, Walker};
 use crate::bounds::safe_step;
 use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
@@ -19,19 +19,19 @@ pub struct Global<'a, T: Voxel> {
     pub bound: f64,
 }
 
-impl<T: Voxel> Traversal for Global<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for Global<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
         let Some((mut q, mut probe)) =
             Tracker::begin(&self.field, ray, &w, &self.isos, seg, sink, log)
         else {
-            return Ok(());
+            return;
         };
         loop {
             let step = safe_step(q.gap(probe.value), self.bound);
@@ -40,13 +40,13 @@ impl<T: Voxel> Traversal for Global<'_, T> {
                 w.advance_to(ray, w.t() + step)
             } else {
                 if q.solve_cell(ray, w.cell(), &probe.corners) == Flow::Stop {
-                    return Ok(());
+                    return;
                 }
                 w.leave_node(ray, 0)
             };
             if !moved || q.past_end(w.t()) {
                 log.exit(q.end());
-                return Ok(());
+                return;
             }
             probe = Probe::take(&self.field, ray, &w, log);
         }

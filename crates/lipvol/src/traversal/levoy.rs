@@ -27,8 +27,8 @@
 
 use rayon::prelude::*;
 
+use super::Walk;
 use super::skeleton::{SkipPyramid, pyramid_crossings};
-use super::{Traversal, Unsupported};
 use crate::crossing::{IsoSet, Segment, Sink};
 use crate::field::Field;
 use crate::hierarchy::halve;
@@ -224,16 +224,15 @@ impl<'a, T: Voxel> Levoy<'a, T> {
     }
 }
 
-impl<T: Voxel> Traversal for Levoy<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for Levoy<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let o = &self.occupancy;
         pyramid_crossings(&self.field, o, &o.isos, ray, seg, sink, log);
-        Ok(())
     }
 }

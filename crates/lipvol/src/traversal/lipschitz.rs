@@ -24,7 +24,7 @@
 //! default, `lipschitz+`, uses the same octree differently: see [`super::lipschitz_plus`].)
 
 use super::tracker::Tracker;
-use super::{Probe, Traversal, Unsupported, Walker};
+use super::{Probe, Walk, Walker};
 use crate::bounds::{CellBounds, safe_step};
 use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
@@ -67,19 +67,19 @@ enum Action {
     Solve,
 }
 
-impl<T: Voxel> Traversal for Lipschitz<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for Lipschitz<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let top = self.hierarchy.levels.len();
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
         let Some((mut q, first)) = Tracker::begin(&self.field, ray, &w, &self.isos, seg, sink, log)
         else {
-            return Ok(());
+            return;
         };
         // The probe at the walker's current position, if already read.
         let mut probe = Some(first);
@@ -128,7 +128,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
                 Action::Solve => {
                     let p = probe.expect("sampled at the cell level");
                     if q.solve_cell(ray, w.cell(), &p.corners) == Flow::Stop {
-                        return Ok(());
+                        return;
                     }
                     // The paper restarts at the cell level: m = min(-1 + 1, M).
                     m = 0;
@@ -137,7 +137,7 @@ impl<T: Voxel> Traversal for Lipschitz<'_, T> {
             };
             if !moved || q.past_end(w.t()) {
                 log.exit(q.end());
-                return Ok(());
+                return;
             }
             probe = None;
         }

@@ -27,7 +27,7 @@ use std::sync::Arc;
 
 use super::leap::LeapMap;
 use super::tracker::Tracker;
-use super::{Probe, Traversal, Unsupported, Walker};
+use super::{Probe, Walk, Walker};
 use crate::bounds::{directional_bound, safe_step};
 use crate::crossing::{Flow, Segment, Sink};
 use crate::field::Field;
@@ -60,20 +60,20 @@ impl<'a, T: Voxel> LipschitzPlus<'a, T> {
     }
 }
 
-impl<T: Voxel> Traversal for LipschitzPlus<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let map = &*self.map;
         let shift = map.shift();
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
         let Some((mut q, first)) = Tracker::begin(&self.field, ray, &w, &map.isos, seg, sink, log)
         else {
-            return Ok(());
+            return;
         };
         // The start sample read the start cell's corners: reused until the walker moves.
         let mut probe = Some(first);
@@ -95,14 +95,14 @@ impl<T: Voxel> Traversal for LipschitzPlus<'_, T> {
                     w.leave_node(ray, shift)
                 } else {
                     if q.solve_cell(ray, w.cell(), &p.corners) == Flow::Stop {
-                        return Ok(());
+                        return;
                     }
                     w.leave_node(ray, 0)
                 }
             };
             if !moved || q.past_end(w.t()) {
                 log.exit(q.end());
-                return Ok(());
+                return;
             }
             probe = None;
         }

@@ -79,6 +79,35 @@ pub trait Traversal: Sync {
     }
 }
 
+/// An exact method's walk along one ray, generic over the sink: every exact method is a
+/// [`Traversal`] through it, and its first hit is the same walk compiled with the
+/// [`FirstHit`] sink, whose stop the compiler sees (the primary rays' path, with no call
+/// through `dyn Sink` per crossing).
+pub(crate) trait Walk: Sync {
+    fn walk<S: Sink + ?Sized>(&self, ray: &IndexRay, seg: &Segment, sink: &mut S, log: &mut RayLog);
+}
+
+impl<W: Walk> Traversal for W {
+    #[inline]
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        self.walk(ray, seg, sink, log);
+        Ok(())
+    }
+
+    #[inline]
+    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
+        let mut first = FirstHit::default();
+        self.walk(ray, &Segment::WHOLE, &mut first, log);
+        first.hit.map(|c| c.t)
+    }
+}
+
 /// The corners of the walker's current cell and the field value at its position, read
 /// once per position (one field sample).
 #[derive(Clone, Copy, Debug)]

@@ -26,7 +26,7 @@
 //! (without and with Lipschitz steps at the finest stored level).
 
 use super::tracker::Tracker;
-use super::{Probe, Traversal, Unsupported, Walker};
+use super::{Probe, Walk, Walker};
 use crate::bounds::{directional_bound, safe_step};
 use crate::crossing::{Flow, IsoSet, Segment, Sink};
 use crate::field::Field;
@@ -57,13 +57,13 @@ pub(crate) trait SkipPyramid: Sync {
 
 /// The top-down hierarchical DDA over `pyramid`, ending in the exact cell solve.
 #[inline]
-pub(crate) fn pyramid_crossings<T: Voxel, P: SkipPyramid>(
+pub(crate) fn pyramid_crossings<T: Voxel, P: SkipPyramid, S: Sink + ?Sized>(
     field: &Field<'_, T>,
     pyramid: &P,
     isos: &IsoSet,
     ray: &IndexRay,
     seg: &Segment,
-    sink: &mut dyn Sink,
+    sink: &mut S,
     log: &mut RayLog,
 ) {
     let top = pyramid.top();
@@ -185,16 +185,15 @@ impl<'a, T: Voxel> RangeOctree<'a, T> {
     }
 }
 
-impl<T: Voxel> Traversal for RangeOctree<'_, T> {
-    fn crossings(
+impl<T: Voxel> Walk for RangeOctree<'_, T> {
+    fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,
         seg: &Segment,
-        sink: &mut dyn Sink,
+        sink: &mut S,
         log: &mut RayLog,
-    ) -> Result<(), Unsupported> {
+    ) {
         let p = &self.pyramid;
         pyramid_crossings(&self.field, p, &p.isos, ray, seg, sink, log);
-        Ok(())
     }
 }

@@ -36,15 +36,15 @@ struct IsoState {
 }
 
 /// The query's state along one ray.
-pub(crate) struct Tracker<'q> {
+pub(crate) struct Tracker<'q, S: Sink + ?Sized> {
     isos: &'q IsoSet,
     state: [IsoState; MAX_ISOS],
     t0: f64,
     t1: f64,
-    sink: &'q mut dyn Sink,
+    sink: &'q mut S,
 }
 
-impl<'q> Tracker<'q> {
+impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
     /// Samples the field at the walker (which starts the segment) to fix each side;
     /// reports the values met exactly there. `None` when the walk is over before it
     /// starts (the sink stopped, or the segment is empty). Inlined into each method, so
@@ -56,9 +56,9 @@ impl<'q> Tracker<'q> {
         w: &Walker,
         isos: &'q IsoSet,
         seg: &Segment,
-        sink: &'q mut dyn Sink,
+        sink: &'q mut S,
         log: &mut RayLog,
-    ) -> Option<(Tracker<'q>, Probe)> {
+    ) -> Option<(Tracker<'q, S>, Probe)> {
         let t0 = w.t();
         let t1 = seg.t1.min(ray.t_max);
         if t1 < t0 {
