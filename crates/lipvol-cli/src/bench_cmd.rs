@@ -31,7 +31,9 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub iso: Vec<f64>,
     /// Built-in set of volumes: `paper` (the four spheres and the lobster), `all` (adds
-    /// 256^3 and 512^3 generated fields and the real CT/scan volumes in data/), `none`.
+    /// 256^3 and 512^3 generated fields and the real CT/scan volumes in data/),
+    /// `interactive` (a 36-frame orbit with the threshold changing every frame, per
+    /// volume: lobster, embryo, stent, headsq, a 512^3 field), `none`.
     #[arg(long, default_value = "paper")]
     pub suite: String,
     /// Methods to run (comma-separated; default: all).
@@ -104,7 +106,7 @@ pub struct Record {
     pub pixels_differing_from_dda: u64,
 }
 
-fn data_dir(a: &BenchArgs) -> PathBuf {
+pub(crate) fn data_dir(a: &BenchArgs) -> PathBuf {
     if let Some(d) = &a.data_dir {
         return d.clone();
     }
@@ -115,7 +117,7 @@ fn data_dir(a: &BenchArgs) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data")
 }
 
-fn read(path: &Path) -> Result<AnyVolume, CliError> {
+pub(crate) fn read(path: &Path) -> Result<AnyVolume, CliError> {
     Ok(lipvol_io::read_volume(path, &Default::default())?.volume)
 }
 
@@ -168,7 +170,7 @@ fn suite(a: &BenchArgs) -> Result<Vec<Case>, CliError> {
         }
         other => {
             return Err(CliError::input(format!(
-                "unknown suite '{other}' (choose paper, all or none)"
+                "unknown suite '{other}' (choose paper, all, interactive or none)"
             )));
         }
     }
@@ -198,7 +200,7 @@ fn build_once_ms(method: Method, scene: &Scene) -> f64 {
     }
 }
 
-fn differing_pixels(a: &Frame, b: &Frame, tolerance_world: f64) -> u64 {
+pub(crate) fn differing_pixels(a: &Frame, b: &Frame, tolerance_world: f64) -> u64 {
     a.depth
         .iter()
         .zip(&b.depth)
@@ -222,6 +224,9 @@ fn median(v: &[f64]) -> f64 {
 }
 
 pub fn run(a: BenchArgs) -> Result<(), CliError> {
+    if a.suite == "interactive" {
+        return crate::bench_interactive::run(&a);
+    }
     let (width, height) = a.size;
     render::check_image_size(width, height).map_err(|e| CliError::core("--size", e))?;
     if a.repeat == 0 || a.views == 0 {

@@ -5,6 +5,7 @@
 
 mod args;
 mod bench_cmd;
+mod bench_interactive;
 mod convert_cmd;
 mod error;
 mod gen_cmd;

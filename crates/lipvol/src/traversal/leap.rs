@@ -32,8 +32,9 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::distance::{CAP, chessboard_transform};
-use crate::crossing::IsoSet;
+use crate::crossing::{IsoSet, Segment};
 use crate::hierarchy::Hierarchy;
+use crate::ray::IndexRay;
 
 /// Distances to the nearest active finest-level node, one byte per node, x fastest.
 #[derive(Clone, Debug)]
@@ -46,6 +47,9 @@ pub struct LeapMap {
     /// Cells per axis (the box a leap is clipped to).
     cell_dims: [i64; 3],
     dist: Vec<u8>,
+    /// The box of cells `[lo, hi)` holding every active node, padded by one cell (see
+    /// [`LeapMap::clip`]); `None` when no node is active.
+    active_box: Option<([i64; 3], [i64; 3])>,
     /// Wall-clock time of the build.
     pub build_seconds: f64,
 }
@@ -69,6 +73,7 @@ impl LeapMap {
                     }
                 }
             });
+        let active_box = padded_active_box(&dist, dims, level.shift, hierarchy.cell_dims);
         chessboard_transform(&mut dist, dims);
         let cd = hierarchy.cell_dims;
         LeapMap {
@@ -77,8 +82,49 @@ impl LeapMap {
             dims,
             cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
             dist,
+            active_box,
             build_seconds: start.elapsed().as_secs_f64(),
         }
+    }
+
+    /// `seg` cut to the part of the ray that can hold a crossing: the padded box of active
+    /// nodes. The result may be empty (`t1 < t0`), and then the walk ends before its
+    /// first sample.
+    ///
+    /// Why it is exact: outside the box no node is active, so no crossing lies there, and
+    /// the field there differs from every `T_i` (a cell's corner range excludes them), so
+    /// starting the walk later changes neither the crossings nor the sides. The one-cell
+    /// pad keeps the rounded entry and exit parameters inside cells of inactive nodes, so
+    /// a crossing on the box's own face is never cut off by rounding. A segment that starts
+    /// on a surface keeps its start (it lies in an active cell already, and its side comes
+    /// from that start); only its end is cut.
+    #[inline]
+    pub fn clip(&self, ray: &IndexRay, seg: &Segment) -> Segment {
+        let Some((lo, hi)) = self.active_box else {
+            return Segment {
+                t1: f64::NEG_INFINITY,
+                ..*seg
+            };
+        };
+        let mut out = *seg;
+        for a in 0..3 {
+            // `box_interval` trusts the ray to be inside the box along an axis it does not
+            // move along: check it here.
+            if ray.d[a] == 0.0 && (ray.o[a] < lo[a] as f64 || ray.o[a] > hi[a] as f64) {
+                out.t1 = f64::NEG_INFINITY;
+                return out;
+            }
+        }
+        let (t_in, t_out) = ray.box_interval(lo, hi);
+        if t_in > t_out {
+            out.t1 = f64::NEG_INFINITY;
+            return out;
+        }
+        if seg.on_surface.is_none() {
+            out.t0 = seg.t0.max(t_in);
+        }
+        out.t1 = seg.t1.min(t_out);
+        out
     }
 
     /// log2 of the node side in cells.
@@ -121,6 +167,42 @@ impl LeapMap {
         }
         self.dist.iter().filter(|&&d| d == 0).count() as f64 / self.dist.len() as f64
     }
+}
+
+/// The cell box `[lo, hi)` of the nodes with distance 0, grown by one cell on every side
+/// and clipped to the grid.
+fn padded_active_box(
+    dist: &[u8],
+    dims: [usize; 3],
+    shift: u32,
+    cell_dims: [usize; 3],
+) -> Option<([i64; 3], [i64; 3])> {
+    let mut lo = [usize::MAX; 3];
+    let mut hi = [0usize; 3];
+    let mut any = false;
+    for (i, &d) in dist.iter().enumerate() {
+        if d == 0 {
+            let n = [
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            ];
+            for a in 0..3 {
+                lo[a] = lo[a].min(n[a]);
+                hi[a] = hi[a].max(n[a] + 1);
+            }
+            any = true;
+        }
+    }
+    any.then(|| {
+        let mut l = [0i64; 3];
+        let mut h = [0i64; 3];
+        for a in 0..3 {
+            l[a] = ((lo[a] << shift) as i64 - 1).max(0);
+            h[a] = (((hi[a] << shift) + 1).min(cell_dims[a])) as i64;
+        }
+        (l, h)
+    })
 }
 
 /// The leap maps of the iso-sets used last, kept by a scene so that returning to a

@@ -70,6 +70,8 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
     ) {
         let map = &*self.map;
         let shift = map.shift();
+        // Only the part of the ray that meets the box of active nodes can hold a crossing.
+        let seg = &map.clip(ray, seg);
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
         let Some((mut q, first)) = Tracker::begin(&self.field, ray, &w, &map.isos, seg, sink, log)
         else {
