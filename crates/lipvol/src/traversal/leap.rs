@@ -26,15 +26,19 @@
 //! Cost and memory: one byte per node (1/64 byte per cell, 1.6% of a `u8` volume); the build
 //! is one parallel pass over the node ranges and two sequential raster passes.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::distance::{CAP, chessboard_transform};
+use crate::cell::corner_range;
 use crate::crossing::{IsoSet, Segment};
+use crate::field::Field;
 use crate::hierarchy::Hierarchy;
 use crate::ray::IndexRay;
+use crate::volume::Voxel;
 
 /// Distances to the nearest active finest-level node, one byte per node, x fastest.
 #[derive(Clone, Debug)]
@@ -50,6 +54,8 @@ pub struct LeapMap {
     /// The box of cells `[lo, hi)` holding every active node, padded by one cell (see
     /// [`LeapMap::clip`]); `None` when no node is active.
     active_box: Option<([i64; 3], [i64; 3])>,
+    /// Which cells of each active node may hold a crossing, found on a ray's first visit.
+    masks: CellMasks,
     /// Wall-clock time of the build.
     pub build_seconds: f64,
 }
@@ -59,6 +65,11 @@ impl LeapMap {
     pub fn build(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
         let start = Instant::now();
         let level = &hierarchy.levels[0];
+        // Cell masks are 64 bits: one per cell of a 4^3-cell node.
+        assert_eq!(
+            level.shift, 2,
+            "the leap map needs a hierarchy of 4^3-cell nodes"
+        );
         let dims = level.dims;
         let plane = dims[0] * dims[1];
         let mut dist = vec![CAP; level.len()];
@@ -74,6 +85,7 @@ impl LeapMap {
                 }
             });
         let active_box = padded_active_box(&dist, dims, level.shift, hierarchy.cell_dims);
+        let masks = CellMasks::new(&dist);
         chessboard_transform(&mut dist, dims);
         let cd = hierarchy.cell_dims;
         LeapMap {
@@ -83,6 +95,7 @@ impl LeapMap {
             cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
             dist,
             active_box,
+            masks,
             build_seconds: start.elapsed().as_secs_f64(),
         }
     }
@@ -156,8 +169,49 @@ impl LeapMap {
         (lo, hi)
     }
 
+    /// The cells of the active node holding cell `c` whose corner range holds a value of
+    /// the set, as bits `x + 4 y + 16 z` of the node's local cell coordinates (a cell
+    /// outside the grid is never set). Computed from the samples on the first call for
+    /// the node and kept (any thread may compute it; all compute the same bits).
+    ///
+    /// A clear bit is exactly the tracker's own rejection of that cell (the same corner
+    /// values, the same range test), so skipping the cell without reading it changes
+    /// nothing but the work.
+    #[inline]
+    pub fn cell_mask<T: Voxel>(&self, field: &Field<'_, T>, c: [usize; 3]) -> u64 {
+        let s = self.shift;
+        let node = (c[0] >> s) + self.dims[0] * ((c[1] >> s) + self.dims[1] * (c[2] >> s));
+        let slot = &self.masks.masks[self.masks.slot(node)];
+        let m = slot.load(Ordering::Relaxed);
+        if m != UNKNOWN {
+            return m;
+        }
+        let m = self.compute_mask(field, [c[0] >> s << s, c[1] >> s << s, c[2] >> s << s]);
+        slot.store(m, Ordering::Relaxed);
+        m
+    }
+
+    fn compute_mask<T: Voxel>(&self, field: &Field<'_, T>, lo: [usize; 3]) -> u64 {
+        let cd = self.cell_dims;
+        let mut m = 0u64;
+        for z in lo[2]..(lo[2] + 4).min(cd[2] as usize) {
+            for y in lo[1]..(lo[1] + 4).min(cd[1] as usize) {
+                for x in lo[0]..(lo[0] + 4).min(cd[0] as usize) {
+                    let (a, b) = corner_range(&field.corners([x, y, z]));
+                    if self.isos.any_in(a, b) {
+                        m |= 1 << ((x - lo[0]) + 4 * (y - lo[1]) + 16 * (z - lo[2]));
+                    }
+                }
+            }
+        }
+        // An active node whose outward-rounded range holds a value no cell's corner range
+        // holds has no bit set; that mask is stored as "cell 0 may hold it" (the exact
+        // solve then rejects it), keeping 0 free to mean "not computed yet".
+        if m == UNKNOWN { 1 } else { m }
+    }
+
     pub fn memory_bytes(&self) -> usize {
-        self.dist.len()
+        self.dist.len() + self.masks.memory_bytes()
     }
 
     /// Fraction of the nodes that are active (0 to 1).
@@ -166,6 +220,68 @@ impl LeapMap {
             return 0.0;
         }
         self.dist.iter().filter(|&&d| d == 0).count() as f64 / self.dist.len() as f64
+    }
+}
+
+/// "Not computed yet" in [`CellMasks`].
+const UNKNOWN: u64 = 0;
+
+/// One 64-bit cell mask per active node, addressed by the node's rank among the active
+/// nodes (a bit per node, and the count of active nodes before every 64): 8 bytes per
+/// active node plus 3/16 byte per node, in place of 8 bytes per node.
+#[derive(Debug)]
+struct CellMasks {
+    active: Vec<u64>,
+    ranks: Vec<u32>,
+    masks: Vec<AtomicU64>,
+}
+
+impl CellMasks {
+    /// `dist` before the transform: 0 at the active nodes.
+    fn new(dist: &[u8]) -> CellMasks {
+        let mut active = vec![0u64; dist.len().div_ceil(64)];
+        for (i, &d) in dist.iter().enumerate() {
+            if d == 0 {
+                active[i >> 6] |= 1 << (i & 63);
+            }
+        }
+        let mut ranks = Vec::with_capacity(active.len());
+        let mut n = 0u32;
+        for w in &active {
+            ranks.push(n);
+            n += w.count_ones();
+        }
+        CellMasks {
+            active,
+            ranks,
+            masks: (0..n).map(|_| AtomicU64::new(UNKNOWN)).collect(),
+        }
+    }
+
+    /// Index of active node `node`'s mask.
+    #[inline(always)]
+    fn slot(&self, node: usize) -> usize {
+        let (w, b) = (node >> 6, node & 63);
+        debug_assert!(self.active[w] >> b & 1 == 1, "node {node} is not active");
+        self.ranks[w] as usize + (self.active[w] & ((1u64 << b) - 1)).count_ones() as usize
+    }
+
+    fn memory_bytes(&self) -> usize {
+        8 * self.active.len() + 4 * self.ranks.len() + 8 * self.masks.len()
+    }
+}
+
+impl Clone for CellMasks {
+    fn clone(&self) -> CellMasks {
+        CellMasks {
+            active: self.active.clone(),
+            ranks: self.ranks.clone(),
+            masks: self
+                .masks
+                .iter()
+                .map(|m| AtomicU64::new(m.load(Ordering::Relaxed)))
+                .collect(),
+        }
     }
 }
 
@@ -321,21 +437,24 @@ mod tests {
         )
         .unwrap();
         let h = Hierarchy::build(&Field::new(&v));
-        let one = LeapMap::build(&h, IsoSet::one(1.0)).memory_bytes();
-        let cache = LeapCache::new(2 * one);
+        let size = |t: f64| LeapMap::build(&h, IsoSet::one(t)).memory_bytes();
+        let (s10, s20, s30) = (size(10.0), size(20.0), size(30.0));
+        // Room for the two newest maps, not for all three.
+        let cache = LeapCache::new(s20 + s30);
+        assert!(s10 + s20 + s30 > s20 + s30);
         let a = cache.get_or_build(&h, &IsoSet::one(10.0));
         let b = cache.get_or_build(&h, &IsoSet::one(10.0));
         assert!(Arc::ptr_eq(&a, &b));
         cache.get_or_build(&h, &IsoSet::one(20.0));
         cache.get_or_build(&h, &IsoSet::one(30.0));
-        assert_eq!(cache.usage(), (2, 2 * one));
+        assert_eq!(cache.usage(), (2, s20 + s30));
         // 10 was the least recently used: dropped, so asking again builds a new map.
         let c = cache.get_or_build(&h, &IsoSet::one(10.0));
         assert!(!Arc::ptr_eq(&a, &c));
         // A budget below one map still keeps the newest.
         let tiny = LeapCache::new(0);
         tiny.get_or_build(&h, &IsoSet::one(10.0));
-        assert_eq!(tiny.usage(), (1, one));
+        assert_eq!(tiny.usage(), (1, s10));
     }
 
     #[test]

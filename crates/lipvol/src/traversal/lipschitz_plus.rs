@@ -60,6 +60,12 @@ impl<'a, T: Voxel> LipschitzPlus<'a, T> {
     }
 }
 
+/// Bit of cell `c` in its 4^3-cell node's mask ([`LeapMap::cell_mask`]).
+#[inline(always)]
+fn cell_bit(c: [usize; 3]) -> usize {
+    (c[0] & 3) | (c[1] & 3) << 2 | (c[2] & 3) << 4
+}
+
 impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
     fn walk<S: Sink + ?Sized>(
         &self,
@@ -85,6 +91,9 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             let moved = if k > 0 {
                 let (lo, hi) = map.empty_box(w.cell(), k);
                 w.leave_box(ray, lo, hi)
+            } else if map.cell_mask(&self.field, c) >> cell_bit(c) & 1 == 0 {
+                // A cell of an active node whose corner range holds no value of the set.
+                w.leave_node(ray, 0)
             } else {
                 let p = match probe {
                     Some(p) => p,
