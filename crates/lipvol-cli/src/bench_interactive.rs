@@ -185,6 +185,13 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                 write_json(p, &records)?;
             }
         }
+        let (maps, bytes) = scene.leap_cache_usage();
+        println!(
+            "{:<10} lipschitz+ leap-map cache: {maps} map(s), {bytes} bytes = {:.2}% of the volume's {} bytes",
+            case.name,
+            100.0 * bytes as f64 / scene.volume().byte_size() as f64,
+            scene.volume().byte_size()
+        );
         for &method in &methods {
             let rs: Vec<&FrameRecord> = records[first..]
                 .iter()

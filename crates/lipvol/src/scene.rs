@@ -86,6 +86,12 @@ impl Scene {
             .get_or_init(|| with_volume!(&self.volume, v => MacrocellGrid::build(&Field::new(v))))
     }
 
+    /// `lipschitz+`'s cached leap maps now: how many, and their bytes (bounded by
+    /// [`LEAP_CACHE_SHARE`] of the volume's bytes, or one map).
+    pub fn leap_cache_usage(&self) -> (usize, usize) {
+        self.leap_maps.usage()
+    }
+
     /// Build time of the macrocell grid, or `None` while it has not been built. It is
     /// threshold-independent, like [`Hierarchy::build_seconds`], so it is not part of any
     /// [`Prepared::build_seconds`].
