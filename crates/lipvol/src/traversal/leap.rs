@@ -457,6 +457,39 @@ mod tests {
         assert_eq!(tiny.usage(), (1, s10));
     }
 
+    /// Every active node's mask against the corner-range test of each of its cells.
+    #[test]
+    fn cell_masks_match_the_corner_ranges() {
+        let dims = [19usize, 14, 11];
+        let n = dims[0] * dims[1] * dims[2];
+        let data: Vec<f32> = (0..n).map(|i| ((i * 7919) % 101) as f32 * 0.5).collect();
+        let v = Volume::new(Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap(), data).unwrap();
+        let field = Field::new(&v);
+        let h = Hierarchy::build(&field);
+        let cd = field.cell_dims();
+        for isos in [vec![3.25], vec![10.0, 40.0], vec![49.9]] {
+            let set = IsoSet::new(&isos).unwrap();
+            let map = LeapMap::build(&h, set.clone());
+            let mut checked = 0;
+            for z in 0..cd[2] {
+                for y in 0..cd[1] {
+                    for x in 0..cd[0] {
+                        let c = [x, y, z];
+                        if map.get(c) != 0 {
+                            continue;
+                        }
+                        let (lo, hi) = corner_range(&field.corners(c));
+                        let bit = (x & 3) + 4 * (y & 3) + 16 * (z & 3);
+                        let set_bit = map.cell_mask(&field, c) >> bit & 1 == 1;
+                        assert_eq!(set_bit, set.any_in(lo, hi), "isos {isos:?} cell {c:?}");
+                        checked += 1;
+                    }
+                }
+            }
+            assert!(checked > 0, "no active cell for {isos:?}");
+        }
+    }
+
     #[test]
     fn empty_box_is_clipped_and_holds_the_cell() {
         let v = Volume::new(
