@@ -6,6 +6,7 @@
 mod animate_cmd;
 mod args;
 mod bench_cmd;
+mod bench_interactive;
 mod clip_color_args;
 mod convert_cmd;
 mod error;

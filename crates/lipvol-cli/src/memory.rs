@@ -4,14 +4,19 @@
 //!   when memory-mapped;
 //! - hierarchy: the stored levels' bytes (threshold-independent, built once or loaded);
 //! - per-threshold structures, measured by building them for one iso-value: `levoy`'s
-//!   occupancy pyramid (bits per node per level), `distance`'s map (one byte per cell);
-//!   the default `lipschitz+`, `lipschitz`, `minmax`, `global` and `dda` build none;
+//!   occupancy pyramid (bits per node per level), `distance`'s map (one byte per cell),
+//!   the default `lipschitz+`'s leap map (one byte per 4^3-cell node, plus 8 bytes per
+//!   active node for its cell mask; the scene caches the newest maps up to
+//!   `lipvol::scene::LEAP_CACHE_SHARE` of the volume's bytes); `lipschitz`, `minmax`,
+//!   `global` and `dda` build none;
 //!   `macrocell`'s block ranges are threshold-independent but built on first use;
 //! - image buffers: 24 bytes per pixel while a render runs (RGBA, depth and work, per tile
 //!   and in the assembled frame; `render.rs`), here for the default 512 x 512.
 
 use lipvol::crossing::IsoSet;
 use lipvol::field::Field;
+use lipvol::scene::LEAP_CACHE_SHARE;
+use lipvol::traversal::leap::LeapMap;
 use lipvol::traversal::levoy::Occupancy;
 use lipvol::{Scene, with_volume};
 use serde::Serialize;
@@ -29,10 +34,15 @@ pub struct Memory {
     pub per_threshold_iso: f64,
     pub levoy_occupancy_bytes: u64,
     pub distance_map_bytes: u64,
+    /// `lipschitz+`'s leap map for this iso-value.
+    pub leap_map_bytes: u64,
+    /// The most the scene's cache of leap maps holds (one map, when that is larger).
+    pub leap_cache_limit_bytes: u64,
     pub macrocell_bytes: u64,
     pub image_side: usize,
     pub image_bytes: u64,
-    /// Samples (when read) + hierarchy + image: what a default `lipschitz+` render holds.
+    /// Samples (when read) + hierarchy + one leap map + image: what a default `lipschitz+`
+    /// render holds.
     pub default_render_resident_bytes: u64,
 }
 
@@ -46,6 +56,9 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64) -> Memory {
     let image_bytes = (side * side) as u64 * RENDER_BYTES_PER_PIXEL;
     let samples_bytes = v.byte_size() as u64;
     let hierarchy_bytes = scene.hierarchy().memory_bytes() as u64;
+    let leap = IsoSet::new(&[iso])
+        .map(|isos| LeapMap::build(scene.hierarchy(), isos).memory_bytes())
+        .unwrap_or(0) as u64;
     Memory {
         samples_bytes,
         samples_mapped: mapped,
@@ -53,11 +66,14 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64) -> Memory {
         per_threshold_iso: iso,
         levoy_occupancy_bytes: levoy,
         distance_map_bytes: (cells[0] * cells[1] * cells[2]) as u64,
+        leap_map_bytes: leap,
+        leap_cache_limit_bytes: ((LEAP_CACHE_SHARE * samples_bytes as f64) as u64).max(leap),
         macrocell_bytes: scene.macrocells().memory_bytes() as u64,
         image_side: side,
         image_bytes,
         default_render_resident_bytes: if mapped { 0 } else { samples_bytes }
             + hierarchy_bytes
+            + leap
             + image_bytes,
     }
 }
@@ -75,8 +91,10 @@ pub fn print(m: &Memory) {
         mib(m.hierarchy_bytes)
     );
     println!(
-        "            per threshold (built for iso {}): levoy {:.1} MiB, distance {:.1} MiB; lipschitz+ (default), lipschitz, minmax, global, dda: none",
+        "            per threshold (built for iso {}): lipschitz+ (default) {:.2} MiB leap map (cached up to {:.1} MiB), levoy {:.1} MiB, distance {:.1} MiB; lipschitz, minmax, global, dda: none",
         m.per_threshold_iso,
+        mib(m.leap_map_bytes),
+        mib(m.leap_cache_limit_bytes),
         mib(m.levoy_occupancy_bytes),
         mib(m.distance_map_bytes)
     );

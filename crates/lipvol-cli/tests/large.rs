@@ -233,8 +233,13 @@ fn info_memory_accounts_for_each_part() {
     assert_eq!(m["distance_map_bytes"], (nx - 1) * (ny - 1) * (nz - 1));
     assert!(m["levoy_occupancy_bytes"].as_u64().unwrap() > 0);
     assert_eq!(m["image_bytes"], 512 * 512 * 24);
+    // One byte per 4^3-cell node (6 x 4 x 5 of them), plus the active nodes' cell masks.
+    let leap = m["leap_map_bytes"].as_u64().unwrap();
+    assert!(leap >= 6 * 4 * 5, "{leap}");
+    assert!(m["leap_cache_limit_bytes"].as_u64().unwrap() >= leap);
     let resident = m["samples_bytes"].as_u64().unwrap()
         + m["hierarchy_bytes"].as_u64().unwrap()
+        + leap
         + m["image_bytes"].as_u64().unwrap();
     assert_eq!(m["default_render_resident_bytes"], resident);
     let mapped = json(&["--mmap"]);

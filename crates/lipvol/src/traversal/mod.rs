@@ -24,7 +24,7 @@
 //! | [`dda`] | nothing (every cell in order; the exact reference) | none | yes |
 //! | [`global`] | one global Lipschitz bound (paper section 4.1) | none | yes |
 //! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none | yes |
-//! | `lipschitz+` ([`lipschitz_plus`]) | the same octree: value-range skips, directional Lipschitz steps at the finest level, exact cells | none | yes |
+//! | `lipschitz+` ([`lipschitz_plus`]) | the same octree's finest nodes: leaps of a per-threshold Chebyshev distance between 4^3-cell nodes ([`leap`]), directional Lipschitz steps in the nodes that may hold the surface, exact cells | the leap map, from the node ranges (1/64 of the cells), cached per threshold | yes |
 //! | [`march`] | nothing: uniform samples every `step` cells, cells solved exactly only between samples on opposite sides (the paper's ray-marching baseline) | none | no |
 //! | [`minmax`] | the same octree's value ranges only: min-max octree, top-down hierarchical DDA (Wilhelms & Van Gelder 1992; paper section 2.1.2) | none | yes |
 //! | [`levoy`] | a binary pyramid of occupied cells (Levoy 1990; paper section 2.1.1) | the occupancy pyramid | yes |
@@ -34,6 +34,7 @@
 pub mod dda;
 pub mod distance;
 pub mod global;
+pub mod leap;
 pub mod levoy;
 pub mod lipschitz;
 pub mod lipschitz_plus;
@@ -74,6 +75,35 @@ pub trait Traversal: Sync {
     fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
         let mut first = FirstHit::default();
         self.crossings(ray, &Segment::WHOLE, &mut first, log).ok()?;
+        first.hit.map(|c| c.t)
+    }
+}
+
+/// An exact method's walk along one ray, generic over the sink: every exact method is a
+/// [`Traversal`] through it, and its first hit is the same walk compiled with the
+/// [`FirstHit`] sink, whose stop the compiler sees (the primary rays' path, with no call
+/// through `dyn Sink` per crossing).
+pub(crate) trait Walk: Sync {
+    fn walk<S: Sink + ?Sized>(&self, ray: &IndexRay, seg: &Segment, sink: &mut S, log: &mut RayLog);
+}
+
+impl<W: Walk> Traversal for W {
+    #[inline]
+    fn crossings(
+        &self,
+        ray: &IndexRay,
+        seg: &Segment,
+        sink: &mut dyn Sink,
+        log: &mut RayLog,
+    ) -> Result<(), Unsupported> {
+        self.walk(ray, seg, sink, log);
+        Ok(())
+    }
+
+    #[inline]
+    fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {
+        let mut first = FirstHit::default();
+        self.walk(ray, &Segment::WHOLE, &mut first, log);
         first.hit.map(|c| c.t)
     }
 }
