@@ -212,6 +212,40 @@ pub(crate) fn differing_pixels(a: &Frame, b: &Frame, tolerance_world: f64) -> u6
         .count() as u64
 }
 
+/// The benches' camera: a perspective orbit at the default distance.
+pub(crate) fn orbit_camera(
+    grid: &lipvol::volume::Grid,
+    azimuth: f64,
+    elevation: f64,
+) -> Result<Camera, CliError> {
+    Camera::orbit(
+        grid,
+        azimuth,
+        elevation,
+        None,
+        Projection::Perspective {
+            fov_deg: DEFAULT_FOV,
+        },
+    )
+    .map_err(|e| CliError::core("camera", e))
+}
+
+/// `dda`'s frame of the same rays: what every record is compared with (untimed).
+pub(crate) fn dda_reference(
+    scene: &Scene,
+    iso: f64,
+    camera: &Camera,
+    (width, height): (usize, usize),
+    shading: &Shading,
+    name: &str,
+) -> Result<Frame, CliError> {
+    let p = scene
+        .prepare(Method::Dda, iso)
+        .map_err(|e| CliError::core(name, e))?;
+    render::render(&p, camera, width, height, shading, &Control::default())
+        .map_err(|e| CliError::core(name, e))
+}
+
 fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(|a, b| a.total_cmp(b));
@@ -274,23 +308,9 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
             for view in 0..a.views {
                 let azimuth =
                     lipvol::camera::DEFAULT_AZIMUTH + 360.0 * view as f64 / a.views as f64;
-                let camera = Camera::orbit(
-                    &grid,
-                    azimuth,
-                    a.elevation,
-                    None,
-                    Projection::Perspective {
-                        fov_deg: DEFAULT_FOV,
-                    },
-                )
-                .map_err(|e| CliError::core("camera", e))?;
-                let reference = {
-                    let p = scene
-                        .prepare(Method::Dda, iso)
-                        .map_err(|e| CliError::core("", e))?;
-                    render::render(&p, &camera, width, height, &shading, &Control::default())
-                        .map_err(|e| CliError::core(&case.name, e))?
-                };
+                let camera = orbit_camera(&grid, azimuth, a.elevation)?;
+                let reference =
+                    dda_reference(&scene, iso, &camera, (width, height), &shading, &case.name)?;
                 let prepared: Vec<_> = methods
                     .iter()
                     .map(|&m| {

@@ -7,12 +7,14 @@
 
 use std::time::Instant;
 
-use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_FOV};
+use lipvol::camera::DEFAULT_AZIMUTH;
 use lipvol::render::{self, Control};
-use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading, generate};
+use lipvol::{AnyVolume, Method, Scene, Shading, generate};
 use serde::Serialize;
 
-use crate::bench_cmd::{BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, differing_pixels, read};
+use crate::bench_cmd::{
+    BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, orbit_camera, read,
+};
 use crate::error::CliError;
 use crate::output::{check_writable, write_json};
 
@@ -132,23 +134,9 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         for frame in 0..FRAMES {
             let iso = case.from + (case.to - case.from) * frame as f64 / (FRAMES - 1) as f64;
             let azimuth = DEFAULT_AZIMUTH + DEGREES_PER_FRAME * frame as f64;
-            let camera = Camera::orbit(
-                &grid,
-                azimuth,
-                a.elevation,
-                None,
-                Projection::Perspective {
-                    fov_deg: DEFAULT_FOV,
-                },
-            )
-            .map_err(|e| CliError::core("camera", e))?;
-            let reference = {
-                let p = scene
-                    .prepare(Method::Dda, iso)
-                    .map_err(|e| CliError::core(&case.name, e))?;
-                render::render(&p, &camera, width, height, &shading, &Control::default())
-                    .map_err(|e| CliError::core(&case.name, e))?
-            };
+            let camera = orbit_camera(&grid, azimuth, a.elevation)?;
+            let reference =
+                dda_reference(&scene, iso, &camera, (width, height), &shading, &case.name)?;
             for &method in &methods {
                 let start = Instant::now();
                 let prepared = scene
