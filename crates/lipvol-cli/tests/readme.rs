@@ -138,6 +138,26 @@ fn write_stand_ins(dir: &Path, lipvol: &Path) {
         [-50.0, -50.0, -50.0, -1.0, 0.0, 0.0],
     ];
     lipvol_io::write_npy_f64(dir.join("rays.npy"), &[3, 6], rays.as_flattened()).expect("rays");
+    // big.npy (float32, iso 90): a ball of radius ~11 in 32^3, memory-mapped by the examples.
+    let n = 32usize;
+    let mut big = Vec::with_capacity(n * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let r = ((i as f64 - 16.0).powi(2)
+                    + (j as f64 - 16.0).powi(2)
+                    + (k as f64 - 16.0).powi(2))
+                .sqrt();
+                big.push((200.0 - 10.0 * r) as f32);
+            }
+        }
+    }
+    lipvol_io::write_npy_f32(dir.join("big.npy"), &[n, n, n], &big).expect("big.npy");
+    // ct/ (a DICOM directory of two series, written by pydicom) and stack/ (TIFF slices
+    // written by tifffile): the reader tests' fixtures.
+    let fixtures = Path::new(ROOT).join("crates/lipvol-io/tests/fixtures");
+    std::os::unix::fs::symlink(fixtures.join("dicom/series"), dir.join("ct")).expect("ct/");
+    std::os::unix::fs::symlink(fixtures.join("tiff/slices"), dir.join("stack")).expect("stack/");
 }
 
 /// The outputs a command names (`-o`, `--out`, `--depth`, `--stats`, `--json`, and
