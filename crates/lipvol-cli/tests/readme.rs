@@ -93,20 +93,11 @@ fn split_comment(line: &str) -> (&str, Option<&str>) {
 /// Files the README's examples read that are not shipped: small volumes with values the
 /// examples' iso-values cross, and rays through the lobster.
 fn write_stand_ins(dir: &Path, lipvol: &Path) {
-    // scan.npy (int16, iso 300): a ball of radius ~14 in 40 x 36 x 32.
+    // scan.npy (iso 300): a ball of radius ~14 in 40 x 36 x 32.
     let (nx, ny, nz) = (40usize, 36usize, 32usize);
-    let mut scan = Vec::with_capacity(nx * ny * nz);
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let r = ((i as f64 - 20.0).powi(2)
-                    + (j as f64 - 18.0).powi(2)
-                    + (k as f64 - 16.0).powi(2))
-                .sqrt();
-                scan.push((1000.0 - 50.0 * r) as f32);
-            }
-        }
-    }
+    let scan: Vec<f32> = radii([nx, ny, nz], [20.0, 18.0, 16.0])
+        .map(|r| (1000.0 - 50.0 * r) as f32)
+        .collect();
     lipvol_io::write_npy_f32(dir.join("scan.npy"), &[nz, ny, nx], &scan).expect("scan.npy");
     for out in ["scan.nii.gz", "scan.mha"] {
         let o = Command::new(lipvol)
@@ -117,19 +108,9 @@ fn write_stand_ins(dir: &Path, lipvol: &Path) {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     // vol.raw: 256 x 256 x 128 big-endian uint16 (iso 900), a ball of radius ~110.
-    let mut raw = Vec::with_capacity(256 * 256 * 128 * 2);
-    for k in 0..128 {
-        for j in 0..256 {
-            for i in 0..256 {
-                let r = ((i as f64 - 128.0).powi(2)
-                    + (j as f64 - 128.0).powi(2)
-                    + (k as f64 - 64.0).powi(2))
-                .sqrt();
-                let v = (2000.0 - 10.0 * r).max(0.0) as u16;
-                raw.extend_from_slice(&v.to_be_bytes());
-            }
-        }
-    }
+    let raw: Vec<u8> = radii([256, 256, 128], [128.0, 128.0, 64.0])
+        .flat_map(|r| ((2000.0 - 10.0 * r).max(0.0) as u16).to_be_bytes())
+        .collect();
     std::fs::write(dir.join("vol.raw"), raw).expect("vol.raw");
     // rays.npy: straight down through the lobster's middle, and one that misses.
     let rays: [[f64; 6]; 3] = [
@@ -140,24 +121,29 @@ fn write_stand_ins(dir: &Path, lipvol: &Path) {
     lipvol_io::write_npy_f64(dir.join("rays.npy"), &[3, 6], rays.as_flattened()).expect("rays");
     // big.npy (float32, iso 90): a ball of radius ~11 in 32^3, memory-mapped by the examples.
     let n = 32usize;
-    let mut big = Vec::with_capacity(n * n * n);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                let r = ((i as f64 - 16.0).powi(2)
-                    + (j as f64 - 16.0).powi(2)
-                    + (k as f64 - 16.0).powi(2))
-                .sqrt();
-                big.push((200.0 - 10.0 * r) as f32);
-            }
-        }
-    }
+    let big: Vec<f32> = radii([n; 3], [16.0; 3])
+        .map(|r| (200.0 - 10.0 * r) as f32)
+        .collect();
     lipvol_io::write_npy_f32(dir.join("big.npy"), &[n, n, n], &big).expect("big.npy");
     // ct/ (a DICOM directory of two series, written by pydicom) and stack/ (TIFF slices
     // written by tifffile): the reader tests' fixtures.
     let fixtures = Path::new(ROOT).join("crates/lipvol-io/tests/fixtures");
     std::os::unix::fs::symlink(fixtures.join("dicom/series"), dir.join("ct")).expect("ct/");
     std::os::unix::fs::symlink(fixtures.join("tiff/slices"), dir.join("stack")).expect("stack/");
+}
+
+/// The distance of every sample `(i, j, k)` of a `dims` grid from `centre`, x fastest.
+fn radii(dims: [usize; 3], centre: [f64; 3]) -> impl Iterator<Item = f64> {
+    (0..dims[2]).flat_map(move |k| {
+        (0..dims[1]).flat_map(move |j| {
+            (0..dims[0]).map(move |i| {
+                ((i as f64 - centre[0]).powi(2)
+                    + (j as f64 - centre[1]).powi(2)
+                    + (k as f64 - centre[2]).powi(2))
+                .sqrt()
+            })
+        })
+    })
 }
 
 /// The outputs a command names (`-o`, `--out`, `--depth`, `--stats`, `--json`, and
