@@ -4,19 +4,22 @@
 //!
 //! Every node of the threshold-independent hierarchy stores its value range and per-axis
 //! Lipschitz bounds (issue 5). For a threshold set the [`LeapMap`] (built from those ranges
-//! alone, about 1 ms for a 512^2 x 56 volume) gives each 4^3-cell node its Chebyshev
+//! alone: 0.8 ms for the lobster, 301 x 324 x 56; 53 ms for 512^3) gives each 4^3-cell node its Chebyshev
 //! distance `k` in nodes to the nearest node whose range holds a value of the set. The ray:
 //!
+//! 0. is cut to the padded box of active nodes ([`LeapMap::clip`]): a ray that misses it
+//!    ends before its first sample;
 //! 1. in a node with `k > 0`, leaves the box of nodes within `k - 1` of it, which no
 //!    surface enters (proof in [`super::leap`]), unsampled, in one move;
-//! 2. in an *active* node (`k = 0`), takes one directional Lipschitz step from its position:
-//!    with `B = min(|d'x| Lx + |d'y| Ly + |d'z| Lz, L_iso)` over the node (NOTES.md section
-//!    2; the per-axis maxima of a node may come from different cells, so the isotropic bound
-//!    can be the smaller), no crossing lies within `min_i |f - T_i| / B`; if that reaches
-//!    past the node's exit the node is left;
-//! 3. otherwise solves the current cell exactly ([`super::tracker`]; a cell whose corner
-//!    range holds no `T_i` is rejected there), reusing step 2's sample, and moves to the
-//!    next cell, where step 1 or 2 is asked again.
+//! 2. in an *active* node (`k = 0`), skips a cell whose bit in the node's cell mask is
+//!    clear ([`LeapMap::cell_mask`]: its corner range holds no `T_i`), unsampled;
+//! 3. at a cell that may hold a crossing, takes one directional Lipschitz step from its
+//!    position: with `B = min(|d'x| Lx + |d'y| Ly + |d'z| Lz, L_iso)` over the node (NOTES.md
+//!    section 2; the per-axis maxima of a node may come from different cells, so the
+//!    isotropic bound can be the smaller), no crossing lies within `min_i |f - T_i| / B`; if
+//!    that reaches past the node's exit the node is left;
+//! 4. otherwise solves the cell exactly ([`super::tracker`]), reusing step 3's sample, and
+//!    moves to the next cell, where steps 1-3 are asked again.
 //!
 //! Before issue 10 the method walked the octree top-down (the [`super::skeleton`], still
 //! `minmax`): a miss ray descended and climbed the levels node by node, and those visits
