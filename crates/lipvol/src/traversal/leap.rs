@@ -213,14 +213,6 @@ impl LeapMap {
     pub fn memory_bytes(&self) -> usize {
         self.dist.len() + self.masks.memory_bytes()
     }
-
-    /// Fraction of the nodes that are active (0 to 1).
-    pub fn active_fraction(&self) -> f64 {
-        if self.dist.is_empty() {
-            return 0.0;
-        }
-        self.dist.iter().filter(|&&d| d == 0).count() as f64 / self.dist.len() as f64
-    }
 }
 
 /// "Not computed yet" in [`CellMasks`].

@@ -57,10 +57,6 @@ impl<'a, T: Voxel> LipschitzPlus<'a, T> {
             map,
         }
     }
-
-    pub fn map(&self) -> &LeapMap {
-        &self.map
-    }
 }
 
 /// Bit of cell `c` in its 4^3-cell node's mask ([`LeapMap::cell_mask`]).
