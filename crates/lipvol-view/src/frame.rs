@@ -4,6 +4,7 @@
 //! A frame message is binary: a 4-byte little-endian length `n`, `n` bytes of JSON
 //! ([`FrameHeader`]: the request's `seq`, times, statistics), then the JPEG.
 
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -12,6 +13,7 @@ use lipvol::stats::StatsSummary;
 use lipvol::{Frame, Scene};
 use serde::Serialize;
 
+use crate::look::ColorBy;
 use crate::request::FrameRequest;
 
 /// What the page shows beside a frame.
@@ -47,12 +49,14 @@ pub fn render_request(
 ) -> lipvol::Result<Rendered> {
     let start = Instant::now();
     let o = &req.options;
-    let prepared = scene.prepare_with(o.method, req.iso, &o.method_options())?;
+    let (look, isos, bar) = o
+        .look(req.iso, scene.volume())
+        .map_err(lipvol::Error::Invalid)?;
+    let prepared = scene.prepare_set(o.method, &isos, &o.method_options())?;
     let prepare_ms = 1e3 * start.elapsed().as_secs_f64();
     let camera = req.camera.camera(scene.grid())?;
     let [w, h] = req.size;
-    let look = o.look();
-    // Shadows and occlusion need an exact method (the crossings query): say so.
+    // Composites, shadows and occlusion need an exact method (the crossings query).
     look.check(&prepared)?;
     let frame: Frame = render::render_look(
         &prepared,
@@ -69,7 +73,23 @@ pub fn render_request(
         let c = lipvol_plot::work_colours(&frame.work);
         (c.rgba, Some([c.min, c.max]))
     } else {
-        (frame.rgba, None)
+        let mut rgba = frame.rgba;
+        if let Some(s) = bar {
+            let what = match o.color_by {
+                Some(ColorBy::Gradient) => "gradient",
+                _ => "value",
+            };
+            lipvol_plot::draw_colorbar(
+                Path::new("frame"),
+                &mut rgba,
+                (w, h),
+                s.map,
+                s.range,
+                what,
+            )
+            .map_err(|e| lipvol::Error::Invalid(e.to_string()))?;
+        }
+        (rgba, None)
     };
     Ok(Rendered {
         rgba,

@@ -9,12 +9,14 @@
 //!
 //! - [`access`]: token, Host and Origin checks;
 //! - [`request`]: the frame request (threshold, camera, size, options) and its limits;
+//! - [`look`]: the surfaces, clip and colour options, as `lipvol render`'s flags;
 //! - [`histogram`]: the histogram behind the threshold slider;
 //! - [`server`]: routes, JSON endpoints, the PNG screenshot.
 
 pub mod access;
 pub mod frame;
 pub mod histogram;
+pub mod look;
 pub mod request;
 mod server;
 mod socket;

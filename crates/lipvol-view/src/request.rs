@@ -12,10 +12,15 @@
 //! working) and into the page's `OPTIONS` table in `assets/app.js`.
 
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::colormap::Colormap;
 use lipvol::integrator::{Light, Look, Occlusion};
+use lipvol::look_options::BarScale;
 use lipvol::method::MethodOptions;
+use lipvol::volume::AnyVolume;
 use lipvol::{Camera, Grid, Method, Projection, Shading};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::look::{self, CapsSide, ColorBy, SurfaceOption};
 
 /// Largest frame side the server renders for the page (previews and full frames).
 pub const MAX_FRAME_SIDE: usize = 4096;
@@ -77,8 +82,10 @@ impl Default for CameraSpec {
     }
 }
 
-/// How to render: the method and its parameter, what to show, and the colours.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+/// How to render: the method and its parameter, what to show, and the colours; the
+/// surfaces, clip and colour options mean what `lipvol render`'s flags mean (see
+/// [`crate::look`]).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderOptions {
     #[serde(deserialize_with = "method_by_name", serialize_with = "method_name")]
@@ -93,6 +100,27 @@ pub struct RenderOptions {
     pub shadows: bool,
     /// Ambient-occlusion rays per pixel (0: off), each up to [`AO_RADIUS`] cells.
     pub ao: u32,
+    /// Opacity of the slider's surface, (0, 1]; below 1 the frame is a composite.
+    pub opacity: f64,
+    /// More surfaces, composited with the slider's (at most [`look::MAX_SURFACES`] in all).
+    pub surfaces: Vec<SurfaceOption>,
+    /// Clip planes `[nx, ny, nz, d]`, each keeping `n.x <= d` (world units).
+    pub clip_planes: Vec<[f64; 4]>,
+    /// Clip box `[x0, y0, z0, x1, y1, z1]` in world units: keeps the inside.
+    pub clip_box: Option<[f64; 6]>,
+    /// Caps on the clip planes, with the solid side.
+    pub caps: Option<CapsSide>,
+    /// Colour the surfaces by the field's value or gradient magnitude.
+    pub color_by: Option<ColorBy>,
+    #[serde(
+        deserialize_with = "look::colormap_by_name",
+        serialize_with = "look::colormap_name"
+    )]
+    pub colormap: Colormap,
+    /// The range the colormap spans (default: the coloured quantity's own range).
+    pub color_range: Option<[f64; 2]>,
+    /// A colour bar at the image's right edge (as `--colorbar`).
+    pub colorbar: bool,
 }
 
 /// The viewer's light when shadows are on: far away, above the volume (+z, the orbit's
@@ -115,6 +143,15 @@ impl Default for RenderOptions {
             color: lipvol::color::rgb8(base),
             shadows: false,
             ao: 0,
+            opacity: 1.0,
+            surfaces: Vec::new(),
+            clip_planes: Vec::new(),
+            clip_box: None,
+            caps: None,
+            color_by: None,
+            colormap: Colormap::DEFAULT,
+            color_range: None,
+            colorbar: false,
         }
     }
 }
@@ -142,21 +179,53 @@ impl RenderOptions {
         }
     }
 
-    /// The integrator for these options: the headlight surface, or a key light with
-    /// shadows and/or ambient occlusion (the CLI's `--shadows`/`--ao`).
-    pub fn look(&self) -> Look {
-        let mut look = Look::headlight(self.shading());
-        if self.shadows {
-            look.light = Light::Directional(SHADOW_LIGHT);
-            look.shadows = true;
-        }
-        if self.ao > 0 {
-            look.occlusion = Some(Occlusion {
+    /// The integrator for these options with the slider at `iso`, the iso-values to
+    /// prepare (the slider's first) and the colour bar's scale when one is drawn: the
+    /// surfaces as `--surface` (or the headlight surface), a key light with shadows
+    /// and/or ambient occlusion (`--light`/`--shadows`/`--ao`), clip and colour as
+    /// `--clip-plane`, `--clip-box`, `--caps`, `--color-by`, `--colormap`,
+    /// `--color-range`, `--colorbar`.
+    pub fn look(
+        &self,
+        iso: f64,
+        volume: &AnyVolume,
+    ) -> Result<(Look, Vec<f64>, Option<BarScale>), String> {
+        let (styles, isos) = look::surfaces(iso, self.color, self.opacity, &self.surfaces);
+        let (light, occlusion) = (
+            if self.shadows {
+                Light::Directional(SHADOW_LIGHT)
+            } else {
+                Light::Headlight
+            },
+            (self.ao > 0).then_some(Occlusion {
                 rays: self.ao,
                 radius: AO_RADIUS,
-            });
-        }
-        look
+            }),
+        );
+        let mut look = Look::styled(self.shading(), &styles, light, self.shadows, occlusion, 1);
+        let bar = look::apply_clip_color(
+            &mut look,
+            volume,
+            &self.clip_planes,
+            self.clip_box,
+            self.caps,
+            self.color_by,
+            self.colormap,
+            self.color_range,
+            self.colorbar,
+        )?;
+        Ok((look, isos, bar))
+    }
+
+    /// The checks of [`look::check`] for the slider at `iso`.
+    fn check_look(&self, iso: f64) -> Result<(), String> {
+        look::check(
+            iso,
+            self.opacity,
+            &self.surfaces,
+            &self.clip_planes,
+            self.clip_box.as_ref(),
+        )
     }
 }
 
@@ -203,6 +272,7 @@ impl FrameRequest {
                 self.options.ao
             ));
         }
+        self.options.check_look(self.iso)?;
         self.options
             .method_options()
             .validate()
