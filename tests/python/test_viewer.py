@@ -353,3 +353,206 @@ def test_latency_slider_to_screen(driver, served):
             },
         }
         pathlib.Path(out).write_text(json.dumps(result, indent=2) + "\n")
+
+
+# ---- surfaces, clip and colour controls ---------------------------------------------------
+
+
+def _page_render(renderer, driver, w, h, **look):
+    """The Python render of the page's current view: its iso, surfaces, clip and colour
+    options given as `Renderer.render`'s keywords (the CLI's flags), at the page's camera."""
+    s = driver.execute_script("return structuredClone(window.lipvolView.state)")
+    o, c = s["options"], s["camera"]
+    distance = driver.execute_script("return window.lipvolView.info.default_distance")
+    cam = lipvol.Camera.orbit(azimuth=c["azimuth"], elevation=c["elevation"], distance=distance)
+    if o["surfaces"] or o["opacity"] != 1:
+        surfaces = [(s["iso"], tuple(o["color"]), o["opacity"])] + [
+            (x["iso"], tuple(x["color"]), x["opacity"]) for x in o["surfaces"]
+        ]
+        kw = dict(surfaces=surfaces)
+    else:
+        kw = dict(iso=s["iso"], color=tuple(o["color"]))
+    res = renderer.render(
+        camera=cam, width=w, height=h, method=o["method"],
+        background=tuple(o["background"]), **kw, **look,
+    )
+    return res.image[:, :, :3].astype(np.int16)
+
+
+def _fire(driver, element_id, value, event="change"):
+    driver.execute_script(
+        "const e = document.getElementById(arguments[0]); e.value = arguments[1];"
+        "e.dispatchEvent(new Event(arguments[2]));",
+        element_id, value, event,
+    )
+
+
+def _settled(driver, **want):
+    """Waits until the frame on screen is the full frame of the page's current view (every
+    change made so far rendered), and returns its header, checked against `want`."""
+    _wait(lambda: driver.execute_script("return window.lipvolView.settled()"),
+          what="the full frame of the current view")
+    h = driver.execute_script("return window.lipvolView.lastHeader")
+    for k, v in want.items():
+        assert h.get(k) == v, (k, h.get(k), v)
+    return h
+
+
+def _errors(driver):
+    return driver.execute_script("return window.lipvolView.errors.slice()")
+
+
+@browser
+def test_surface_controls_composite_several_surfaces(driver, served, lobster_renderer):
+    _open(driver, served, "#iso=40")
+    h = _settled(driver, iso=40.0, surfaces=1)
+    w, ht = h["width"], h["height"]
+    plain = _canvas_rgb(driver)
+    _fire(driver, "opacity", "0.5")
+    driver.find_element("id", "add-surface").click()
+    _wait(lambda: driver.find_elements("css selector", "#surfaces li"), what="a surface row")
+    iso_box = driver.find_element("css selector", "#surfaces li .surface-iso")
+    iso_box.clear()
+    iso_box.send_keys("100\t")
+    h = _settled(driver, iso=40.0, surfaces=2)
+    sent = driver.execute_script("return structuredClone(window.lipvolView.state.options)")
+    assert sent["opacity"] == 0.5
+    assert sent["surfaces"] == [{"iso": 100, "color": [95, 168, 211], "opacity": 0.5}]
+    got = _canvas_rgb(driver)
+    ref = _page_render(lobster_renderer, driver, w, ht)
+    same = np.abs(got - ref).mean()
+    assert same < 3.0, same
+    assert np.abs(got - plain).mean() > 3 * same, "the composite looks like the plain surface"
+    _wait(lambda: "surf=100%3A5fa8d3%3A0.5" in driver.current_url, what="the surfaces in the hash")
+    assert "op=0.5" in driver.current_url
+
+    driver.find_element("css selector", "#surfaces li button.remove").click()
+    _fire(driver, "opacity", "1")
+    _settled(driver, iso=40.0, surfaces=1)
+    assert not driver.find_elements("css selector", "#surfaces li")
+    assert np.abs(_canvas_rgb(driver) - plain).mean() < 1.0
+    assert not _errors(driver)
+
+
+@browser
+def test_clip_controls_cut_the_surface_and_draw_caps(driver, served, lobster_renderer):
+    _open(driver, served, "#iso=40&az=-60&el=30")
+    h = _settled(driver, iso=40.0, clip_planes=0)
+    w, ht = h["width"], h["height"]
+    plain = _canvas_rgb(driver)
+    (lo, hi) = driver.execute_script("return window.lipvolView.info.world_bounds")
+    driver.find_element("id", "add-plane").click()
+    _settled(driver, iso=40.0, clip_planes=1)
+    plane = driver.execute_script("return window.lipvolView.state.options.clip_planes[0]")
+    mid = (lo[0] + hi[0]) / 2
+    assert plane == [1, 0, 0, mid]
+    cut = _canvas_rgb(driver)
+    ref = _page_render(lobster_renderer, driver, w, ht, clip_planes=[plane])
+    same = np.abs(cut - ref).mean()
+    assert same < 3.0, same
+    assert np.abs(cut - plain).mean() > 3 * same, "the clip plane changed nothing"
+
+    # The plane's slider moves it; caps draw the cut faces.
+    slider = driver.find_element("css selector", "#clip-planes li .plane-slider")
+    driver.execute_script(
+        "const s = arguments[0]; s.value = arguments[1]; s.dispatchEvent(new Event('input'));",
+        slider, lo[0] + 0.6 * (hi[0] - lo[0]),
+    )
+    from selenium.webdriver.support.ui import Select
+
+    Select(driver.find_element("id", "caps")).select_by_value("above")
+    h = _settled(driver, iso=40.0, clip_planes=1)
+    plane = driver.execute_script("return window.lipvolView.state.options.clip_planes[0]")
+    assert abs(plane[3] - (lo[0] + 0.6 * (hi[0] - lo[0]))) < 1e-9
+    capped = _canvas_rgb(driver)
+    ref = _page_render(lobster_renderer, driver, w, ht, clip_planes=[plane], caps="above")
+    same = np.abs(capped - ref).mean()
+    assert same < 3.0, same
+    assert h["color_scale"]["colormap"] == "viridis"
+
+    # The box: the volume's bounds at first (six more planes), then a smaller one.
+    driver.find_element("id", "clip-box-on").click()
+    _settled(driver, iso=40.0, clip_planes=7)
+    _fire(driver, "box-z1", str(lo[2] + 0.5 * (hi[2] - lo[2])))
+    _settled(driver, iso=40.0, clip_planes=7)
+    box = driver.execute_script("return window.lipvolView.state.options.clip_box")
+    assert box[5] == lo[2] + 0.5 * (hi[2] - lo[2]) and box[:5] == [*lo, *hi][:5]
+    got = _canvas_rgb(driver)
+    ref = _page_render(
+        lobster_renderer, driver, w, ht, clip_planes=[plane], clip_box=box, caps="above"
+    )
+    assert np.abs(got - ref).mean() < 3.0
+    _wait(lambda: "caps=above" in driver.current_url and "box=" in driver.current_url,
+          what="the clip in the hash")
+    assert not _errors(driver)
+
+
+@browser
+def test_colour_by_controls_and_the_colour_bar(driver, served, lobster_renderer):
+    from selenium.webdriver.support.ui import Select
+
+    _open(driver, served, "#iso=40")
+    h = _settled(driver, iso=40.0)
+    w, ht = h["width"], h["height"]
+    plain = _canvas_rgb(driver)
+    Select(driver.find_element("id", "color-by")).select_by_value("gradient")
+    Select(driver.find_element("id", "colormap")).select_by_value("magma")
+    h = _settled(driver, iso=40.0)
+    assert h["color_scale"]["colormap"] == "magma"
+    lo, hi = h["color_scale"]["range"]
+    assert lo == 0 and hi > 0, "the gradient's own range"
+    got = _canvas_rgb(driver)
+    ref = _page_render(lobster_renderer, driver, w, ht, color_by="gradient", colormap="magma")
+    same = np.abs(got - ref).mean()
+    assert same < 3.0, same
+    assert np.abs(got - plain).mean() > 3 * same
+    assert driver.find_element("id", "legend").is_displayed()
+    assert "gradient" in driver.find_element("id", "legend-title").text
+
+    # A given range and the colour bar in the image.
+    _fire(driver, "range-lo", "0")
+    _fire(driver, "range-hi", "40")
+    driver.find_element("id", "colorbar").click()
+    h = _settled(driver, iso=40.0)
+    assert h["color_scale"]["range"] == [0, 40]
+    got = _canvas_rgb(driver)
+    ref = _page_render(
+        lobster_renderer, driver, w, ht,
+        color_by="gradient", colormap="magma", color_range=(0, 40), colorbar=True,
+    )
+    assert np.abs(got - ref).mean() < 3.0
+    _wait(lambda: "cby=gradient" in driver.current_url and "cbar=1" in driver.current_url,
+          what="the colour options in the hash")
+
+    # A colour bar with nothing colour-mapped is refused by the server, and said so.
+    Select(driver.find_element("id", "color-by")).select_by_value("")
+    _wait(lambda: any("colour bar" in e for e in _errors(driver)), what="the server's refusal")
+    assert driver.find_element("id", "toast").is_displayed()
+
+
+@browser
+def test_a_link_reproduces_surfaces_clip_and_colour(driver, served, lobster_renderer):
+    _open(
+        driver, served,
+        "#iso=40&az=-70&el=35&op=0.6&surf=90:e07a5f:1&clip=0,1,0,150;0,0,-1,-8"
+        "&caps=above&cby=value&cmap=turbo&crange=20,120",
+    )
+    h = _settled(driver, iso=40.0, surfaces=2, clip_planes=2)
+    assert h["color_scale"] == {"colormap": "turbo", "range": [20, 120]}
+    assert driver.execute_script("return document.getElementById('opacity').value") == "0.6"
+    assert driver.execute_script("return document.getElementById('color-by').value") == "value"
+    assert driver.execute_script("return document.getElementById('colormap').value") == "turbo"
+    assert driver.execute_script("return document.getElementById('caps').value") == "above"
+    rows = driver.find_elements("css selector", "#clip-planes li")
+    assert len(rows) == 2
+    assert driver.execute_script(
+        "return document.querySelector('#clip-planes li .plane-axis').value") == "1"
+    assert driver.find_element("css selector", "#surfaces li .surface-iso").get_attribute(
+        "value") == "90"
+    got = _canvas_rgb(driver)
+    ref = _page_render(
+        lobster_renderer, driver, h["width"], h["height"],
+        clip_planes=[(0, 1, 0, 150), (0, 0, -1, -8)], caps="above",
+        color_by="value", colormap="turbo", color_range=(20, 120),
+    )
+    assert np.abs(got - ref).mean() < 3.0

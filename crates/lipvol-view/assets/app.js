@@ -11,8 +11,10 @@
 const SETTLE_MS = 150;
 const PREVIEW_BUDGET_MS = 30;
 
-// Render options the page offers: [hash key, default from /api/info, parse, format].
-// New server-side options go here and into request.rs's RenderOptions.
+// Render options the page offers: [hash key, parse, format, sparse]; the defaults come
+// from /api/info. A sparse option is left out of the hash while it has its default value
+// (a parse that returns null keeps the default). New server-side options go here and into
+// request.rs's RenderOptions (look.rs for surfaces, clip and colour).
 const OPTIONS = {
   method: ['method', (s) => s, (v) => v],
   step: ['step', Number, String],
@@ -21,7 +23,19 @@ const OPTIONS = {
   color: ['fg', hexToRgb, rgbToHex],
   shadows: ['shadows', (s) => s === '1', (v) => (v ? '1' : '0')],
   ao: ['ao', Number, String],
+  opacity: ['op', Number, num, true],
+  surfaces: ['surf', parseSurfaces, formatSurfaces, true],
+  clip_planes: ['clip', (s) => listOf(s, (p) => numbers(p, 4)), (v) => v.map((p) => p.map(num).join(',')).join(';'), true],
+  clip_box: ['box', (s) => numbers(s, 6), (v) => (v ? v.map(num).join(',') : ''), true],
+  caps: ['caps', (s) => (s === 'above' || s === 'below' ? s : null), (v) => v || '', true],
+  color_by: ['cby', (s) => (s === 'value' || s === 'gradient' ? s : null), (v) => v || '', true],
+  colormap: ['cmap', (s) => s, (v) => v, true],
+  color_range: ['crange', (s) => numbers(s, 2), (v) => (v ? v.map(num).join(',') : ''), true],
+  colorbar: ['cbar', (s) => s === '1', (v) => (v ? '1' : '0'), true],
 };
+
+// Colours for added surfaces, in turn.
+const PALETTE = ['#5fa8d3', '#e07a5f', '#81b29a', '#f2cc8f', '#b388eb', '#f28482', '#84a59d'];
 
 const $ = (id) => document.getElementById(id);
 const view = $('view');
@@ -42,8 +56,17 @@ let sentFullVersion = -1;
 let seq = 0;
 let shownSeq = -1;
 let previewScale = 0.5;
+let shownVersion = -1; // the view version of the frame on screen, and whether it is full
+let shownFull = false;
 const latencies = []; // {full, input_ms, request_ms, render_ms, width, height}
-window.lipvolView = { latencies, frames: 0, lastHeader: null, errors: [] };
+window.lipvolView = {
+  latencies,
+  frames: 0,
+  lastHeader: null,
+  errors: [],
+  // Whether the frame on screen is the full frame of the current view (for tests).
+  settled: () => shownFull && shownVersion === version,
+};
 
 function hexToRgb(s) {
   const m = /^#?([0-9a-f]{6})$/i.exec(s || '');
@@ -53,6 +76,32 @@ function hexToRgb(s) {
 }
 function rgbToHex(c) {
   return '#' + c.map((v) => v.toString(16).padStart(2, '0')).join('');
+}
+// A number as the hash writes it: ten significant digits, no trailing zeros.
+function num(v) {
+  return String(Number(Number(v).toPrecision(10)));
+}
+// `n` comma-separated finite numbers, or null.
+function numbers(s, n) {
+  const v = (s || '').split(',').map((x) => (x.trim() === '' ? NaN : Number(x)));
+  return v.length === n && v.every(Number.isFinite) ? v : null;
+}
+// `;`-separated items, each parsed by `one` (null if any is bad); '' is the empty list.
+function listOf(s, one) {
+  if (!s) return [];
+  const v = s.split(';').map(one);
+  return v.every((x) => x !== null) ? v : null;
+}
+// Added surfaces in the hash: ISO:RRGGBB:OPACITY;... (the CLI's --surface, colour in hex).
+function parseSurfaces(s) {
+  return listOf(s, (item) => {
+    const [iso, color, opacity] = item.split(':');
+    const v = { iso: Number(iso), color: hexToRgb(color), opacity: opacity === undefined ? 1 : Number(opacity) };
+    return iso !== '' && Number.isFinite(v.iso) && v.color && Number.isFinite(v.opacity) ? v : null;
+  });
+}
+function formatSurfaces(v) {
+  return v.map((x) => `${num(x.iso)}:${rgbToHex(x.color).slice(1)}:${num(x.opacity)}`).join(';');
 }
 
 function defaultCamera() {
@@ -100,8 +149,9 @@ function hashOf() {
   if (c.fov !== info.defaults.fov) h.set('fov', r(c.fov, 2));
   if (c.ortho) h.set('ortho', '1');
   if (c.target) h.set('target', c.target.map((v) => r(v, 3)).join(','));
-  for (const [name, [key, , format]] of Object.entries(OPTIONS)) {
-    h.set(key, format(state.options[name]));
+  for (const [name, [key, , format, sparse]] of Object.entries(OPTIONS)) {
+    const v = format(state.options[name]);
+    if (!sparse || v !== format(info.defaults.options[name])) h.set(key, v);
   }
   return '#' + h.toString();
 }
@@ -186,6 +236,8 @@ async function onFrame(buf) {
   window.lipvolView.frames += 1;
   window.lipvolView.lastHeader = header;
   if (mine) {
+    shownVersion = mine.version;
+    shownFull = mine.full;
     const roundTrip = shown - mine.at;
     if (!mine.full) adaptPreview(roundTrip);
     const input = inputAt.get(mine.version);
@@ -265,11 +317,25 @@ function showStats(h, roundTrip, full) {
 
 function showLegend(h) {
   const lg = $('legend');
-  lg.hidden = !h.work_range;
+  const scale = h.color_scale;
+  lg.hidden = !h.work_range && !scale;
   if (h.work_range) {
     $('legend-min').textContent = h.work_range[0];
     $('legend-max').textContent = h.work_range[1];
+    $('legend-title').textContent = 'field samples per pixel';
+    $('legend-bar').style.background = '';
+  } else if (scale) {
+    const map = info.colormaps.find((m) => m.name === scale.colormap);
+    $('legend-min').textContent = fmtValue(scale.range[0]);
+    $('legend-max').textContent = fmtValue(scale.range[1]);
+    const what = state.options.color_by || 'value';
+    $('legend-title').textContent = `${what === 'gradient' ? 'gradient magnitude' : 'value'} (${scale.colormap})`;
+    if (map) $('legend-bar').style.background = `linear-gradient(to right, ${map.stops.map(rgbToHex).join(', ')})`;
   }
+}
+
+function fmtValue(v) {
+  return Math.abs(v) >= 1e4 || (v !== 0 && Math.abs(v) < 1e-2) ? v.toExponential(2) : String(Number(v.toPrecision(4)));
 }
 
 function isoStep() {
@@ -292,7 +358,259 @@ function syncControls() {
   $('background').value = rgbToHex(o.background);
   $('ortho').checked = state.camera.ortho;
   document.body.style.background = rgbToHex(o.background);
+  $('opacity').value = String(o.opacity);
+  syncSurfaces();
+  syncClip();
+  $('caps').value = o.caps || '';
+  $('color-by').value = o.color_by || '';
+  $('colormap').value = o.colormap;
+  $('range-lo').value = o.color_range ? num(o.color_range[0]) : '';
+  $('range-hi').value = o.color_range ? num(o.color_range[1]) : '';
+  $('colorbar').checked = o.colorbar;
   drawHistogram();
+}
+
+// ---- surfaces, clip, colour ----------------------------------------------------------------
+//
+// The lists are rebuilt when an item is added or removed (or a link is opened); otherwise
+// only their values are set, so an input being edited keeps its focus.
+
+function item(parts) {
+  const li = document.createElement('li');
+  li.append(...parts);
+  return li;
+}
+
+function input(type, attrs, on, handler) {
+  const e = document.createElement('input');
+  e.type = type;
+  Object.assign(e, attrs);
+  e.addEventListener(on, () => handler(e));
+  return e;
+}
+
+function removeButton(label, handler) {
+  const b = document.createElement('button');
+  b.type = 'button';
+  b.className = 'remove';
+  b.textContent = '×';
+  b.title = label;
+  b.setAttribute('aria-label', label);
+  b.addEventListener('click', handler);
+  return b;
+}
+
+function syncSurfaces() {
+  const list = $('surfaces');
+  const s = state.options.surfaces;
+  if (list.children.length !== s.length) {
+    list.replaceChildren(
+      ...s.map((x, i) =>
+        item([
+          input('number', { step: String(isoStep()), title: 'iso-value (data units)', className: 'surface-iso' }, 'change', (e) => {
+            const v = Number(e.value);
+            if (e.value !== '' && Number.isFinite(v)) state.options.surfaces[i].iso = v;
+            changed();
+          }),
+          input('color', { title: 'colour', className: 'surface-color' }, 'input', (e) => {
+            state.options.surfaces[i].color = hexToRgb(e.value);
+            changed();
+          }),
+          input('number', { min: '0.01', max: '1', step: '0.05', title: 'opacity (0.01 to 1)', className: 'surface-opacity' }, 'change', (e) => {
+            const v = Number(e.value);
+            if (e.value !== '' && Number.isFinite(v)) state.options.surfaces[i].opacity = v;
+            changed();
+          }),
+          removeButton(`remove surface ${i + 2}`, () => {
+            state.options.surfaces.splice(i, 1);
+            changed();
+          }),
+        ]),
+      ),
+    );
+  }
+  s.forEach((x, i) => {
+    const [iso, color, opacity] = list.children[i].querySelectorAll('input');
+    iso.value = num(x.iso);
+    color.value = rgbToHex(x.color);
+    opacity.value = num(x.opacity);
+  });
+  $('add-surface').disabled = s.length + 1 >= info.limits.max_surfaces;
+}
+
+function addSurface() {
+  const [lo, hi] = info.value_range;
+  const used = [state.iso, ...state.options.surfaces.map((x) => x.iso)];
+  // Half-way from the highest surface to the top of the range (inner, denser shells of
+  // a density), else half-way down from the lowest; rounded to the slider's step.
+  const top = Math.max(...used);
+  const step = isoStep();
+  let iso = top + (hi - top) / 2;
+  if (!(hi - top > 2 * step)) iso = Math.min(...used) - (Math.min(...used) - lo) / 2;
+  iso = Math.round(iso / step) * step;
+  if (used.includes(iso)) iso += step;
+  const n = state.options.surfaces.length;
+  state.options.surfaces.push({ iso, color: hexToRgb(PALETTE[n % PALETTE.length]), opacity: 0.5 });
+  changed();
+}
+
+// A plane's axis: 0..2 for +x/+y/+z (keeps coordinate <= position), 3..5 for -x/-y/-z
+// (keeps coordinate >= position); -1 for another normal (from a link).
+function planeAxis(p) {
+  const nz = [0, 1, 2].filter((a) => p[a] !== 0);
+  if (nz.length !== 1) return -1;
+  return nz[0] + (p[nz[0]] > 0 ? 0 : 3);
+}
+// The position along the axis that the plane sits at (world units).
+function planePosition(p, axis) {
+  const a = axis % 3;
+  return p[3] / p[a];
+}
+function planeOf(axis, pos) {
+  const n = [0, 0, 0];
+  n[axis % 3] = axis < 3 ? 1 : -1;
+  return [...n, axis < 3 ? pos : -pos];
+}
+
+function syncClip() {
+  const list = $('clip-planes');
+  const planes = state.options.clip_planes;
+  const [blo, bhi] = info.world_bounds;
+  if (list.children.length !== planes.length) {
+    list.replaceChildren(
+      ...planes.map((p, i) => {
+        const axis = planeAxis(p);
+        const parts = [];
+        if (axis < 0) {
+          const label = document.createElement('span');
+          label.className = 'unit';
+          label.textContent = `n = ${p.slice(0, 3).map(num).join(', ')}, keeps n·x ≤`;
+          parts.push(
+            label,
+            input('number', { step: 'any', className: 'plane-pos', title: 'd' }, 'change', (e) => {
+              const v = Number(e.value);
+              if (e.value !== '' && Number.isFinite(v)) state.options.clip_planes[i][3] = v;
+              changed();
+            }),
+          );
+        } else {
+          const sel = document.createElement('select');
+          sel.className = 'plane-axis';
+          sel.title = 'the side kept';
+          ['x ≤', 'y ≤', 'z ≤', 'x ≥', 'y ≥', 'z ≥'].forEach((t, k) => sel.append(new Option(t, String(k))));
+          sel.addEventListener('change', () => {
+            const old = state.options.clip_planes[i];
+            const a = Number(sel.value);
+            // Keep the position when only the side changes, else the middle of the box.
+            const pos = a % 3 === planeAxis(old) % 3 ? planePosition(old, planeAxis(old)) : (blo[a % 3] + bhi[a % 3]) / 2;
+            state.options.clip_planes[i] = planeOf(a, pos);
+            syncClip();
+            changed();
+          });
+          const setPos = (e) => {
+            const v = Number(e.value);
+            const p = state.options.clip_planes[i];
+            if (e.value !== '' && Number.isFinite(v)) state.options.clip_planes[i] = planeOf(planeAxis(p), v);
+            changed();
+          };
+          parts.push(
+            sel,
+            input('range', { step: 'any', className: 'plane-slider', title: 'position (world units)' }, 'input', setPos),
+            input('number', { step: 'any', className: 'plane-pos', title: 'position (world units)' }, 'change', setPos),
+          );
+        }
+        parts.push(
+          removeButton(`remove clip plane ${i + 1}`, () => {
+            state.options.clip_planes.splice(i, 1);
+            changed();
+          }),
+        );
+        return item(parts);
+      }),
+    );
+  }
+  planes.forEach((p, i) => {
+    const li = list.children[i];
+    const axis = planeAxis(p);
+    if (axis < 0) {
+      li.querySelector('.plane-pos').value = num(p[3]);
+      return;
+    }
+    const a = axis % 3;
+    const pos = planePosition(p, axis);
+    li.querySelector('.plane-axis').value = String(axis);
+    const slider = li.querySelector('.plane-slider');
+    slider.min = String(blo[a]);
+    slider.max = String(bhi[a]);
+    slider.value = String(pos);
+    li.querySelector('.plane-pos').value = num(pos);
+  });
+  $('add-plane').disabled = planes.length >= info.limits.max_clip_planes;
+  const box = state.options.clip_box;
+  $('clip-box-on').checked = !!box;
+  $('clip-box').hidden = !box;
+  if (box) BOX_IDS.forEach((id, k) => ($(id).value = num(box[k])));
+}
+
+const BOX_IDS = ['box-x0', 'box-y0', 'box-z0', 'box-x1', 'box-y1', 'box-z1'];
+
+function addPlane() {
+  const [blo, bhi] = info.world_bounds;
+  // A cut through the middle, keeping the side towards -x: the next axis each time.
+  const axis = state.options.clip_planes.length % 3;
+  state.options.clip_planes.push(planeOf(axis, (blo[axis] + bhi[axis]) / 2));
+  changed();
+}
+
+function wireLook() {
+  $('opacity').addEventListener('change', () => {
+    const v = Number($('opacity').value);
+    if ($('opacity').value !== '' && Number.isFinite(v)) state.options.opacity = v;
+    changed();
+  });
+  $('add-surface').addEventListener('click', addSurface);
+  $('add-plane').addEventListener('click', addPlane);
+  $('clip-box-on').addEventListener('change', () => {
+    const [lo, hi] = info.world_bounds;
+    state.options.clip_box = $('clip-box-on').checked ? [...lo, ...hi] : null;
+    changed();
+  });
+  BOX_IDS.forEach((id, k) =>
+    $(id).addEventListener('change', () => {
+      const v = Number($(id).value);
+      if ($(id).value !== '' && Number.isFinite(v) && state.options.clip_box) state.options.clip_box[k] = v;
+      changed();
+    }),
+  );
+  $('caps').addEventListener('change', () => {
+    state.options.caps = $('caps').value || null;
+    changed();
+  });
+  $('color-by').addEventListener('change', () => {
+    state.options.color_by = $('color-by').value || null;
+    changed();
+  });
+  const cm = $('colormap');
+  for (const m of info.colormaps) cm.append(new Option(m.name, m.name));
+  cm.addEventListener('change', () => {
+    state.options.colormap = cm.value;
+    changed();
+  });
+  // Both ends or neither (auto: the field's own range).
+  for (const id of ['range-lo', 'range-hi']) {
+    $(id).addEventListener('change', () => {
+      const [a, b] = [$('range-lo').value, $('range-hi').value];
+      const r = [Number(a), Number(b)];
+      if (a === '' && b === '') state.options.color_range = null;
+      else if (a !== '' && b !== '' && r.every(Number.isFinite)) state.options.color_range = r;
+      else return;
+      changed();
+    });
+  }
+  $('colorbar').addEventListener('change', () => {
+    state.options.colorbar = $('colorbar').checked;
+    changed();
+  });
 }
 
 function setIso(v) {
@@ -554,6 +872,7 @@ async function main() {
   Object.assign(window.lipvolView, { info, state });
   readHash();
   wirePanel();
+  wireLook();
   wireCamera();
   syncControls();
   connect();

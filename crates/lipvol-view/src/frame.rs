@@ -13,7 +13,7 @@ use lipvol::stats::StatsSummary;
 use lipvol::{Frame, Scene};
 use serde::Serialize;
 
-use crate::look::ColorBy;
+use crate::look::{ColorBy, FieldRanges};
 use crate::request::FrameRequest;
 
 /// What the page shows beside a frame.
@@ -33,6 +33,21 @@ pub struct FrameHeader {
     /// Samples per pixel at the ends of the colour scale, when the work image is shown.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub work_range: Option<[u32; 2]>,
+    /// Surfaces drawn (the slider's and the added ones) and clip planes applied (a box is
+    /// six): what the server made of the request's options.
+    pub surfaces: usize,
+    pub clip_planes: usize,
+    /// The colormap and the range it spans, when surfaces or caps are colour-mapped (the
+    /// range the page did not give is the field's own).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub color_scale: Option<ColorScale>,
+}
+
+/// A colormap over a range, as the page's legend shows it.
+#[derive(Clone, Debug, Serialize)]
+pub struct ColorScale {
+    pub colormap: &'static str,
+    pub range: [f64; 2],
 }
 
 /// A rendered request: RGBA pixels (the work image when asked for) and its header.
@@ -41,16 +56,18 @@ pub struct Rendered {
     pub header: FrameHeader,
 }
 
-/// Renders `req`; `Err(Interrupted)` when `cancel` turned true first.
+/// Renders `req`; `Err(Interrupted)` when `cancel` turned true first. `ranges` are the
+/// scene's volume's own ranges (see [`FieldRanges`]).
 pub fn render_request(
     scene: &Scene,
+    ranges: &FieldRanges,
     req: &FrameRequest,
     cancel: &AtomicBool,
 ) -> lipvol::Result<Rendered> {
     let start = Instant::now();
     let o = &req.options;
-    let (look, isos, bar) = o
-        .look(req.iso, scene.volume())
+    let (look, isos, scale) = o
+        .look(req.iso, scene.volume(), ranges)
         .map_err(lipvol::Error::Invalid)?;
     let prepared = scene.prepare_set(o.method, &isos, &o.method_options())?;
     let prepare_ms = 1e3 * start.elapsed().as_secs_f64();
@@ -74,7 +91,7 @@ pub fn render_request(
         (c.rgba, Some([c.min, c.max]))
     } else {
         let mut rgba = frame.rgba;
-        if let Some(s) = bar {
+        if let Some(s) = scale.filter(|_| o.colorbar) {
             let what = match o.color_by {
                 Some(ColorBy::Gradient) => "gradient",
                 _ => "value",
@@ -104,6 +121,12 @@ pub fn render_request(
             iso: req.iso,
             stats: frame.stats.summary(),
             work_range,
+            surfaces: isos.len(),
+            clip_planes: look.clip.planes().len(),
+            color_scale: scale.map(|s| ColorScale {
+                colormap: s.map.name(),
+                range: [s.range.0, s.range.1],
+            }),
         },
     })
 }

@@ -26,6 +26,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
+use lipvol::colormap::Colormap;
 use lipvol::{Camera, Method, Scene};
 use serde_json::json;
 use tokio::sync::oneshot;
@@ -79,6 +80,7 @@ impl Viewer {
         let info = info(&scene, &config.name, &histogram)?;
         let state = Arc::new(AppState {
             label: label(&config.name),
+            ranges: look::FieldRanges::with_value_range((histogram.lo, histogram.hi)),
             scene,
             access,
             info,
@@ -201,6 +203,17 @@ fn info(
     let grid = scene.grid();
     let centre = grid.centre();
     let distance = request::default_distance(grid).map_err(|e| e.to_string())?;
+    let (lo, hi) = grid.world_bounds();
+    // Each colormap's colours at 9 even steps, for the page's legend (a CSS gradient).
+    let colormaps: Vec<_> = Colormap::ALL
+        .iter()
+        .map(|m| {
+            let stops: Vec<[u8; 3]> = (0..9)
+                .map(|i| lipvol::color::rgb8(m.at(i as f64 / 8.0)))
+                .collect();
+            json!({ "name": m.name(), "stops": stops })
+        })
+        .collect();
     let methods: Vec<_> = Method::ALL
         .iter()
         .map(|m| json!({ "name": m.name(), "exact": m.is_exact() }))
@@ -226,10 +239,15 @@ fn info(
             "options": serde_json::to_value(request::RenderOptions::default()).map_err(|e| e.to_string())?,
         },
         "methods": methods,
+        "world_bounds": [lo, hi],
+        "colormaps": colormaps,
         "limits": {
             "max_frame_side": request::MAX_FRAME_SIDE,
             "max_screenshot_side": request::MAX_SCREENSHOT_SIDE,
             "zoom": request::ZOOM_RANGE,
+            "max_surfaces": look::MAX_SURFACES,
+            "max_clip_planes": look::MAX_CLIP_PLANES,
+            "max_ao_rays": request::MAX_AO_RAYS,
         },
     }))
 }

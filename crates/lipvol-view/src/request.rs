@@ -20,7 +20,7 @@ use lipvol::volume::AnyVolume;
 use lipvol::{Camera, Grid, Method, Projection, Shading};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::look::{self, CapsSide, ColorBy, SurfaceOption};
+use crate::look::{self, CapsSide, ColorBy, FieldRanges, SurfaceOption};
 
 /// Largest frame side the server renders for the page (previews and full frames).
 pub const MAX_FRAME_SIDE: usize = 4096;
@@ -180,15 +180,17 @@ impl RenderOptions {
     }
 
     /// The integrator for these options with the slider at `iso`, the iso-values to
-    /// prepare (the slider's first) and the colour bar's scale when one is drawn: the
+    /// prepare (the slider's first) and the colormap's scale when one is drawn: the
     /// surfaces as `--surface` (or the headlight surface), a key light with shadows
     /// and/or ambient occlusion (`--light`/`--shadows`/`--ao`), clip and colour as
     /// `--clip-plane`, `--clip-box`, `--caps`, `--color-by`, `--colormap`,
     /// `--color-range`, `--colorbar`.
+    /// `ranges` are the volume's own value and gradient ranges (computed once).
     pub fn look(
         &self,
         iso: f64,
         volume: &AnyVolume,
+        ranges: &FieldRanges,
     ) -> Result<(Look, Vec<f64>, Option<BarScale>), String> {
         let (styles, isos) = look::surfaces(iso, self.color, self.opacity, &self.surfaces);
         let (light, occlusion) = (
@@ -206,6 +208,7 @@ impl RenderOptions {
         let bar = look::apply_clip_color(
             &mut look,
             volume,
+            ranges,
             &self.clip_planes,
             self.clip_box,
             self.caps,

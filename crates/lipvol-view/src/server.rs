@@ -22,6 +22,7 @@ use serde::Deserialize;
 use crate::access::Access;
 use crate::frame::{png_bytes, render_request};
 use crate::histogram::Histogram;
+use crate::look::FieldRanges;
 use crate::request::{FrameRequest, MAX_MESSAGE_BYTES, MAX_SCREENSHOT_PIXELS, MAX_SCREENSHOT_SIDE};
 use crate::socket;
 
@@ -30,6 +31,8 @@ pub struct AppState {
     pub access: Access,
     pub info: serde_json::Value,
     pub histogram: Histogram,
+    /// The volume's value and gradient ranges, for colormaps without a given range.
+    pub ranges: FieldRanges,
     /// A file-name-safe label for screenshots.
     pub label: String,
 }
@@ -150,7 +153,7 @@ async fn screenshot(State(state): State<Arc<AppState>>, query: Query<ScreenshotQ
     let st = state.clone();
     let out = tokio::task::spawn_blocking(move || {
         let never = AtomicBool::new(false);
-        let r = render_request(&st.scene, &req, &never).map_err(|e| e.to_string())?;
+        let r = render_request(&st.scene, &st.ranges, &req, &never).map_err(|e| e.to_string())?;
         png_bytes(&r)
     })
     .await;

@@ -506,3 +506,302 @@ fn shadows_and_occlusion_are_the_core_integrators() {
     );
     assert_eq!(status(&v, &path, &[]), 400);
 }
+
+/// The screenshot of a request, RGB.
+fn screenshot_rgb(v: &Viewer, q: &Value) -> Vec<u8> {
+    let url = format!("{}api/screenshot?q={}", v.url(), percent(&q.to_string()));
+    let dec = png::Decoder::new(std::io::Cursor::new(get(&url)));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf[..info.buffer_size()]
+        .chunks(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+/// What `lipvol render` does with its flags, written out here from the core pieces it
+/// uses (render_cmd.rs: `--surface ISO:COLOR:OPACITY` -> `Look::styled`, the clip and
+/// colour flags -> `ClipColorOptions::apply` with the range the flags give, `--colorbar`
+/// -> `draw_colorbar`), at the page's default camera: RGB.
+fn cli_style_render(
+    scene: &Scene,
+    method: Method,
+    surfaces: &[(f64, [u8; 3], f64)],
+    options: lipvol::look_options::ClipColorOptions,
+    colorbar: Option<&str>,
+    w: usize,
+    h: usize,
+) -> Vec<u8> {
+    use lipvol::integrator::{Light, Look};
+    let isos: Vec<f64> = surfaces.iter().map(|s| s.0).collect();
+    let prepared = scene
+        .prepare_set(method, &isos, &lipvol::method::MethodOptions::default())
+        .unwrap();
+    let styles: Vec<(f64, Option<[f64; 3]>, f64)> = surfaces
+        .iter()
+        .map(|&(iso, c, a)| (iso, Some(c.map(|x| x as f64 / 255.0)), a))
+        .collect();
+    // One opaque surface is `--iso`: no styles (the headlight image).
+    let styles = if styles.len() == 1 && styles[0].2 == 1.0 {
+        Vec::new()
+    } else {
+        styles
+    };
+    let mut look = Look::styled(shading(), &styles, Light::Headlight, false, None, 1);
+    let bar = options.apply(&mut look, scene.volume()).unwrap();
+    look.check(&prepared).unwrap();
+    let camera = CameraSpec::default().camera(scene.grid()).unwrap();
+    let mut f =
+        render::render_look(&prepared, &camera, w, h, &look, &Control::default()).unwrap();
+    if let Some(what) = colorbar {
+        let b = bar.expect("a colour bar needs a scale");
+        lipvol_plot::draw_colorbar(
+            std::path::Path::new("x.png"),
+            &mut f.rgba,
+            (w, h),
+            b.map,
+            b.range,
+            what,
+        )
+        .unwrap();
+    }
+    f.rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+use lipvol::colormap::Colormap;
+use lipvol::integrator::Solid;
+use lipvol::look_options::ClipColorOptions;
+use lipvol::surface_color::ColorSource;
+use lipvol_view::request::CameraSpec;
+
+const INNER: [u8; 3] = [60, 160, 220];
+
+/// Several surfaces with transparency: the page's slider surface at opacity 0.5 with an
+/// opaque inner surface is `--surface 90:COLOR:0.5 --surface 150:INNER`, pixel for pixel;
+/// the frame header says what the server drew, and the inner surface shows through.
+#[test]
+fn surfaces_with_opacity_are_the_cli_composite() {
+    let sc = scene();
+    let v = start(sc.clone());
+    let (w, h) = (96, 72);
+    let mut q = request(0, 90.0, w, h, "lipschitz+");
+    q["options"]["opacity"] = json!(0.5);
+    q["options"]["surfaces"] = json!([{ "iso": 150.0, "color": INNER, "opacity": 1.0 }]);
+    let got = screenshot_rgb(&v, &q);
+    let surfaces = [(90.0, COLOR, 0.5), (150.0, INNER, 1.0)];
+    let want = cli_style_render(
+        &sc,
+        Method::LipschitzPlus,
+        &surfaces,
+        ClipColorOptions::default(),
+        None,
+        w,
+        h,
+    );
+    assert_eq!(got, want);
+    // ... and the same image from `dda` (every exact method answers the same crossings).
+    let mut by_dda = q.clone();
+    by_dda["options"]["method"] = json!("dda");
+    assert_eq!(screenshot_rgb(&v, &by_dda), got);
+    let plain = reference(&sc, 90.0, Method::LipschitzPlus, w, h, &shading());
+    assert!(mean_abs_diff(&got, &plain) > 2.0, "the composite is the plain image");
+
+    // Over the socket: the header counts the surfaces drawn.
+    let mut ws = connect(&v, None).unwrap();
+    q["seq"] = json!(5);
+    send(&mut ws, &q);
+    let f = frame(&mut ws);
+    assert_eq!(f.header["surfaces"], 2);
+    assert_eq!(f.header["clip_planes"], 0);
+    assert!(f.header.get("color_scale").is_none());
+    assert!(mean_abs_diff(&f.rgb, &want) < 2.5);
+}
+
+/// A clip plane and a clip box with caps: `--clip-plane 1,0,0,20 --clip-box ... --caps
+/// --colormap magma`; the plane cuts the image and the caps draw the cut faces.
+#[test]
+fn clip_planes_box_and_caps_are_the_cli_clip() {
+    let sc = scene();
+    let v = start(sc.clone());
+    let (w, h) = (96, 72);
+    let mut q = request(0, 90.0, w, h, "lipschitz+");
+    q["options"]["clip_planes"] = json!([[1.0, 0.0, 0.0, 20.0]]);
+    q["options"]["clip_box"] = json!([2.0, 2.0, 2.0, 38.0, 33.0, 29.0]);
+    q["options"]["caps"] = json!("above");
+    q["options"]["colormap"] = json!("magma");
+    let got = screenshot_rgb(&v, &q);
+    let options = ClipColorOptions {
+        planes: vec![([1.0, 0.0, 0.0], 20.0)],
+        clip_box: Some(([2.0, 2.0, 2.0], [38.0, 33.0, 29.0])),
+        caps: Some(Solid::Above),
+        colormap: Some(Colormap::Magma),
+        ..ClipColorOptions::default()
+    };
+    let want = cli_style_render(
+        &sc,
+        Method::LipschitzPlus,
+        &[(90.0, COLOR, 1.0)],
+        options,
+        None,
+        w,
+        h,
+    );
+    assert_eq!(got, want);
+    let mut by_dda = q.clone();
+    by_dda["options"]["method"] = json!("dda");
+    assert_eq!(screenshot_rgb(&v, &by_dda), got);
+
+    // Without caps the cut is open: a different image, and both differ from no clip.
+    let mut open = q.clone();
+    open["options"]["caps"] = Value::Null;
+    let open_rgb = screenshot_rgb(&v, &open);
+    let plain = reference(&sc, 90.0, Method::LipschitzPlus, w, h, &shading());
+    assert!(mean_abs_diff(&open_rgb, &plain) > 2.0, "the clip changed nothing");
+    assert!(mean_abs_diff(&open_rgb, &got) > 1.0, "the caps changed nothing");
+
+    let mut ws = connect(&v, None).unwrap();
+    q["seq"] = json!(3);
+    send(&mut ws, &q);
+    let f = frame(&mut ws);
+    assert_eq!(f.header["clip_planes"], 7, "one plane and the box's six");
+    let (lo, hi) = sc.volume().value_range();
+    assert_eq!(
+        f.header["color_scale"],
+        json!({ "colormap": "magma", "range": [lo, hi] })
+    );
+}
+
+/// Colour by the gradient magnitude over its own range with a colour bar, and by the value
+/// over a given range: `--color-by gradient --colormap turbo --colorbar` and `--color-by
+/// value --color-range 60,200` (with a composite and a clip plane).
+#[test]
+fn colour_by_is_the_cli_colour() {
+    let sc = scene();
+    let v = start(sc.clone());
+    let (w, h) = (120, 90);
+    let mut q = request(0, 120.0, w, h, "lipschitz+");
+    q["options"]["color_by"] = json!("gradient");
+    q["options"]["colormap"] = json!("turbo");
+    q["options"]["colorbar"] = json!(true);
+    let got = screenshot_rgb(&v, &q);
+    let options = ClipColorOptions {
+        color_by: Some(ColorSource::Gradient),
+        colormap: Some(Colormap::Turbo),
+        ..ClipColorOptions::default()
+    };
+    let want = cli_style_render(
+        &sc,
+        Method::LipschitzPlus,
+        &[(120.0, COLOR, 1.0)],
+        options.clone(),
+        Some("gradient"),
+        w,
+        h,
+    );
+    assert_eq!(got, want);
+    let plain = reference(&sc, 120.0, Method::LipschitzPlus, w, h, &shading());
+    assert!(mean_abs_diff(&got, &plain) > 5.0, "colour by changed nothing");
+    // The gradient's range is the core's own (computed once by the server, the same value).
+    let mut look = lipvol::integrator::Look::headlight(shading());
+    let scale = options.apply(&mut look, sc.volume()).unwrap().unwrap();
+    let mut ws = connect(&v, None).unwrap();
+    q["seq"] = json!(1);
+    send(&mut ws, &q);
+    let f = frame(&mut ws);
+    assert_eq!(
+        f.header["color_scale"],
+        json!({ "colormap": "turbo", "range": [scale.range.0, scale.range.1] })
+    );
+    assert!(scale.range.1 > 0.0);
+
+    let mut q2 = request(0, 90.0, w, h, "lipschitz");
+    q2["options"]["color_by"] = json!("value");
+    q2["options"]["color_range"] = json!([60.0, 200.0]);
+    q2["options"]["opacity"] = json!(0.4);
+    q2["options"]["surfaces"] = json!([{ "iso": 160.0, "color": INNER }]);
+    q2["options"]["clip_planes"] = json!([[0.0, -1.0, 0.0, -10.0]]);
+    let got2 = screenshot_rgb(&v, &q2);
+    let options2 = ClipColorOptions {
+        planes: vec![([0.0, -1.0, 0.0], -10.0)],
+        color_by: Some(ColorSource::Value),
+        range: Some((60.0, 200.0)),
+        ..ClipColorOptions::default()
+    };
+    let want2 = cli_style_render(
+        &sc,
+        Method::Lipschitz,
+        &[(90.0, COLOR, 0.4), (160.0, INNER, 1.0)],
+        options2,
+        None,
+        w,
+        h,
+    );
+    assert_eq!(got2, want2);
+}
+
+/// Bad surfaces, clip and colour options: an error that names the option, over the socket
+/// (with the seq) and from the screenshot endpoint; the server keeps serving.
+#[test]
+fn bad_look_options_are_refused_with_the_reason() {
+    let v = start(scene());
+    let mut ws = connect(&v, None).unwrap();
+    let nine: Vec<Value> = (0..8)
+        .map(|i| json!({ "iso": 100.0 + i as f64, "color": INNER }))
+        .collect();
+    let cases: Vec<(Value, &str)> = vec![
+        (json!({ "surfaces": nine }), "at most 8"),
+        (json!({ "opacity": 0.0 }), "opacity 0 must be in (0, 1]"),
+        (
+            json!({ "surfaces": [{ "iso": 120, "color": INNER, "opacity": 1.5 }] }),
+            "surface #2: opacity 1.5",
+        ),
+        (
+            json!({ "surfaces": [{ "iso": 90, "color": INNER }] }),
+            "given twice",
+        ),
+        (
+            json!({ "surfaces": [{ "iso": 120, "color": [300, 0, 0] }] }),
+            "bad frame request",
+        ),
+        (
+            json!({ "clip_planes": [[1, 0, 0, 1], [0, 0, 0, 1]] }),
+            "clip plane #2",
+        ),
+        (json!({ "clip_planes": vec![[1, 0, 0, 5]; 7] }), "at most 6"),
+        (json!({ "clip_planes": [[1, 0, 0]] }), "bad frame request"),
+        (json!({ "clip_box": [10, 0, 0, 5, 30, 30] }), "clip box"),
+        (json!({ "caps": "above" }), "caps"),
+        (json!({ "caps": "sideways" }), "unknown variant"),
+        (json!({ "colorbar": true }), "colour bar"),
+        (
+            json!({ "color_by": "value", "color_range": [5, 1] }),
+            "colour range",
+        ),
+        (json!({ "colormap": "jet" }), "unknown colormap 'jet'"),
+        (json!({ "color_by": "density" }), "unknown variant"),
+        (
+            json!({ "method": "march", "opacity": 0.5 }),
+            "need an exact method",
+        ),
+    ];
+    for (i, (options, want)) in cases.iter().enumerate() {
+        let mut r = request(100 + i as u64, 90.0, 16, 16, "lipschitz+");
+        for (k, val) in options.as_object().unwrap() {
+            r["options"][k] = val.clone();
+        }
+        send(&mut ws, &r);
+        let e = error(&mut ws);
+        let msg = e["error"].as_str().unwrap();
+        assert!(msg.contains(want), "{options}: '{msg}' lacks '{want}'");
+        assert_eq!(e["seq"], 100 + i as u64);
+        let path = format!(
+            "{}api/screenshot?q={}",
+            token_path(&v),
+            percent(&r.to_string())
+        );
+        assert_eq!(status(&v, &path, &[]), 400, "{options}");
+    }
+    send(&mut ws, &request(200, 90.0, 16, 16, "dda"));
+    assert_eq!(frame(&mut ws).header["seq"], 200);
+}
