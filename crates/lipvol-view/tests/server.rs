@@ -507,6 +507,17 @@ fn shadows_and_occlusion_are_the_core_integrators() {
     assert_eq!(status(&v, &path, &[]), 400);
 }
 
+/// Asserts two RGB images are equal, saying how many pixels differ (not printing them).
+fn assert_same(got: &[u8], want: &[u8], what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}: sizes");
+    let differing = got
+        .chunks(3)
+        .zip(want.chunks(3))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differing, 0, "{what}: {differing} pixels differ");
+}
+
 /// The screenshot of a request, RGB.
 fn screenshot_rgb(v: &Viewer, q: &Value) -> Vec<u8> {
     let url = format!("{}api/screenshot?q={}", v.url(), percent(&q.to_string()));
@@ -599,11 +610,11 @@ fn surfaces_with_opacity_are_the_cli_composite() {
         w,
         h,
     );
-    assert_eq!(got, want);
+    assert_same(&got, &want, "composite");
     // ... and the same image from `dda` (every exact method answers the same crossings).
     let mut by_dda = q.clone();
     by_dda["options"]["method"] = json!("dda");
-    assert_eq!(screenshot_rgb(&v, &by_dda), got);
+    assert_same(&screenshot_rgb(&v, &by_dda), &got, "dda");
     let plain = reference(&sc, 90.0, Method::LipschitzPlus, w, h, &shading());
     assert!(mean_abs_diff(&got, &plain) > 2.0, "the composite is the plain image");
 
@@ -647,10 +658,10 @@ fn clip_planes_box_and_caps_are_the_cli_clip() {
         w,
         h,
     );
-    assert_eq!(got, want);
+    assert_same(&got, &want, "clip");
     let mut by_dda = q.clone();
     by_dda["options"]["method"] = json!("dda");
-    assert_eq!(screenshot_rgb(&v, &by_dda), got);
+    assert_same(&screenshot_rgb(&v, &by_dda), &got, "dda");
 
     // Without caps the cut is open: a different image, and both differ from no clip.
     let mut open = q.clone();
@@ -699,7 +710,7 @@ fn colour_by_is_the_cli_colour() {
         w,
         h,
     );
-    assert_eq!(got, want);
+    assert_same(&got, &want, "gradient");
     let plain = reference(&sc, 120.0, Method::LipschitzPlus, w, h, &shading());
     assert!(mean_abs_diff(&got, &plain) > 5.0, "colour by changed nothing");
     // The gradient's range is the core's own (computed once by the server, the same value).
@@ -737,7 +748,7 @@ fn colour_by_is_the_cli_colour() {
         w,
         h,
     );
-    assert_eq!(got2, want2);
+    assert_same(&got2, &want2, "value");
 }
 
 /// Bad surfaces, clip and colour options: an error that names the option, over the socket
