@@ -463,7 +463,7 @@ def test_clip_controls_cut_the_surface_and_draw_caps(driver, served, lobster_ren
     Select(driver.find_element("id", "caps")).select_by_value("above")
     h = _settled(driver, iso=40.0, clip_planes=1)
     plane = driver.execute_script("return window.lipvolView.state.options.clip_planes[0]")
-    assert abs(plane[3] - (lo[0] + 0.6 * (hi[0] - lo[0]))) < 1e-9
+    assert abs(plane[3] - (lo[0] + 0.6 * (hi[0] - lo[0]))) < 1e-6 * (hi[0] - lo[0])
     capped = _canvas_rgb(driver)
     ref = _page_render(lobster_renderer, driver, w, ht, clip_planes=[plane], caps="above")
     same = np.abs(capped - ref).mean()

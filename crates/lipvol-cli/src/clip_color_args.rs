@@ -130,12 +130,12 @@ fn numbers<const N: usize>(s: &str, like: &str) -> Result<[f64; N], String> {
     Ok(out)
 }
 
-fn plane(s: &str) -> Result<([f64; 3], f64), String> {
+pub fn plane(s: &str) -> Result<([f64; 3], f64), String> {
     let [x, y, z, d] = numbers::<4>(s, "0,0,1,10")?;
     Ok(([x, y, z], d))
 }
 
-fn clip_box(s: &str) -> Result<([f64; 3], [f64; 3]), String> {
+pub fn clip_box(s: &str) -> Result<([f64; 3], [f64; 3]), String> {
     let [x0, y0, z0, x1, y1, z1] = numbers::<6>(s, "0,0,0,10,10,5")?;
     Ok(([x0, y0, z0], [x1, y1, z1]))
 }
