@@ -412,8 +412,11 @@ def test_surface_controls_composite_several_surfaces(driver, served, lobster_ren
     driver.find_element("id", "add-surface").click()
     _wait(lambda: driver.find_elements("css selector", "#surfaces li"), what="a surface row")
     iso_box = driver.find_element("css selector", "#surfaces li .surface-iso")
-    iso_box.clear()
-    iso_box.send_keys("100\t")
+    from selenium.webdriver.common.keys import Keys
+
+    # Typed as a user does: select the suggested value, type over it, leave the box.
+    iso_box.send_keys(Keys.CONTROL, "a")
+    iso_box.send_keys("100", Keys.TAB)
     h = _settled(driver, iso=40.0, surfaces=2)
     sent = driver.execute_script("return structuredClone(window.lipvolView.state.options)")
     assert sent["opacity"] == 0.5

@@ -816,3 +816,21 @@ fn bad_look_options_are_refused_with_the_reason() {
     send(&mut ws, &request(200, 90.0, 16, 16, "dda"));
     assert_eq!(frame(&mut ws).header["seq"], 200);
 }
+
+/// A colour bar on frames from 1 x 1 up (previews are small): a frame each time, with the
+/// bar's strip drawn over the right edge of the wider ones.
+#[test]
+fn colour_bars_on_tiny_frames() {
+    let sc = scene();
+    let v = start(sc);
+    let mut ws = connect(&v, None).unwrap();
+    for (seq, (w, h)) in [(1, 1), (3, 2), (40, 8), (64, 48)].into_iter().enumerate() {
+        let mut r = request(seq as u64, 120.0, w, h, "lipschitz+");
+        r["options"]["color_by"] = json!("value");
+        r["options"]["colorbar"] = json!(true);
+        send(&mut ws, &r);
+        let f = frame(&mut ws);
+        assert_eq!(f.header["seq"], seq as u64);
+        assert_eq!(f.rgb.len(), w * h * 3);
+    }
+}
