@@ -252,9 +252,16 @@ fn trace_with_clip_is_render_depth() {
         let got = trace(&clip);
         assert_eq!(got.len(), want.len());
         for (i, (&t, &d)) in got.iter().zip(&want).enumerate() {
-            assert_eq!(t.is_finite(), d.is_finite(), "{method} pixel {i}: {t} vs {d}");
+            assert_eq!(
+                t.is_finite(),
+                d.is_finite(),
+                "{method} pixel {i}: {t} vs {d}"
+            );
             if t.is_finite() {
-                assert!((t - d).abs() <= 1e-5 * d.abs(), "{method} pixel {i}: {t} vs {d}");
+                assert!(
+                    (t - d).abs() <= 1e-5 * d.abs(),
+                    "{method} pixel {i}: {t} vs {d}"
+                );
             }
         }
         let open = trace(&[]);
@@ -279,7 +286,14 @@ fn clipped_crossings_are_the_kept_part_of_the_whole_rays() {
     // A fan of rays through the spheres' centre region, in the xz plane and off it.
     for k in 0..24 {
         let a = k as f64 * 0.26;
-        rows.push([-6.0, c + 0.3 * k as f64 - 3.0, c, a.cos(), 0.1, a.sin() * 0.4]);
+        rows.push([
+            -6.0,
+            c + 0.3 * k as f64 - 3.0,
+            c,
+            a.cos(),
+            0.1,
+            a.sin() * 0.4,
+        ]);
     }
     lipvol_io::write_npy_f64(&rays, &[rows.len(), 6], rows.as_flattened()).unwrap();
     let s = |p: &Path| p.to_str().unwrap().to_string();
@@ -321,11 +335,17 @@ fn clipped_crossings_are_the_kept_part_of_the_whole_rays() {
         .collect();
     let cut_rows: Vec<&[f64]> = cut.chunks(4).collect();
     let removed = whole.len() / 4 - kept.len();
-    assert!(removed >= 10 && !kept.is_empty(), "the plane removed {removed} crossings");
+    assert!(
+        removed >= 10 && !kept.is_empty(),
+        "the plane removed {removed} crossings"
+    );
     assert_eq!(cut_rows.len(), kept.len());
     for (a, b) in cut_rows.iter().zip(&kept) {
         assert_eq!([a[0], a[2], a[3]], [b[0], b[2], b[3]]);
-        assert!((a[1] - b[1]).abs() <= 1e-9 * (1.0 + b[1].abs()), "{a:?} vs {b:?}");
+        assert!(
+            (a[1] - b[1]).abs() <= 1e-9 * (1.0 + b[1].abs()),
+            "{a:?} vs {b:?}"
+        );
     }
 
     let o = lipvol(&[
@@ -342,5 +362,8 @@ fn clipped_crossings_are_the_kept_part_of_the_whole_rays() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("--clip-plane #1") && err.contains("non-zero"), "{err}");
+    assert!(
+        err.contains("--clip-plane #1") && err.contains("non-zero"),
+        "{err}"
+    );
 }

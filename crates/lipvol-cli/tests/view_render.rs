@@ -106,12 +106,7 @@ fn a_view_and_its_render_command_give_the_same_image() {
     let cases: [(&str, &[&str]); 3] = [
         (
             r#""opacity": 0.5, "surfaces": [{"iso": 100, "color": [95, 168, 211], "opacity": 1}]"#,
-            &[
-                "--surface",
-                "40:#c87850:0.5",
-                "--surface",
-                "100:#5fa8d3:1",
-            ],
+            &["--surface", "40:#c87850:0.5", "--surface", "100:#5fa8d3:1"],
         ),
         (
             r#""clip_planes": [[1, 0, 0, 150], [0, 0, -1, -10]], "caps": "above", "colormap": "magma""#,

@@ -96,15 +96,8 @@ pub fn render_request(
                 Some(ColorBy::Gradient) => "gradient",
                 _ => "value",
             };
-            lipvol_plot::draw_colorbar(
-                Path::new("frame"),
-                &mut rgba,
-                (w, h),
-                s.map,
-                s.range,
-                what,
-            )
-            .map_err(|e| lipvol::Error::Invalid(e.to_string()))?;
+            lipvol_plot::draw_colorbar(Path::new("frame"), &mut rgba, (w, h), s.map, s.range, what)
+                .map_err(|e| lipvol::Error::Invalid(e.to_string()))?;
         }
         (rgba, None)
     };

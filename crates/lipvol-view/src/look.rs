@@ -97,7 +97,11 @@ pub fn surfaces(
         return (Vec::new(), isos);
     }
     let styles = std::iter::once((iso, Some(unit(color)), opacity))
-        .chain(added.iter().map(|s| (s.iso, Some(unit(s.color)), s.opacity)))
+        .chain(
+            added
+                .iter()
+                .map(|s| (s.iso, Some(unit(s.color)), s.opacity)),
+        )
         .collect();
     (styles, isos)
 }
@@ -223,10 +227,7 @@ pub fn apply_clip_color(
         _ => given,
     };
     let options = ClipColorOptions {
-        planes: planes
-            .iter()
-            .map(|p| ([p[0], p[1], p[2]], p[3]))
-            .collect(),
+        planes: planes.iter().map(|p| ([p[0], p[1], p[2]], p[3])).collect(),
         clip_box: clip_box.map(|b| ([b[0], b[1], b[2]], [b[3], b[4], b[5]])),
         caps: caps.map(CapsSide::solid),
         // Set below, with its range from `ranges`.

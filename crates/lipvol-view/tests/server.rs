@@ -563,8 +563,7 @@ fn cli_style_render(
     let bar = options.apply(&mut look, scene.volume()).unwrap();
     look.check(&prepared).unwrap();
     let camera = CameraSpec::default().camera(scene.grid()).unwrap();
-    let mut f =
-        render::render_look(&prepared, &camera, w, h, &look, &Control::default()).unwrap();
+    let mut f = render::render_look(&prepared, &camera, w, h, &look, &Control::default()).unwrap();
     if let Some(what) = colorbar {
         let b = bar.expect("a colour bar needs a scale");
         lipvol_plot::draw_colorbar(
@@ -616,7 +615,10 @@ fn surfaces_with_opacity_are_the_cli_composite() {
     by_dda["options"]["method"] = json!("dda");
     assert_same(&screenshot_rgb(&v, &by_dda), &got, "dda");
     let plain = reference(&sc, 90.0, Method::LipschitzPlus, w, h, &shading());
-    assert!(mean_abs_diff(&got, &plain) > 2.0, "the composite is the plain image");
+    assert!(
+        mean_abs_diff(&got, &plain) > 2.0,
+        "the composite is the plain image"
+    );
 
     // Over the socket: the header counts the surfaces drawn.
     let mut ws = connect(&v, None).unwrap();
@@ -668,8 +670,14 @@ fn clip_planes_box_and_caps_are_the_cli_clip() {
     open["options"]["caps"] = Value::Null;
     let open_rgb = screenshot_rgb(&v, &open);
     let plain = reference(&sc, 90.0, Method::LipschitzPlus, w, h, &shading());
-    assert!(mean_abs_diff(&open_rgb, &plain) > 2.0, "the clip changed nothing");
-    assert!(mean_abs_diff(&open_rgb, &got) > 1.0, "the caps changed nothing");
+    assert!(
+        mean_abs_diff(&open_rgb, &plain) > 2.0,
+        "the clip changed nothing"
+    );
+    assert!(
+        mean_abs_diff(&open_rgb, &got) > 1.0,
+        "the caps changed nothing"
+    );
 
     let mut ws = connect(&v, None).unwrap();
     q["seq"] = json!(3);
@@ -712,7 +720,10 @@ fn colour_by_is_the_cli_colour() {
     );
     assert_same(&got, &want, "gradient");
     let plain = reference(&sc, 120.0, Method::LipschitzPlus, w, h, &shading());
-    assert!(mean_abs_diff(&got, &plain) > 5.0, "colour by changed nothing");
+    assert!(
+        mean_abs_diff(&got, &plain) > 5.0,
+        "colour by changed nothing"
+    );
     // The gradient's range is the core's own (computed once by the server, the same value).
     let mut look = lipvol::integrator::Look::headlight(shading());
     let scale = options.apply(&mut look, sc.volume()).unwrap().unwrap();
