@@ -283,16 +283,17 @@ fn clipped_crossings_are_the_kept_part_of_the_whole_rays() {
     let c = sphere_volume(&vol, 21);
     let rays = dir.path().join("rays.npy");
     let mut rows = Vec::new();
-    // A fan of rays through the spheres' centre region, in the xz plane and off it.
+    // A fan of rays along +x through the spheres' centre region, a little tilted in y
+    // and z: each crosses the spheres 2 or 4 times, and the plane removes the far half.
     for k in 0..24 {
-        let a = k as f64 * 0.26;
+        let f = k as f64;
         rows.push([
             -6.0,
-            c + 0.3 * k as f64 - 3.0,
-            c,
-            a.cos(),
-            0.1,
-            a.sin() * 0.4,
+            c + 0.3 * f - 3.5,
+            c + 0.2 * (k % 5) as f64 - 0.4,
+            1.0,
+            0.01 * (f - 12.0),
+            0.02 * ((k % 3) as f64 - 1.0),
         ]);
     }
     lipvol_io::write_npy_f64(&rays, &[rows.len(), 6], rows.as_flattened()).unwrap();
