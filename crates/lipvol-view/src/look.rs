@@ -80,6 +80,9 @@ pub fn colormap_name<S: Serializer>(m: &Colormap, s: S) -> Result<S::Ok, S::Erro
     s.serialize_str(m.name())
 }
 
+/// One surface as `--surface` gives it to [`Look::styled`]: iso-value, colour 0..1, opacity.
+pub type Style = (f64, Option<[f64; 3]>, f64);
+
 /// The surfaces of a frame: `(iso, colour 0..1, opacity)` in the form of `--surface`,
 /// empty when the slider's surface alone is drawn opaque (the headlight image, as
 /// `--iso`); and the iso-values to prepare, the slider's first.
@@ -88,7 +91,7 @@ pub fn surfaces(
     color: [u8; 3],
     opacity: f64,
     added: &[SurfaceOption],
-) -> (Vec<(f64, Option<[f64; 3]>, f64)>, Vec<f64>) {
+) -> (Vec<Style>, Vec<f64>) {
     let unit = |c: [u8; 3]| lipvol::color::unit_rgb([c[0], c[1], c[2], 255]);
     let isos: Vec<f64> = std::iter::once(iso)
         .chain(added.iter().map(|s| s.iso))
