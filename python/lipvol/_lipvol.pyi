@@ -408,6 +408,8 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: Literal[False] = False,
         all_crossings: Literal[False] = False,
+        clip_planes: Optional[Sequence[Sequence[float]]] = None,
+        clip_box: Optional[Sequence[float]] = None,
         threads: Optional[int] = None,
     ) -> npt.NDArray[np.float64]: ...
     @overload
@@ -421,6 +423,8 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: Literal[True],
         all_crossings: Literal[False] = False,
+        clip_planes: Optional[Sequence[Sequence[float]]] = None,
+        clip_box: Optional[Sequence[float]] = None,
         threads: Optional[int] = None,
     ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
     @overload
@@ -434,6 +438,8 @@ class Renderer:
         step: Optional[float] = None,
         return_stats: bool = False,
         all_crossings: Literal[True],
+        clip_planes: Optional[Sequence[Sequence[float]]] = None,
+        clip_box: Optional[Sequence[float]] = None,
         threads: Optional[int] = None,
     ) -> Any:
         """Every crossing of the iso-values (one, or a sequence) along the rays, with an

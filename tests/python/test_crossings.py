@@ -36,3 +36,38 @@ def test_all_crossings_of_two_spheres():
         r.trace(origins, dirs, [16.0, 16.0], all_crossings=True)
     with pytest.raises(TypeError, match=r"iso\[1\] must be a number"):
         r.trace(origins, dirs, [16.0, "x"], all_crossings=True)
+
+
+def test_trace_with_clip_is_render_depth():
+    """clip_planes/clip_box cut each ray as render does: the first hits of the camera's
+    pixel rays are the depth of render with the same clip, and the clip changes them."""
+    vol = lipvol.Volume.from_numpy(sphere_array(25, np.float64))
+    r = lipvol.Renderer(vol)
+    cam = lipvol.Camera.orbit(azimuth=35, elevation=25, distance=60)
+    w, h = 40, 30
+    origins, dirs = cam.rays(vol, w, h)
+    clip = dict(clip_planes=[(1, 0.5, 0, 14.0)], clip_box=(2, 0, 3, 24, 23, 20))
+    for m in ("dda", "lipschitz+", "levoy"):
+        depth = r.render(49.0, camera=cam, width=w, height=h, method=m, **clip).depth
+        t = r.trace(origins, dirs, 49.0, method=m, **clip).reshape(h, w)
+        np.testing.assert_array_equal(np.isfinite(t), np.isfinite(depth), err_msg=m)
+        hit = np.isfinite(t)
+        np.testing.assert_allclose(t[hit], depth[hit], rtol=1e-6, err_msg=m)
+        whole = r.trace(origins, dirs, 49.0, method=m).reshape(h, w)
+        moved = (np.abs(np.nan_to_num(whole - t, posinf=1, neginf=1)) > 1e-6).sum()
+        assert moved > 20, (m, moved)
+    # All crossings: those of the whole rays inside the kept half-space x <= 13.5.
+    ray, t, iso, d = r.trace(origins, dirs, [16.0, 49.0], all_crossings=True)
+    keep = (origins[ray, 0] + t * dirs[ray, 0] / np.linalg.norm(dirs[ray], axis=1)) <= 13.5
+    ray_c, t_c, iso_c, d_c = r.trace(
+        origins, dirs, [16.0, 49.0], all_crossings=True, clip_planes=[(1, 0, 0, 13.5)]
+    )
+    assert 0 < keep.sum() < len(keep) - 10
+    np.testing.assert_array_equal(ray_c, ray[keep])
+    np.testing.assert_array_equal(iso_c, iso[keep])
+    np.testing.assert_array_equal(d_c, d[keep])
+    np.testing.assert_allclose(t_c, t[keep], rtol=1e-9)
+    with pytest.raises(ValueError, match=r"clip_planes\[0\]"):
+        r.trace(origins, dirs, 49.0, clip_planes=[(0, 0, 0, 1)])
+    with pytest.raises(ValueError, match="clip_box"):
+        r.trace(origins, dirs, 49.0, clip_box=(5, 0, 0, 1, 1, 1))

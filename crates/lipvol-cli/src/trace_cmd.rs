@@ -2,22 +2,16 @@
 //! or with `--all-crossings` every crossing of a set of iso-values.
 //!
 //! With `--clip-plane`/`--clip-box` each ray is cut to the kept region before its
-//! traversal, exactly as `render` cuts its primary rays (`Clip::cut` on the index-space
-//! ray, then the same first-hit or crossings query), so a first hit here is `render
-//! --depth`'s value for the pixel whose ray it is. Caps are not hits of the iso-value and
-//! are not reported.
+//! traversal, exactly as `render` cuts its primary rays ([`render::trace_clipped`]), so a
+//! first hit here is `render --depth`'s value for the pixel whose ray it is. Caps are not
+//! hits of the iso-value and are not reported.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use lipvol::clip::Clip;
-use lipvol::crossing::{AllCrossings, Segment};
-use lipvol::ray::IndexRay;
-use lipvol::render::{self, Control, RayCrossings};
-use lipvol::stats::RayLog;
-use lipvol::{Prepared, Ray, RenderStats};
-use rayon::prelude::*;
+use lipvol::render::{self, Control};
 
 use crate::clip_color_args;
 use crate::error::CliError;
@@ -97,22 +91,16 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let control = Control::default();
     let core = |e| CliError::core(&loaded.name, e);
     let (values, shape, stats) = if a.all_crossings {
-        let (found, stats) = if clip.is_empty() {
-            render::trace_crossings(&prepared, &rays, &control).map_err(core)?
-        } else {
-            crossings_clipped(&prepared, &rays, &clip).map_err(core)?
-        };
+        let (found, stats) =
+            render::trace_crossings_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
         let rows: Vec<f64> = found
             .iter()
             .flat_map(|(r, c)| [*r as f64, c.t, c.iso as f64, c.direction()])
             .collect();
         (rows, vec![found.len(), 4], stats)
     } else {
-        let (t, stats) = if clip.is_empty() {
-            render::trace(&prepared, &rays, &control).map_err(core)?
-        } else {
-            first_hits_clipped(&prepared, &rays, &clip)
-        };
+        let (t, stats) =
+            render::trace_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
         let n = t.len();
         (t, vec![n], stats)
     };
@@ -167,91 +155,6 @@ fn clip_of(a: &TraceArgs) -> Result<Clip, CliError> {
             .map_err(|e| CliError::core("--clip-box", e))?;
     }
     Ok(clip)
-}
-
-/// `ray` in index space cut to `clip`, as the integrator cuts a primary ray; `None` when
-/// nothing of it is both in the volume and kept.
-fn cut(prepared: &Prepared<'_>, clip: &Clip, ray: &Ray) -> Option<IndexRay> {
-    IndexRay::new(&prepared.grid, ray)
-        .and_then(|r| clip.cut(ray, &r))
-        .map(|(r, _)| r)
-}
-
-/// Rays per parallel chunk (as `render::trace`).
-const CHUNK: usize = 4096;
-
-/// First hits of the cut rays (`+inf` for a miss), in parallel.
-fn first_hits_clipped(
-    prepared: &Prepared<'_>,
-    rays: &[Ray],
-    clip: &Clip,
-) -> (Vec<f64>, RenderStats) {
-    let parts: Vec<(Vec<f64>, RenderStats)> = rays
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            let mut stats = RenderStats::default();
-            let t = chunk
-                .iter()
-                .map(|r| match cut(prepared, clip, r) {
-                    None => {
-                        stats.add(&RayLog::new(), false, false, 0.0);
-                        f64::INFINITY
-                    }
-                    Some(iray) => {
-                        let mut log = RayLog::new();
-                        let hit = prepared.first_hit(&iray, &mut log);
-                        stats.add(&log, true, hit.is_some(), iray.cells_per_t);
-                        hit.unwrap_or(f64::INFINITY)
-                    }
-                })
-                .collect();
-            (t, stats)
-        })
-        .collect();
-    let mut out = Vec::with_capacity(rays.len());
-    let mut stats = RenderStats::default();
-    for (t, s) in parts {
-        out.extend(t);
-        stats.merge(&s);
-    }
-    (out, stats)
-}
-
-/// Every crossing along the cut rays, `(ray index, crossing)` sorted by ray then `t`.
-fn crossings_clipped(
-    prepared: &Prepared<'_>,
-    rays: &[Ray],
-    clip: &Clip,
-) -> lipvol::Result<(RayCrossings, RenderStats)> {
-    let parts: Vec<lipvol::Result<(RayCrossings, RenderStats)>> = rays
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(k, chunk)| {
-            let mut stats = RenderStats::default();
-            let mut out = Vec::new();
-            let mut sink = AllCrossings::default();
-            for (j, r) in chunk.iter().enumerate() {
-                let Some(iray) = cut(prepared, clip, r) else {
-                    stats.add(&RayLog::new(), false, false, 0.0);
-                    continue;
-                };
-                let mut log = RayLog::new();
-                sink.crossings.clear();
-                prepared.crossings(&iray, &Segment::WHOLE, &mut sink, &mut log)?;
-                stats.add(&log, true, !sink.crossings.is_empty(), iray.cells_per_t);
-                out.extend(sink.crossings.iter().map(|c| (k * CHUNK + j, *c)));
-            }
-            Ok((out, stats))
-        })
-        .collect();
-    let mut out = Vec::new();
-    let mut stats = RenderStats::default();
-    for part in parts {
-        let (c, s) = part?;
-        out.extend(c);
-        stats.merge(&s);
-    }
-    Ok((out, stats))
 }
 
 /// One iso-value as a number (as before), several as the sorted list the iso indices

@@ -368,8 +368,10 @@ impl PyRenderer {
     /// direction to the first point where the field equals ``iso``, ``inf`` for a miss.
     /// With ``return_stats=True``, returns ``(distances, stats)``. Integer arrays are read
     /// exactly (as float64); bool arrays are refused. ``threads=N`` runs it on a pool of N
-    /// workers built for the call.
-    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, threads=None))]
+    /// workers built for the call. ``clip_planes`` and ``clip_box`` (as for ``render``) cut
+    /// each ray to the kept region first, as a render cuts its rays: the first hits of a
+    /// camera's pixel rays are the depth of a render with the same clip.
+    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, clip_planes=None, clip_box=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn trace<'py>(
         &self,
@@ -381,9 +383,21 @@ impl PyRenderer {
         step: Option<&Bound<'py, PyAny>>,
         return_stats: bool,
         all_crossings: bool,
+        clip_planes: Option<&Bound<'py, PyAny>>,
+        clip_box: Option<&Bound<'py, PyAny>>,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let threads = args::threads(threads)?;
+        // The clip through the conversion `render` uses (its refusals named the same way).
+        let mut look = Look::headlight(lipvol::Shading::default());
+        ClipColorOptions {
+            planes: clip_planes_arg(clip_planes)?,
+            clip_box: clip_box_arg(clip_box)?,
+            ..ClipColorOptions::default()
+        }
+        .apply(&mut look, self.scene.volume())
+        .map_err(clip_color_err)?;
+        let clip = look.clip;
         let isos = iso_args(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
@@ -421,10 +435,11 @@ impl PyRenderer {
                         ..Control::default()
                     };
                     let (out, stats) = if all_crossings {
-                        let (c, stats) = render::trace_crossings(&prepared, &rays, &control)?;
+                        let (c, stats) =
+                            render::trace_crossings_clipped(&prepared, &rays, &clip, &control)?;
                         (Traced::Crossings(c), stats)
                     } else {
-                        let (t, stats) = render::trace(&prepared, &rays, &control)?;
+                        let (t, stats) = render::trace_clipped(&prepared, &rays, &clip, &control)?;
                         (Traced::FirstHits(t), stats)
                     };
                     Ok((out, stats, prepared.build_seconds))

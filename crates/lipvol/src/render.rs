@@ -11,6 +11,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::camera::Camera;
+use crate::clip::Clip;
 use crate::crossing::{AllCrossings, Crossing, Segment};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
@@ -277,6 +278,26 @@ pub fn trace(
     rays: &[Ray],
     control: &Control<'_>,
 ) -> Result<(Vec<f64>, RenderStats)> {
+    trace_clipped(prepared, rays, &Clip::none(), control)
+}
+
+/// `ray` in index space cut to `clip`, as the integrator cuts a primary ray (see
+/// [`crate::integrator`]); `None` when nothing of it is both in the volume and kept.
+fn cut(prepared: &Prepared<'_>, clip: &Clip, ray: &Ray) -> Option<IndexRay> {
+    IndexRay::new(&prepared.grid, ray)
+        .and_then(|r| clip.cut(ray, &r))
+        .map(|(r, _)| r)
+}
+
+/// [`trace`] with every ray cut to `clip` first, as a render cuts its primary rays: the
+/// first hit of a camera's pixel ray is that pixel's depth in a render with the same clip
+/// (caps are drawn faces, not hits of an iso-value, and are not reported).
+pub fn trace_clipped(
+    prepared: &Prepared<'_>,
+    rays: &[Ray],
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(Vec<f64>, RenderStats)> {
     const CHUNK: usize = 4096;
     let cancelled = || {
         control
@@ -293,11 +314,17 @@ pub fn trace(
             }
             let t = chunk
                 .iter()
-                .map(|r| {
-                    cast(prepared, r, &mut stats, None)
-                        .0
-                        .map(|(t, _)| t)
-                        .unwrap_or(f64::INFINITY)
+                .map(|r| match cut(prepared, clip, r) {
+                    None => {
+                        stats.add(&RayLog::new(), false, false, 0.0);
+                        f64::INFINITY
+                    }
+                    Some(iray) => {
+                        let mut log = RayLog::new();
+                        let hit = prepared.first_hit(&iray, &mut log);
+                        stats.add(&log, true, hit.is_some(), iray.cells_per_t);
+                        hit.unwrap_or(f64::INFINITY)
+                    }
                 })
                 .collect();
             (t, stats)
@@ -325,6 +352,16 @@ pub fn trace_crossings(
     rays: &[Ray],
     control: &Control<'_>,
 ) -> Result<(RayCrossings, RenderStats)> {
+    trace_crossings_clipped(prepared, rays, &Clip::none(), control)
+}
+
+/// [`trace_crossings`] along each ray's part in `clip` (cut as [`trace_clipped`] cuts).
+pub fn trace_crossings_clipped(
+    prepared: &Prepared<'_>,
+    rays: &[Ray],
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(RayCrossings, RenderStats)> {
     const CHUNK: usize = 1024;
     let cancelled = || {
         control
@@ -343,7 +380,7 @@ pub fn trace_crossings(
             }
             let mut sink = AllCrossings::default();
             for (j, r) in chunk.iter().enumerate() {
-                let Some(iray) = IndexRay::new(&prepared.grid, r) else {
+                let Some(iray) = cut(prepared, clip, r) else {
                     stats.add(&RayLog::new(), false, false, 0.0);
                     continue;
                 };
