@@ -54,7 +54,8 @@ def test_trace_with_clip_is_render_depth():
         hit = np.isfinite(t)
         np.testing.assert_allclose(t[hit], depth[hit], rtol=1e-6, err_msg=m)
         whole = r.trace(origins, dirs, 49.0, method=m).reshape(h, w)
-        moved = (np.abs(np.nan_to_num(whole - t, posinf=1, neginf=1)) > 1e-6).sum()
+        both = np.isfinite(whole) & hit
+        moved = (np.isfinite(whole) != hit).sum() + (np.abs(whole[both] - t[both]) > 1e-6).sum()
         assert moved > 20, (m, moved)
     # All crossings: those of the whole rays inside the kept half-space x <= 13.5.
     ray, t, iso, d = r.trace(origins, dirs, [16.0, 49.0], all_crossings=True)
