@@ -287,10 +287,7 @@ fn read_series(
                 format!(
                     "no DICOM image among its {} file(s){}",
                     sources.len(),
-                    skipped
-                        .first()
-                        .map(|s| format!(": {s}"))
-                        .unwrap_or_default()
+                    notes.first().map(|s| format!("; {s}")).unwrap_or_default()
                 ),
             ));
         }
@@ -350,6 +347,16 @@ fn read_series(
     let normal = cross(r, c);
     slices.sort_by(|a, b| dot(a.position, normal).total_cmp(&dot(b.position, normal)));
     let n = slices.len();
+    if n < 2 && !skipped.is_empty() {
+        // Say why the other files were not slices: one of them may be the user's.
+        return Err(IoError::format(
+            path,
+            format!(
+                "only {n} slice of the series reads, and a volume needs at least 2; {}",
+                notes.join("; ")
+            ),
+        ));
+    }
     if n < 2 {
         return Err(IoError::AxisTooSmall {
             path: path.to_path_buf(),

@@ -1,163 +1,169 @@
-//! A check of a DICOM file's element lengths against its size, before `dicom-object` reads
+//! A check of a DICOM file's declared lengths against its size, before `dicom-object` reads
 //! it: the parser reserves and zero-fills each value's declared length before reading it,
 //! so a few corrupt bytes declaring a 4 GB element cost 4 GB of memory (found by fuzzing).
+//! No single value can be longer than the bytes that follow its header, so refusing every
+//! declared length past the end of the file bounds each allocation by the file's size.
 //!
-//! The walk: after the 128-byte preamble and `DICM`, the file meta group (group 0002, always
-//! explicit VR little endian), then the data set in its transfer syntax: implicit VR little
-//! endian, explicit VR little or big endian (every other syntax but deflate encodes its data
-//! set as explicit VR little endian). Each element is a tag, a VR (explicit syntaxes; the
-//! VRs OB, OW, OF, OD, OL, OV, SQ, SV, UC, UN, UR, UT, UV have 2 reserved bytes and a
-//! 4-byte length, the others a 2-byte length) and a length; items and delimiters (group
-//! FFFE) have a 4-byte length and no VR. Undefined lengths (FFFFFFFF) open a sequence or an
-//! encapsulated pixel data whose items follow; other values are skipped. Any declared
-//! length past the end of the file is refused. A walk that meets what it does not know
-//! (an odd VR, a deflated data set) stops and leaves the rest to the parser.
+//! The check must see the elements the reader will read, in the reader's grammar, or a
+//! corrupt element it reads differently slips through (a hand-written walk of the data set
+//! did: it stopped at VRs it did not know, where the reader takes them as `UN` with a 4-byte
+//! length). So it walks with the reader's own pieces and skips every value unread:
+//! - the file meta group as `FileMetaTable` reads it: after the 128-byte preamble and
+//!   `DICM`, the group length `(0002,0000)`, then explicit-VR little-endian elements until
+//!   that many bytes are consumed, whatever their group (checked by hand here, because the
+//!   meta reader allocates its string values; then `FileMetaTable` itself parses it, for the
+//!   transfer syntax and the data set's start);
+//! - the data set with `dicom-parser`'s `LazyDataSetReader`, the token reader that shares
+//!   the stateful decoder with `dicom-object`'s eager reader: every element, sequence, item
+//!   and pixel fragment length it announces is checked before its value is skipped.
+//!
+//! Where the lazy reader stops with an error, the eager one stops at the same bytes; what it
+//! cannot decode at all (an unknown or deflated transfer syntax) is left to the reader, which
+//! refuses it by name.
+
+use std::io::Cursor;
+
+use dicom_object::FileMetaTable;
+use dicom_parser::StatefulDecode;
+use dicom_parser::dataset::LazyDataToken;
+use dicom_parser::dataset::lazy_read::LazyDataSetReader;
+use dicom_transfer_syntax_registry::{TransferSyntaxIndex, TransferSyntaxRegistry};
 
 const UNDEFINED: u32 = 0xFFFF_FFFF;
 
+/// The VRs whose explicit-VR header has a 2-byte length (PS3.5 7.1.2, as `dicom-encoding`
+/// decodes them); every other pair of bytes, an unknown one included, has 2 reserved bytes
+/// and a 4-byte length.
+const SHORT_LENGTH_VRS: [&[u8; 2]; 21] = [
+    b"AE", b"AS", b"AT", b"CS", b"DA", b"DS", b"DT", b"FL", b"FD", b"IS", b"LO", b"LT", b"PN",
+    b"SH", b"SL", b"SS", b"ST", b"TM", b"UI", b"UL", b"US",
+];
+
 /// `Err(message)` when an element declares more bytes than follow it.
 pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
-    let start = if bytes.get(128..132) == Some(b"DICM") {
-        132
-    } else if bytes.get(..4) == Some(b"DICM") {
-        4
-    } else {
+    let Some(start) = meta_start(bytes) else {
         return Ok(());
     };
-    let mut w = Walk {
-        b: bytes,
-        at: start,
-        explicit: true,
-        big: false,
-        encapsulated: false,
+    check_meta(bytes, start)?;
+    let mut source = Cursor::new(bytes);
+    source.set_position(start as u64 - 4); // FileMetaTable reads the `DICM` itself
+    let Ok(meta) = FileMetaTable::from_reader(&mut source) else {
+        return Ok(());
     };
-    // The meta group, then the data set from the first element of another group.
-    let mut syntax = String::new();
-    loop {
-        let Some(group) = w.u16_at(w.at) else {
+    let Some(syntax) = TransferSyntaxRegistry.get(meta.transfer_syntax()) else {
+        return Ok(());
+    };
+    let Ok(mut reader) = LazyDataSetReader::new_with_ts(source, syntax) else {
+        return Ok(());
+    };
+    let end = bytes.len() as u64;
+    while let Some(token) = reader.advance() {
+        let Ok(token) = token else {
             return Ok(());
         };
-        if group != 0x0002 {
-            break;
+        let declared = match &token {
+            LazyDataToken::ElementHeader(h) => Some((h.tag.0, h.tag.1, h.len.0)),
+            LazyDataToken::SequenceStart { tag, len } => Some((tag.0, tag.1, len.0)),
+            LazyDataToken::ItemStart { len } => Some((0xFFFE, 0xE000, len.0)),
+            LazyDataToken::LazyValue { header, .. } => {
+                Some((header.tag.0, header.tag.1, header.len.0))
+            }
+            LazyDataToken::LazyItemValue { len, .. } => Some((0xFFFE, 0xE000, *len)),
+            _ => None,
+        };
+        let at = match &token {
+            LazyDataToken::LazyValue { decoder, .. }
+            | LazyDataToken::LazyItemValue { decoder, .. } => decoder.position(),
+            _ => 0,
+        };
+        if let Some((group, elem, len)) = declared {
+            // A value's bytes start at the decoder's position; a header's were announced
+            // after it, so the position is no further than where its value starts.
+            if len != UNDEFINED && u64::from(len) > end.saturating_sub(at) {
+                return Err(too_long(group, elem, at, len, end.saturating_sub(at)));
+            }
         }
-        let elem = w.u16_at(w.at + 2).unwrap_or(0);
-        let Some((len, header)) = w.header()? else {
+        if token.skip().is_err() {
             return Ok(());
-        };
-        if elem == 0x0010 && len != UNDEFINED {
-            let v = &bytes[w.at + header..w.at + header + len as usize];
-            syntax = String::from_utf8_lossy(v)
-                .trim_matches(['\0', ' '])
-                .to_string();
-        }
-        w.at += header + if len == UNDEFINED { 0 } else { len as usize };
-    }
-    match syntax.as_str() {
-        "1.2.840.10008.1.2" => w.explicit = false,
-        "1.2.840.10008.1.2.2" => w.big = true,
-        s if s.ends_with(".99") => return Ok(()), // deflated: lengths are inside the zlib data
-        _ => {}
-    }
-    while w.at < bytes.len() {
-        let Some((len, header)) = w.header()? else {
-            return Ok(());
-        };
-        let tag = (w.u16_at(w.at).unwrap_or(0), w.u16_at(w.at + 2).unwrap_or(0));
-        w.at += header;
-        match (tag, len) {
-            ((0x7FE0, 0x0010), UNDEFINED) => w.encapsulated = true,
-            ((0xFFFE, 0xE0DD), _) => w.encapsulated = false,
-            // Items of a sequence hold elements: walk into them. Fragments of encapsulated
-            // pixel data hold bytes: skip them.
-            ((0xFFFE, 0xE000), l) if !w.encapsulated || l == UNDEFINED => {}
-            (_, UNDEFINED) => {}
-            (_, l) => w.at += l as usize,
         }
     }
     Ok(())
 }
 
-struct Walk<'a> {
-    b: &'a [u8],
-    at: usize,
-    explicit: bool,
-    big: bool,
-    encapsulated: bool,
+/// Where the file meta group starts (after `DICM`), if the bytes are a DICOM file.
+fn meta_start(bytes: &[u8]) -> Option<usize> {
+    if bytes.get(128..132) == Some(b"DICM") {
+        Some(132)
+    } else {
+        (bytes.get(..4) == Some(b"DICM")).then_some(4)
+    }
 }
 
-impl Walk<'_> {
-    fn u16_at(&self, at: usize) -> Option<u16> {
-        let s: [u8; 2] = self.b.get(at..at + 2)?.try_into().ok()?;
-        Some(if self.big {
-            u16::from_be_bytes(s)
-        } else {
-            u16::from_le_bytes(s)
-        })
+/// The meta group's lengths, walked as `FileMetaTable` reads them.
+fn check_meta(bytes: &[u8], start: usize) -> Result<(), String> {
+    let Some((len, header)) = explicit_header(bytes, start)? else {
+        return Ok(());
+    };
+    let Some(group_length) = u32_at(bytes, start + header) else {
+        return Ok(());
+    };
+    if len != 4 {
+        return Ok(()); // refused by the meta reader before it reads anything else
     }
-
-    fn u32_at(&self, at: usize) -> Option<u32> {
-        let s: [u8; 4] = self.b.get(at..at + 4)?.try_into().ok()?;
-        Some(if self.big {
-            u32::from_be_bytes(s)
-        } else {
-            u32::from_le_bytes(s)
-        })
+    let mut at = start + header + 4;
+    let mut consumed = 0u64;
+    while consumed < u64::from(group_length) {
+        let Some((len, header)) = explicit_header(bytes, at)? else {
+            return Ok(());
+        };
+        if len == UNDEFINED {
+            return Ok(()); // refused by the meta reader
+        }
+        at += header + len as usize;
+        consumed += (header + len as usize) as u64;
     }
+    Ok(())
+}
 
-    /// `(value length, header bytes)` of the element at `self.at`, `None` when the walk
-    /// cannot go on, `Err` when the length runs past the end.
-    fn header(&self) -> Result<Option<(u32, usize)>, String> {
-        let at = self.at;
-        let (Some(group), Some(elem)) = (self.u16_at(at), self.u16_at(at + 2)) else {
+/// `(value length, header bytes)` of the explicit-VR little-endian element at `at`; `None`
+/// at the end of the bytes; `Err` when the length runs past the end.
+fn explicit_header(bytes: &[u8], at: usize) -> Result<Option<(u32, usize)>, String> {
+    let (Some(group), Some(elem)) = (u16_at(bytes, at), u16_at(bytes, at + 2)) else {
+        return Ok(None);
+    };
+    let (len, header) = if group == 0xFFFE {
+        (u32_at(bytes, at + 4), 8)
+    } else {
+        let Some(vr) = bytes.get(at + 4..at + 6) else {
             return Ok(None);
         };
-        let (len, header) = if group == 0xFFFE || !self.explicit {
-            match self.u32_at(at + 4) {
-                Some(l) => (l, 8),
-                None => return Ok(None),
-            }
+        if SHORT_LENGTH_VRS.iter().any(|v| v[..] == *vr) {
+            (u16_at(bytes, at + 6).map(u32::from), 8)
         } else {
-            let Some(vr) = self.b.get(at + 4..at + 6) else {
-                return Ok(None);
-            };
-            if !vr.iter().all(u8::is_ascii_uppercase) {
-                return Ok(None);
-            }
-            let long = matches!(
-                vr,
-                b"OB"
-                    | b"OW"
-                    | b"OF"
-                    | b"OD"
-                    | b"OL"
-                    | b"OV"
-                    | b"SQ"
-                    | b"SV"
-                    | b"UC"
-                    | b"UN"
-                    | b"UR"
-                    | b"UT"
-                    | b"UV"
-            );
-            if long {
-                match self.u32_at(at + 8) {
-                    Some(l) => (l, 12),
-                    None => return Ok(None),
-                }
-            } else {
-                match self.u16_at(at + 6) {
-                    Some(l) => (l as u32, 8),
-                    None => return Ok(None),
-                }
-            }
-        };
-        let left = self.b.len().saturating_sub(at + header);
-        if len != UNDEFINED && len as usize > left {
-            return Err(format!(
-                "element ({group:04X},{elem:04X}) at byte {at} declares {len} bytes, but only \
-                 {left} follow it (a corrupt or cut-off file)"
-            ));
+            (u32_at(bytes, at + 8), 12)
         }
-        Ok(Some((len, header)))
+    };
+    let Some(len) = len else {
+        return Ok(None);
+    };
+    let left = bytes.len().saturating_sub(at + header) as u64;
+    if len != UNDEFINED && u64::from(len) > left {
+        return Err(too_long(group, elem, (at + header) as u64, len, left));
     }
+    Ok(Some((len, header)))
+}
+
+fn too_long(group: u16, elem: u16, at: u64, len: u32, left: u64) -> String {
+    format!(
+        "element ({group:04X},{elem:04X}) declares {len} bytes at byte {at}, but only {left} \
+         follow (a corrupt or cut-off file)"
+    )
+}
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
 }

@@ -58,3 +58,30 @@ fn seeds_read() {
         "{failed:#?}"
     );
 }
+
+/// The DICOM inputs that made the parser reserve ~1.4 GB (an element declaring more bytes
+/// than the file holds) are refused by the length check, before the parser reads them, and
+/// the message says which element and how many bytes are missing.
+#[test]
+fn dicom_lengths_past_the_end_are_refused_before_reading() {
+    let dir = fuzz_dir("regressions").join("dicom");
+    let mut seen = 0;
+    for f in std::fs::read_dir(&dir).unwrap().flatten() {
+        let bytes = std::fs::read(f.path()).unwrap();
+        let err = fuzz_read(Format::Dicom, &bytes)
+            .err()
+            .unwrap_or_else(|| panic!("{} read as a volume", f.path().display()));
+        let msg = err.to_string();
+        assert!(
+            msg.contains("declares") && msg.contains("follow"),
+            "{}: {msg}",
+            f.path().display()
+        );
+        seen += 1;
+    }
+    assert!(
+        seen >= 2,
+        "only {seen} DICOM regressions in {}",
+        dir.display()
+    );
+}
