@@ -18,15 +18,16 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 VENV=${LIPVOL_VENV:-.venv}
 # pydicom (pure Python, ~11 s to install here) writes the synthetic DICOM series of
-# tests/python/test_interop_imaging.py. pip `vtk` (~570 MB, ~45 s) and SimpleITK are not
-# installed: their tests skip; the Rust tests read committed files VTK wrote.
-DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom selenium)
+# tests/python/test_interop_imaging.py; SimpleITK (a 52 MB wheel) writes and reads the files
+# of tests/python/test_interop_sitk.py. pip `vtk` (~570 MB, ~45 s) is not installed: its
+# tests skip; the Rust tests read committed files VTK wrote.
+DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom SimpleITK selenium)
 
 if [ ! -x "$VENV/bin/python" ]; then
     echo "== creating $VENV"
     "$PY" -m venv "$VENV"
 fi
-if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, selenium" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, SimpleITK, selenium" 2>/dev/null; then
     echo "== installing ${DEPS[*]}"
     "$VENV/bin/python" -m pip install -q --upgrade pip
     "$VENV/bin/python" -m pip install -q "${DEPS[@]}"

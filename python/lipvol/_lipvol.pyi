@@ -53,12 +53,18 @@ class Volume:
         spacing: Union[float, _Triple, None] = None,
         origin: Optional[_Triple] = None,
         *,
+        affine: Optional[npt.ArrayLike] = None,
         replace_nan: Optional[float] = None,
     ) -> "Volume":
         """A volume over a 3-D array ``array[z, y, x]``.
 
         ``spacing`` is ``(sx, sy, sz)`` (or one number for all three; default 1),
         ``origin`` the world position of sample ``[0, 0, 0]`` (default 0).
+
+        ``affine`` (4x4 or 3x4, e.g. nibabel's ``img.affine``) places an oblique grid
+        instead: world ``(x, y, z, 1) = affine @ (i, j, k, 1)``, ``i`` along the last
+        NumPy index; the lengths of its first three columns are the spacing. It cannot be
+        given together with ``spacing`` or ``origin``.
 
         Supported dtypes: uint8, int8, uint16, int16, uint32, int32, float32, float64; any
         other dtype raises ``TypeError`` (lipvol never converts silently). A C-contiguous,

@@ -45,3 +45,21 @@ def test_lobster_value_classes():
     assert (data == 0).mean() > 0.05
     assert ((data >= 5) & (data <= 22)).mean() > 0.1
     assert (data >= 100).sum() > 1000
+
+
+def test_shipped_nifti_equals_nibabel():
+    """data/anatomical.nii (NiBabel's example brain MRI: big-endian int16, x axis flipped in
+    the sform) opens with nibabel's samples, affine and RAS frame."""
+    nib = pytest.importorskip("nibabel")
+    path = DATA / "anatomical.nii"
+    assert path.is_file(), f"{path} is missing: the repository ships it (data/README.md)"
+    img = nib.load(str(path))
+    want = np.asarray(img.dataobj)  # [x, y, z], big-endian int16
+    assert want.dtype == np.dtype(">i2")
+    v = lipvol.open(path)
+    assert v.info["format"] == "nifti" and v.info["frame"] == "RAS"
+    assert v.dims == (33, 41, 25)
+    assert v.dtype == np.int16  # the native type (no scaling in the header)
+    np.testing.assert_array_equal(v.to_numpy(), want.T)
+    np.testing.assert_allclose(np.array(v.affine), img.affine, rtol=0, atol=1e-9)
+    assert v.affine[0][0] == -2.0  # index x runs to world -x (right to left)

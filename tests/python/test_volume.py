@@ -168,3 +168,69 @@ def test_volume_outlives_the_callers_reference():
     gc.collect()
     np.testing.assert_array_equal(r.volume.to_numpy(), expected)
     r.render(50.0, width=16, height=16)
+
+
+def oblique(seed=3):
+    rng = np.random.default_rng(seed)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    a = np.eye(4)
+    a[:3, :3] = q @ np.diag([0.8, 1.1, 1.9])
+    a[:3, 3] = rng.uniform(-20, 20, size=3)
+    return a
+
+
+def test_affine_places_an_oblique_grid():
+    a = blob(np.float32)
+    m = oblique()
+    v = lipvol.Volume.from_numpy(a, affine=m)
+    np.testing.assert_allclose(np.array(v.affine), m, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v.spacing, np.linalg.norm(m[:3, :3], axis=0), rtol=1e-12)
+    np.testing.assert_allclose(v.origin, m[:3, 3], rtol=0, atol=1e-12)
+    # 3x4 is the same grid.
+    v34 = lipvol.Volume.from_numpy(a, affine=m[:3])
+    assert v34.affine == v.affine
+    # A diagonal affine is spacing and origin.
+    d = np.diag([0.5, 1.0, 2.0, 1.0])
+    d[:3, 3] = (1, 2, 3)
+    vd = lipvol.Volume.from_numpy(a, affine=d)
+    vs = lipvol.Volume.from_numpy(a, spacing=(0.5, 1, 2), origin=(1, 2, 3))
+    assert vd.affine == vs.affine
+    np.testing.assert_array_equal(
+        lipvol.Renderer(vd).render(50.0, width=40, height=32).depth,
+        lipvol.Renderer(vs).render(50.0, width=40, height=32).depth,
+    )
+
+
+def test_affine_renders_as_the_same_grid_read_from_nifti(tmp_path):
+    nib = pytest.importorskip("nibabel")
+    a = blob(np.float32)
+    m = oblique(5)
+    p = tmp_path / "o.nii"
+    nib.save(nib.Nifti1Image(a.T, m), str(p))  # nibabel holds [x, y, z]
+    from_file = lipvol.open(p)
+    m_file = np.array(from_file.affine)  # the sform as stored (float32-rounded)
+    in_memory = lipvol.Volume.from_numpy(a, affine=m_file)
+    assert in_memory.affine == from_file.affine
+    want = lipvol.Renderer(from_file).render(50.0, width=48, height=40)
+    got = lipvol.Renderer(in_memory).render(50.0, width=48, height=40)
+    assert np.isfinite(want.depth).any()
+    np.testing.assert_array_equal(got.depth, want.depth)
+    np.testing.assert_array_equal(got.image, want.image)
+
+
+@pytest.mark.parametrize(
+    "affine, kwargs, needle",
+    [
+        (np.eye(4), {"spacing": 2.0}, "either affine or spacing"),
+        (np.eye(4), {"origin": (1, 2, 3)}, "either affine or spacing"),
+        (np.eye(3), {}, "4x4 or 3x4"),
+        ([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]], {}, "last row"),
+        (np.diag([1.0, 0.0, 1.0, 1.0]), {}, "column 1"),
+        ([[1, 1, 0, 0], [0, 0, 0, 0], [0, 0, 1, 0]], {}, "linearly dependent"),
+        ([[1, 0, 0, float("nan")], [0, 1, 0, 0], [0, 0, 1, 0]], {}, "NaN"),
+        ("eye", {}, "4x4 or 3x4"),
+    ],
+)
+def test_bad_affines_are_refused(affine, kwargs, needle):
+    with pytest.raises(ValueError, match=needle):
+        lipvol.Volume.from_numpy(blob(np.uint8), affine=affine, **kwargs)

@@ -220,7 +220,7 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         let p: Vec<String> = vals
             .percentiles
             .iter()
-            .map(|(q, x)| format!("{q} {x}"))
+            .map(|(q, x)| format!("{q} {}", seven_digits(*x)))
             .collect();
         println!("percentiles {}", p.join("  "));
     }
@@ -278,4 +278,12 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
         println!("note        {n}");
     }
     Ok(())
+}
+
+/// `x` rounded to 7 significant digits and printed in its shortest form: an interpolated
+/// percentile such as 12720.520000000004 reads 12720.52 (`--json` keeps every digit).
+fn seven_digits(x: f64) -> String {
+    format!("{x:.6e}")
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |r| r.to_string())
 }

@@ -559,13 +559,16 @@ pub fn write_metaimage(
         .collect();
     h += &format!("TransformMatrix = {}\n", tm.join(" "));
     h += &format!("Offset = {} {} {}\n", m[0][3], m[1][3], m[2][3]);
-    h += &format!(
-        "ElementSpacing = {} {} {}\n",
-        g.spacing[0], g.spacing[1], g.spacing[2]
+    let spacing = format!("{} {} {}\n", g.spacing[0], g.spacing[1], g.spacing[2]);
+    let rest = format!(
+        "DimSize = {nx} {ny} {nz}\nElementType = {}\nElementDataFile = LOCAL\n",
+        element_type(volume.dtype())
     );
-    h += &format!("DimSize = {nx} {ny} {nz}\n");
-    h += &format!("ElementType = {}\n", element_type(volume.dtype()));
-    h += "ElementDataFile = LOCAL\n";
+    // Spaces before the spacing's numbers (read as whitespace between numbers by MetaIO
+    // and by lipvol) make the samples start aligned, so that a memory map is used in place.
+    let before = h.len() + "ElementSpacing = ".len() + spacing.len() + rest.len();
+    let pad = " ".repeat(crate::samples::padding_to_align(before));
+    h += &format!("ElementSpacing = {pad}{spacing}{rest}");
     write_atomically(path, |w| {
         w.write_all(h.as_bytes())?;
         lipvol::with_volume!(volume, v => write_le(&mut *w, v.samples()))

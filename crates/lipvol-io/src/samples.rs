@@ -299,6 +299,17 @@ fn int_range(d: DType) -> (f64, f64) {
 }
 
 /// Writes samples as little-endian bytes.
+/// The alignment lipvol's writers give the samples of an uncompressed file: that of the
+/// widest sample type (f64), so that a memory map of the file can be used in place
+/// (`mapped.rs` declines samples at an offset that is not a multiple of their alignment).
+pub(crate) const DATA_ALIGN: usize = 8;
+
+/// How many bytes to add to a header of `len` bytes for the samples after it to start at a
+/// multiple of [`DATA_ALIGN`] (0 to `DATA_ALIGN - 1`).
+pub(crate) fn padding_to_align(len: usize) -> usize {
+    (DATA_ALIGN - len % DATA_ALIGN) % DATA_ALIGN
+}
+
 pub(crate) fn write_le<T: Sample>(w: &mut impl Write, samples: &[T]) -> io::Result<()> {
     let per_chunk = (CHUNK_BYTES / T::SIZE).max(1);
     let mut buf = vec![0u8; per_chunk * T::SIZE];

@@ -36,7 +36,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
-use crate::args::{self, triple};
+use crate::args::{self, repr, triple};
 use crate::errors::{core_err, io_err};
 use crate::run::run_detached;
 
@@ -199,6 +199,55 @@ fn nan_policy(
     }
 }
 
+/// `(spacing, origin, direction)` of an `affine` argument: a 4x4 (last row `0 0 0 1`) or
+/// 3x4 array-like of finite numbers whose first three columns are the index axes' world
+/// steps (their lengths the spacing) and whose last column is the origin.
+type AffineParts = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
+
+fn affine_arg(np: &Bound<'_, PyModule>, obj: &Bound<'_, PyAny>) -> PyResult<AffineParts> {
+    let bad = |why: String| PyValueError::new_err(format!("Volume.from_numpy: affine {why}"));
+    let arr = np
+        .call_method1("asarray", (obj, np.getattr("float64")?))
+        .map_err(|_| {
+            bad(format!(
+                "must be a 4x4 or 3x4 array of numbers, got {}",
+                repr(obj)
+            ))
+        })?;
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    if !(shape == [4, 4] || shape == [3, 4]) {
+        return Err(bad(format!(
+            "must be a 4x4 or 3x4 array, got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    let m: Vec<Vec<f64>> = arr.call_method0("tolist")?.extract()?;
+    if m.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(bad("holds a NaN or infinite number".into()));
+    }
+    if shape[0] == 4 && m[3] != [0.0, 0.0, 0.0, 1.0] {
+        return Err(bad(format!(
+            "must have the last row 0 0 0 1 (an affine, not a projection), got {:?}",
+            m[3]
+        )));
+    }
+    let mut spacing = [0.0; 3];
+    let mut direction = [[0.0; 3]; 3];
+    for c in 0..3 {
+        let col = [m[0][c], m[1][c], m[2][c]];
+        spacing[c] = (col[0] * col[0] + col[1] * col[1] + col[2] * col[2]).sqrt();
+        if spacing[c] == 0.0 {
+            return Err(bad(format!(
+                "column {c} (the step along index axis {c}) is zero"
+            )));
+        }
+        for r in 0..3 {
+            direction[r][c] = col[r];
+        }
+    }
+    Ok((spacing, [m[0][3], m[1][3], m[2][3]], direction))
+}
+
 fn replace_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
     match obj {
         None => Ok(None),
@@ -216,23 +265,48 @@ impl PyVolume {
     /// copy; see ``zero_copy``); any other layout is copied once. NaN/Inf samples are
     /// refused with ``ValueError`` unless ``replace_nan`` gives a value for them (which
     /// makes a copy).
+    ///
+    /// ``affine`` (4x4 or 3x4, as ``Volume.affine`` gives it and as nibabel's ``img.affine``
+    /// holds it) places an oblique grid: ``(x, y, z, 1) = affine @ (i, j, k, 1)`` with ``i``
+    /// along the last NumPy index; its columns' lengths are the spacing. It replaces
+    /// ``spacing`` and ``origin``, which may not be given with it.
     #[staticmethod]
-    #[pyo3(signature = (array, spacing=None, origin=None, *, replace_nan=None))]
+    #[pyo3(signature = (array, spacing=None, origin=None, *, affine=None, replace_nan=None))]
     fn from_numpy(
         py: Python<'_>,
         array: &Bound<'_, PyAny>,
         spacing: Option<&Bound<'_, PyAny>>,
         origin: Option<&Bound<'_, PyAny>>,
+        affine: Option<&Bound<'_, PyAny>>,
         replace_nan: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyVolume> {
         let np = py.import("numpy")?;
-        let spacing = match spacing {
-            Some(s) if !s.is_none() => triple(s, "spacing", "(sx, sy, sz)", true)?,
-            _ => [1.0; 3],
+        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
+        let affine = match affine {
+            Some(a) if !a.is_none() => {
+                if given(spacing) || given(origin) {
+                    return Err(PyValueError::new_err(
+                        "Volume.from_numpy: give either affine or spacing/origin, not both \
+                         (the affine's columns hold the spacing, its last column the origin)",
+                    ));
+                }
+                Some(affine_arg(&np, a)?)
+            }
+            _ => None,
         };
-        let origin = match origin {
-            Some(o) if !o.is_none() => triple(o, "origin", "(x, y, z)", false)?,
-            _ => [0.0; 3],
+        let (spacing, origin, direction) = match affine {
+            Some((s, o, d)) => (s, o, Some(d)),
+            None => (
+                match spacing {
+                    Some(s) if !s.is_none() => triple(s, "spacing", "(sx, sy, sz)", true)?,
+                    _ => [1.0; 3],
+                },
+                match origin {
+                    Some(o) if !o.is_none() => triple(o, "origin", "(x, y, z)", false)?,
+                    _ => [0.0; 3],
+                },
+                None,
+            ),
         };
         let replace_nan = replace_arg(replace_nan)?;
 
@@ -311,6 +385,12 @@ impl PyVolume {
                 }
                 e => core_err(e),
             })?;
+        let grid = match direction {
+            Some(d) => grid
+                .with_direction(d)
+                .map_err(|e| PyValueError::new_err(format!("Volume.from_numpy: affine: {e}")))?,
+            None => grid,
+        };
 
         let native = descr.is_native_byteorder().unwrap_or(true);
         let in_place = arr.is_c_contiguous() && arr.is_aligned() && native;

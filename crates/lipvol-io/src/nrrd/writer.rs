@@ -80,6 +80,17 @@ pub(super) fn nrrd_header(volume: &AnyVolume, gzip: bool, frame: Option<&str>) -
     }
     h += "kinds: domain domain domain\n";
     h += "endian: little\n";
-    h += &format!("encoding: {}\n\n", if gzip { "gzip" } else { "raw" });
-    h
+    let last = format!("encoding: {}\n\n", if gzip { "gzip" } else { "raw" });
+    if !gzip {
+        // A comment line (`#`, spaces, newline: at least 2 bytes) makes raw samples start
+        // aligned, so that a memory map of the file is used in place.
+        let pad = match crate::samples::padding_to_align(h.len() + last.len()) {
+            1 => 1 + crate::samples::DATA_ALIGN,
+            p => p,
+        };
+        if pad > 0 {
+            h += &format!("#{}\n", " ".repeat(pad - 2));
+        }
+    }
+    h + &last
 }

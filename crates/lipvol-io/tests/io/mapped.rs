@@ -18,7 +18,12 @@ const DIMS: [usize; 3] = [23, 17, 19];
 /// A ball-like field of type `d` (distance from an off-centre point, scaled to the type's
 /// range), so a render has a real surface.
 fn ball(d: DType) -> AnyVolume {
-    let g = Grid::new(DIMS, [1.0, 1.5, 0.75], [-3.0, 2.0, 1.0]).unwrap();
+    ball_at(d, [-3.0, 2.0, 1.0])
+}
+
+/// [`ball`] with its first sample at `origin`.
+fn ball_at(d: DType, origin: [f64; 3]) -> AnyVolume {
+    let g = Grid::new(DIMS, [1.0, 1.5, 0.75], origin).unwrap();
     let f = move |i: usize, j: usize, k: usize| {
         let (x, y, z) = (i as f64 - 10.3, j as f64 - 8.1, k as f64 - 9.7);
         (x * x + y * y + z * z).sqrt()
@@ -70,12 +75,6 @@ fn is_mapped(r: &ReadVolume) -> bool {
 
 fn declined(r: &ReadVolume) -> Option<&String> {
     r.notes.iter().find(|n| n.starts_with("not memory-mapped"))
-}
-
-/// Mapped, or declined only because the header left the samples unaligned.
-fn mapped_or_unaligned(r: &ReadVolume, d: DType) {
-    let ok = is_mapped(r) || (d.size() > 1 && declined(r).is_some_and(|n| n.contains("alignment")));
-    assert!(ok, "{d}: {:?}", r.notes);
 }
 
 /// The little-endian bytes of the samples, x fastest.
@@ -146,12 +145,12 @@ fn mapped_opens_render_bit_for_bit_as_reads() {
         let iso = if d.is_float() { 6.0 } else { 42.0 };
         let name = d.name();
 
-        // Attached NRRD and MetaImage headers have any length: the samples are mapped when
-        // the header leaves them aligned, else read (and the note says why); the image is
-        // the same either way. A detached NRRD's data file starts at byte 0: always mapped.
+        // lipvol's attached NRRD and MetaImage headers are padded so that the samples start
+        // aligned (`writers_align_the_samples` varies the header's length). A detached
+        // NRRD's data file starts at byte 0.
         let p = t.path(&format!("{name}.nrrd"));
         write_nrrd(&p, &v, false).unwrap();
-        mapped_or_unaligned(&same_as_read(&p, &mapped(), iso), d);
+        assert!(is_mapped(&same_as_read(&p, &mapped(), iso)), "{name} nrrd");
         let data = t.path(&format!("{name}.data"));
         std::fs::write(&data, raw_bytes(&v, d)).unwrap();
         let nhdr = format!(
@@ -173,7 +172,7 @@ fn mapped_opens_render_bit_for_bit_as_reads() {
 
         let p = t.path(&format!("{name}.mha"));
         write_metaimage(&p, &v, None).unwrap();
-        mapped_or_unaligned(&same_as_read(&p, &mapped(), iso), d);
+        assert!(is_mapped(&same_as_read(&p, &mapped(), iso)), "{name} mha");
 
         let p = t.path(&format!("{name}.raw"));
         std::fs::write(&p, raw_bytes(&v, d)).unwrap();
@@ -183,6 +182,37 @@ fn mapped_opens_render_bit_for_bit_as_reads() {
             ..mapped()
         };
         assert!(is_mapped(&same_as_read(&p, &raw, iso)), "{name} raw");
+    }
+}
+
+/// Whatever the header's length (the origin's digits change it byte by byte), the samples
+/// of lipvol's uncompressed NRRD and MetaImage files start at a multiple of 8 and the file
+/// maps in place (unpadded, some of these headers would leave wide samples unaligned).
+#[test]
+fn writers_align_the_samples() {
+    let t = TempDir::new("align");
+    for (i, x) in [0.0, 1.0, -3.5, 0.25, 12.125, -0.0625, 1e-7, 123456.75]
+        .into_iter()
+        .enumerate()
+    {
+        for d in [DType::U16, DType::F32, DType::F64] {
+            let v = ball_at(d, [x, 0.0, 0.0]);
+            let p = t.path(&format!("{i}-{}.nrrd", d.name()));
+            write_nrrd(&p, &v, false).unwrap();
+            let bytes = std::fs::read(&p).unwrap();
+            let header = bytes.len() - DIMS.iter().product::<usize>() * d.size();
+            assert_eq!(header % 8, 0, "{} header of {header} bytes", p.display());
+            let r = read_volume(&p, &mapped()).unwrap();
+            assert!(is_mapped(&r), "{}: {:?}", p.display(), r.notes);
+            assert_eq!(r.volume.grid().origin, [x, 0.0, 0.0]);
+
+            let p = t.path(&format!("{i}-{}.mha", d.name()));
+            write_metaimage(&p, &v, None).unwrap();
+            let r = read_volume(&p, &mapped()).unwrap();
+            assert!(is_mapped(&r), "{}: {:?}", p.display(), r.notes);
+            assert_eq!(r.volume.grid().origin, [x, 0.0, 0.0]);
+            assert_eq!(r.volume.grid().spacing, [1.0, 1.5, 0.75]);
+        }
     }
 }
 
