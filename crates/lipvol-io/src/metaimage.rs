@@ -494,6 +494,11 @@ fn data_source(
     }
 }
 
+/// Widest `%0Nd` field of a file-name pattern taken (a name is at most 255 bytes on common
+/// file systems); a wider one is refused, not formatted (Rust's formatter panics past
+/// 65535, and a million names of that width would not fit in memory).
+const MAX_PATTERN_WIDTH: usize = 64;
+
 /// `pattern` with its one `%d`-style conversion (flags, width) replaced by `value`.
 fn printf_int(pattern: &str, value: i64) -> Result<String, String> {
     let start = pattern.find('%').ok_or("no % in the pattern")?;
@@ -509,7 +514,21 @@ fn printf_int(pattern: &str, value: i64) -> Result<String, String> {
     }
     let spec = &rest[..end];
     let zero = spec.starts_with('0');
-    let width: usize = spec.trim_start_matches('0').parse().unwrap_or(0);
+    let digits = spec.trim_start_matches('0');
+    let width: usize = if digits.is_empty() {
+        0
+    } else {
+        digits
+            .parse()
+            .ok()
+            .filter(|&w| w <= MAX_PATTERN_WIDTH)
+            .ok_or_else(|| {
+                format!(
+                    "the field width '{digits}' of %{} is not a number up to {MAX_PATTERN_WIDTH}",
+                    &rest[..=end]
+                )
+            })?
+    };
     let num = if zero {
         format!("{value:0width$}")
     } else {
@@ -592,5 +611,10 @@ mod tests {
         assert_eq!(printf_int("s%03d.raw", 7).unwrap(), "s007.raw");
         assert_eq!(printf_int("s%d.raw", 12).unwrap(), "s12.raw");
         assert!(printf_int("s%s.raw", 1).is_err());
+        // Found by fuzzing: a width past 65535 made the formatter panic.
+        assert!(printf_int("s%1111111111112d.raw", 1).is_err());
+        assert!(printf_int("s%65d.raw", 1).is_err());
+        assert_eq!(printf_int("s%64d", 1).unwrap().len(), 65);
+        assert!(printf_int("s%-3d.raw", 1).is_err());
     }
 }
