@@ -199,6 +199,43 @@ impl Camera {
     }
 }
 
+impl Camera {
+    /// Where world point `p` appears in a `width x height` image: `(fx, fy)` in pixels
+    /// from the top-left corner, the inverse of [`Camera::ray_at`] (the ray through
+    /// `(fx, fy)` passes through `p`), and the point's depth `(p - eye) . forward`.
+    /// `None` for a perspective camera when `p` is not in front of the eye (depth <= 0),
+    /// where no ray of the camera reaches it.
+    ///
+    /// Perspective: `p - eye = z (forward + sx right + sy up)` with `z` the depth, so
+    /// `sx = (p - eye) . right / z`, `sy = (p - eye) . up / z`; `ray_at` has
+    /// `sx = x tan(fov/2) aspect`, `sy = y tan(fov/2)`, `x = 2 fx / width - 1`,
+    /// `y = 1 - 2 fy / height`. Orthographic: the same with `sx = (p - eye) . right` over
+    /// half the view's width and height instead of the division by `z`.
+    pub fn project(&self, p: [f64; 3], width: usize, height: usize) -> Option<(f64, f64, f64)> {
+        let r = sub(p, self.eye);
+        let z = dot(r, self.forward);
+        let aspect = width as f64 / height as f64;
+        let (x, y) = match self.projection {
+            Projection::Perspective { .. } => {
+                if !(z > 0.0) {
+                    return None;
+                }
+                let h = self.tan_half;
+                (dot(r, self.right) / (z * h * aspect), dot(r, self.up) / (z * h))
+            }
+            Projection::Orthographic { height: view } => (
+                dot(r, self.right) / (0.5 * view * aspect),
+                dot(r, self.up) / (0.5 * view),
+            ),
+        };
+        Some((
+            0.5 * (x + 1.0) * width as f64,
+            0.5 * (1.0 - y) * height as f64,
+            z,
+        ))
+    }
+}
+
 pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }

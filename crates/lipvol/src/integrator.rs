@@ -42,6 +42,7 @@ use crate::camera::{Camera, cross, dot, normalize, sub};
 use crate::clip::Clip;
 use crate::colormap::Colormap;
 use crate::crossing::{Crossing, Flow, Segment, Sink};
+use crate::cull::Span;
 use crate::error::{Error, Result};
 use crate::ray::{IndexRay, Ray};
 use crate::scene::Prepared;
@@ -282,13 +283,14 @@ impl Look {
         camera: &Camera,
         (px, py): (usize, usize),
         (width, height): (usize, usize),
+        span: Span,
         stats: &mut RenderStats,
         mut steps: Option<&mut StepHistogram>,
     ) -> ([u8; 4], f32, u32) {
         let k = self.spp.max(1);
         if k == 1 {
             let ray = camera.ray(px, py, width, height);
-            let s = self.sample(prepared, &ray, (px, py, 0), stats, steps);
+            let s = self.sample(prepared, &ray, (px, py, 0), span, stats, steps);
             return (s.rgba.map(quantize), s.depth, s.work);
         }
         let mut sum = [0.0; 4];
@@ -302,7 +304,7 @@ impl Look {
                 );
                 let ray = camera.ray_at(fx, fy, width, height);
                 let at = (px, py, j * k + i);
-                let s = self.sample(prepared, &ray, at, stats, steps.as_deref_mut());
+                let s = self.sample(prepared, &ray, at, span, stats, steps.as_deref_mut());
                 for c in 0..4 {
                     sum[c] += s.rgba[c];
                 }
@@ -315,13 +317,16 @@ impl Look {
         (rgba.map(quantize), depth, work)
     }
 
-    /// One camera ray; `at` (pixel and sample index) seeds the occlusion rays.
+    /// One camera ray, searched within `span` (its tile's culling interval, after the
+    /// clip cut and the caps test); `at` (pixel and sample index) seeds the occlusion rays.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn sample(
         &self,
         prepared: &Prepared<'_>,
         ray: &Ray,
         at: (usize, usize, u32),
+        span: Span,
         stats: &mut RenderStats,
         steps: Option<&mut StepHistogram>,
     ) -> Sample {
@@ -332,6 +337,11 @@ impl Look {
             work: 0,
         };
         let seed = || hash3(at.0 as u64, at.1 as u64, at.2 as u64);
+        if span.is_empty() && self.caps.is_none() {
+            // An empty tile: no crossing on this ray (see `cull.rs`), and no cap to draw.
+            stats.add_culled();
+            return background;
+        }
         let Some((iray, entry)) =
             IndexRay::new(&prepared.grid, ray).and_then(|r| self.clip.cut(ray, &r))
         else {
@@ -348,6 +358,11 @@ impl Look {
                 work: rgb.1,
             };
         }
+        // The primary ray only: its shadow and occlusion rays are not culled.
+        let Some(iray) = iray.narrowed(span.t0, span.t1) else {
+            stats.add_culled();
+            return background;
+        };
         let mut log = match steps {
             Some(h) => RayLog::with_histogram(h, iray.cells_per_t),
             None => RayLog::new(),

@@ -22,6 +22,7 @@ pub mod clip;
 pub mod color;
 pub mod colormap;
 pub mod crossing;
+pub mod cull;
 pub mod error;
 pub mod field;
 pub mod generate;

@@ -116,6 +116,15 @@ impl IndexRay {
         })
     }
 
+    /// The same ray with its interval cut to `[t0, t1]` (a culling interval, see
+    /// [`crate::cull`]); `None` when nothing is left.
+    #[inline]
+    pub fn narrowed(mut self, t0: f64, t1: f64) -> Option<IndexRay> {
+        self.t_min = self.t_min.max(t0);
+        self.t_max = self.t_max.min(t1);
+        (self.t_min <= self.t_max).then_some(self)
+    }
+
     /// Index-space point at parameter `t`.
     #[inline(always)]
     pub fn at(&self, t: f64) -> [f64; 3] {

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::crossing::{AllCrossings, Crossing, Segment};
+use crate::cull::{Span, TileSpans};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
@@ -54,6 +55,9 @@ pub struct Control<'a> {
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
     pub cancel: Option<&'a AtomicBool>,
     pub step_histogram: bool,
+    /// Trace every primary ray over its whole interval: no frame culling
+    /// ([`crate::cull`]; the image is the same either way, only the work differs).
+    pub no_culling: bool,
 }
 
 /// Checks an image size before any buffer is allocated.
@@ -98,9 +102,26 @@ pub fn cast(
     stats: &mut RenderStats,
     steps: Option<&mut StepHistogram>,
 ) -> (Option<(f64, IndexRay)>, u32) {
-    match IndexRay::new(&prepared.grid, ray) {
+    cast_within(prepared, ray, Span::ALL, stats, steps)
+}
+
+/// [`cast`] with the ray cut to `span` (its tile's culling interval, [`crate::cull`]):
+/// a ray left with nothing to search is counted as culled and not traversed.
+#[inline]
+pub fn cast_within(
+    prepared: &Prepared<'_>,
+    ray: &Ray,
+    span: Span,
+    stats: &mut RenderStats,
+    steps: Option<&mut StepHistogram>,
+) -> (Option<(f64, IndexRay)>, u32) {
+    let Some(iray) = IndexRay::new(&prepared.grid, ray) else {
+        stats.add(&RayLog::new(), false, false, 0.0);
+        return (None, 0);
+    };
+    match iray.narrowed(span.t0, span.t1) {
         None => {
-            stats.add(&RayLog::new(), false, false, 0.0);
+            stats.add_culled();
             (None, 0)
         }
         Some(iray) => {
@@ -147,6 +168,17 @@ pub fn render_look(
     check_image_size(width, height)?;
     look.check(prepared)?;
     let start = Instant::now();
+    // Per 8 x 8 tile, the interval its primary rays are cut to (or none: empty).
+    let spans = match &prepared.cull_boxes {
+        Some(boxes) if !control.no_culling => Some(TileSpans::new(
+            boxes,
+            &prepared.grid,
+            camera,
+            width,
+            height,
+        )),
+        _ => None,
+    };
     let tiles_x = width.div_ceil(TILE);
     let tiles_y = height.div_ceil(TILE);
     let total = tiles_x * tiles_y;
@@ -181,13 +213,27 @@ pub fn render_look(
             for y in 0..h {
                 for x in 0..w {
                     let i = y * w + x;
+                    let span = spans
+                        .as_ref()
+                        .map_or(Span::ALL, |s| s.span(x0 + x, y0 + y));
                     if plain {
                         // The default integrator, inlined: the first hit, headlight-shaded
                         // (what `Look::pixel` computes for it, without the general path's
-                        // per-ray bookkeeping).
+                        // per-ray bookkeeping). A pixel of an empty tile is the background
+                        // with no ray cast at all (depth and work stay +inf and 0).
+                        if span.is_empty() {
+                            out.stats.add_culled();
+                            out.rgba[4 * i..4 * i + 4].copy_from_slice(&look.shading.background);
+                            continue;
+                        }
                         let ray = camera.ray(x0 + x, y0 + y, width, height);
-                        let (hit, samples) =
-                            cast(prepared, &ray, &mut out.stats, out.steps.as_mut());
+                        let (hit, samples) = cast_within(
+                            prepared,
+                            &ray,
+                            span,
+                            &mut out.stats,
+                            out.steps.as_mut(),
+                        );
                         out.work[i] = samples;
                         let shading = &look.shading;
                         let px = match hit {
@@ -205,6 +251,7 @@ pub fn render_look(
                         camera,
                         (x0 + x, y0 + y),
                         (width, height),
+                        span,
                         &mut out.stats,
                         out.steps.as_mut(),
                     );

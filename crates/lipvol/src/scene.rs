@@ -18,6 +18,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 
 use crate::crossing::{IsoSet, Segment, Sink};
+use crate::cull::ActiveBoxes;
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::hierarchy::Hierarchy;
@@ -165,6 +166,10 @@ impl Scene {
             let parts = Parts { hierarchy: &self.hierarchy, macrocells: &self.macrocells, leap_maps: &self.leap_maps };
             (make_traversal(field, parts, method, &isos, options), Box::new(field) as Box<dyn GradientSource + '_>)
         });
+        // Frame culling narrows a ray's interval: the exact methods only (see `cull.rs`).
+        let cull_boxes = method
+            .is_exact()
+            .then(|| ActiveBoxes::build(&self.hierarchy, &isos));
         Ok(Prepared {
             traversal,
             gradient,
@@ -173,6 +178,7 @@ impl Scene {
             isos,
             method,
             options: *options,
+            cull_boxes,
             build_seconds: start.elapsed().as_secs_f64(),
         })
     }
@@ -252,8 +258,11 @@ pub struct Prepared<'a> {
     pub method: Method,
     /// The options it was prepared with.
     pub options: MethodOptions,
+    /// The active nodes' boxes that frame culling projects ([`crate::cull`]); `None` for
+    /// the sampling methods, which are not culled.
+    pub cull_boxes: Option<ActiveBoxes>,
     /// Time spent preparing the threshold: the per-threshold structures (`levoy`,
-    /// `distance`); close to 0 for threshold-independent methods. The scene's own
+    /// `distance`, `lipschitz+`'s leap map, and every exact method's culling boxes); close to 0 for threshold-independent methods. The scene's own
     /// structures are timed apart ([`Hierarchy::build_seconds`],
     /// [`Scene::macrocell_build_seconds`]).
     pub build_seconds: f64,

@@ -87,6 +87,10 @@ pub struct RenderStats {
     pub hit_rays: u64,
     /// Rays that entered the box and found no surface.
     pub miss_rays: u64,
+    /// Rays that frame culling proved to find no surface before any traversal
+    /// ([`crate::cull`]): counted in `rays`, not in `rays_in_volume`, `hit_rays` or
+    /// `miss_rays`.
+    pub culled_rays: u64,
     pub samples_hit: u64,
     pub samples_miss: u64,
     pub steps_hit: u64,
@@ -119,8 +123,16 @@ impl RenderStats {
         }
     }
 
+    /// Adds one ray that culling removed before its traversal.
+    #[inline]
+    pub fn add_culled(&mut self) {
+        self.rays += 1;
+        self.culled_rays += 1;
+    }
+
     pub fn merge(&mut self, o: &RenderStats) {
         self.rays += o.rays;
+        self.culled_rays += o.culled_rays;
         self.rays_in_volume += o.rays_in_volume;
         self.hit_rays += o.hit_rays;
         self.miss_rays += o.miss_rays;
