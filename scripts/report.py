@@ -36,10 +36,12 @@ def load(path):
 
 
 def group(records):
-    """(volume, iso, view) -> {method: record}"""
+    """(volume, iso, view) -> {method: record}; an exact method's record without frame
+    culling (`bench --culling both|off`) is keyed "METHOD nocull", as the bench prints it."""
     out = OrderedDict()
     for r in records:
-        out.setdefault((r["volume"], r["iso"], r["view"]), OrderedDict())[r["method"]] = r
+        name = r["method"] + (" nocull" if r.get("exact") and r.get("culling") is False else "")
+        out.setdefault((r["volume"], r["iso"], r["view"]), OrderedDict())[name] = r
     return out
 
 

@@ -5,10 +5,12 @@
 //! to compare (absolute times drift on shared machines). Each record also counts the pixels
 //! whose hit differs from `dda`'s (a different hit/miss, or depths more than
 //! [`DEPTH_TOLERANCE_CELLS`] cells apart), which must be 0 for every exact method.
+//! `--culling both` times each exact method with and without frame culling
+//! ([`lipvol::cull`]) in the same round-robin, so what culling saves is a ratio of one run.
 
 use std::path::{Path, PathBuf};
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 use lipvol::camera::DEFAULT_FOV;
 use lipvol::render::{self, Control, Frame};
 use lipvol::stats::StepHistogram;
@@ -64,6 +66,64 @@ pub struct BenchArgs {
     /// Directory holding the shipped volumes (default: ./data, else the source tree's).
     #[arg(long)]
     pub data_dir: Option<PathBuf>,
+    /// Frame culling of the exact methods: `on` (as every render does), `off`, or `both`
+    /// (each exact method twice, the second record marked `"culling": false`).
+    #[arg(long, value_enum, default_value_t = Culling::On)]
+    pub culling: Culling,
+}
+
+/// Which frame-culling settings a bench times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Culling {
+    On,
+    Off,
+    Both,
+}
+
+/// One timed configuration: a method, and whether its primary rays are culled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Variant {
+    pub method: Method,
+    /// Frame culling applies (only the exact methods are ever culled).
+    pub culling: bool,
+}
+
+impl Variant {
+    /// The method's name, with ` nocull` where an exact method runs without culling.
+    pub fn label(&self) -> String {
+        if self.method.is_exact() && !self.culling {
+            format!("{} nocull", self.method.name())
+        } else {
+            self.method.name().to_string()
+        }
+    }
+
+    pub fn control(&self) -> Control<'static> {
+        Control {
+            no_culling: !self.culling,
+            ..Control::default()
+        }
+    }
+}
+
+/// The configurations of `methods` under `culling`: with `Both`, each exact method culled
+/// and then not; a sampling method once (it is never culled).
+pub(crate) fn variants(methods: &[Method], culling: Culling) -> Vec<Variant> {
+    let mut out = Vec::new();
+    for &method in methods {
+        let exact = method.is_exact();
+        match culling {
+            Culling::On => out.push(Variant { method, culling: exact }),
+            Culling::Off => out.push(Variant { method, culling: false }),
+            Culling::Both => {
+                out.push(Variant { method, culling: exact });
+                if exact {
+                    out.push(Variant { method, culling: false });
+                }
+            }
+        }
+    }
+    out
 }
 
 /// One volume of a suite, with the thresholds to bench.
@@ -81,6 +141,8 @@ pub struct Record {
     pub iso: f64,
     pub method: String,
     pub exact: bool,
+    /// Whether frame culling cut this method's primary rays (`--culling`).
+    pub culling: bool,
     pub view: usize,
     pub azimuth: f64,
     pub elevation: f64,
@@ -242,7 +304,12 @@ pub(crate) fn dda_reference(
     let p = scene
         .prepare(Method::Dda, iso)
         .map_err(|e| CliError::core(name, e))?;
-    render::render(&p, camera, width, height, shading, &Control::default())
+    // The uncut rays: the reference shares no code with frame culling.
+    let control = Control {
+        no_culling: true,
+        ..Control::default()
+    };
+    render::render(&p, camera, width, height, shading, &control)
         .map_err(|e| CliError::core(name, e))
 }
 
@@ -274,6 +341,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
     } else {
         a.methods.clone()
     };
+    let variants = variants(&methods, a.culling);
     let options = lipvol::method::MethodOptions { step: a.step };
     options
         .validate()
@@ -286,7 +354,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
     let mut records = Vec::new();
     let mut histograms: Vec<(String, StepHistogram)> = Vec::new();
     println!(
-        "{:<12} {:>7} {:<11} {:>4} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7}",
+        "{:<12} {:>7} {:<17} {:>4} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7}",
         "volume",
         "iso",
         "method",
@@ -311,18 +379,18 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                 let camera = orbit_camera(&grid, azimuth, a.elevation)?;
                 let reference =
                     dda_reference(&scene, iso, &camera, (width, height), &shading, &case.name)?;
-                let prepared: Vec<_> = methods
+                let prepared: Vec<_> = variants
                     .iter()
-                    .map(|&m| {
+                    .map(|v| {
                         scene
-                            .prepare_with(m, iso, &options)
+                            .prepare_with(v.method, iso, &options)
                             .map_err(|e| CliError::core("", e))
                     })
                     .collect::<Result<_, _>>()?;
                 // Repeats go round-robin over the methods, so that a change in the machine's
                 // load during the run falls on every method alike.
-                let mut times = vec![Vec::with_capacity(a.repeat); methods.len()];
-                let mut frames: Vec<Option<Frame>> = vec![None; methods.len()];
+                let mut times = vec![Vec::with_capacity(a.repeat); variants.len()];
+                let mut frames: Vec<Option<Frame>> = vec![None; variants.len()];
                 for _ in 0..a.repeat {
                     for (i, p) in prepared.iter().enumerate() {
                         let f = render::render(
@@ -331,14 +399,15 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                             width,
                             height,
                             &shading,
-                            &Control::default(),
+                            &variants[i].control(),
                         )
                         .map_err(|e| CliError::core(&case.name, e))?;
                         times[i].push(1e3 * f.render_seconds);
                         frames[i] = Some(f);
                     }
                 }
-                for (i, (&method, prepared)) in methods.iter().zip(&prepared).enumerate() {
+                for (i, (variant, prepared)) in variants.iter().zip(&prepared).enumerate() {
+                    let method = variant.method;
                     let times = &times[i];
                     let frame = frames[i].take().expect("repeat >= 1");
                     if a.step_histogram.is_some()
@@ -354,11 +423,11 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                             &shading,
                             &Control {
                                 step_histogram: true,
-                                ..Control::default()
+                                ..variant.control()
                             },
                         )
                         .map_err(|e| CliError::core(&case.name, e))?;
-                        histograms.push((method.name().to_string(), f.steps.unwrap_or_default()));
+                        histograms.push((variant.label(), f.steps.unwrap_or_default()));
                     }
                     let st = &frame.stats;
                     let render_ms = median(times);
@@ -369,6 +438,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                         iso,
                         method: method.name().to_string(),
                         exact: method.is_exact(),
+                        culling: variant.culling,
                         view,
                         azimuth,
                         elevation: a.elevation,
@@ -393,10 +463,10 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                         ),
                     };
                     println!(
-                        "{:<12} {:>7} {:<11} {:>4} {:>9.1} {:>9.1} {:>9.2} {:>8.2} {:>8.2} {:>7.2} {:>7.2} {:>7}",
+                        "{:<12} {:>7} {:<17} {:>4} {:>9.1} {:>9.1} {:>9.2} {:>8.2} {:>8.2} {:>7.2} {:>7.2} {:>7}",
                         rec.volume,
                         rec.iso,
-                        rec.method,
+                        variant.label(),
                         view,
                         rec.build_once_ms,
                         rec.build_per_iso_ms,

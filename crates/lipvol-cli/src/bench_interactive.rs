@@ -8,12 +8,13 @@
 use std::time::Instant;
 
 use lipvol::camera::DEFAULT_AZIMUTH;
-use lipvol::render::{self, Control};
+use lipvol::render;
 use lipvol::{AnyVolume, Method, Scene, Shading, generate};
 use serde::Serialize;
 
 use crate::bench_cmd::{
     BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, orbit_camera, read,
+    variants,
 };
 use crate::error::CliError;
 use crate::output::{check_writable, write_json};
@@ -44,6 +45,8 @@ pub struct FrameRecord {
     pub volume: String,
     pub dims: [usize; 3],
     pub method: String,
+    /// Whether frame culling cut this method's primary rays (`--culling`).
+    pub culling: bool,
     pub frame: usize,
     pub iso: f64,
     pub azimuth: f64,
@@ -119,10 +122,11 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     } else {
         a.methods.clone()
     };
+    let variants = variants(&methods, a.culling);
     let shading = Shading::default();
     let mut records: Vec<FrameRecord> = Vec::new();
     println!(
-        "{:<10} {:<11} {:>7} {:>7} {:>9} {:>9} {:>9} {:>7}",
+        "{:<10} {:<17} {:>7} {:>7} {:>9} {:>9} {:>9} {:>7}",
         "volume", "method", "p50 ms", "p95 ms", "iso p50", "iso max", "rend p50", "diff px"
     );
     for case in cases(a)? {
@@ -137,7 +141,8 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             let camera = orbit_camera(&grid, azimuth, a.elevation)?;
             let reference =
                 dda_reference(&scene, iso, &camera, (width, height), &shading, &case.name)?;
-            for &method in &methods {
+            for variant in &variants {
+                let method = variant.method;
                 let start = Instant::now();
                 let prepared = scene
                     .prepare_with(method, iso, &lipvol::method::MethodOptions { step: a.step })
@@ -148,7 +153,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                     width,
                     height,
                     &shading,
-                    &Control::default(),
+                    &variant.control(),
                 )
                 .map_err(|e| CliError::core(&case.name, e))?;
                 let frame_ms = 1e3 * start.elapsed().as_secs_f64();
@@ -156,6 +161,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                     volume: case.name.clone(),
                     dims: grid.dims,
                     method: method.name().to_string(),
+                    culling: variant.culling,
                     frame,
                     iso,
                     azimuth,
@@ -180,18 +186,18 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             100.0 * bytes as f64 / scene.volume().byte_size() as f64,
             scene.volume().byte_size()
         );
-        for &method in &methods {
+        for variant in &variants {
             let rs: Vec<&FrameRecord> = records[first..]
                 .iter()
-                .filter(|r| r.method == method.name())
+                .filter(|r| r.method == variant.method.name() && r.culling == variant.culling)
                 .collect();
             let of = |f: fn(&FrameRecord) -> f64| rs.iter().map(|r| f(r)).collect::<Vec<_>>();
             let frame_ms = of(|r| r.frame_ms);
             let iso_ms = of(|r| r.build_per_iso_ms);
             println!(
-                "{:<10} {:<11} {:>7.1} {:>7.1} {:>9.2} {:>9.2} {:>9.1} {:>7}",
+                "{:<10} {:<17} {:>7.1} {:>7.1} {:>9.2} {:>9.2} {:>9.1} {:>7}",
                 case.name,
-                method.name(),
+                variant.label(),
                 percentile(&frame_ms, 50.0),
                 percentile(&frame_ms, 95.0),
                 percentile(&iso_ms, 50.0),

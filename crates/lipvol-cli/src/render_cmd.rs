@@ -250,6 +250,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
             progress: Some(&report),
             cancel: Some(&cancel),
             step_histogram: a.step_histogram.is_some(),
+            ..Control::default()
         },
     )
     .map_err(|e| CliError::core(&loaded.name, e))?;

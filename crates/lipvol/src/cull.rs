@@ -191,10 +191,12 @@ impl TileSpans {
                 depth_hi = depth_hi.max(z);
                 dist_hi = dist_hi.max(norm(r));
                 match camera.project(w, width, height) {
-                    Some((fx, fy, _)) => {
+                    // A corner whose projection overflowed (a depth that underflows next
+                    // to its lateral offset) bounds nothing: `min`/`max` would drop a NaN.
+                    Some((fx, fy, _)) if fx.is_finite() && fy.is_finite() => {
                         rect = [rect[0].min(fx), rect[1].min(fy), rect[2].max(fx), rect[3].max(fy)];
                     }
-                    None => bounded = false,
+                    _ => bounded = false,
                 }
             }
             let span = if perspective {

@@ -11,6 +11,14 @@
 //! 3. A proptest, against the uncut rays: every crossing of every primary ray (at pixel
 //!    centres and at sub-pixel positions) lies inside its tile's interval, whichever
 //!    hierarchy level the boxes come from; a tile holding such a ray is never empty.
+//! 4. A proptest of item 1 on random volumes (sparse blobs, noise, masks; sizes down to
+//!    one cell), random iso sets of 1-4 values (sample values among them, so thresholds
+//!    at the ends of the value range and exactly on samples), random cameras and looks,
+//!    with the boxes taken from a random hierarchy level.
+//! 5. Hard cases, each with every exact method and every look: volumes of 1-2 cells
+//!    along an axis, eyes on a face plane and inside an active node, grazing
+//!    orthographic views along the faces, thresholds equal to the smallest and largest
+//!    sample, rotated and skewed grids, ambient occlusion and colour by a field.
 //!
 //! The references are the renders and crossings of the uncut rays (`dda`'s for the
 //! proptest), which do not use the culling code at all.
@@ -24,18 +32,54 @@ use lipvol::crossing::{AllCrossings, IsoSet, Segment};
 use lipvol::cull::{ActiveBoxes, CULL_TILE, TileSpans};
 use lipvol::integrator::{Caps, Light, Look, Solid, SurfaceStyle};
 use lipvol::ray::IndexRay;
+use lipvol::integrator::Occlusion;
 use lipvol::render::{Control, Frame, render_look};
 use lipvol::stats::RayLog;
-use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading, Volume};
+use lipvol::surface_color::{ColorSource, SurfaceColor};
+use lipvol::{AnyVolume, Camera, Grid, Method, Prepared, Projection, Scene, Shading, Volume};
 use proptest::prelude::*;
 
 fn draw(scene: &Scene, m: Method, isos: &[f64], look: &Look, cam: &Camera, cull: bool) -> Frame {
     let p = scene.prepare_set(m, isos, &Default::default()).unwrap();
+    draw_prepared(&p, look, cam, (40, 32), cull)
+}
+
+fn draw_prepared(p: &Prepared<'_>, look: &Look, cam: &Camera, (w, h): (usize, usize), cull: bool) -> Frame {
     let control = Control {
         no_culling: !cull,
         ..Control::default()
     };
-    render_look(&p, cam, 40, 32, look, &control).unwrap()
+    render_look(p, cam, w, h, look, &control).unwrap()
+}
+
+/// Every exact method, culled with the boxes of hierarchy level `level` (the default
+/// choice when `None`), against the same method unculled: colour and depth bit for bit,
+/// and the same ray count. Returns the rays culled.
+fn same_at_level(
+    scene: &Scene,
+    cam: &Camera,
+    isos: &[f64],
+    look: &Look,
+    size: (usize, usize),
+    level: Option<usize>,
+    what: &str,
+) -> Result<u64, TestCaseError> {
+    let mut culled = 0;
+    for m in Method::ALL.iter().copied().filter(|m| m.is_exact()) {
+        let mut p = scene.prepare_set(m, isos, &Default::default()).unwrap();
+        if let Some(k) = level {
+            let k = k.min(scene.hierarchy().levels.len() - 1);
+            p.cull_boxes = Some(ActiveBoxes::of_level(scene.hierarchy(), k, &p.isos));
+        }
+        let want = draw_prepared(&p, look, cam, size, false);
+        let got = draw_prepared(&p, look, cam, size, true);
+        prop_assert_eq!(want.stats.culled_rays, 0, "{} {}: culled without culling", what, m);
+        prop_assert!(got.rgba == want.rgba, "{}: {} image differs with culling", what, m);
+        prop_assert!(got.depth == want.depth, "{}: {} depth differs with culling", what, m);
+        prop_assert_eq!(got.stats.rays, want.stats.rays, "{} {}", what, m);
+        culled += got.stats.culled_rays;
+    }
+    Ok(culled)
 }
 
 /// A random camera: perspective or orthographic, at a random orbit, sometimes close enough
@@ -355,4 +399,260 @@ fn the_interval_check_meets_crossings_and_empty_tiles() {
     let (empty, total) = spans.empty_tiles();
     assert!(found > 200, "only {found} crossings");
     assert!(empty > total / 5 && empty < total, "{empty} of {total} tiles empty");
+}
+
+/// The looks of the proptest and the hard cases for the iso set `isos`: the plain
+/// integrator, 2 x 2 samples, a composite of every value (translucent but the last),
+/// shadows, ambient occlusion, colour by value and by gradient, and a clip plane through
+/// the volume with caps (the caps start where no node need be active).
+fn looks_for(vol: &AnyVolume, isos: &[f64]) -> Vec<Look> {
+    let shading = Shading::default();
+    let g = vol.grid();
+    let (lo, hi) = g.world_bounds();
+    let mid: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+    let n = [0.5, 0.7, -0.4];
+    let mut clip = Clip::none();
+    clip.add_plane(n, n[0] * mid[0] + n[1] * mid[1] + n[2] * mid[2])
+        .unwrap();
+    let mut sorted = isos.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let surfaces: Vec<SurfaceStyle> = sorted
+        .iter()
+        .enumerate()
+        .map(|(i, &iso)| SurfaceStyle {
+            iso,
+            color: [0.9, 0.3 + 0.2 * i as f64, 0.2],
+            opacity: if i + 1 == sorted.len() { 1.0 } else { 0.45 },
+        })
+        .collect();
+    let by = |s: ColorSource| Some(SurfaceColor::new(s, Colormap::Magma, vol, None).unwrap());
+    let base = Look::headlight(shading);
+    vec![
+        base.clone(),
+        Look {
+            spp: 2,
+            ..base.clone()
+        },
+        Look {
+            surfaces,
+            ..base.clone()
+        },
+        Look {
+            light: Light::Point([hi[0] + 3.0, lo[1] - 2.0, hi[2] + 5.0]),
+            shadows: true,
+            ..base.clone()
+        },
+        Look {
+            occlusion: Some(Occlusion {
+                rays: 6,
+                radius: 4.0,
+            }),
+            ..base.clone()
+        },
+        Look {
+            color: by(ColorSource::Value),
+            ..base.clone()
+        },
+        Look {
+            color: by(ColorSource::Gradient),
+            ..base.clone()
+        },
+        Look {
+            clip,
+            caps: Some(Caps {
+                solid: Solid::Above,
+                map: Colormap::Viridis,
+                range: vol.value_range(),
+            }),
+            ..base
+        },
+    ]
+}
+
+/// A random volume of one of four kinds: sparse blobs (f32), uniform noise (u8: almost
+/// every node active), a sparse mask (u8: isolated voxels, the tiniest surfaces), a smooth
+/// ramp with a bump (f32).
+fn random_volume(kind: usize, dims: [usize; 3], rng: &mut Rng) -> AnyVolume {
+    match kind % 4 {
+        0 => blobs(dims, rng, 1 + rng.below(3)),
+        1 => noise_u8(dims, rng),
+        2 => mask_u8(dims, rng, 0.03),
+        _ => {
+            let c: [f64; 3] = std::array::from_fn(|a| rng.range(0.0, dims[a] as f64));
+            volume_f32(dims, [0.7, 1.1, 0.9], move |x, y, z| {
+                let d2 = (x - c[0]).powi(2) + (y - c[1]).powi(2) + (z - c[2]).powi(2);
+                0.5 * x + 40.0 * (-d2 / 9.0).exp()
+            })
+        }
+    }
+}
+
+/// 1-4 iso-values of `vol`: sample values (an end of the range among them when `ends`),
+/// or values strictly inside the range.
+fn random_isos(vol: &AnyVolume, n: usize, ends: bool, rng: &mut Rng) -> Vec<f64> {
+    let (lo, hi) = vol.value_range();
+    let samples = samples_f64(vol);
+    let mut out: Vec<f64> = Vec::new();
+    if ends {
+        out.push(if rng.unit() < 0.5 { lo } else { hi });
+    }
+    while out.len() < n {
+        let v = if rng.unit() < 0.5 {
+            samples[rng.below(samples.len())]
+        } else {
+            rng.range(lo, hi)
+        };
+        if !out.contains(&v) {
+            out.push(v);
+        }
+        if lo == hi {
+            break;
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+
+    /// With culling, every exact method's image and depth equal those of its uncut rays,
+    /// bit for bit, on random volumes, iso sets, cameras and looks, with the boxes of a
+    /// random hierarchy level (or the default choice).
+    #[test]
+    fn images_with_culling_equal_those_without(
+        seed in 1u64..u64::MAX,
+        kind in 0usize..4,
+        dims in prop::array::uniform3(2usize..22),
+        n_isos in 1usize..5,
+        ends in any::<bool>(),
+        level in prop::option::of(0usize..4),
+        look in 0usize..8,
+    ) {
+        let mut rng = Rng(seed);
+        let vol = random_volume(kind, dims, &mut rng);
+        let isos = random_isos(&vol, n_isos, ends, &mut rng);
+        let look = looks_for(&vol, &isos).swap_remove(look);
+        let scene = Scene::new(vol).unwrap();
+        let cam = random_camera(scene.grid(), &mut rng);
+        let what = format!("kind {kind} dims {dims:?} isos {isos:?} camera {cam:?}");
+        same_at_level(&scene, &cam, &isos, &look, (21, 17), level, &what)?;
+    }
+}
+
+/// The hard cases, each with every exact method and every look, and the boxes of every
+/// hierarchy level: see the module notes (5).
+#[test]
+fn hard_cases_draw_the_same_with_culling() {
+    let mut rng = Rng(0xc0ff_ee11);
+    let mut culled = 0;
+    let mut hits = 0;
+    let mut cases = 0;
+    // Thin volumes: one or two cells along some axis, and a single cell.
+    let thin: Vec<AnyVolume> = [[2, 2, 2], [2, 9, 7], [11, 3, 2], [3, 2, 13], [17, 15, 2]]
+        .iter()
+        .map(|&d| random_volume(3, d, &mut rng))
+        .collect();
+    // Sparse volumes on rotated and skewed grids.
+    let oblique: Vec<AnyVolume> = [
+        [[0.8, 0.6, 0.0], [-0.6, 0.8, 0.0], [0.0, 0.0, 1.0]],
+        [[1.0, 0.0, 0.0], [0.45, 0.9, 0.0], [0.2, -0.3, 0.93]],
+    ]
+    .iter()
+    .map(|&dir| {
+        let v = blobs([19, 14, 16], &mut rng, 3);
+        let g = v.grid().with_direction(dir).unwrap();
+        placed(&v, g)
+    })
+    .collect();
+    let sparse = vec![blobs([24, 20, 18], &mut rng, 2), mask_u8([14, 14, 14], &mut rng, 0.01)];
+    for vol in thin.iter().chain(&oblique).chain(&sparse) {
+        let (lo, hi) = vol.value_range();
+        let samples = samples_f64(vol);
+        let mid = samples[samples.len() / 2];
+        // The smallest and largest sample, one inside the range, and a set of several.
+        let mut sets = vec![vec![lo], vec![hi], vec![0.5 * (lo + hi)]];
+        let mut several = vec![lo, hi, 0.3 * lo + 0.7 * hi];
+        if mid != lo && mid != hi && !several.contains(&mid) {
+            several.push(mid);
+        }
+        sets.push(several);
+        let scene = Scene::new(vol.clone()).unwrap();
+        let g = *scene.grid();
+        for (c, cam) in hard_cameras(&g).iter().enumerate() {
+            for isos in &sets {
+                for (l, look) in looks_for(vol, isos).iter().enumerate() {
+                    // Every level for the plain and the composite look (the others
+                    // differ from these after the primary ray, not in its interval).
+                    let levels: &[Option<usize>] = if l == 0 || l == 2 {
+                        &[None, Some(0), Some(1), Some(2)]
+                    } else {
+                        &[None]
+                    };
+                    for &level in levels {
+                        let what = format!("dims {:?} camera {c} isos {isos:?} look {l} level {level:?}", g.dims);
+                        culled += same_at_level(&scene, cam, isos, look, (19, 13), level, &what)
+                            .unwrap_or_else(|e| panic!("{e}"));
+                        cases += 1;
+                    }
+                    let f = draw_prepared(
+                        &scene.prepare_set(Method::Dda, isos, &Default::default()).unwrap(),
+                        look,
+                        cam,
+                        (19, 13),
+                        false,
+                    );
+                    hits += f.depth.iter().filter(|d| d.is_finite()).count();
+                }
+            }
+        }
+    }
+    assert!(cases > 1000, "{cases} cases");
+    assert!(hits > 10_000, "only {hits} pixels hit a surface");
+    assert!(culled > 10_000, "only {culled} rays culled");
+}
+
+/// The samples as `f64`.
+fn samples_f64(v: &AnyVolume) -> Vec<f64> {
+    use lipvol::volume::Voxel;
+    lipvol::with_volume!(v, v => v.samples().iter().map(|&x| x.to_f64()).collect())
+}
+
+/// The same samples on another grid.
+fn placed(v: &AnyVolume, grid: Grid) -> AnyVolume {
+    let data: Vec<f32> = samples_f64(v).iter().map(|&x| x as f32).collect();
+    AnyVolume::F32(Volume::new(grid, data).unwrap())
+}
+
+/// Cameras that stress the intervals: framing orbits (perspective and orthographic), an
+/// eye on a face plane looking along it, an eye inside the volume (inside an active node
+/// when there is one in the middle), and orthographic views along a face and an edge.
+fn hard_cameras(g: &Grid) -> Vec<Camera> {
+    let (lo, hi) = g.world_bounds();
+    let mid: [f64; 3] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+    let persp = Projection::Perspective { fov_deg: 50.0 };
+    let ortho = Projection::Orthographic {
+        height: Camera::framing_height(g),
+    };
+    let mut cams = vec![
+        Camera::orbit(g, 30.0, 25.0, None, persp).unwrap(),
+        Camera::orbit(g, -120.0, -40.0, None, ortho).unwrap(),
+    ];
+    let up = [0.1, 0.2, 1.0];
+    let at = |eye: [f64; 3], target: [f64; 3], p: Projection| Camera::look_at(eye, target, up, p);
+    // On the plane of the low-z face (the volume's own corner points), looking along it.
+    let face_eye = [lo[0] - 2.0, mid[1], lo[2]];
+    cams.extend(at(face_eye, [hi[0], mid[1] + 0.3, lo[2]], persp));
+    // Inside, at the centre, looking at a corner and at the opposite one.
+    cams.extend(at(mid, hi, persp));
+    cams.extend(at(mid, lo, Projection::Perspective { fov_deg: 120.0 }));
+    // Orthographic rays in the plane of a face (grazing it), and along an edge direction.
+    cams.extend(at([mid[0], lo[1] - 5.0, lo[2]], [mid[0], hi[1], lo[2]], ortho));
+    cams.extend(at(
+        [lo[0] - 3.0, lo[1] - 3.0, mid[2]],
+        [hi[0], hi[1], mid[2]],
+        ortho,
+    ));
+    // Orthographic with the image plane through the middle of the volume.
+    cams.extend(at(mid, [mid[0] + 1.0, mid[1] + 0.5, mid[2] - 0.2], ortho));
+    cams
 }
