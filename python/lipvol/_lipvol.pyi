@@ -300,7 +300,8 @@ class RenderResult:
         """H x W field samples taken per pixel."""
     @property
     def stats(self) -> Dict[str, Any]:
-        """The core's statistics (``rays``, ``hit_rays``, ``samples_per_ray_hit``, ...) and
+        """The core's statistics (``rays``, ``hit_rays``, ``culled_rays``: the primary rays
+        frame culling proved to meet no surface, never traversed; ``samples_per_ray_hit``, ...) and
         timings (``build_once_ms``, ``build_per_iso_ms``, ``render_ms``, ``threads``)."""
     @property
     def iso(self) -> float: ...

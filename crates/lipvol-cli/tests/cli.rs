@@ -707,3 +707,48 @@ fn bench_counts_pixels_that_differ_from_dda() {
         "march found every thin feature: the count shows nothing"
     );
 }
+
+/// `bench --culling both` times each exact method with and without frame culling in the
+/// same run (records marked `culling`), both equal to `dda`; a sampling method once.
+#[test]
+fn bench_culling_both_records_each_exact_method_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 20;
+    // A ball in one corner: most tiles of the view are empty.
+    let data: Vec<u8> = (0..n * n * n)
+        .map(|i: usize| {
+            let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
+            let d2 = (x as i64 - 5).pow(2) + (y as i64 - 6).pow(2) + (z as i64 - 5).pow(2);
+            if d2 < 16 { 200 } else { 0 }
+        })
+        .collect();
+    let vol = write(
+        dir.path(),
+        "ball.npy",
+        &npy_bytes("|u1", &[n, n, n], false, &data),
+    );
+    let json = dir.path().join("bench.json");
+    let o = lipvol(&[
+        "bench", "--suite", "none", s(&vol), "--iso", "100", "--methods",
+        "lipschitz+,minmax,march", "--size", "48x40", "--repeat", "1", "--culling", "both",
+        "--json", s(&json),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("lipschitz+ nocull"), "{out}");
+    let records: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let got: Vec<(String, bool)> = records
+        .iter()
+        .map(|r| (r["method"].as_str().unwrap().to_string(), r["culling"].as_bool().unwrap()))
+        .collect();
+    let want = [("lipschitz+", true), ("lipschitz+", false), ("minmax", true), ("minmax", false), ("march", false)];
+    assert_eq!(got, want.map(|(m, c)| (m.to_string(), c)));
+    for r in records.iter().filter(|r| r["exact"] == true) {
+        assert_eq!(r["pixels_differing_from_dda"], 0, "{r}");
+        assert!(r["hit_rays"].as_u64().unwrap() > 20, "{r}");
+    }
+    let o = lipvol(&["bench", "--suite", "none", s(&vol), "--iso", "100", "--culling", "maybe"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--culling"), "{}", stderr(&o));
+}

@@ -25,6 +25,7 @@
 
 mod common;
 
+use common::Rng;
 use common::*;
 use lipvol::clip::Clip;
 use lipvol::colormap::Colormap;
@@ -378,7 +379,7 @@ proptest! {
 #[test]
 fn the_interval_check_meets_crossings_and_empty_tiles() {
     let mut rng = Rng(99);
-    let scene = Scene::new(blobs([28, 25, 22], &mut rng, 3)).unwrap();
+    let scene = Scene::new(blobs([28, 25, 22], &mut rng, 6)).unwrap();
     let g = *scene.grid();
     let cam = Camera::orbit(&g, 30.0, 20.0, None, Projection::Perspective { fov_deg: 30.0 })
         .unwrap();
@@ -474,7 +475,10 @@ fn looks_for(vol: &AnyVolume, isos: &[f64]) -> Vec<Look> {
 /// ramp with a bump (f32).
 fn random_volume(kind: usize, dims: [usize; 3], rng: &mut Rng) -> AnyVolume {
     match kind % 4 {
-        0 => blobs(dims, rng, 1 + rng.below(3)),
+        0 => {
+            let n = 1 + rng.below(3);
+            blobs(dims, rng, n)
+        }
         1 => noise_u8(dims, rng),
         2 => mask_u8(dims, rng, 0.03),
         _ => {
