@@ -560,6 +560,10 @@ fn hard_cases_draw_the_same_with_culling() {
     let oblique: Vec<AnyVolume> = [
         [[0.8, 0.6, 0.0], [-0.6, 0.8, 0.0], [0.0, 0.0, 1.0]],
         [[1.0, 0.0, 0.0], [0.45, 0.9, 0.0], [0.2, -0.3, 0.93]],
+        // Strongly sheared (the columns, the axes, are x, (0.95, 0.31, 0) and
+        // (0.9, 0.1, 0.42) normalised: sigma_min about 0.2), where a distance bound from
+        // the spacing alone, without sigma_min, overshoots.
+        [[1.0, 0.95, 0.9], [0.0, 0.31, 0.1], [0.0, 0.0, 0.42]],
     ]
     .iter()
     .map(|&dir| {
