@@ -113,12 +113,24 @@ pub(crate) fn variants(methods: &[Method], culling: Culling) -> Vec<Variant> {
     for &method in methods {
         let exact = method.is_exact();
         match culling {
-            Culling::On => out.push(Variant { method, culling: exact }),
-            Culling::Off => out.push(Variant { method, culling: false }),
+            Culling::On => out.push(Variant {
+                method,
+                culling: exact,
+            }),
+            Culling::Off => out.push(Variant {
+                method,
+                culling: false,
+            }),
             Culling::Both => {
-                out.push(Variant { method, culling: exact });
+                out.push(Variant {
+                    method,
+                    culling: exact,
+                });
                 if exact {
-                    out.push(Variant { method, culling: false });
+                    out.push(Variant {
+                        method,
+                        culling: false,
+                    });
                 }
             }
         }

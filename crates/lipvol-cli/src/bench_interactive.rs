@@ -13,8 +13,8 @@ use lipvol::{AnyVolume, Method, Scene, Shading, generate};
 use serde::Serialize;
 
 use crate::bench_cmd::{
-    BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, orbit_camera, read,
-    variants,
+    BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, orbit_camera,
+    read, variants,
 };
 use crate::error::CliError;
 use crate::output::{check_writable, write_json};

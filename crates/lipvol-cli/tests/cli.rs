@@ -729,9 +729,22 @@ fn bench_culling_both_records_each_exact_method_twice() {
     );
     let json = dir.path().join("bench.json");
     let o = lipvol(&[
-        "bench", "--suite", "none", s(&vol), "--iso", "100", "--methods",
-        "lipschitz+,minmax,march", "--size", "48x40", "--repeat", "1", "--culling", "both",
-        "--json", s(&json),
+        "bench",
+        "--suite",
+        "none",
+        s(&vol),
+        "--iso",
+        "100",
+        "--methods",
+        "lipschitz+,minmax,march",
+        "--size",
+        "48x40",
+        "--repeat",
+        "1",
+        "--culling",
+        "both",
+        "--json",
+        s(&json),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
@@ -740,15 +753,35 @@ fn bench_culling_both_records_each_exact_method_twice() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let got: Vec<(String, bool)> = records
         .iter()
-        .map(|r| (r["method"].as_str().unwrap().to_string(), r["culling"].as_bool().unwrap()))
+        .map(|r| {
+            (
+                r["method"].as_str().unwrap().to_string(),
+                r["culling"].as_bool().unwrap(),
+            )
+        })
         .collect();
-    let want = [("lipschitz+", true), ("lipschitz+", false), ("minmax", true), ("minmax", false), ("march", false)];
+    let want = [
+        ("lipschitz+", true),
+        ("lipschitz+", false),
+        ("minmax", true),
+        ("minmax", false),
+        ("march", false),
+    ];
     assert_eq!(got, want.map(|(m, c)| (m.to_string(), c)));
     for r in records.iter().filter(|r| r["exact"] == true) {
         assert_eq!(r["pixels_differing_from_dda"], 0, "{r}");
         assert!(r["hit_rays"].as_u64().unwrap() > 20, "{r}");
     }
-    let o = lipvol(&["bench", "--suite", "none", s(&vol), "--iso", "100", "--culling", "maybe"]);
+    let o = lipvol(&[
+        "bench",
+        "--suite",
+        "none",
+        s(&vol),
+        "--iso",
+        "100",
+        "--culling",
+        "maybe",
+    ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--culling"), "{}", stderr(&o));
 }

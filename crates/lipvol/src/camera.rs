@@ -221,7 +221,10 @@ impl Camera {
                     return None;
                 }
                 let h = self.tan_half;
-                (dot(r, self.right) / (z * h * aspect), dot(r, self.up) / (z * h))
+                (
+                    dot(r, self.right) / (z * h * aspect),
+                    dot(r, self.up) / (z * h),
+                )
             }
             Projection::Orthographic { height: view } => (
                 dot(r, self.right) / (0.5 * view * aspect),

@@ -48,6 +48,15 @@
 //! `delta` (a cell) dwarfs the rounding of these formulas (relative `1e-15`), so the
 //! argument survives floating point unless the eye is some `1e13` cells away.
 //!
+//! The padding is that margin and nothing else: in exact arithmetic the node boxes
+//! themselves would do (a crossing lies in its node's closed box), so no test can tell
+//! it is there; `tests/culling.rs` checks the rest (images and depths bit for bit with
+//! and without culling for every exact method and integrator, on random and sheared
+//! grids, eyes inside the volume and on its faces; every crossing inside its tile's
+//! interval), and fails when the interval starts a cell late, ends a cell early, drops a
+//! box that reaches behind the eye, shifts the tiles, or bounds the distance without
+//! `sigma_min(D)`.
+//!
 //! What is not culled: secondary rays (shadow, occlusion: they start on surfaces anywhere
 //! and go in any direction); caps, which are drawn where a clip plane meets the solid,
 //! possibly deep inside it where no node is active (a tile's rays are still cut after
@@ -178,7 +187,12 @@ impl TileSpans {
         let perspective = matches!(camera.projection, Projection::Perspective { .. });
         let tile = CULL_TILE as f64;
         for &(lo, hi) in &boxes.boxes {
-            let mut rect = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+            let mut rect = [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ];
             let mut bounded = true;
             let (mut depth_lo, mut depth_hi) = (f64::INFINITY, f64::NEG_INFINITY);
             let mut dist_hi: f64 = 0.0;
@@ -194,7 +208,12 @@ impl TileSpans {
                     // A corner whose projection overflowed (a depth that underflows next
                     // to its lateral offset) bounds nothing: `min`/`max` would drop a NaN.
                     Some((fx, fy, _)) if fx.is_finite() && fy.is_finite() => {
-                        rect = [rect[0].min(fx), rect[1].min(fy), rect[2].max(fx), rect[3].max(fy)];
+                        rect = [
+                            rect[0].min(fx),
+                            rect[1].min(fy),
+                            rect[2].max(fx),
+                            rect[3].max(fy),
+                        ];
                     }
                     _ => bounded = false,
                 }
@@ -220,7 +239,11 @@ impl TileSpans {
                 }
             };
             let (x0, y0, x1, y1) = if bounded {
-                if rect[2] < 0.0 || rect[3] < 0.0 || rect[0] > width as f64 || rect[1] > height as f64 {
+                if rect[2] < 0.0
+                    || rect[3] < 0.0
+                    || rect[0] > width as f64
+                    || rect[1] > height as f64
+                {
                     continue; // projects outside the image
                 }
                 let cell = |v: f64, n: usize| ((v / tile).floor().max(0.0) as usize).min(n - 1);

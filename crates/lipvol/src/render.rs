@@ -170,13 +170,9 @@ pub fn render_look(
     let start = Instant::now();
     // Per 8 x 8 tile, the interval its primary rays are cut to (or none: empty).
     let spans = match &prepared.cull_boxes {
-        Some(boxes) if !control.no_culling => Some(TileSpans::new(
-            boxes,
-            &prepared.grid,
-            camera,
-            width,
-            height,
-        )),
+        Some(boxes) if !control.no_culling => {
+            Some(TileSpans::new(boxes, &prepared.grid, camera, width, height))
+        }
         _ => None,
     };
     let tiles_x = width.div_ceil(TILE);
@@ -213,9 +209,7 @@ pub fn render_look(
             for y in 0..h {
                 for x in 0..w {
                     let i = y * w + x;
-                    let span = spans
-                        .as_ref()
-                        .map_or(Span::ALL, |s| s.span(x0 + x, y0 + y));
+                    let span = spans.as_ref().map_or(Span::ALL, |s| s.span(x0 + x, y0 + y));
                     if plain {
                         // The default integrator, inlined: the first hit, headlight-shaded
                         // (what `Look::pixel` computes for it, without the general path's
@@ -227,13 +221,8 @@ pub fn render_look(
                             continue;
                         }
                         let ray = camera.ray(x0 + x, y0 + y, width, height);
-                        let (hit, samples) = cast_within(
-                            prepared,
-                            &ray,
-                            span,
-                            &mut out.stats,
-                            out.steps.as_mut(),
-                        );
+                        let (hit, samples) =
+                            cast_within(prepared, &ray, span, &mut out.stats, out.steps.as_mut());
                         out.work[i] = samples;
                         let shading = &look.shading;
                         let px = match hit {

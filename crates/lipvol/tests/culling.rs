@@ -31,9 +31,9 @@ use lipvol::clip::Clip;
 use lipvol::colormap::Colormap;
 use lipvol::crossing::{AllCrossings, IsoSet, Segment};
 use lipvol::cull::{ActiveBoxes, CULL_TILE, TileSpans};
+use lipvol::integrator::Occlusion;
 use lipvol::integrator::{Caps, Light, Look, Solid, SurfaceStyle};
 use lipvol::ray::IndexRay;
-use lipvol::integrator::Occlusion;
 use lipvol::render::{Control, Frame, render_look};
 use lipvol::stats::RayLog;
 use lipvol::surface_color::{ColorSource, SurfaceColor};
@@ -45,7 +45,13 @@ fn draw(scene: &Scene, m: Method, isos: &[f64], look: &Look, cam: &Camera, cull:
     draw_prepared(&p, look, cam, (40, 32), cull)
 }
 
-fn draw_prepared(p: &Prepared<'_>, look: &Look, cam: &Camera, (w, h): (usize, usize), cull: bool) -> Frame {
+fn draw_prepared(
+    p: &Prepared<'_>,
+    look: &Look,
+    cam: &Camera,
+    (w, h): (usize, usize),
+    cull: bool,
+) -> Frame {
     let control = Control {
         no_culling: !cull,
         ..Control::default()
@@ -74,9 +80,25 @@ fn same_at_level(
         }
         let want = draw_prepared(&p, look, cam, size, false);
         let got = draw_prepared(&p, look, cam, size, true);
-        prop_assert_eq!(want.stats.culled_rays, 0, "{} {}: culled without culling", what, m);
-        prop_assert!(got.rgba == want.rgba, "{}: {} image differs with culling", what, m);
-        prop_assert!(got.depth == want.depth, "{}: {} depth differs with culling", what, m);
+        prop_assert_eq!(
+            want.stats.culled_rays,
+            0,
+            "{} {}: culled without culling",
+            what,
+            m
+        );
+        prop_assert!(
+            got.rgba == want.rgba,
+            "{}: {} image differs with culling",
+            what,
+            m
+        );
+        prop_assert!(
+            got.depth == want.depth,
+            "{}: {} depth differs with culling",
+            what,
+            m
+        );
         prop_assert_eq!(got.stats.rays, want.stats.rays, "{} {}", what, m);
         culled += got.stats.culled_rays;
     }
@@ -209,8 +231,14 @@ fn assert_same(scene: &Scene, cam: &Camera, isos: &[f64], look: &Look, what: &st
     for m in Method::ALL.iter().copied().filter(|m| m.is_exact()) {
         let want = draw(scene, m, isos, look, cam, false);
         let got = draw(scene, m, isos, look, cam, true);
-        assert_eq!(want.stats.culled_rays, 0, "{what} {m}: culled without culling");
-        assert!(got.rgba == want.rgba, "{what}: {m} image differs with culling");
+        assert_eq!(
+            want.stats.culled_rays, 0,
+            "{what} {m}: culled without culling"
+        );
+        assert!(
+            got.rgba == want.rgba,
+            "{what}: {m} image differs with culling"
+        );
         assert!(
             got.depth == want.depth,
             "{what}: {m} depth differs with culling"
@@ -316,7 +344,14 @@ fn a_single_active_node_at_tile_edges() {
 }
 
 /// Every crossing of the uncut ray through `(fx, fy)` (found by `dda`).
-fn crossings_of(p: &lipvol::Prepared<'_>, cam: &Camera, fx: f64, fy: f64, w: usize, h: usize) -> Vec<f64> {
+fn crossings_of(
+    p: &lipvol::Prepared<'_>,
+    cam: &Camera,
+    fx: f64,
+    fy: f64,
+    w: usize,
+    h: usize,
+) -> Vec<f64> {
     let ray = cam.ray_at(fx, fy, w, h);
     let Some(iray) = IndexRay::new(&p.grid, &ray) else {
         return Vec::new();
@@ -381,8 +416,14 @@ fn the_interval_check_meets_crossings_and_empty_tiles() {
     let mut rng = Rng(99);
     let scene = Scene::new(blobs([28, 25, 22], &mut rng, 6)).unwrap();
     let g = *scene.grid();
-    let cam = Camera::orbit(&g, 30.0, 20.0, None, Projection::Perspective { fov_deg: 30.0 })
-        .unwrap();
+    let cam = Camera::orbit(
+        &g,
+        30.0,
+        20.0,
+        None,
+        Projection::Perspective { fov_deg: 30.0 },
+    )
+    .unwrap();
     let p = scene.prepare(Method::Dda, 35.0).unwrap();
     let boxes = ActiveBoxes::of_level(scene.hierarchy(), 0, &IsoSet::one(35.0));
     let (w, h) = (64usize, 48usize);
@@ -399,7 +440,10 @@ fn the_interval_check_meets_crossings_and_empty_tiles() {
     }
     let (empty, total) = spans.empty_tiles();
     assert!(found > 200, "only {found} crossings");
-    assert!(empty > total / 5 && empty < total, "{empty} of {total} tiles empty");
+    assert!(
+        empty > total / 5 && empty < total,
+        "{empty} of {total} tiles empty"
+    );
 }
 
 /// The looks of the proptest and the hard cases for the iso set `isos`: the plain
@@ -572,7 +616,10 @@ fn hard_cases_draw_the_same_with_culling() {
         placed(&v, g)
     })
     .collect();
-    let sparse = vec![blobs([24, 20, 18], &mut rng, 2), mask_u8([14, 14, 14], &mut rng, 0.01)];
+    let sparse = vec![
+        blobs([24, 20, 18], &mut rng, 2),
+        mask_u8([14, 14, 14], &mut rng, 0.01),
+    ];
     for vol in thin.iter().chain(&oblique).chain(&sparse) {
         let (lo, hi) = vol.value_range();
         let samples = samples_f64(vol);
@@ -597,13 +644,18 @@ fn hard_cases_draw_the_same_with_culling() {
                         &[None]
                     };
                     for &level in levels {
-                        let what = format!("dims {:?} camera {c} isos {isos:?} look {l} level {level:?}", g.dims);
+                        let what = format!(
+                            "dims {:?} camera {c} isos {isos:?} look {l} level {level:?}",
+                            g.dims
+                        );
                         culled += same_at_level(&scene, cam, isos, look, (19, 13), level, &what)
                             .unwrap_or_else(|e| panic!("{e}"));
                         cases += 1;
                     }
                     let f = draw_prepared(
-                        &scene.prepare_set(Method::Dda, isos, &Default::default()).unwrap(),
+                        &scene
+                            .prepare_set(Method::Dda, isos, &Default::default())
+                            .unwrap(),
                         look,
                         cam,
                         (19, 13),
@@ -654,7 +706,11 @@ fn hard_cameras(g: &Grid) -> Vec<Camera> {
     cams.extend(at(mid, hi, persp));
     cams.extend(at(mid, lo, Projection::Perspective { fov_deg: 120.0 }));
     // Orthographic rays in the plane of a face (grazing it), and along an edge direction.
-    cams.extend(at([mid[0], lo[1] - 5.0, lo[2]], [mid[0], hi[1], lo[2]], ortho));
+    cams.extend(at(
+        [mid[0], lo[1] - 5.0, lo[2]],
+        [mid[0], hi[1], lo[2]],
+        ortho,
+    ));
     cams.extend(at(
         [lo[0] - 3.0, lo[1] - 3.0, mid[2]],
         [hi[0], hi[1], mid[2]],
