@@ -106,6 +106,37 @@ impl Variant {
     }
 }
 
+/// The scene each configuration renders from: with `Both`, the unculled ones get a second
+/// scene of the same samples, so that each configuration builds and fills its own
+/// per-threshold caches (`lipschitz+`'s leap map and its lazily computed cell masks)
+/// instead of finding them made by the other one's first render.
+pub(crate) fn scene_for<'s>(
+    v: &Variant,
+    culling: Culling,
+    scenes: &'s (Scene, Option<Scene>),
+) -> &'s Scene {
+    match (
+        &scenes.1,
+        culling == Culling::Both && v.method.is_exact() && !v.culling,
+    ) {
+        (Some(second), true) => second,
+        _ => &scenes.0,
+    }
+}
+
+/// The scenes [`scene_for`] picks from.
+pub(crate) fn scenes(
+    volume: &AnyVolume,
+    culling: Culling,
+) -> Result<(Scene, Option<Scene>), lipvol::Error> {
+    let first = Scene::new(volume.clone())?;
+    let second = match culling {
+        Culling::Both => Some(Scene::new(volume.clone())?),
+        _ => None,
+    };
+    Ok((first, second))
+}
+
 /// The configurations of `methods` under `culling`: with `Both`, each exact method culled
 /// and then not; a sampling method once (it is never culled).
 pub(crate) fn variants(methods: &[Method], culling: Culling) -> Vec<Variant> {
@@ -381,7 +412,8 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         "diff px"
     );
     for (case_index, case) in cases.iter().enumerate() {
-        let scene = Scene::new(case.volume.clone()).map_err(|e| CliError::core(&case.name, e))?;
+        let scenes = scenes(&case.volume, a.culling).map_err(|e| CliError::core(&case.name, e))?;
+        let scene = &scenes.0;
         let grid = *scene.grid();
         let min_spacing = grid.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
         for &iso in &case.isos {
@@ -390,11 +422,11 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                     lipvol::camera::DEFAULT_AZIMUTH + 360.0 * view as f64 / a.views as f64;
                 let camera = orbit_camera(&grid, azimuth, a.elevation)?;
                 let reference =
-                    dda_reference(&scene, iso, &camera, (width, height), &shading, &case.name)?;
+                    dda_reference(scene, iso, &camera, (width, height), &shading, &case.name)?;
                 let prepared: Vec<_> = variants
                     .iter()
                     .map(|v| {
-                        scene
+                        scene_for(v, a.culling, &scenes)
                             .prepare_with(v.method, iso, &options)
                             .map_err(|e| CliError::core("", e))
                     })
@@ -457,7 +489,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                         width,
                         height,
                         threads: rayon::current_num_threads(),
-                        build_once_ms: build_once_ms(method, &scene),
+                        build_once_ms: build_once_ms(method, scene),
                         build_per_iso_ms: 1e3 * prepared.build_seconds,
                         render_ms,
                         render_ms_all: times.clone(),

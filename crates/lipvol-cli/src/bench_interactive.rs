@@ -9,12 +9,12 @@ use std::time::Instant;
 
 use lipvol::camera::DEFAULT_AZIMUTH;
 use lipvol::render;
-use lipvol::{AnyVolume, Method, Scene, Shading, generate};
+use lipvol::{AnyVolume, Method, Shading, generate};
 use serde::Serialize;
 
 use crate::bench_cmd::{
     BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, orbit_camera,
-    read, variants,
+    read, scene_for, scenes, variants,
 };
 use crate::error::CliError;
 use crate::output::{check_writable, write_json};
@@ -130,7 +130,8 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         "volume", "method", "p50 ms", "p95 ms", "iso p50", "iso max", "rend p50", "diff px"
     );
     for case in cases(a)? {
-        let scene = Scene::new(case.volume).map_err(|e| CliError::core(&case.name, e))?;
+        let scenes = scenes(&case.volume, a.culling).map_err(|e| CliError::core(&case.name, e))?;
+        let scene = &scenes.0;
         let grid = *scene.grid();
         let tolerance =
             DEPTH_TOLERANCE_CELLS * grid.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -140,11 +141,11 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             let azimuth = DEFAULT_AZIMUTH + DEGREES_PER_FRAME * frame as f64;
             let camera = orbit_camera(&grid, azimuth, a.elevation)?;
             let reference =
-                dda_reference(&scene, iso, &camera, (width, height), &shading, &case.name)?;
+                dda_reference(scene, iso, &camera, (width, height), &shading, &case.name)?;
             for variant in &variants {
                 let method = variant.method;
                 let start = Instant::now();
-                let prepared = scene
+                let prepared = scene_for(variant, a.culling, &scenes)
                     .prepare_with(method, iso, &lipvol::method::MethodOptions { step: a.step })
                     .map_err(|e| CliError::core(&case.name, e))?;
                 let f = render::render(
