@@ -616,7 +616,7 @@ fn hard_cases_draw_the_same_with_culling() {
         placed(&v, g)
     })
     .collect();
-    let sparse = vec![
+    let sparse = [
         blobs([24, 20, 18], &mut rng, 2),
         mask_u8([14, 14, 14], &mut rng, 0.01),
     ];
