@@ -217,7 +217,7 @@ impl Camera {
         let aspect = width as f64 / height as f64;
         let (x, y) = match self.projection {
             Projection::Perspective { .. } => {
-                if !(z > 0.0) {
+                if z.is_nan() || z <= 0.0 {
                     return None;
                 }
                 let h = self.tan_half;

@@ -219,7 +219,7 @@ impl TileSpans {
                 }
             }
             let span = if perspective {
-                if !(depth_hi > 0.0) {
+                if depth_hi <= 0.0 {
                     continue; // entirely behind the eye: no ray reaches it
                 }
                 let gap2: f64 = (0..3)

@@ -276,7 +276,9 @@ impl Look {
         }
     }
 
-    /// Colour, depth and work of pixel `(px, py)` of a `width x height` image.
+    /// Colour, depth and work of pixel `(px, py)` of a `width x height` image; its primary
+    /// rays are searched within `span` (its tile's culling interval, [`crate::cull`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn pixel(
         &self,
         prepared: &Prepared<'_>,
