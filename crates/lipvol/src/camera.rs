@@ -157,6 +157,62 @@ impl Camera {
         1.02 * diameter
     }
 
+    /// The camera with these axes, as [`Camera::look_at`] made them (for a camera sent
+    /// to another process as numbers: its rays are the original's bit for bit, since
+    /// `tan(fov/2)` is recomputed by the same formula). The axes must be finite; they are
+    /// not re-orthonormalised.
+    pub fn from_parts(
+        eye: [f64; 3],
+        forward: [f64; 3],
+        right: [f64; 3],
+        up: [f64; 3],
+        projection: Projection,
+    ) -> Result<Camera> {
+        if [eye, forward, right, up].iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::BadCamera("eye and view axes must be finite".into()));
+        }
+        let tan_half = match projection {
+            Projection::Perspective { fov_deg } if fov_deg > 0.0 && fov_deg < 180.0 => {
+                (0.5 * fov_deg.to_radians()).tan()
+            }
+            Projection::Orthographic { height } if height.is_finite() && height > 0.0 => 1.0,
+            _ => return Err(Error::BadCamera(format!("bad projection {projection:?}"))),
+        };
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up,
+            projection,
+            tan_half,
+        })
+    }
+
+    /// Image position `(fx, fy)` in pixels (the inverse of [`Camera::ray_at`]) of world
+    /// point `p`; `None` when `p` is not in front of a perspective camera's eye.
+    pub fn project(&self, p: [f64; 3], width: usize, height: usize) -> Option<(f64, f64)> {
+        let aspect = width as f64 / height as f64;
+        let v = sub(p, self.eye);
+        let (x, y) = match self.projection {
+            Projection::Perspective { .. } => {
+                let z = dot(v, self.forward);
+                if !(z > 0.0) {
+                    return None;
+                }
+                let h = self.tan_half;
+                (dot(v, self.right) / (z * h * aspect), dot(v, self.up) / (z * h))
+            }
+            Projection::Orthographic { height } => (
+                dot(v, self.right) / (0.5 * height * aspect),
+                dot(v, self.up) / (0.5 * height),
+            ),
+        };
+        Some((
+            0.5 * (x + 1.0) * width as f64,
+            0.5 * (1.0 - y) * height as f64,
+        ))
+    }
+
     /// The world ray through the centre of pixel `(px, py)` of a `width x height` image.
     #[inline]
     pub fn ray(&self, px: usize, py: usize, width: usize, height: usize) -> Ray {

@@ -98,16 +98,7 @@ impl<'a, T: Voxel> Field<'a, T> {
     /// face of the volume belongs to the last cell).
     #[inline]
     pub fn cell_of(&self, p: [f64; 3]) -> [usize; 3] {
-        let mut c = [0usize; 3];
-        for a in 0..3 {
-            let f = p[a].floor();
-            c[a] = if f <= 0.0 {
-                0
-            } else {
-                (f as usize).min(self.cells[a] - 1)
-            };
-        }
-        c
+        cell_holding(p, self.cells)
     }
 
     /// Field value at index-space point `p` (clamped into the volume).
@@ -129,40 +120,77 @@ impl<'a, T: Voxel> Field<'a, T> {
     /// axis-aligned grids, else through [`Grid::gradient_to_world`].
     #[inline]
     pub fn sample_gradient(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
-        let idx = [i, j, k];
-        let mut g = [0.0; 3];
-        for a in 0..3 {
-            let n = self.dims[a];
-            let (lo, hi) = (idx[a].saturating_sub(1), (idx[a] + 1).min(n - 1));
-            let mut plo = idx;
-            let mut phi = idx;
-            plo[a] = lo;
-            phi[a] = hi;
-            let diff = self.at(phi[0], phi[1], phi[2]) - self.at(plo[0], plo[1], plo[2]);
-            g[a] = diff / ((hi - lo) as f64 * self.axis_spacing[a]);
-        }
-        g
+        sample_gradient_of(|i, j, k| self.at(i, j, k), self.dims, self.axis_spacing, [i, j, k])
     }
 
     /// The shading gradient: central-difference gradients at the 8 corners of the cell
     /// holding `p`, trilinearly interpolated, per index axis as in [`Field::sample_gradient`]. Smooth across faces, unlike
     /// [`Field::analytic_gradient`].
     pub fn smooth_gradient(&self, p: [f64; 3]) -> [f64; 3] {
-        let c = self.cell_of(p);
-        let [u, v, w] = local_coords(p, c);
-        let mut g = [0.0; 3];
-        for corner in 0..8 {
-            let (a, b, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
-            let wt = (if a == 1 { u } else { 1.0 - u })
-                * (if b == 1 { v } else { 1.0 - v })
-                * (if cc == 1 { w } else { 1.0 - w });
-            let gs = self.sample_gradient(c[0] + a, c[1] + b, c[2] + cc);
-            for k in 0..3 {
-                g[k] += wt * gs[k];
-            }
-        }
-        g
+        smooth_gradient_of(|i, j, k| self.at(i, j, k), self.dims, self.axis_spacing, p)
     }
+}
+
+/// The cell holding index-space point `p` on a lattice of `cells` cells per axis, clamped
+/// into it ([`Field::cell_of`]).
+#[inline]
+pub fn cell_holding(p: [f64; 3], cells: [usize; 3]) -> [usize; 3] {
+    let mut c = [0usize; 3];
+    for a in 0..3 {
+        let f = p[a].floor();
+        c[a] = if f <= 0.0 {
+            0
+        } else {
+            (f as usize).min(cells[a] - 1)
+        };
+    }
+    c
+}
+
+/// [`Field::sample_gradient`] over any reader `at` of a lattice of `dims` samples (a block
+/// of a larger volume reads its own part of the whole lattice, [`crate::window`]).
+#[inline]
+pub fn sample_gradient_of(
+    at: impl Fn(usize, usize, usize) -> f64,
+    dims: [usize; 3],
+    axis_spacing: [f64; 3],
+    idx: [usize; 3],
+) -> [f64; 3] {
+    let mut g = [0.0; 3];
+    for a in 0..3 {
+        let n = dims[a];
+        let (lo, hi) = (idx[a].saturating_sub(1), (idx[a] + 1).min(n - 1));
+        let mut plo = idx;
+        let mut phi = idx;
+        plo[a] = lo;
+        phi[a] = hi;
+        let diff = at(phi[0], phi[1], phi[2]) - at(plo[0], plo[1], plo[2]);
+        g[a] = diff / ((hi - lo) as f64 * axis_spacing[a]);
+    }
+    g
+}
+
+/// [`Field::smooth_gradient`] over any reader `at` of a lattice of `dims` samples.
+pub fn smooth_gradient_of(
+    at: impl Fn(usize, usize, usize) -> f64,
+    dims: [usize; 3],
+    axis_spacing: [f64; 3],
+    p: [f64; 3],
+) -> [f64; 3] {
+    let c = cell_holding(p, [dims[0] - 1, dims[1] - 1, dims[2] - 1]);
+    let [u, v, w] = local_coords(p, c);
+    let mut g = [0.0; 3];
+    for corner in 0..8 {
+        let (a, b, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+        let wt = (if a == 1 { u } else { 1.0 - u })
+            * (if b == 1 { v } else { 1.0 - v })
+            * (if cc == 1 { w } else { 1.0 - w });
+        let gs = sample_gradient_of(&at, dims, axis_spacing, [c[0] + a, c[1] + b, c[2] + cc]);
+        for k in 0..3 {
+            g[k] += wt * gs[k];
+        }
+    }
+    g
 }
 
 /// `p - c`: coordinates of `p` local to cell `c` (in `[0,1]` when `p` is inside it).

@@ -40,6 +40,7 @@ pub mod traversal;
 pub mod values;
 pub mod view;
 pub mod volume;
+pub mod window;
 
 pub use camera::{Camera, Projection};
 pub use crossing::{Crossing, IsoSet, Segment};

@@ -109,6 +109,31 @@ impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
         Some((q, probe))
     }
 
+    /// A tracker that starts on a known side of every iso-value (`above`), with no
+    /// crossing yet, over the segment `[t0, t1]`: what [`Tracker::begin`] leaves after a
+    /// start sample strictly on that side. A block of a larger volume
+    /// ([`crate::window`]) does not see the ray's entry into the volume, so it walks with
+    /// each side given.
+    #[inline(always)]
+    pub fn on_side(
+        isos: &'q IsoSet,
+        above: bool,
+        t0: f64,
+        t1: f64,
+        sink: &'q mut S,
+    ) -> Tracker<'q, S> {
+        Tracker {
+            isos,
+            state: [IsoState {
+                above: Some(above),
+                t_last: f64::NEG_INFINITY,
+            }; MAX_ISOS],
+            t0,
+            t1,
+            sink,
+        }
+    }
+
     /// `min_i |value - T_i|`, for Lipschitz steps.
     #[inline(always)]
     pub fn gap(&self, value: f64) -> f64 {

@@ -54,6 +54,26 @@ impl Walker {
         }
     }
 
+    /// A walker at parameter `t` (clamped into `[t_min, t_max]`) whose cell is kept inside
+    /// the box of cells `lo..hi` (the part of a larger grid one block owns, see
+    /// [`crate::window`]): the cell holding `p(t)` by [`IndexRay::cell_at`]'s rule on the
+    /// whole grid of `cell_dims` cells, clamped into the box, so that a point rounded just
+    /// outside the face the ray enters through still starts in the cell it enters.
+    #[inline]
+    pub fn start_in(
+        ray: &IndexRay,
+        t: f64,
+        lo: [i64; 3],
+        hi: [i64; 3],
+        cell_dims: [usize; 3],
+    ) -> Walker {
+        let mut w = Walker::start_at(ray, t, cell_dims);
+        for a in 0..3 {
+            w.cell[a] = w.cell[a].clamp(lo[a], hi[a] - 1);
+        }
+        w
+    }
+
     /// Current ray parameter.
     #[inline(always)]
     pub fn t(&self) -> f64 {

@@ -1,0 +1,391 @@
+//! One block of a larger volume, rendered so that the blocks' results merge into the
+//! whole volume's first-hit image bit for bit (`lipvol.dask` renders a Dask array this way).
+//!
+//! **Same ray, offset samples.** A block rendered as a volume of its own, with its origin
+//! moved to its first sample, would trace `o' - k` instead of `o'`: `p(t) = o' + t d'`
+//! then rounds at another magnitude, every cell's local coordinates change in the last
+//! bits, and depths (even hits of grazing rays) differ. Here every ray is the *whole*
+//! grid's [`IndexRay`] (same `o'`, `d'`, `1/d'`, `[t_min, t_max]`), cells are named by
+//! their index in the whole grid, and only the sample reads subtract the block's integer
+//! offset (an index, never a coordinate). So a cell of the block is solved from the same
+//! corners, the same `box_interval` and the same entry point as in the whole-volume walk:
+//! [`CellCubic`](crate::cell::CellCubic) and every crossing it gives are identical.
+//!
+//! **Which cells.** A block owns the cells `lo..hi` (half-open, whole-grid indices); the
+//! blocks of a volume partition its cells, and neighbours share the samples on their common
+//! face (the one-sample overlap), so the trilinear field is continuous and each cell's
+//! corners are read by exactly one block. The block walks from `t_in` of its closed box
+//! `[lo, hi]` (`box_interval`, the formula of every cell) to where the walker leaves it.
+//! For a cell inside the box, clipping the ray to the box first changes neither end of the
+//! cell's interval (`(k - o) / d` is monotone in `k`), so the block sees each cell's
+//! segment exactly as the whole walk does. On an axis the ray does not move along, the
+//! whole walk stays in cell `floor(o)` (clamped), so only the block holding that cell
+//! walks the ray: a ray lying in a shared face is walked once, by the block the whole
+//! walk uses. Cells are skipped when the block's hierarchy (built once over its stored
+//! samples) proves their node holds no crossing; a skipped cell leaves the per-ray state
+//! unchanged in the whole walk too (its range excludes `T`), and the walker moves by the
+//! one boundary rule ([`Walker::leave_box`]) that every exact method uses.
+//!
+//! **Why the minimum over blocks is the first hit.** The first hit is the first point
+//! where `F = f - T` leaves the side the ray started on at its entry into the volume
+//! ([`crate::traversal`]'s tracker). Until that hit the state is only that side, so each
+//! cell's answer depends on the cubic and the side alone. A block that does not hold the
+//! entry does not know the side, so it walks with *both* sides given
+//! ([`BlockRay::hit`]: first leaving of "below" and of "above"); the one block whose cells
+//! hold the walker's first cell reads the start sample as the whole walk does and reports
+//! the side ([`BlockRay::entry`]). For that side `s`, the cells of all blocks in ray order
+//! are the whole walk's cells, each block's first reporting cell is the whole walk's first
+//! reporting cell among its own, and crossings grow along the ray: so `min_B hit_B(s)` is
+//! the whole walk's first hit. A hit on a shared face is reported by the cell before it
+//! (its exit) or after it (its entry), whichever the whole walk reports it in, and both
+//! blocks hold those cells; both may report it, and then with the same `t`.
+//!
+//! **Colour.** The shading gradient at the hit (central differences at the 8 corners of
+//! the cell holding it) reads samples up to two beyond the cell, so a block stores a halo
+//! of two samples past its cells (clipped to the volume) and shades in whole-grid
+//! coordinates with the whole grid's one-sided rule at the volume's faces: the colour of a
+//! hit is the same in every block that finds it, and the same as the whole render's.
+
+use rayon::prelude::*;
+use std::time::Instant;
+
+use crate::camera::Camera;
+use crate::crossing::{FirstHit, Flow, IsoSet};
+use crate::error::{Error, Result};
+use crate::field::{Field, smooth_gradient_of, trilinear};
+use crate::hierarchy::Hierarchy;
+use crate::ray::IndexRay;
+use crate::shading::Shading;
+use crate::stats::{RayLog, RenderStats};
+use crate::traversal::Walker;
+use crate::traversal::tracker::Tracker;
+use crate::volume::{AnyVolume, Grid, Voxel};
+use crate::with_volume;
+
+/// Samples a block stores past its cells on every side (clipped to the volume): the
+/// shading gradient reads two beyond the cell holding a hit.
+pub const HALO: usize = 2;
+
+/// One block of a larger volume: its stored samples (cells plus halo), its hierarchy
+/// (built once), and where it lies in the whole grid.
+pub struct Block {
+    whole: Grid,
+    /// Whole-grid index of the first stored sample.
+    stored_lo: [usize; 3],
+    stored: AnyVolume,
+    hierarchy: Hierarchy,
+    /// The owned cells `lo..hi`, whole-grid indices.
+    lo: [usize; 3],
+    hi: [usize; 3],
+}
+
+/// What one block found along one ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlockRay {
+    /// 0: the ray's first cell in the volume is not in this block; 1: it is, and the
+    /// start sample is below `T`; 2: above. On the surface at the start, `hit` is the start
+    /// for both sides.
+    pub entry: u8,
+    /// First crossing in this block for a ray that reached it below (`[0]`) or above
+    /// (`[1]`) `T`; +inf for none.
+    pub hit: [f64; 2],
+}
+
+/// A block's part of a frame: the pixels of its screen footprint `x0..x0+w, y0..y0+h`.
+#[derive(Clone, Debug)]
+pub struct BlockFrame {
+    pub x0: usize,
+    pub y0: usize,
+    pub w: usize,
+    pub h: usize,
+    /// Per pixel, [`BlockRay::entry`].
+    pub entry: Vec<u8>,
+    /// Per side, per pixel: the hit parameter (+inf for none).
+    pub hit: [Vec<f64>; 2],
+    /// Per side, per pixel: RGBA of the hit (the background where none).
+    pub rgba: [Vec<u8>; 2],
+    /// Cells whose corners this block read, per pixel.
+    pub work: Vec<u32>,
+    pub stats: RenderStats,
+    pub render_seconds: f64,
+}
+
+impl Block {
+    /// The block of `whole` owning cells `lo..hi`, whose stored samples (`stored`, on its
+    /// own grid) start at whole-grid sample `stored_lo`. Checks that the stored samples
+    /// cover the cells and lie in the volume, and that they are finite; builds the
+    /// hierarchy.
+    pub fn new(
+        whole: Grid,
+        stored_lo: [usize; 3],
+        stored: AnyVolume,
+        lo: [usize; 3],
+        hi: [usize; 3],
+    ) -> Result<Block> {
+        let dims = stored.grid().dims;
+        for a in 0..3 {
+            let fits = stored_lo[a] + dims[a] <= whole.dims[a];
+            let covers = stored_lo[a] <= lo[a] && hi[a] < stored_lo[a] + dims[a];
+            if !(lo[a] < hi[a] && hi[a] < whole.dims[a] && fits && covers) {
+                return Err(Error::Invalid(format!(
+                    "block cells {lo:?}..{hi:?} from samples {dims:?} at {stored_lo:?} do not fit a volume of {:?} samples",
+                    whole.dims
+                )));
+            }
+        }
+        if let Some((count, first)) = stored.non_finite() {
+            return Err(Error::NonFinite { count, first });
+        }
+        let hierarchy = with_volume!(&stored, v => Hierarchy::build(&Field::new(v)));
+        Ok(Block {
+            whole,
+            stored_lo,
+            stored,
+            hierarchy,
+            lo,
+            hi,
+        })
+    }
+
+    pub fn hierarchy(&self) -> &Hierarchy {
+        &self.hierarchy
+    }
+
+    /// Bytes held: the stored samples and the hierarchy.
+    pub fn memory_bytes(&self) -> usize {
+        self.stored.byte_size() + self.hierarchy.memory_bytes()
+    }
+
+    /// The pixels whose rays may meet the block's box: the bounding rectangle of its
+    /// corners' projections, one pixel wider each side (the whole image when a corner is
+    /// not in front of a perspective eye). `None` when it is off the image.
+    pub fn footprint(
+        &self,
+        camera: &Camera,
+        width: usize,
+        height: usize,
+    ) -> Option<(usize, usize, usize, usize)> {
+        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for corner in 0..8 {
+            let pick = |a: usize| {
+                (if corner >> a & 1 == 1 { self.hi[a] } else { self.lo[a] }) as f64
+            };
+            let world = self.whole.index_to_world([pick(0), pick(1), pick(2)]);
+            let Some((fx, fy)) = camera.project(world, width, height) else {
+                return Some((0, 0, width, height));
+            };
+            (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(fx), x_hi.max(fx), y_lo.min(fy), y_hi.max(fy));
+        }
+        // Pixel p's ray passes through p + 0.5; keep every p within a pixel of the box.
+        let span = |lo: f64, hi: f64, n: usize| -> Option<(usize, usize)> {
+            let a = (lo - 1.5).floor().max(0.0);
+            let b = (hi + 0.5).ceil().min(n as f64);
+            (a.is_finite() && b.is_finite() && a < b).then_some((a as usize, b as usize))
+        };
+        let (x0, x1) = span(x_lo, x_hi, width)?;
+        let (y0, y1) = span(y_lo, y_hi, height)?;
+        Some((x0, y0, x1 - x0, y1 - y0))
+    }
+
+    /// Renders the block's footprint for threshold `iso` with the headlight `shading`.
+    pub fn render(
+        &self,
+        camera: &Camera,
+        width: usize,
+        height: usize,
+        iso: f64,
+        shading: &Shading,
+    ) -> Result<BlockFrame> {
+        crate::render::check_image_size(width, height)?;
+        shading.check()?;
+        let isos = IsoSet::single(iso)?;
+        let start = Instant::now();
+        let (x0, y0, w, h) = self.footprint(camera, width, height).unwrap_or((0, 0, 0, 0));
+        let rows: Vec<_> = (y0..y0 + h)
+            .into_par_iter()
+            .map(|py| with_volume!(&self.stored, v => self.render_row(&Field::new(v), camera, (width, height), py, (x0, w), &isos, shading)))
+            .collect();
+        let mut frame = BlockFrame {
+            x0,
+            y0,
+            w,
+            h,
+            entry: Vec::with_capacity(w * h),
+            hit: [Vec::with_capacity(w * h), Vec::with_capacity(w * h)],
+            rgba: [Vec::with_capacity(4 * w * h), Vec::with_capacity(4 * w * h)],
+            work: Vec::with_capacity(w * h),
+            stats: RenderStats::default(),
+            render_seconds: 0.0,
+        };
+        for row in rows {
+            frame.entry.extend(row.entry);
+            for s in 0..2 {
+                frame.hit[s].extend(&row.hit[s]);
+                frame.rgba[s].extend(&row.rgba[s]);
+            }
+            frame.work.extend(row.work);
+            frame.stats.merge(&row.stats);
+        }
+        frame.render_seconds = start.elapsed().as_secs_f64();
+        Ok(frame)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn render_row<T: Voxel>(
+        &self,
+        field: &Field<'_, T>,
+        camera: &Camera,
+        (width, height): (usize, usize),
+        py: usize,
+        (x0, w): (usize, usize),
+        isos: &IsoSet,
+        shading: &Shading,
+    ) -> Row {
+        let mut row = Row::default();
+        for px in x0..x0 + w {
+            let ray = camera.ray(px, py, width, height);
+            let mut log = RayLog::new();
+            let found = IndexRay::new(&self.whole, &ray).map(|iray| (self.trace(field, &iray, isos, &mut log), iray));
+            let (entry, hit) = found.map_or((0, [f64::INFINITY; 2]), |(r, _)| (r.entry, r.hit));
+            row.entry.push(entry);
+            for s in 0..2 {
+                row.hit[s].push(hit[s]);
+                let px = match found {
+                    Some((_, iray)) if hit[s].is_finite() => {
+                        shading.shade(self.gradient(field, iray.at(hit[s])), ray.dir)
+                    }
+                    _ => shading.background,
+                };
+                row.rgba[s].extend_from_slice(&px);
+            }
+            row.work.push(log.samples);
+            let any = hit.iter().any(|t| t.is_finite());
+            row.stats.add(&log, found.is_some(), any, found.map_or(0.0, |(_, r)| r.cells_per_t));
+        }
+        row
+    }
+
+    /// The 8 corners of whole-grid cell `c` (inside the stored samples).
+    #[inline(always)]
+    fn corners<T: Voxel>(&self, field: &Field<'_, T>, c: [i64; 3]) -> [f64; 8] {
+        let s = self.stored_lo;
+        field.corners([
+            c[0] as usize - s[0],
+            c[1] as usize - s[1],
+            c[2] as usize - s[2],
+        ])
+    }
+
+    /// The world shading gradient at whole-grid index point `p`, as
+    /// [`crate::Prepared::gradient`] gives it on the whole volume.
+    fn gradient<T: Voxel>(&self, field: &Field<'_, T>, p: [f64; 3]) -> [f64; 3] {
+        let s = self.stored_lo;
+        let at = |i: usize, j: usize, k: usize| field.at(i - s[0], j - s[1], k - s[2]);
+        let g = smooth_gradient_of(at, self.whole.dims, self.whole.spacing, p);
+        self.whole.gradient_to_world(g)
+    }
+
+    /// This block's answer for one ray of the whole grid (see the module notes).
+    pub fn trace_ray<T: Voxel>(&self, field: &Field<'_, T>, ray: &IndexRay, iso: f64) -> Result<BlockRay> {
+        let isos = IsoSet::single(iso)?;
+        Ok(self.trace(field, ray, &isos, &mut RayLog::new()))
+    }
+
+    fn trace<T: Voxel>(&self, field: &Field<'_, T>, ray: &IndexRay, isos: &IsoSet, log: &mut RayLog) -> BlockRay {
+        let none = BlockRay {
+            entry: 0,
+            hit: [f64::INFINITY; 2],
+        };
+        let cells = self.whole.cell_dims();
+        let lo = self.lo.map(|v| v as i64);
+        let hi = self.hi.map(|v| v as i64);
+        let inside = |c: [i64; 3]| (0..3).all(|a| lo[a] <= c[a] && c[a] < hi[a]);
+        // On an axis the ray does not move along, the whole walk stays in the cell
+        // `cell_at` names; only the block holding it walks the ray.
+        let first = ray.cell_at(ray.t_min, cells);
+        if (0..3).any(|a| ray.d[a] == 0.0 && !(lo[a] <= first[a] && first[a] < hi[a])) {
+            return none;
+        }
+        let mut entry = 0;
+        if inside(first) {
+            // The whole walk's start sample (`Probe::read` on the first cell).
+            let corners = self.corners(field, first);
+            let p = ray.at(ray.t_min);
+            let local = [0, 1, 2].map(|a| p[a] - first[a] as f64);
+            let value = trilinear(&corners, local);
+            log.sample(ray.t_min);
+            if value == isos.values()[0] {
+                return BlockRay {
+                    entry: 1,
+                    hit: [ray.t_min; 2],
+                };
+            }
+            entry = if value > isos.values()[0] { 2 } else { 1 };
+        }
+        let (t_in, t_out) = ray.box_interval(lo, hi);
+        if t_in > t_out {
+            return BlockRay { entry, ..none };
+        }
+        let mut w = Walker::start_in(ray, t_in, lo, hi, cells);
+        let mut sinks = [FirstHit::default(), FirstHit::default()];
+        let [below, above] = &mut sinks;
+        let mut trackers = [
+            Tracker::on_side(isos, false, ray.t_min, ray.t_max, below),
+            Tracker::on_side(isos, true, ray.t_min, ray.t_max, above),
+        ];
+        let mut done = [false; 2];
+        let levels = &self.hierarchy.levels;
+        let s = self.stored_lo.map(|v| v as i64);
+        let stored_cells = self.stored.grid().cell_dims().map(|v| v as i64);
+        let iso = isos.values()[0];
+        loop {
+            let c = w.cell();
+            let local = [0, 1, 2].map(|a| (c[a] - s[a]) as usize);
+            let empty_level = (0..levels.len())
+                .take_while(|&k| !levels[k].may_contain_cell(local, iso))
+                .last();
+            let moved = match empty_level {
+                None => {
+                    let corners = self.corners(field, c);
+                    log.sample(w.t());
+                    for k in 0..2 {
+                        if !done[k] && trackers[k].solve_cell(ray, c, &corners) == Flow::Stop {
+                            done[k] = true;
+                        }
+                    }
+                    if done[0] && done[1] {
+                        break;
+                    }
+                    w.leave_box(ray, c, [c[0] + 1, c[1] + 1, c[2] + 1])
+                }
+                Some(k) => {
+                    // The largest node around `c` that holds no crossing, in whole-grid cells.
+                    let shift = levels[k].shift;
+                    let mut nlo = [0; 3];
+                    let mut nhi = [0; 3];
+                    for a in 0..3 {
+                        let l = ((local[a] as i64) >> shift) << shift;
+                        nlo[a] = s[a] + l;
+                        nhi[a] = s[a] + (l + (1 << shift)).min(stored_cells[a]);
+                    }
+                    w.leave_box(ray, nlo, nhi)
+                }
+            };
+            if !moved || !inside(w.cell()) {
+                break;
+            }
+        }
+        log.exit(t_out);
+        let hit = sinks.map(|s| s.hit.map_or(f64::INFINITY, |c| c.t));
+        BlockRay { entry, hit }
+    }
+}
+
+#[derive(Default)]
+struct Row {
+    entry: Vec<u8>,
+    hit: [Vec<f64>; 2],
+    rgba: [Vec<u8>; 2],
+    work: Vec<u32>,
+    stats: RenderStats,
+}
