@@ -20,13 +20,14 @@ VENV=${LIPVOL_VENV:-.venv}
 # pydicom (pure Python, ~11 s to install here) writes the synthetic DICOM series of
 # tests/python/test_interop_imaging.py. pip `vtk` (~570 MB, ~45 s) and SimpleITK are not
 # installed: their tests skip; the Rust tests read committed files VTK wrote.
-DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom selenium)
+# dask[distributed] runs tests/python/test_dask.py on a LocalCluster of worker processes.
+DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom selenium "dask[distributed]")
 
 if [ ! -x "$VENV/bin/python" ]; then
     echo "== creating $VENV"
     "$PY" -m venv "$VENV"
 fi
-if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, selenium" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, selenium, dask, distributed" 2>/dev/null; then
     echo "== installing ${DEPS[*]}"
     "$VENV/bin/python" -m pip install -q --upgrade pip
     "$VENV/bin/python" -m pip install -q "${DEPS[@]}"

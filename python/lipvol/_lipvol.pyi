@@ -458,3 +458,48 @@ class Viewer:
     def __exit__(self, *args: Any) -> None: ...
 
 def _view(renderer: Renderer, port: int = 0, host: str = "127.0.0.1", name: str = "volume") -> Viewer: ...
+
+# lipvol.dask's native half (private: use lipvol.dask.render).
+class _Block:
+    def __init__(
+        self,
+        volume: Volume,
+        dims: Tuple[int, int, int],
+        spacing: Tuple[float, float, float],
+        origin: Tuple[float, float, float],
+        stored_lo: Tuple[int, int, int],
+        lo: Tuple[int, int, int],
+        hi: Tuple[int, int, int],
+    ) -> None: ...
+    @property
+    def build_seconds(self) -> float: ...
+    @property
+    def memory_bytes(self) -> int: ...
+    def surface_cells(self, iso: float) -> Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]]: ...
+    def render(self, view: Dict[str, Any], width: int, height: int, iso: float) -> Dict[str, Any]: ...
+
+def _camera_frames_surface(camera: Optional[Camera] = None) -> bool: ...
+def _dask_view(
+    camera: Optional[Camera],
+    dims: Tuple[int, int, int],
+    spacing: Tuple[float, float, float],
+    origin: Tuple[float, float, float],
+    width: int,
+    height: int,
+    shading: Any = None,
+    color: Any = None,
+    background: Any = None,
+    surface: Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]] = None,
+    iso: float = 0.0,
+) -> Dict[str, Any]: ...
+def _render_result(
+    image: npt.NDArray[np.uint8],
+    depth: npt.NDArray[np.float32],
+    work: npt.NDArray[np.uint32],
+    stats: Dict[str, Any],
+    iso: float,
+    method: str,
+    width: int,
+    height: int,
+    interval: Tuple[float, float],
+) -> RenderResult: ...

@@ -227,6 +227,26 @@ impl PyCamera {
         Ok(self.spec().resolve(scene, iso, width, height)?.camera)
     }
 
+    /// Whether resolving this camera needs the box of the surface (an orbit without a
+    /// distance that frames the surface, the default): `lipvol.dask` then asks its blocks.
+    pub fn frames_surface(&self) -> bool {
+        matches!(self.spec, Spec::Orbit { distance: None, .. })
+            && self.aim.frame == Framing::Surface
+    }
+
+    /// The core camera for a `width x height` image of a volume on `grid`, an automatic
+    /// framing fitting `framed` (`Err(note)`: the whole volume), as
+    /// [`PyCamera::resolve_scene`] resolves it once it has found the surface's box.
+    pub fn resolve_framed(
+        &self,
+        grid: &Grid,
+        framed: Result<([f64; 3], [f64; 3]), String>,
+        width: usize,
+        height: usize,
+    ) -> lipvol::Result<Camera> {
+        Ok(self.spec().resolve_in(grid, framed, width, height)?.camera)
+    }
+
     /// The core camera for a `width x height` image of a volume on `grid` without an
     /// iso-value: the framing fits the whole volume (`--frame volume`).
     pub fn resolve(&self, grid: &Grid, width: usize, height: usize) -> lipvol::Result<Camera> {

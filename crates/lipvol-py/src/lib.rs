@@ -4,6 +4,7 @@
 //! - [`volume`]: `Volume.from_numpy` (zero-copy over C-contiguous arrays) and `open`.
 //! - [`renderer`]: `Renderer` (the hierarchy, built once), `render`, `trace`, `RenderResult`.
 //! - [`camera`]: `Camera` (orbit / look-at, perspective / orthographic) and `Shading`.
+//! - [`dask`]: `lipvol.dask`'s blocks (`_Block`), views and merged results.
 //! - [`view`]: `lipvol.view`'s server (the browser viewer) on a background thread.
 //! - [`run`]: running core work with the GIL released while Ctrl-C stays responsive.
 //! - [`errors`]: core and I/O errors as Python exceptions.
@@ -13,6 +14,7 @@
 
 mod args;
 mod camera;
+mod dask;
 mod errors;
 mod look;
 mod renderer;
@@ -33,6 +35,10 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::PyCamera>()?;
     m.add_class::<camera::PyShading>()?;
     m.add_function(wrap_pyfunction!(volume::open, m)?)?;
+    m.add_class::<dask::PyBlock>()?;
+    m.add_function(wrap_pyfunction!(dask::_dask_view, m)?)?;
+    m.add_function(wrap_pyfunction!(dask::_camera_frames_surface, m)?)?;
+    m.add_function(wrap_pyfunction!(dask::_render_result, m)?)?;
     m.add_class::<view::PyViewer>()?;
     m.add_function(wrap_pyfunction!(view::_view, m)?)?;
     m.add("FileFormatError", errors::file_format_error(py)?)?;

@@ -538,7 +538,7 @@ fn histogram<'py>(py: Python<'py>, h: &StepHistogram) -> PyResult<Py<PyAny>> {
     Ok((edges, counts).into_pyobject(py)?.into_any().unbind())
 }
 
-fn camera_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<PyCamera> {
+pub(crate) fn camera_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<PyCamera> {
     match obj.filter(|o| !o.is_none()) {
         None => Ok(PyCamera::default()),
         Some(o) => o.cast::<PyCamera>().map(|c| *c.get()).map_err(|_| {
@@ -667,6 +667,35 @@ pub struct PyRenderResult {
 }
 
 impl PyRenderResult {
+    /// A result from arrays made elsewhere (`lipvol.dask` merges its blocks' images),
+    /// shapes and dtypes checked by the caller.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_parts(
+        image: Py<PyAny>,
+        depth: Py<PyAny>,
+        work: Py<PyAny>,
+        stats: Py<PyDict>,
+        iso: f64,
+        method: &'static str,
+        (width, height): (usize, usize),
+        (started, finished): (f64, f64),
+    ) -> PyRenderResult {
+        PyRenderResult {
+            image,
+            depth,
+            work,
+            stats,
+            iso,
+            isos: vec![iso],
+            method,
+            width,
+            height,
+            steps: None,
+            started,
+            finished,
+        }
+    }
+
     /// The current RGBA bytes of `image` (which the caller may have edited in place).
     fn rgba(&self, py: Python<'_>) -> PyResult<Vec<u8>> {
         let img = self

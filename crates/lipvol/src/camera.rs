@@ -168,7 +168,11 @@ impl Camera {
         up: [f64; 3],
         projection: Projection,
     ) -> Result<Camera> {
-        if [eye, forward, right, up].iter().flatten().any(|v| !v.is_finite()) {
+        if [eye, forward, right, up]
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite())
+        {
             return Err(Error::BadCamera("eye and view axes must be finite".into()));
         }
         let tan_half = match projection {
@@ -200,7 +204,10 @@ impl Camera {
                     return None;
                 }
                 let h = self.tan_half;
-                (dot(v, self.right) / (z * h * aspect), dot(v, self.up) / (z * h))
+                (
+                    dot(v, self.right) / (z * h * aspect),
+                    dot(v, self.up) / (z * h),
+                )
             }
             Projection::Orthographic { height } => (
                 dot(v, self.right) / (0.5 * height * aspect),

@@ -120,7 +120,12 @@ impl<'a, T: Voxel> Field<'a, T> {
     /// axis-aligned grids, else through [`Grid::gradient_to_world`].
     #[inline]
     pub fn sample_gradient(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
-        sample_gradient_of(|i, j, k| self.at(i, j, k), self.dims, self.axis_spacing, [i, j, k])
+        sample_gradient_of(
+            |i, j, k| self.at(i, j, k),
+            self.dims,
+            self.axis_spacing,
+            [i, j, k],
+        )
     }
 
     /// The shading gradient: central-difference gradients at the 8 corners of the cell

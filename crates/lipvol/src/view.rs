@@ -514,8 +514,13 @@ pub fn surface_box(scene: &Scene, iso: f64) -> Option<([f64; 3], [f64; 3])> {
     if !any {
         return None;
     }
-    // The world box around the index box's eight corners (oblique grids included).
-    let g = scene.grid();
+    Some(cell_box_to_world(scene.grid(), lo, hi))
+}
+
+/// The world box around the index box of cells `lo..hi` (its eight corners, oblique
+/// grids included): [`surface_box`]'s last step, for callers that find the active nodes
+/// another way (`lipvol::window`'s blocks, each holding part of a volume).
+pub fn cell_box_to_world(g: &Grid, lo: [usize; 3], hi: [usize; 3]) -> ([f64; 3], [f64; 3]) {
     let (lo, hi) = (lo.map(|c| c as f64), hi.map(|c| c as f64));
     let mut wlo = [f64::INFINITY; 3];
     let mut whi = [f64::NEG_INFINITY; 3];
@@ -526,7 +531,7 @@ pub fn surface_box(scene: &Scene, iso: f64) -> Option<([f64; 3], [f64; 3])> {
             whi[k] = whi[k].max(w[k]);
         }
     }
-    Some((wlo, whi))
+    (wlo, whi)
 }
 
 /// Where world point `p` lands in a `width x height` image of `camera`, in normalised

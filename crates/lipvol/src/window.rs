@@ -49,11 +49,12 @@
 use rayon::prelude::*;
 use std::time::Instant;
 
+use crate::bounds::{f32_down, f32_up};
 use crate::camera::Camera;
 use crate::crossing::{FirstHit, Flow, IsoSet};
 use crate::error::{Error, Result};
 use crate::field::{Field, smooth_gradient_of, trilinear};
-use crate::hierarchy::Hierarchy;
+use crate::hierarchy::{DEFAULT_FIRST_SHIFT, Hierarchy};
 use crate::ray::IndexRay;
 use crate::shading::Shading;
 use crate::stats::{RayLog, RenderStats};
@@ -77,6 +78,14 @@ pub struct Block {
     /// The owned cells `lo..hi`, whole-grid indices.
     lo: [usize; 3],
     hi: [usize; 3],
+    /// The whole grid's finest hierarchy nodes (shift [`DEFAULT_FIRST_SHIFT`]) that meet
+    /// the owned cells: the first one's index and how many per axis.
+    node_lo: [usize; 3],
+    node_dims: [usize; 3],
+    /// Per such node, the value range of its samples that belong to owned cells, rounded
+    /// outward to f32 as the hierarchy stores ranges (for the camera's surface framing,
+    /// [`Block::surface_cells`]).
+    node_ranges: Vec<[f32; 2]>,
 }
 
 /// What one block found along one ray.
@@ -137,6 +146,12 @@ impl Block {
             return Err(Error::NonFinite { count, first });
         }
         let hierarchy = with_volume!(&stored, v => Hierarchy::build(&Field::new(v)));
+        let shift = DEFAULT_FIRST_SHIFT;
+        let node_lo = lo.map(|c| c >> shift);
+        let node_dims = [0, 1, 2].map(|a| ((hi[a] - 1) >> shift) + 1 - node_lo[a]);
+        let node_ranges = with_volume!(&stored, v => partial_node_ranges(
+            &Field::new(v), stored_lo, lo, hi, node_lo, node_dims, shift
+        ));
         Ok(Block {
             whole,
             stored_lo,
@@ -144,7 +159,40 @@ impl Block {
             hierarchy,
             lo,
             hi,
+            node_lo,
+            node_dims,
+            node_ranges,
         })
+    }
+
+    /// The box of whole-grid cells `(lo, hi)` (half-open) covered by the whole grid's
+    /// finest hierarchy nodes that meet this block and whose range holds `iso`; `None`
+    /// when none does. The union over the blocks of a volume is the index box that
+    /// [`crate::view::surface_box`] frames: a node's range is the min/max of its samples,
+    /// which is the min/max of the blocks' partial ranges (each holds the node's samples
+    /// of one block's cells; the cells partition the node), and `f32_down`/`f32_up` are
+    /// monotone, so they commute with that min/max. The partial ranges of one node
+    /// overlap (neighbours share the samples of their common face), so `iso` lies in
+    /// their union exactly when it lies in one of them.
+    pub fn surface_cells(&self, iso: f64) -> Option<([usize; 3], [usize; 3])> {
+        let shift = DEFAULT_FIRST_SHIFT;
+        let [nx, ny, _] = self.node_dims;
+        let cells = self.whole.cell_dims();
+        let mut lo = [usize::MAX; 3];
+        let mut hi = [0usize; 3];
+        let mut any = false;
+        for (i, r) in self.node_ranges.iter().enumerate() {
+            if (r[0] as f64) <= iso && iso <= (r[1] as f64) {
+                any = true;
+                let n = [i % nx, (i / nx) % ny, i / (nx * ny)];
+                for a in 0..3 {
+                    let c = self.node_lo[a] + n[a];
+                    lo[a] = lo[a].min(c << shift);
+                    hi[a] = hi[a].max(((c + 1) << shift).min(cells[a]));
+                }
+            }
+        }
+        any.then_some((lo, hi))
     }
 
     pub fn hierarchy(&self) -> &Hierarchy {
@@ -165,10 +213,19 @@ impl Block {
         width: usize,
         height: usize,
     ) -> Option<(usize, usize, usize, usize)> {
-        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for corner in 0..8 {
             let pick = |a: usize| {
-                (if corner >> a & 1 == 1 { self.hi[a] } else { self.lo[a] }) as f64
+                (if corner >> a & 1 == 1 {
+                    self.hi[a]
+                } else {
+                    self.lo[a]
+                }) as f64
             };
             let world = self.whole.index_to_world([pick(0), pick(1), pick(2)]);
             let Some((fx, fy)) = camera.project(world, width, height) else {
@@ -200,7 +257,9 @@ impl Block {
         shading.check()?;
         let isos = IsoSet::single(iso)?;
         let start = Instant::now();
-        let (x0, y0, w, h) = self.footprint(camera, width, height).unwrap_or((0, 0, 0, 0));
+        let (x0, y0, w, h) = self
+            .footprint(camera, width, height)
+            .unwrap_or((0, 0, 0, 0));
         let rows: Vec<_> = (y0..y0 + h)
             .into_par_iter()
             .map(|py| with_volume!(&self.stored, v => self.render_row(&Field::new(v), camera, (width, height), py, (x0, w), &isos, shading)))
@@ -245,7 +304,8 @@ impl Block {
         for px in x0..x0 + w {
             let ray = camera.ray(px, py, width, height);
             let mut log = RayLog::new();
-            let found = IndexRay::new(&self.whole, &ray).map(|iray| (self.trace(field, &iray, isos, &mut log), iray));
+            let found = IndexRay::new(&self.whole, &ray)
+                .map(|iray| (self.trace(field, &iray, isos, &mut log), iray));
             let (entry, hit) = found.map_or((0, [f64::INFINITY; 2]), |(r, _)| (r.entry, r.hit));
             row.entry.push(entry);
             for s in 0..2 {
@@ -260,7 +320,12 @@ impl Block {
             }
             row.work.push(log.samples);
             let any = hit.iter().any(|t| t.is_finite());
-            row.stats.add(&log, found.is_some(), any, found.map_or(0.0, |(_, r)| r.cells_per_t));
+            row.stats.add(
+                &log,
+                found.is_some(),
+                any,
+                found.map_or(0.0, |(_, r)| r.cells_per_t),
+            );
         }
         row
     }
@@ -285,13 +350,22 @@ impl Block {
         self.whole.gradient_to_world(g)
     }
 
-    /// This block's answer for one ray of the whole grid (see the module notes).
-    pub fn trace_ray<T: Voxel>(&self, field: &Field<'_, T>, ray: &IndexRay, iso: f64) -> Result<BlockRay> {
+    /// This block's answer for one ray of the whole grid (see the module notes); merge
+    /// the blocks' answers with [`first_hit`].
+    pub fn trace_ray(&self, ray: &IndexRay, iso: f64) -> Result<BlockRay> {
         let isos = IsoSet::single(iso)?;
-        Ok(self.trace(field, ray, &isos, &mut RayLog::new()))
+        Ok(
+            with_volume!(&self.stored, v => self.trace(&Field::new(v), ray, &isos, &mut RayLog::new())),
+        )
     }
 
-    fn trace<T: Voxel>(&self, field: &Field<'_, T>, ray: &IndexRay, isos: &IsoSet, log: &mut RayLog) -> BlockRay {
+    fn trace<T: Voxel>(
+        &self,
+        field: &Field<'_, T>,
+        ray: &IndexRay,
+        isos: &IsoSet,
+        log: &mut RayLog,
+    ) -> BlockRay {
         let none = BlockRay {
             entry: 0,
             hit: [f64::INFINITY; 2],
@@ -379,6 +453,62 @@ impl Block {
         let hit = sinks.map(|s| s.hit.map_or(f64::INFINITY, |c| c.t));
         BlockRay { entry, hit }
     }
+}
+
+/// The whole volume's first hit from every block's answer for one ray: the side comes
+/// from the block holding the ray's entry (the largest `entry`; the others report 0),
+/// the hit is the least of the blocks' hits for that side. `None` for a miss (or when no
+/// block held the entry: the ray misses the volume). The order of the answers does not
+/// matter, so a tree reduction may combine them in any grouping.
+pub fn first_hit(answers: impl IntoIterator<Item = BlockRay>) -> Option<f64> {
+    let mut entry = 0;
+    let mut hit = [f64::INFINITY; 2];
+    for a in answers {
+        entry = entry.max(a.entry);
+        for s in 0..2 {
+            hit[s] = hit[s].min(a.hit[s]);
+        }
+    }
+    let t = hit[(entry.max(1) - 1) as usize];
+    (entry > 0 && t.is_finite()).then_some(t)
+}
+
+/// Per whole-grid node of shift `shift` from `node_lo` (`node_dims` of them), the range of
+/// the samples of the owned cells `lo..hi` that lie in the node, rounded outward to f32.
+fn partial_node_ranges<T: Voxel>(
+    field: &Field<'_, T>,
+    stored_lo: [usize; 3],
+    lo: [usize; 3],
+    hi: [usize; 3],
+    node_lo: [usize; 3],
+    node_dims: [usize; 3],
+    shift: u32,
+) -> Vec<[f32; 2]> {
+    let [nx, ny, nz] = node_dims;
+    let s = stored_lo;
+    (0..nz)
+        .into_par_iter()
+        .flat_map_iter(|z| (0..ny).flat_map(move |y| (0..nx).map(move |x| [x, y, z])))
+        .map(|n| {
+            // The node's cells among the owned ones, and their corner samples (inclusive).
+            let span = |a: usize| {
+                let c0 = (node_lo[a] + n[a]) << shift;
+                (c0.max(lo[a]), (c0 + (1 << shift)).min(hi[a]))
+            };
+            let ((i0, i1), (j0, j1), (k0, k1)) = (span(0), span(1), span(2));
+            let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
+            for k in k0..=k1 {
+                for j in j0..=j1 {
+                    for i in i0..=i1 {
+                        let v = field.at(i - s[0], j - s[1], k - s[2]);
+                        mn = mn.min(v);
+                        mx = mx.max(v);
+                    }
+                }
+            }
+            [f32_down(mn), f32_up(mx)]
+        })
+        .collect()
 }
 
 #[derive(Default)]

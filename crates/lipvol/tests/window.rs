@@ -3,8 +3,12 @@
 //! cells wide, rays lying in the blocks' shared faces, several thresholds and sample types.
 //! The oracle is `render::render` of the whole volume (the default method and `dda`).
 
+mod common;
+
+use lipvol::ray::{IndexRay, Ray};
 use lipvol::render::{self, Control};
-use lipvol::window::{Block, BlockFrame, HALO};
+use lipvol::stats::RayLog;
+use lipvol::window::{self, Block, BlockFrame, HALO};
 use lipvol::{AnyVolume, Camera, Grid, Method, Projection, Scene, Shading, Volume, Voxel};
 
 /// Cuts `v` at the sample planes `cuts[a]` (interior indices, ascending) into blocks that
@@ -61,7 +65,12 @@ fn merge(frames: &[BlockFrame], width: usize, height: usize, bg: [u8; 4]) -> (Ve
         }
     }
     let mut depth = vec![f64::INFINITY; width * height];
-    let mut rgba: Vec<u8> = bg.iter().copied().cycle().take(4 * width * height).collect();
+    let mut rgba: Vec<u8> = bg
+        .iter()
+        .copied()
+        .cycle()
+        .take(4 * width * height)
+        .collect();
     for f in frames {
         for y in 0..f.h {
             for x in 0..f.w {
@@ -92,9 +101,13 @@ fn check(volume: AnyVolume, blocks: &[Block], camera: &Camera, isos: &[f64], siz
         let (depth, rgba) = merge(&frames, w, h, shading.background);
         for method in [Method::DEFAULT, Method::Dda] {
             let prepared = scene.prepare(method, iso).unwrap();
-            let whole = render::render(&prepared, camera, w, h, &shading, &Control::default()).unwrap();
+            let whole =
+                render::render(&prepared, camera, w, h, &shading, &Control::default()).unwrap();
             let hits = whole.depth.iter().filter(|d| d.is_finite()).count();
-            assert!(hits > w * h / 20, "iso {iso}: too few hits ({hits}) to test anything");
+            assert!(
+                hits > w * h / 20,
+                "iso {iso}: too few hits ({hits}) to test anything"
+            );
             let differ = (0..w * h)
                 .filter(|&i| depth[i].to_bits() != whole.depth[i].to_bits())
                 .count();
@@ -104,11 +117,16 @@ fn check(volume: AnyVolume, blocks: &[Block], camera: &Camera, isos: &[f64], siz
     }
 }
 
+/// A smooth u8 field whose surfaces fill most views: [`waves`] quantised to 0..255.
 fn blobs(dims: [usize; 3]) -> Volume<u8> {
-    match lipvol::generate::blobs_u8(dims, 7).unwrap() {
-        AnyVolume::U8(v) => v,
-        _ => unreachable!(),
-    }
+    let w = waves(dims);
+    let g = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
+    let s = w
+        .samples()
+        .iter()
+        .map(|&v| (127.5 + 55.0 * v).clamp(0.0, 255.0) as u8)
+        .collect();
+    Volume::new(g, s).unwrap()
 }
 
 /// A smooth f32 field with spacing and origin that are not round numbers.
@@ -131,8 +149,15 @@ fn uneven_blocks_perspective_match_the_whole_render() {
     let v = blobs([29, 23, 19]);
     let g = v.grid().clone();
     let blocks = blocks_of(&v, [&[5, 6, 17], &[11], &[2, 4, 13]]);
-    let cam = Camera::orbit(&g, -60.0, 35.0, None, Projection::Perspective { fov_deg: 30.0 }).unwrap();
-    check(v.into(), &blocks, &cam, &[60.0, 128.0, 190.0], (96, 80));
+    let cam = Camera::orbit(
+        &g,
+        -60.0,
+        35.0,
+        None,
+        Projection::Perspective { fov_deg: 30.0 },
+    )
+    .unwrap();
+    check(v.into(), &blocks, &cam, &[120.0, 128.0, 136.0], (96, 80));
 }
 
 #[test]
@@ -140,7 +165,14 @@ fn float_field_on_an_odd_grid_matches() {
     let v = waves([26, 21, 17]);
     let g = v.grid().clone();
     let blocks = blocks_of(&v, [&[3, 13, 14], &[7, 9], &[8]]);
-    let cam = Camera::orbit(&g, 20.0, -25.0, None, Projection::Perspective { fov_deg: 40.0 }).unwrap();
+    let cam = Camera::orbit(
+        &g,
+        20.0,
+        -25.0,
+        None,
+        Projection::Perspective { fov_deg: 40.0 },
+    )
+    .unwrap();
     check(v.into(), &blocks, &cam, &[0.3, -0.5, 1.1], (90, 70));
 }
 
@@ -162,10 +194,224 @@ fn rays_in_block_faces_match() {
         ([40.0, c + half, c + half], [0.0, 0.0, 1.0]),
     ] {
         let target = eye.map(|e| if e == -20.0 || e == 40.0 { c } else { e });
-        let cam = Camera::look_at(eye, target, up, Projection::Orthographic { height: (n - 1) as f64 }).unwrap();
-        // Check that some rays do lie on integer planes.
-        let r = cam.ray(7, 7, size, size);
-        assert!(r.origin.iter().filter(|x| x.fract() == 0.0).count() >= 2, "{:?}", r.origin);
-        check(v.clone().into(), &blocks, &cam, &[100.0, 128.0], (size, size));
+        let cam = Camera::look_at(
+            eye,
+            target,
+            up,
+            Projection::Orthographic {
+                height: (n - 1) as f64,
+            },
+        )
+        .unwrap();
+        // Check that some rays do lie on integer planes (even pixels land on integers).
+        let r = cam.ray(8, 8, size, size);
+        assert!(
+            r.origin.iter().filter(|x| x.fract() == 0.0).count() >= 2,
+            "{:?}",
+            r.origin
+        );
+        check(
+            v.clone().into(),
+            &blocks,
+            &cam,
+            &[100.0, 128.0],
+            (size, size),
+        );
+    }
+}
+
+/// Random interior cut planes along each axis (0 to 3 per axis, some one cell apart).
+fn random_cuts(n: [usize; 3], rng: &mut common::Rng) -> [Vec<usize>; 3] {
+    std::array::from_fn(|a| {
+        let mut c: Vec<usize> = (0..rng.below(4)).map(|_| 1 + rng.below(n[a] - 2)).collect();
+        c.sort_unstable();
+        c.dedup();
+        c
+    })
+}
+
+/// Every ray's first hit from the blocks' answers ([`window::first_hit`]) against the
+/// whole volume's `dda` and default method, bit for bit, on random volumes (u8 noise,
+/// masks with faces exactly at the threshold, smooth f32 with odd spacing), random block
+/// splits, and random rays, rays along lattice faces and edges (in shared block faces),
+/// and rays starting inside.
+#[test]
+fn random_rays_through_random_splits_match() {
+    let mut rng = common::Rng(0x5eed_14);
+    let mut hits = 0;
+    let mut rays_tested = 0;
+    for case in 0..18 {
+        let dims = [6 + rng.below(14), 6 + rng.below(14), 6 + rng.below(14)];
+        let (volume, isos): (AnyVolume, Vec<f64>) = match case % 3 {
+            0 => (common::noise_u8(dims, &mut rng), vec![100.0, 128.0, 200.0]),
+            // Values 0/255: the threshold 255 is met exactly on whole faces.
+            1 => (
+                common::mask_u8(dims, &mut rng, 0.3),
+                vec![127.5, 255.0, 0.0],
+            ),
+            _ => {
+                let g = Grid::new(dims, [0.7, 1.3, 0.9], [-3.1, 2.2, 0.4]).unwrap();
+                let v = AnyVolume::from_fn_f32(g, |i, j, k| {
+                    let (x, y, z) = (i as f32 * 0.43, j as f32 * 0.31, k as f32 * 0.27);
+                    x.sin() * y.cos() + (z * 0.8).sin()
+                });
+                (v, vec![0.2, -0.4, 0.9])
+            }
+        };
+        let cuts = random_cuts(dims, &mut rng);
+        let blocks =
+            lipvol::with_volume!(&volume, v => blocks_of(v, [&cuts[0], &cuts[1], &cuts[2]]));
+        let scene = Scene::new(volume).unwrap();
+        let g = *scene.grid();
+        let mut rays: Vec<Ray> = (0..300).map(|_| common::random_ray(&g, &mut rng)).collect();
+        rays.extend(common::face_and_edge_rays(&g));
+        rays.extend(common::inside_rays(&g, &mut rng, 100));
+        // Axis-parallel rays in the blocks' shared faces and along their shared edges.
+        for a in 0..3 {
+            let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+            for &u in cuts[b].iter().chain([&0]) {
+                for &w in cuts[c].iter().chain([&(dims[c] - 1)]) {
+                    for off in [0.0, 0.5] {
+                        let mut p = [0.0; 3];
+                        p[a] = -1.0;
+                        p[b] = u as f64;
+                        p[c] = w as f64 + off;
+                        let mut d = [0.0; 3];
+                        d[a] = 1.0;
+                        let o = g.index_to_world(p);
+                        rays.push(Ray::new(o, d).unwrap());
+                        let mut q = p;
+                        q[a] = dims[a] as f64;
+                        rays.push(Ray::new(g.index_to_world(q), [-d[0], -d[1], -d[2]]).unwrap());
+                    }
+                }
+            }
+        }
+        // Rays aimed at the blocks' shared edges and corners (two or three coordinates on
+        // cut planes), from outside and from inside.
+        for _ in 0..120 {
+            let pick = |a: usize, rng: &mut common::Rng| -> f64 {
+                if !cuts[a].is_empty() && rng.unit() < 0.8 {
+                    cuts[a][rng.below(cuts[a].len())] as f64
+                } else {
+                    rng.range(0.0, (dims[a] - 1) as f64)
+                }
+            };
+            let target = [pick(0, &mut rng), pick(1, &mut rng), pick(2, &mut rng)];
+            let from = common::random_ray(&g, &mut rng).origin;
+            let t = g.index_to_world(target);
+            if let Some(r) = Ray::new(from, [t[0] - from[0], t[1] - from[1], t[2] - from[2]]) {
+                rays.push(r);
+            }
+        }
+        for &iso in &isos {
+            let methods = [Method::Dda, Method::DEFAULT];
+            let prepared: Vec<_> = methods
+                .iter()
+                .map(|&m| scene.prepare(m, iso).unwrap())
+                .collect();
+            for (r, ray) in rays.iter().enumerate() {
+                let Some(iray) = IndexRay::new(&g, ray) else {
+                    continue;
+                };
+                rays_tested += 1;
+                let answers: Vec<_> = blocks
+                    .iter()
+                    .map(|b| b.trace_ray(&iray, iso).unwrap())
+                    .collect();
+                let got = window::first_hit(answers.iter().copied());
+                // Exactly one block holds the ray's first cell.
+                assert_eq!(
+                    answers.iter().filter(|a| a.entry > 0).count(),
+                    1,
+                    "case {case} ray {r}"
+                );
+                for (m, p) in methods.iter().zip(&prepared) {
+                    let want = p.first_hit(&iray, &mut RayLog::new());
+                    assert_eq!(
+                        got.map(f64::to_bits),
+                        want.map(f64::to_bits),
+                        "case {case} dims {dims:?} cuts {cuts:?} iso {iso} {m:?} ray {r} {ray:?}: blocks {got:?}, whole {want:?}"
+                    );
+                }
+                hits += got.is_some() as usize;
+            }
+        }
+    }
+    assert!(
+        hits > rays_tested / 5,
+        "only {hits} of {rays_tested} rays hit"
+    );
+}
+
+/// Cameras with the eye inside the volume (perspective, rays starting in every block)
+/// and orthographic views whose rays start inside: the merged frame equals the whole
+/// render, pixel for pixel.
+#[test]
+fn eye_inside_the_volume_matches() {
+    let v = blobs([24, 20, 18]);
+    let g = v.grid().clone();
+    let blocks = blocks_of(&v, [&[7, 8, 15], &[10], &[4, 12]]);
+    let c = g.centre();
+    let cams = [
+        Camera::look_at(
+            c,
+            [c[0] + 10.0, c[1] + 3.0, c[2] - 2.0],
+            [0.0, 0.0, 1.0],
+            Projection::Perspective { fov_deg: 90.0 },
+        )
+        .unwrap(),
+        Camera::look_at(
+            [7.0, 10.0, 4.0],
+            [20.0, 0.0, 17.0],
+            [0.0, 0.0, 1.0],
+            Projection::Perspective { fov_deg: 120.0 },
+        )
+        .unwrap(),
+        Camera::look_at(
+            [c[0], c[1], 9.0],
+            [c[0] + 1.0, c[1] + 0.5, 9.0],
+            [0.0, 0.0, 1.0],
+            Projection::Orthographic { height: 14.0 },
+        )
+        .unwrap(),
+    ];
+    for cam in &cams {
+        check(
+            v.clone().into(),
+            &blocks,
+            cam,
+            &[110.0, 128.0, 140.0],
+            (64, 48),
+        );
+    }
+}
+
+/// The union of the blocks' surface boxes is the box the whole hierarchy frames.
+#[test]
+fn blocks_frame_the_surface_box() {
+    let mut rng = common::Rng(77);
+    for case in 0..6 {
+        let dims = [9 + rng.below(20), 9 + rng.below(20), 9 + rng.below(20)];
+        let v = match common::mask_u8(dims, &mut rng, 0.002) {
+            AnyVolume::U8(v) => v,
+            _ => unreachable!(),
+        };
+        let cuts = random_cuts(dims, &mut rng);
+        let blocks = blocks_of(&v, [&cuts[0], &cuts[1], &cuts[2]]);
+        let scene = Scene::new(v.into()).unwrap();
+        for iso in [0.0, 100.0, 255.0, 300.0] {
+            let boxes: Vec<_> = blocks.iter().filter_map(|b| b.surface_cells(iso)).collect();
+            let got = (!boxes.is_empty()).then(|| {
+                let lo = [0, 1, 2].map(|a| boxes.iter().map(|b| b.0[a]).min().unwrap());
+                let hi = [0, 1, 2].map(|a| boxes.iter().map(|b| b.1[a]).max().unwrap());
+                lipvol::view::cell_box_to_world(scene.grid(), lo, hi)
+            });
+            assert_eq!(
+                got,
+                lipvol::view::surface_box(&scene, iso),
+                "case {case} cuts {cuts:?} iso {iso}"
+            );
+        }
     }
 }

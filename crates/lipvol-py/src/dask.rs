@@ -1,0 +1,305 @@
+//! The native half of `lipvol.dask` (python/lipvol/dask.py): one block of a larger volume
+//! (`lipvol::window::Block`, built on a Dask worker and kept there), the view a client
+//! resolves once and sends to every block as plain numbers, and the `RenderResult` the
+//! merged blocks become.
+//!
+//! Everything that crosses a process boundary is made of Python floats, ints and tuples
+//! (pickled exactly: a float is an f64), so a worker rebuilds the client's camera and
+//! shading bit for bit ([`lipvol::Camera::from_parts`]).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use lipvol::window::Block;
+use lipvol::{Grid, Projection, Shading};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::args;
+use crate::camera::{PyCamera, shading_arg};
+use crate::errors::{core_err, core_err_in};
+use crate::renderer::PyRenderResult;
+use crate::run::run_detached;
+use crate::volume::PyVolume;
+
+fn whole_grid(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> PyResult<Grid> {
+    Grid::new(dims, spacing, origin).map_err(|e| core_err_in("lipvol.dask volume", e))
+}
+
+/// One block of a larger volume: its samples (the cells it owns, the one-sample overlap
+/// and a two-sample halo), the hierarchy built over them once, and its place in the
+/// whole grid (`(x, y, z)` order throughout). Made by `lipvol.dask` on a worker.
+#[pyclass(name = "_Block", module = "lipvol", frozen)]
+pub struct PyBlock {
+    block: Arc<Block>,
+    build_seconds: f64,
+}
+
+#[pymethods]
+impl PyBlock {
+    /// `volume` holds the samples from whole-grid sample `stored_lo` on; the block owns
+    /// cells `lo..hi` of the grid of `dims` samples with `spacing` and `origin`.
+    #[new]
+    fn new(
+        py: Python<'_>,
+        volume: &Bound<'_, PyAny>,
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        origin: [f64; 3],
+        stored_lo: [usize; 3],
+        lo: [usize; 3],
+        hi: [usize; 3],
+    ) -> PyResult<PyBlock> {
+        let vol = volume.cast::<PyVolume>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "_Block needs a lipvol.Volume, got {}",
+                args::type_name(volume)
+            ))
+        })?;
+        let whole = whole_grid(dims, spacing, origin)?;
+        let stored = vol.get().any().clone();
+        let (block, build_seconds) = run_detached(
+            py,
+            move || {
+                let start = Instant::now();
+                let b = Block::new(whole, stored_lo, stored, lo, hi)?;
+                Ok((b, start.elapsed().as_secs_f64()))
+            },
+            core_err,
+        )?;
+        Ok(PyBlock {
+            block: Arc::new(block),
+            build_seconds,
+        })
+    }
+
+    /// Seconds the hierarchy (and the partial node ranges) took to build.
+    #[getter]
+    fn build_seconds(&self) -> f64 {
+        self.build_seconds
+    }
+
+    /// Bytes held: samples and hierarchy.
+    #[getter]
+    fn memory_bytes(&self) -> usize {
+        self.block.memory_bytes()
+    }
+
+    /// `((x0, y0, z0), (x1, y1, z1))`: the whole-grid cell box of the finest nodes meeting
+    /// this block whose range holds `iso` (the union over blocks frames the surface), or
+    /// `None`.
+    fn surface_cells(&self, iso: f64) -> Option<([usize; 3], [usize; 3])> {
+        self.block.surface_cells(iso)
+    }
+
+    /// Renders the block's screen footprint of a `width x height` image for threshold
+    /// `iso` with `view` (from `_dask_view`). Returns a dict: `x0, y0, w, h`; `entry`
+    /// (h, w) uint8 (0: the ray's first cell is elsewhere; 1/2: here, starting below/above
+    /// `iso`); `hit` (2, h, w) float64 per side (inf: none); `rgba` (2, h, w, 4) uint8
+    /// per side; `work` (h, w) uint32; `seconds`.
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        view: &Bound<'py, PyDict>,
+        width: usize,
+        height: usize,
+        iso: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (camera, shading) = parse_view(view)?;
+        let block = self.block.clone();
+        let f = run_detached(
+            py,
+            move || block.render(&camera, width, height, iso, &shading),
+            core_err,
+        )?;
+        let (w, h) = (f.w, f.h);
+        let d = PyDict::new(py);
+        d.set_item("x0", f.x0)?;
+        d.set_item("y0", f.y0)?;
+        d.set_item("w", w)?;
+        d.set_item("h", h)?;
+        d.set_item("entry", PyArray1::from_vec(py, f.entry).reshape([h, w])?)?;
+        let [h0, h1] = f.hit;
+        let hit: Vec<f64> = h0.into_iter().chain(h1).collect();
+        d.set_item("hit", PyArray1::from_vec(py, hit).reshape([2, h, w])?)?;
+        let [c0, c1] = f.rgba;
+        let rgba: Vec<u8> = c0.into_iter().chain(c1).collect();
+        d.set_item("rgba", PyArray1::from_vec(py, rgba).reshape([2, h, w, 4])?)?;
+        d.set_item("work", PyArray1::from_vec(py, f.work).reshape([h, w])?)?;
+        d.set_item("seconds", f.render_seconds)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "lipvol._Block(build_seconds={:.3}, memory_bytes={})",
+            self.build_seconds,
+            self.block.memory_bytes()
+        )
+    }
+}
+
+fn triple_of(d: &Bound<'_, PyDict>, key: &str) -> PyResult<[f64; 3]> {
+    d.get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("view: no {key:?}")))?
+        .extract()
+}
+
+/// The camera and shading of a `_dask_view` dict.
+fn parse_view(view: &Bound<'_, PyDict>) -> PyResult<(lipvol::Camera, Shading)> {
+    let projection = match view.get_item("fov")? {
+        Some(fov) => Projection::Perspective {
+            fov_deg: fov.extract()?,
+        },
+        None => Projection::Orthographic {
+            height: view
+                .get_item("height")?
+                .ok_or_else(|| PyValueError::new_err("view: neither fov nor height"))?
+                .extract()?,
+        },
+    };
+    let camera = lipvol::Camera::from_parts(
+        triple_of(view, "eye")?,
+        triple_of(view, "forward")?,
+        triple_of(view, "right")?,
+        triple_of(view, "up")?,
+        projection,
+    )
+    .map_err(|e| core_err_in("view", e))?;
+    let s: ([f64; 3], f64, f64, f64, f64, [u8; 4]) = view
+        .get_item("shading")?
+        .ok_or_else(|| PyValueError::new_err("view: no \"shading\""))?
+        .extract()?;
+    let shading = Shading {
+        base: s.0,
+        ambient: s.1,
+        diffuse: s.2,
+        specular: s.3,
+        shininess: s.4,
+        background: s.5,
+    };
+    shading.check().map_err(|e| core_err_in("view", e))?;
+    Ok((camera, shading))
+}
+
+/// Whether `camera` (None: the default) frames the surface, so that the client must ask
+/// the blocks for its box before resolving it.
+#[pyfunction]
+#[pyo3(signature = (camera=None))]
+pub fn _camera_frames_surface(camera: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+    Ok(crate::renderer::camera_arg(camera)?.frames_surface())
+}
+
+/// The view of a `width x height` render of a volume of `dims` samples (x, y, z) with
+/// `spacing` and `origin`: the camera as `Renderer.render` resolves it (`surface`, the
+/// union of the blocks' `surface_cells`, stands in for the hierarchy's surface box) and
+/// the shading with `color` and `background` applied, as plain numbers.
+#[pyfunction]
+#[pyo3(signature = (camera, dims, spacing, origin, width, height, shading=None, color=None, background=None, surface=None, iso=0.0))]
+#[allow(clippy::too_many_arguments)]
+pub fn _dask_view<'py>(
+    py: Python<'py>,
+    camera: Option<&Bound<'py, PyAny>>,
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    width: usize,
+    height: usize,
+    shading: Option<&Bound<'py, PyAny>>,
+    color: Option<&Bound<'py, PyAny>>,
+    background: Option<&Bound<'py, PyAny>>,
+    surface: Option<([usize; 3], [usize; 3])>,
+    iso: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let grid = whole_grid(dims, spacing, origin)?;
+    lipvol::render::check_image_size(width, height).map_err(core_err)?;
+    let cam = crate::renderer::camera_arg(camera)?;
+    let framed = if cam.frames_surface() {
+        match surface {
+            Some((lo, hi)) => Ok(lipvol::view::cell_box_to_world(&grid, lo, hi)),
+            None => Err(format!(
+                "no part of the volume can hold the surface at iso {iso}: framing the whole volume"
+            )),
+        }
+    } else {
+        Ok(grid.world_bounds())
+    };
+    let camera = cam
+        .resolve_framed(&grid, framed, width, height)
+        .map_err(|e| core_err_in("camera", e))?;
+    let mut shading = shading_arg(shading)?;
+    if let Some(bg) = background.filter(|b| !b.is_none()) {
+        shading.background = args::color(bg, "background")?;
+    }
+    if let Some(c) = color.filter(|c| !c.is_none()) {
+        shading.base = lipvol::color::unit_rgb(args::color(c, "color")?);
+    }
+    shading.check().map_err(|e| core_err_in("shading", e))?;
+    let d = PyDict::new(py);
+    d.set_item("eye", PyTuple::new(py, camera.eye)?)?;
+    d.set_item("forward", PyTuple::new(py, camera.forward)?)?;
+    d.set_item("right", PyTuple::new(py, camera.right)?)?;
+    d.set_item("up", PyTuple::new(py, camera.up)?)?;
+    match camera.projection {
+        Projection::Perspective { fov_deg } => d.set_item("fov", fov_deg)?,
+        Projection::Orthographic { height } => d.set_item("height", height)?,
+    }
+    let s = shading;
+    d.set_item(
+        "shading",
+        (
+            PyTuple::new(py, s.base)?,
+            s.ambient,
+            s.diffuse,
+            s.specular,
+            s.shininess,
+            PyTuple::new(py, s.background)?,
+        ),
+    )?;
+    Ok(d)
+}
+
+/// A `RenderResult` from merged arrays: `image` (h, w, 4) uint8, `depth` (h, w) float32,
+/// `work` (h, w) uint32, `stats` a dict.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn _render_result(
+    py: Python<'_>,
+    image: Py<PyAny>,
+    depth: Py<PyAny>,
+    work: Py<PyAny>,
+    stats: Bound<'_, PyDict>,
+    iso: f64,
+    method: &str,
+    width: usize,
+    height: usize,
+    interval: (f64, f64),
+) -> PyResult<PyRenderResult> {
+    let method = args::method(Some(method))?;
+    let check = |a: &Py<PyAny>, shape: &[usize], dtype: &str, name: &str| -> PyResult<()> {
+        let a = a.bind(py);
+        let got: Vec<usize> = a.getattr("shape")?.extract()?;
+        let dt: String = a.getattr("dtype")?.str()?.extract()?;
+        if got != shape || dt != dtype {
+            return Err(PyValueError::new_err(format!(
+                "_render_result: {name} must be {dtype} of shape {shape:?}, got {dt} {got:?}"
+            )));
+        }
+        Ok(())
+    };
+    check(&image, &[height, width, 4], "uint8", "image")?;
+    check(&depth, &[height, width], "float32", "depth")?;
+    check(&work, &[height, width], "uint32", "work")?;
+    Ok(PyRenderResult::from_parts(
+        image,
+        depth,
+        work,
+        stats.unbind(),
+        iso,
+        method.name(),
+        (width, height),
+        interval,
+    ))
+}

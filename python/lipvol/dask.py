@@ -1,0 +1,425 @@
+"""Render a ``dask.array`` on a Dask cluster: ``lipvol.dask.render``.
+
+Each chunk of the array becomes one *block*: the cells between its first sample and the
+next chunk's first sample (so neighbouring blocks share the samples of their common face,
+the one-sample overlap that keeps the trilinear field continuous), stored with two more
+samples on every side for the shading gradient. A worker reads its block's samples once,
+builds the block's hierarchy once and keeps it (a worker-side cache keyed by block); every
+later frame, camera and threshold sends only the view and gets back a depth and colour
+image cropped to the block's screen footprint. The partial images merge by minimum depth
+in a tree reduction on the workers. Blocks trace the whole grid's rays and read their own
+samples at an integer offset, so the merged depth is the single-volume render's exactly
+(``lipvol::window`` states the argument).
+
+>>> import dask.array as da, lipvol.dask
+>>> from dask.distributed import Client, LocalCluster
+>>> client = Client(LocalCluster(n_workers=2, processes=True))     # doctest: +SKIP
+>>> arr = da.from_zarr("scan.zarr").rechunk(256)                    # doctest: +SKIP
+>>> res = lipvol.dask.render(arr, 0.5, width=1024, height=768)     # doctest: +SKIP
+>>> res.depth                                                      # doctest: +SKIP
+
+What is supported: one opaque surface (``iso`` a number) with the headlight shading
+(``shading``, ``color``, ``background``), any exact ``method`` (they all give this
+image; the blocks walk their own hierarchy). Composites (``surfaces=``), lights, shadows,
+ambient occlusion, clip planes and colour-by are refused with a message: they need rays
+that leave a block and come back, or an order between blocks, which this merge does not
+have yet.
+"""
+
+from __future__ import annotations
+
+import itertools
+import threading
+import time
+
+import numpy as np
+
+from . import _lipvol
+from ._lipvol import EXACT_METHODS, DEFAULT_METHOD, Volume, DEFAULT_IMAGE_SIZE
+
+__all__ = ["render", "release", "builds"]
+
+#: Samples stored past a block's cells on each side (the shading gradient's reach).
+HALO = 2
+
+_SUPPORTED = {"method", "background", "shading", "color"}
+
+# Worker side: the blocks this process holds, by key, and how many it has built.
+_BLOCKS: dict = {}
+_BUILT = [0]
+_LOCK = threading.Lock()
+
+# Client side: per (client, array, grid), the blocks' keys, boxes and workers.
+_PLANS: dict = {}
+
+
+def _build(key, samples, dims, spacing, origin, stored_lo, lo, hi):
+    """Worker: builds block ``key`` from its samples (a NumPy array [z, y, x]) and keeps
+    it. Returns where it lives and what it cost."""
+    with _LOCK:
+        blk = _BLOCKS.get(key)
+    if blk is None:
+        vol = Volume.from_numpy(np.ascontiguousarray(samples), spacing=spacing)
+        blk = _lipvol._Block(vol, dims, spacing, origin, stored_lo, lo, hi)
+        with _LOCK:
+            _BLOCKS[key] = blk
+            _BUILT[0] += 1
+    return {
+        "worker": _worker_address(),
+        "build_seconds": blk.build_seconds,
+        "memory_bytes": blk.memory_bytes,
+    }
+
+
+def _worker_address():
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return None
+
+
+def _held(key):
+    with _LOCK:
+        blk = _BLOCKS.get(key)
+    if blk is None:
+        raise RuntimeError(
+            f"lipvol.dask: block {key!r} is not held by this worker (was it restarted?); "
+            "call lipvol.dask.release() and render again to rebuild the blocks"
+        )
+    return blk
+
+
+def _surface(key, iso):
+    return _held(key).surface_cells(iso)
+
+
+def _render_block(key, view, width, height, iso):
+    part = _held(key).render(view, width, height, iso)
+    part["blocks"] = 1
+    part["block_seconds"] = [part.pop("seconds")]
+    return part
+
+
+def _combine(a, b):
+    """Merges two partial images (any grouping gives the same result): over the union of
+    their rectangles, the entry side is the larger ``entry`` (one block reports it, the
+    others 0), and per side the nearer hit wins, with its colour. Equal hits of two
+    blocks have the same colour (both shade the whole grid's gradient there)."""
+    for p, q in ((a, b), (b, a)):
+        if p["w"] * p["h"] == 0:
+            q = dict(q)
+            q["blocks"] = a["blocks"] + b["blocks"]
+            q["block_seconds"] = a["block_seconds"] + b["block_seconds"]
+            return q
+    x0, y0 = min(a["x0"], b["x0"]), min(a["y0"], b["y0"])
+    x1 = max(a["x0"] + a["w"], b["x0"] + b["w"])
+    y1 = max(a["y0"] + a["h"], b["y0"] + b["h"])
+    w, h = x1 - x0, y1 - y0
+    out = {
+        "x0": x0,
+        "y0": y0,
+        "w": w,
+        "h": h,
+        "entry": np.zeros((h, w), np.uint8),
+        "hit": np.full((2, h, w), np.inf),
+        "rgba": np.zeros((2, h, w, 4), np.uint8),
+        "work": np.zeros((h, w), np.uint32),
+        "blocks": a["blocks"] + b["blocks"],
+        "block_seconds": a["block_seconds"] + b["block_seconds"],
+    }
+    for p in (a, b):
+        ys = slice(p["y0"] - y0, p["y0"] - y0 + p["h"])
+        xs = slice(p["x0"] - x0, p["x0"] - x0 + p["w"])
+        np.maximum(out["entry"][ys, xs], p["entry"], out=out["entry"][ys, xs])
+        out["work"][ys, xs] += p["work"]
+        nearer = p["hit"] < out["hit"][:, ys, xs]
+        out["hit"][:, ys, xs][nearer] = p["hit"][nearer]
+        out["rgba"][:, ys, xs][nearer] = p["rgba"][nearer]
+    return out
+
+
+def _tree(items, combine):
+    """Pairwise reduction, neighbours first (blocks are listed x fastest)."""
+    while len(items) > 1:
+        items = [
+            combine(items[i], items[i + 1]) if i + 1 < len(items) else items[i]
+            for i in range(0, len(items), 2)
+        ]
+    return items[0]
+
+
+def _cell_cuts(chunks, n):
+    """Cell boundaries along one axis from a chunking: chunk starts, clipped to the last
+    cell (a one-sample last chunk owns no cell of its own)."""
+    starts = list(itertools.accumulate((0,) + tuple(chunks)))[:-1]
+    cuts = sorted({min(s, n - 1) for s in starts} | {n - 1})
+    return cuts
+
+
+def _blocks_of(shape, chunks):
+    """Per block: (stored_lo, stored_hi, lo, hi), all (x, y, z), half-open samples for
+    the stored part and cells for the owned part."""
+    nz, ny, nx = shape
+    n = (nx, ny, nz)
+    cuts = [_cell_cuts(chunks[2], nx), _cell_cuts(chunks[1], ny), _cell_cuts(chunks[0], nz)]
+    out = []
+    for z0, z1 in zip(cuts[2], cuts[2][1:]):
+        for y0, y1 in zip(cuts[1], cuts[1][1:]):
+            for x0, x1 in zip(cuts[0], cuts[0][1:]):
+                lo, hi = (x0, y0, z0), (x1, y1, z1)
+                s_lo = tuple(max(lo[a] - HALO, 0) for a in range(3))
+                s_hi = tuple(min(hi[a] + 1 + HALO, n[a]) for a in range(3))
+                out.append((s_lo, s_hi, lo, hi))
+    return out
+
+
+def _triple(v, name, default):
+    if v is None:
+        return default
+    try:
+        t = tuple(float(x) for x in v)
+    except TypeError:
+        raise TypeError(f"{name} must be a sequence of three numbers (x, y, z), got {v!r}") from None
+    if len(t) != 3:
+        raise ValueError(f"{name} must have three numbers (x, y, z), got {len(t)}")
+    return t
+
+
+def _client_or_none(client):
+    if client is not None:
+        return client
+    try:
+        from distributed import get_client
+
+        return get_client()
+    except (ImportError, ValueError):
+        return None
+
+
+def _plan(array, client, spacing, origin):
+    """The blocks of ``array`` on ``client`` (built on first use, then reused)."""
+    shape = tuple(int(s) for s in array.shape)
+    dims = (shape[2], shape[1], shape[0])
+    ident = (id(client) if client is not None else None, array.name, spacing, origin)
+    plan = _PLANS.get(ident)
+    if plan is not None:
+        return plan
+    boxes = _blocks_of(shape, array.chunks)
+    keys = [f"lipvol-{array.name}-{spacing}-{origin}-{i}" for i in range(len(boxes))]
+    args = []
+    for key, (s_lo, s_hi, lo, hi) in zip(keys, boxes):
+        part = array[s_lo[2] : s_hi[2], s_lo[1] : s_hi[1], s_lo[0] : s_hi[0]]
+        args.append((key, part, dims, spacing, origin, s_lo, lo, hi))
+    t0 = time.perf_counter()
+    if client is None:
+        built = [_build(k, part.compute(), *rest) for (k, part, *rest) in args]
+    else:
+        futures = []
+        for key, part, *rest in args:
+            samples = client.compute(part)
+            futures.append(client.submit(_build, key, samples, *rest, pure=False))
+        built = client.gather(futures)
+    plan = {
+        "dims": dims,
+        "keys": keys,
+        "built": built,
+        "build_wall_seconds": time.perf_counter() - t0,
+        "client": client,
+    }
+    _PLANS[ident] = plan
+    return plan
+
+
+def builds(client=None):
+    """How many blocks have been built, summed over the workers (and this process):
+    a render that reuses its blocks leaves it unchanged."""
+    client = _client_or_none(client)
+    n = _BUILT[0]
+    if client is not None:
+        n += sum(client.run(_count_builds).values())
+    return n
+
+
+def _count_builds():
+    return _BUILT[0]
+
+
+def _forget(prefixes):
+    with _LOCK:
+        for k in [k for k in _BLOCKS if k.startswith(prefixes)]:
+            del _BLOCKS[k]
+
+
+def release(array=None, client=None):
+    """Drops the blocks kept for ``array`` (all arrays when None) on the workers and here,
+    so that memory is given back; the next render builds them again."""
+    client = _client_or_none(client)
+    name = None if array is None else array.name
+    idents = [i for i in _PLANS if name is None or i[1] == name]
+    prefixes = tuple(f"lipvol-{i[1]}-" for i in idents)
+    for i in idents:
+        del _PLANS[i]
+    if prefixes:
+        _forget(prefixes)
+        if client is not None:
+            client.run(_forget, prefixes)
+
+
+def render(
+    array,
+    iso,
+    camera=None,
+    width=None,
+    height=None,
+    client=None,
+    spacing=None,
+    origin=None,
+    **options,
+):
+    """Renders the iso-surface ``f = iso`` of a ``dask.array`` ``[z, y, x]`` on a Dask
+    cluster; returns the ``RenderResult`` that ``Renderer(Volume.from_numpy(array,
+    spacing, origin)).render(iso, camera, width, height, **options)`` gives, with the same
+    depth, image and per-pixel work... depth and image exactly (work: the samples the
+    blocks took, summed).
+
+    ``client``: a ``distributed.Client`` (default: the current one; without any, the
+    blocks are built and rendered in this process). Each chunk of ``array`` is one block,
+    built once on a worker and kept there: later calls with the same array (same
+    ``array.name``), spacing and origin, whatever the camera or ``iso``, build nothing
+    (``builds()`` counts). ``release()`` drops them. ``options``: ``method`` (an exact
+    method; all give this image), ``shading``, ``color``, ``background`` as in
+    ``Renderer.render``.
+    """
+    try:
+        import dask.array as da
+    except ImportError as e:  # pragma: no cover - dask is what this module is for
+        raise ImportError("lipvol.dask needs dask: pip install 'dask[distributed]'") from e
+    if isinstance(array, (str, bytes)) or hasattr(array, "__fspath__"):
+        raise TypeError(
+            "lipvol.dask.render: reading an OME-Zarr path is not built yet; open it with "
+            "dask.array.from_zarr(path, component='0') and pass the array"
+        )
+    if not isinstance(array, da.Array):
+        raise TypeError(
+            f"lipvol.dask.render needs a dask.array.Array [z, y, x], got {type(array).__name__}"
+            " (for a NumPy array use lipvol.Renderer)"
+        )
+    if array.ndim != 3:
+        raise ValueError(
+            f"lipvol.dask.render needs a 3-D array indexed [z, y, x], got shape {array.shape}"
+        )
+    if any(np.isnan(c) for cs in array.chunks for c in cs):
+        raise ValueError("lipvol.dask.render: the array's chunk sizes are unknown; call array.compute_chunk_sizes()")
+    unknown = sorted(set(options) - _SUPPORTED)
+    if unknown:
+        raise TypeError(
+            f"lipvol.dask.render does not support {', '.join(unknown)}: it draws one opaque "
+            f"surface with the headlight shading (options: {', '.join(sorted(_SUPPORTED))})"
+        )
+    if isinstance(iso, (bool, np.bool_)) or not isinstance(iso, (int, float, np.integer, np.floating)):
+        raise TypeError(
+            f"lipvol.dask.render: iso must be a number, got {iso!r} (percentiles and 'auto' "
+            "need the whole volume's histogram: compute it with dask and pass the value)"
+        )
+    iso = float(iso)
+    if not np.isfinite(iso):
+        raise ValueError(f"lipvol.dask.render: iso must be finite, got {iso}")
+    method = options.get("method") or DEFAULT_METHOD
+    if method not in EXACT_METHODS:
+        raise ValueError(
+            f"lipvol.dask.render: method {method!r} is not an exact method; one of {', '.join(EXACT_METHODS)}"
+        )
+    width = DEFAULT_IMAGE_SIZE if width is None else width
+    height = DEFAULT_IMAGE_SIZE if height is None else height
+    for v, name in ((width, "width"), (height, "height")):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"lipvol.dask.render: {name} must be an integer, got {v!r}")
+    width, height = int(width), int(height)
+    spacing = _triple(spacing, "spacing", (1.0, 1.0, 1.0))
+    origin = _triple(origin, "origin", (0.0, 0.0, 0.0))
+
+    client = _client_or_none(client)
+    started = time.perf_counter()
+    plan = _plan(array, client, spacing, origin)
+    keys, built = plan["keys"], plan["built"]
+
+    def submit(fn, *args, at=None):
+        if client is None:
+            return fn(*args)
+        kw = {"pure": False}
+        if at is not None:
+            kw.update(workers=[at], allow_other_workers=False)
+        return client.submit(fn, *args, **kw)
+
+    surface = None
+    if _lipvol._camera_frames_surface(camera):
+        boxes = [submit(_surface, k, iso, at=b["worker"]) for k, b in zip(keys, built)]
+        if client is not None:
+            boxes = client.gather(boxes)
+        boxes = [b for b in boxes if b is not None]
+        if boxes:
+            surface = (
+                tuple(min(b[0][a] for b in boxes) for a in range(3)),
+                tuple(max(b[1][a] for b in boxes) for a in range(3)),
+            )
+    view = _lipvol._dask_view(
+        camera,
+        plan["dims"],
+        spacing,
+        origin,
+        width,
+        height,
+        shading=options.get("shading"),
+        color=options.get("color"),
+        background=options.get("background"),
+        surface=surface,
+        iso=iso,
+    )
+    parts = [submit(_render_block, k, view, width, height, iso, at=b["worker"]) for k, b in zip(keys, built)]
+    if client is None:
+        merged = _tree(parts, _combine)
+    else:
+        merged = _tree(parts, lambda a, b: client.submit(_combine, a, b, pure=False)).result()
+    finished = time.perf_counter()
+
+    bg = np.array(view["shading"][5], np.uint8)
+    image = np.empty((height, width, 4), np.uint8)
+    image[:] = bg
+    depth = np.full((height, width), np.inf, np.float32)
+    work = np.zeros((height, width), np.uint32)
+    x0, y0, w, h = merged["x0"], merged["y0"], merged["w"], merged["h"]
+    if w and h:
+        entry = merged["entry"]
+        side = np.maximum(entry.astype(np.int64) - 1, 0)
+        hit = np.take_along_axis(merged["hit"], side[None], axis=0)[0]
+        rgba = np.take_along_axis(merged["rgba"], side[None, :, :, None], axis=0)[0]
+        found = (entry > 0) & np.isfinite(hit)
+        d = depth[y0 : y0 + h, x0 : x0 + w]
+        d[found] = hit[found].astype(np.float32)
+        im = image[y0 : y0 + h, x0 : x0 + w]
+        im[found] = rgba[found]
+        work[y0 : y0 + h, x0 : x0 + w] = merged["work"]
+    hits = int(np.isfinite(depth).sum())
+    stats = {
+        "rays": width * height,
+        "hit_rays": hits,
+        "samples": int(work.sum(dtype=np.uint64)),
+        "blocks": len(keys),
+        "workers": len({b["worker"] for b in built}),
+        "build_once_ms": 1e3 * sum(b["build_seconds"] for b in built),
+        "block_render_ms": [1e3 * s for s in merged.get("block_seconds", [])],
+        "render_ms": 1e3 * (finished - started),
+    }
+    return _lipvol._render_result(
+        image,
+        depth,
+        work,
+        stats,
+        iso,
+        method,
+        width,
+        height,
+        (started, finished),
+    )
