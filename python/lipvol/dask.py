@@ -91,8 +91,9 @@ def _held(key):
     return blk
 
 
-def _surface(key, iso):
-    return _held(key).surface_cells(iso)
+def _surfaces(keys, iso):
+    """Worker: the surface boxes of the blocks it holds (None where a block has none)."""
+    return [_held(k).surface_cells(iso) for k in keys]
 
 
 def _render_block(key, view, width, height, iso):
@@ -100,6 +101,13 @@ def _render_block(key, view, width, height, iso):
     part["blocks"] = 1
     part["block_seconds"] = [part.pop("seconds")]
     return part
+
+
+def _render_blocks(keys, view, width, height, iso):
+    """Worker: renders every block it holds of this frame and merges them here, so that
+    a frame costs one task per worker (plus the merge tree across workers), not one per
+    block: the scheduler's per-task cost is what grows with the block count."""
+    return _tree([_render_block(k, view, width, height, iso) for k in keys], _combine)
 
 
 def _combine(a, b):
@@ -353,12 +361,16 @@ def render(
             kw.update(workers=[at], allow_other_workers=False)
         return client.submit(fn, *args, **kw)
 
+    by_worker: dict = {}
+    for k, b in zip(keys, built):
+        by_worker.setdefault(b["worker"], []).append(k)
+
     surface = None
     if _lipvol._camera_frames_surface(camera):
-        boxes = [submit(_surface, k, iso, at=b["worker"]) for k, b in zip(keys, built)]
+        boxes = [submit(_surfaces, ks, iso, at=w) for w, ks in by_worker.items()]
         if client is not None:
             boxes = client.gather(boxes)
-        boxes = [b for b in boxes if b is not None]
+        boxes = [b for bs in boxes for b in bs if b is not None]
         if boxes:
             surface = (
                 tuple(min(b[0][a] for b in boxes) for a in range(3)),
@@ -377,7 +389,7 @@ def render(
         surface=surface,
         iso=iso,
     )
-    parts = [submit(_render_block, k, view, width, height, iso, at=b["worker"]) for k, b in zip(keys, built)]
+    parts = [submit(_render_blocks, ks, view, width, height, iso, at=w) for w, ks in by_worker.items()]
     if client is None:
         merged = _tree(parts, _combine)
     else:

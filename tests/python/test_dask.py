@@ -89,7 +89,7 @@ def test_threshold_change_rebuilds_nothing(client):
     assert built == first.stats["blocks"] == 27
     assert first.stats["workers"] == 2, "both worker processes should hold blocks"
     cam2 = lipvol.Camera.look_at((-40.0, 70.0, 50.0), (15.0, 12.0, 14.0), fov=35)
-    for iso, cam in ((40.0, CAM), (180.0, cam2), (100.0, cam2)):
+    for iso, cam in ((40.0, CAM), (60.0, cam2), (100.0, cam2)):
         got = ldask.render(arr, iso, camera=cam, width=64, height=64, client=client)
         assert_same(got, single(VOL, iso, cam, 64, 64))
     assert ldask.builds(client) - before == built, "a later frame rebuilt blocks"
@@ -145,3 +145,30 @@ def test_bad_arguments_are_refused_clearly(client):
         ldask.render(arr, 100.0, client=client, method="march")
     with pytest.raises(ValueError, match="3-D"):
         ldask.render(da.zeros((4, 4), chunks=2), 1.0, client=client)
+
+
+def test_without_a_cluster_runs_in_this_process():
+    # The README's example: no distributed client anywhere, so the blocks are built and
+    # rendered in this process (run in a fresh interpreter: the module's cluster fixture
+    # would otherwise be the current client).
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(
+        """
+        import numpy as np, dask.array as da, lipvol, lipvol.dask
+        z, y, x = np.mgrid[-1:1:96j, -1:1:96j, -1:1:96j]
+        blob = (np.sin(4 * x) + np.sin(5 * y) + np.sin(6 * z) + 3 * (x*x + y*y + z*z)).astype(np.float32)
+        vol = lipvol.Volume.from_numpy(blob, spacing=(1, 1, 1))
+        res = lipvol.dask.render(da.from_array(blob, chunks=48), 2.0, width=256, height=256)
+        want = lipvol.Renderer(vol).render(2.0, width=256, height=256)
+        assert np.array_equal(res.depth.view(np.uint32), want.depth.view(np.uint32))
+        assert np.array_equal(res.image, want.image)
+        assert np.isfinite(want.depth).mean() > 0.2
+        assert res.stats["blocks"] == 8 and lipvol.dask.builds() == 8
+        print("ok")
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr

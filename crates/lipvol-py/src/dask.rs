@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::args;
-use crate::camera::{PyCamera, shading_arg};
+use crate::camera::shading_arg;
 use crate::errors::{core_err, core_err_in};
 use crate::renderer::PyRenderResult;
 use crate::run::run_detached;
