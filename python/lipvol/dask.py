@@ -104,28 +104,20 @@ def _render_block(key, view, width, height, iso):
 
 
 def _render_blocks(keys, view, width, height, iso):
-    """Worker: renders every block it holds of this frame and merges them here, so that
-    a frame costs one task per worker (plus the merge tree across workers), not one per
-    block: the scheduler's per-task cost is what grows with the block count."""
-    return _tree([_render_block(k, view, width, height, iso) for k in keys], _combine)
+    """Worker: renders every block it holds of this frame and merges them here, into one
+    buffer over the union of their footprints, so that a frame costs one task per
+    worker (plus the merge tree across workers), not one per block: the scheduler's
+    per-task cost is what grows with the block count."""
+    return _merge([_render_block(k, view, width, height, iso) for k in keys])
 
 
-def _combine(a, b):
-    """Merges two partial images (any grouping gives the same result): over the union of
-    their rectangles, the entry side is the larger ``entry`` (one block reports it, the
-    others 0), and per side the nearer hit wins, with its colour. Equal hits of two
-    blocks have the same colour (both shade the whole grid's gradient there)."""
-    for p, q in ((a, b), (b, a)):
-        if p["w"] * p["h"] == 0:
-            q = dict(q)
-            q["blocks"] = a["blocks"] + b["blocks"]
-            q["block_seconds"] = a["block_seconds"] + b["block_seconds"]
-            return q
-    x0, y0 = min(a["x0"], b["x0"]), min(a["y0"], b["y0"])
-    x1 = max(a["x0"] + a["w"], b["x0"] + b["w"])
-    y1 = max(a["y0"] + a["h"], b["y0"] + b["h"])
-    w, h = x1 - x0, y1 - y0
-    out = {
+def _empty(parts):
+    """A partial image over the union of the parts' rectangles, holding nothing yet."""
+    parts = [p for p in parts if p["w"] * p["h"] > 0] or parts[:1]
+    x0, y0 = min(p["x0"] for p in parts), min(p["y0"] for p in parts)
+    w = max(p["x0"] + p["w"] for p in parts) - x0
+    h = max(p["y0"] + p["h"] for p in parts) - y0
+    return {
         "x0": x0,
         "y0": y0,
         "w": w,
@@ -134,18 +126,42 @@ def _combine(a, b):
         "hit": np.full((2, h, w), np.inf),
         "rgba": np.zeros((2, h, w, 4), np.uint8),
         "work": np.zeros((h, w), np.uint32),
-        "blocks": a["blocks"] + b["blocks"],
-        "block_seconds": a["block_seconds"] + b["block_seconds"],
+        "blocks": 0,
+        "block_seconds": [],
     }
-    for p in (a, b):
-        ys = slice(p["y0"] - y0, p["y0"] - y0 + p["h"])
-        xs = slice(p["x0"] - x0, p["x0"] - x0 + p["w"])
-        np.maximum(out["entry"][ys, xs], p["entry"], out=out["entry"][ys, xs])
-        out["work"][ys, xs] += p["work"]
-        nearer = p["hit"] < out["hit"][:, ys, xs]
-        out["hit"][:, ys, xs][nearer] = p["hit"][nearer]
-        out["rgba"][:, ys, xs][nearer] = p["rgba"][nearer]
-    return out
+
+
+def _fold(acc, p):
+    """Merges partial ``p`` into ``acc`` (whose rectangle holds ``p``'s), in place: the
+    entry side is the larger ``entry`` (one block reports it, the others 0), and per
+    side the nearer hit wins, with its colour. Equal hits of two blocks have the same
+    colour (both shade the whole grid's gradient there), so any order and grouping of
+    folds gives the same result."""
+    acc["blocks"] += p["blocks"]
+    acc["block_seconds"] = acc["block_seconds"] + p["block_seconds"]
+    if p["w"] * p["h"] == 0:
+        return acc
+    ys = slice(p["y0"] - acc["y0"], p["y0"] - acc["y0"] + p["h"])
+    xs = slice(p["x0"] - acc["x0"], p["x0"] - acc["x0"] + p["w"])
+    np.maximum(acc["entry"][ys, xs], p["entry"], out=acc["entry"][ys, xs])
+    acc["work"][ys, xs] += p["work"]
+    hit = acc["hit"][:, ys, xs]
+    nearer = p["hit"] < hit
+    np.copyto(hit, p["hit"], where=nearer)
+    np.copyto(acc["rgba"][:, ys, xs], p["rgba"], where=nearer[..., None])
+    return acc
+
+
+def _merge(parts):
+    acc = _empty(parts)
+    for p in parts:
+        _fold(acc, p)
+    return acc
+
+
+def _combine(a, b):
+    """Merges two partial images (the tree's step across workers)."""
+    return _merge([a, b])
 
 
 def _tree(items, combine):
