@@ -80,12 +80,13 @@ def main():
             first = ldask.render(arr, args.iso, camera=cams[0], width=args.width, height=args.height, client=client)
             first_s = time.perf_counter() - t
             assert np.array_equal(first.depth.view(np.uint32), want[0].view(np.uint32))
-            frame_s, block_ms = [], []
+            frame_s, block_ms, block_px = [], [], []
             for i, cam in enumerate(cams):
                 t = time.perf_counter()
                 r = ldask.render(arr, args.iso, camera=cam, width=args.width, height=args.height, client=client)
                 frame_s.append(time.perf_counter() - t)
                 block_ms.extend(r.stats["block_render_ms"])
+                block_px.extend(r.stats["block_pixels"])
                 assert np.array_equal(r.depth.view(np.uint32), want[i].view(np.uint32)), f"frame {i} differs"
             out[f"workers_{workers}"] = {
                 "threads_per_worker": threads,
@@ -96,6 +97,9 @@ def main():
                 "block_render_ms (median)": statistics.median(block_ms),
                 "block_render_ms (sum per frame)": sum(block_ms) / len(cams),
                 "block_render_ms (max)": max(block_ms),
+                "footprint_pixels (sum per frame)": sum(block_px) / len(cams),
+                "ns_per_footprint_pixel": 1e6 * sum(block_ms) / max(sum(block_px), 1),
+                "block_memory_bytes (median)": statistics.median(b["memory_bytes"] for b in ldask._PLANS[next(iter(ldask._PLANS))]["built"]),
             }
         finally:
             ldask.release(arr, client=client)
@@ -108,7 +112,7 @@ def main():
         "x0": 0, "y0": 0, "w": w, "h": h,
         "entry": np.ones((h, w), np.uint8), "hit": np.random.rand(2, h, w),
         "rgba": np.zeros((2, h, w, 4), np.uint8), "work": np.zeros((h, w), np.uint32),
-        "blocks": 1, "block_seconds": [0.0],
+        "blocks": 1, "block_seconds": [0.0], "block_pixels": [w * h],
     }
     t = time.perf_counter()
     for _ in range(5):

@@ -100,6 +100,7 @@ def _render_block(key, view, width, height, iso):
     part = _held(key).render(view, width, height, iso)
     part["blocks"] = 1
     part["block_seconds"] = [part.pop("seconds")]
+    part["block_pixels"] = [part["w"] * part["h"]]
     return part
 
 
@@ -128,6 +129,7 @@ def _empty(parts):
         "work": np.zeros((h, w), np.uint32),
         "blocks": 0,
         "block_seconds": [],
+        "block_pixels": [],
     }
 
 
@@ -139,6 +141,7 @@ def _fold(acc, p):
     folds gives the same result."""
     acc["blocks"] += p["blocks"]
     acc["block_seconds"] = acc["block_seconds"] + p["block_seconds"]
+    acc["block_pixels"] = acc["block_pixels"] + p["block_pixels"]
     if p["w"] * p["h"] == 0:
         return acc
     ys = slice(p["y0"] - acc["y0"], p["y0"] - acc["y0"] + p["h"])
@@ -437,7 +440,8 @@ def render(
         "blocks": len(keys),
         "workers": len({b["worker"] for b in built}),
         "build_once_ms": 1e3 * sum(b["build_seconds"] for b in built),
-        "block_render_ms": [1e3 * s for s in merged.get("block_seconds", [])],
+        "block_render_ms": [1e3 * s for s in merged["block_seconds"]],
+        "block_pixels": merged["block_pixels"],
         "render_ms": 1e3 * (finished - started),
     }
     return _lipvol._render_result(

@@ -42,6 +42,7 @@ impl PyBlock {
     /// `volume` holds the samples from whole-grid sample `stored_lo` on; the block owns
     /// cells `lo..hi` of the grid of `dims` samples with `spacing` and `origin`.
     #[new]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         volume: &Bound<'_, PyAny>,

@@ -200,7 +200,8 @@ impl Camera {
         let (x, y) = match self.projection {
             Projection::Perspective { .. } => {
                 let z = dot(v, self.forward);
-                if !(z > 0.0) {
+                // Behind (or level with) the eye, or NaN: no image position.
+                if z.is_nan() || z <= 0.0 {
                     return None;
                 }
                 let h = self.tan_half;

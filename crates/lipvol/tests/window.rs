@@ -17,7 +17,7 @@ fn blocks_of<T: Voxel>(v: &Volume<T>, cuts: [&[usize]; 3]) -> Vec<Block>
 where
     Volume<T>: Into<AnyVolume>,
 {
-    let g = v.grid().clone();
+    let g = *v.grid();
     let n = g.dims;
     let bounds = |a: usize| {
         let mut b = vec![0];
@@ -45,7 +45,7 @@ where
                 }
                 let local = Grid::new(dims, g.spacing, [0.0; 3]).unwrap();
                 let stored = Volume::new(local, samples).unwrap().into();
-                out.push(Block::new(g.clone(), s_lo, stored, lo, hi).unwrap());
+                out.push(Block::new(g, s_lo, stored, lo, hi).unwrap());
             }
         }
     }
@@ -147,7 +147,7 @@ fn waves(dims: [usize; 3]) -> Volume<f32> {
 #[test]
 fn uneven_blocks_perspective_match_the_whole_render() {
     let v = blobs([29, 23, 19]);
-    let g = v.grid().clone();
+    let g = *v.grid();
     let blocks = blocks_of(&v, [&[5, 6, 17], &[11], &[2, 4, 13]]);
     let cam = Camera::orbit(
         &g,
@@ -163,7 +163,7 @@ fn uneven_blocks_perspective_match_the_whole_render() {
 #[test]
 fn float_field_on_an_odd_grid_matches() {
     let v = waves([26, 21, 17]);
-    let g = v.grid().clone();
+    let g = *v.grid();
     let blocks = blocks_of(&v, [&[3, 13, 14], &[7, 9], &[8]]);
     let cam = Camera::orbit(
         &g,
@@ -237,7 +237,7 @@ fn random_cuts(n: [usize; 3], rng: &mut common::Rng) -> [Vec<usize>; 3] {
 /// and rays starting inside.
 #[test]
 fn random_rays_through_random_splits_match() {
-    let mut rng = common::Rng(0x5eed_14);
+    let mut rng = common::Rng(0x005e_ed14);
     let mut hits = 0;
     let mut rays_tested = 0;
     for case in 0..18 {
@@ -350,7 +350,7 @@ fn random_rays_through_random_splits_match() {
 #[test]
 fn eye_inside_the_volume_matches() {
     let v = blobs([24, 20, 18]);
-    let g = v.grid().clone();
+    let g = *v.grid();
     let blocks = blocks_of(&v, [&[7, 8, 15], &[10], &[4, 12]]);
     let c = g.centre();
     let cams = [
