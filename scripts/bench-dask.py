@@ -39,6 +39,7 @@ def main():
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--iso", type=float, default=128.0)
     ap.add_argument("--cores", type=int, default=2, help="cores to use in all (threads x workers)")
+    ap.add_argument("--order", default="1,2", help="worker counts, in the order run")
     args = ap.parse_args()
 
     import dask.array as da
@@ -55,16 +56,19 @@ def main():
     renderer = lipvol.Renderer(lipvol.Volume.from_numpy(vol))
     out["single_build_s"] = time.perf_counter() - t
     want = {}
-    times = []
+    times, cpu = [], []
     for i, cam in enumerate(cams):
+        c = time.process_time()
         r = renderer.render(args.iso, camera=cam, width=args.width, height=args.height, threads=args.cores)
+        cpu.append(time.process_time() - c)
         want[i] = r.depth
         times.append(r.stats["render_ms"] / 1e3)
     out["single_frame_s"] = statistics.median(times)
+    out["single_frame_cpu_s"] = statistics.median(cpu)
     out["single_hit_fraction"] = float(np.isfinite(want[0]).mean())
 
     arr = da.from_array(vol, chunks=args.chunk)
-    for workers in (1, 2):
+    for workers in [int(w) for w in args.order.split(",")]:
         threads = max(args.cores // workers, 1)
         cluster = distributed.LocalCluster(
             n_workers=workers,
@@ -80,13 +84,14 @@ def main():
             first = ldask.render(arr, args.iso, camera=cams[0], width=args.width, height=args.height, client=client)
             first_s = time.perf_counter() - t
             assert np.array_equal(first.depth.view(np.uint32), want[0].view(np.uint32))
-            frame_s, block_ms, block_px = [], [], []
+            frame_s, block_ms, block_px, block_cpu = [], [], [], []
             for i, cam in enumerate(cams):
                 t = time.perf_counter()
                 r = ldask.render(arr, args.iso, camera=cam, width=args.width, height=args.height, client=client)
                 frame_s.append(time.perf_counter() - t)
                 block_ms.extend(r.stats["block_render_ms"])
                 block_px.extend(r.stats["block_pixels"])
+                block_cpu.extend(r.stats["block_cpu_ms"])
                 assert np.array_equal(r.depth.view(np.uint32), want[i].view(np.uint32)), f"frame {i} differs"
             out[f"workers_{workers}"] = {
                 "threads_per_worker": threads,
@@ -98,7 +103,9 @@ def main():
                 "block_render_ms (sum per frame)": sum(block_ms) / len(cams),
                 "block_render_ms (max)": max(block_ms),
                 "footprint_pixels (sum per frame)": sum(block_px) / len(cams),
-                "ns_per_footprint_pixel": 1e6 * sum(block_ms) / max(sum(block_px), 1),
+                "ns_per_footprint_pixel (wall)": 1e6 * sum(block_ms) / max(sum(block_px), 1),
+                "block_cpu_ms (sum per frame)": sum(block_cpu) / len(cams),
+                "cpu_ns_per_footprint_pixel": 1e6 * sum(block_cpu) / max(sum(block_px), 1),
                 "block_memory_bytes (median)": statistics.median(b["memory_bytes"] for b in ldask._PLANS[next(iter(ldask._PLANS))]["built"]),
             }
         finally:
@@ -112,7 +119,7 @@ def main():
         "x0": 0, "y0": 0, "w": w, "h": h,
         "entry": np.ones((h, w), np.uint8), "hit": np.random.rand(2, h, w),
         "rgba": np.zeros((2, h, w, 4), np.uint8), "work": np.zeros((h, w), np.uint32),
-        "blocks": 1, "block_seconds": [0.0], "block_pixels": [w * h],
+        "blocks": 1, "block_seconds": [0.0], "block_pixels": [w * h], "block_cpu_seconds": [0.0],
     }
     t = time.perf_counter()
     for _ in range(5):

@@ -97,7 +97,11 @@ def _surfaces(keys, iso):
 
 
 def _render_block(key, view, width, height, iso):
+    cpu = time.process_time()
     part = _held(key).render(view, width, height, iso)
+    # CPU seconds of this process (all its render threads): what the block cost,
+    # whatever else the machine runs.
+    part["block_cpu_seconds"] = [time.process_time() - cpu]
     part["blocks"] = 1
     part["block_seconds"] = [part.pop("seconds")]
     part["block_pixels"] = [part["w"] * part["h"]]
@@ -130,6 +134,7 @@ def _empty(parts):
         "blocks": 0,
         "block_seconds": [],
         "block_pixels": [],
+        "block_cpu_seconds": [],
     }
 
 
@@ -142,6 +147,7 @@ def _fold(acc, p):
     acc["blocks"] += p["blocks"]
     acc["block_seconds"] = acc["block_seconds"] + p["block_seconds"]
     acc["block_pixels"] = acc["block_pixels"] + p["block_pixels"]
+    acc["block_cpu_seconds"] = acc["block_cpu_seconds"] + p["block_cpu_seconds"]
     if p["w"] * p["h"] == 0:
         return acc
     ys = slice(p["y0"] - acc["y0"], p["y0"] - acc["y0"] + p["h"])
@@ -442,6 +448,7 @@ def render(
         "build_once_ms": 1e3 * sum(b["build_seconds"] for b in built),
         "block_render_ms": [1e3 * s for s in merged["block_seconds"]],
         "block_pixels": merged["block_pixels"],
+        "block_cpu_ms": [1e3 * s for s in merged["block_cpu_seconds"]],
         "render_ms": 1e3 * (finished - started),
     }
     return _lipvol._render_result(
