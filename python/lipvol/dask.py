@@ -59,8 +59,16 @@ def _build(key, samples, dims, spacing, origin, stored_lo, lo, hi):
     with _LOCK:
         blk = _BLOCKS.get(key)
     if blk is None:
-        vol = Volume.from_numpy(np.ascontiguousarray(samples), spacing=spacing)
-        blk = _lipvol._Block(vol, dims, spacing, origin, stored_lo, lo, hi)
+        try:
+            vol = Volume.from_numpy(np.ascontiguousarray(samples), spacing=spacing)
+            blk = _lipvol._Block(vol, dims, spacing, origin, stored_lo, lo, hi)
+        except (ValueError, TypeError) as e:
+            # The block's own message counts samples from its first one: say where it is.
+            x0, y0, z0 = stored_lo
+            raise type(e)(
+                f"lipvol.dask: the block of samples from (x, y, z) = {tuple(stored_lo)} "
+                f"(array[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
+            ) from e
         with _LOCK:
             _BLOCKS[key] = blk
             _BUILT[0] += 1

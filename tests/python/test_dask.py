@@ -145,6 +145,23 @@ def test_bad_arguments_are_refused_clearly(client):
         ldask.render(arr, 100.0, client=client, method="march")
     with pytest.raises(ValueError, match="3-D"):
         ldask.render(da.zeros((4, 4), chunks=2), 1.0, client=client)
+    bad = VOL.astype(np.float32)
+    bad[20, 3, 30] = np.nan
+    with pytest.raises(ValueError, match=r"block of samples from \(x, y, z\) = \(\d+, \d+, \d+\).*NaN or infinite"):
+        ldask.render(da.from_array(bad, chunks=16), 100.0, client=client)
+
+
+def test_release_gives_blocks_back_and_the_next_render_rebuilds(client):
+    arr = da.from_array(VOL[:20, :20, :20], chunks=10)
+    ldask.render(arr, 100.0, camera=CAM, width=32, height=32, client=client)
+    before = ldask.builds(client)
+    ldask.render(arr, 120.0, camera=CAM, width=32, height=32, client=client)
+    assert ldask.builds(client) == before
+    held = sum(client.run(lambda: len(ldask._BLOCKS)).values())
+    ldask.release(arr, client=client)
+    assert sum(client.run(lambda: len(ldask._BLOCKS)).values()) == held - 8
+    ldask.render(arr, 100.0, camera=CAM, width=32, height=32, client=client)
+    assert ldask.builds(client) == before + 8
 
 
 def test_without_a_cluster_runs_in_this_process():
