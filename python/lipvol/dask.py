@@ -228,6 +228,15 @@ def _triple(v, name, default):
     return t
 
 
+def _morton(p):
+    """Interleaved bits of a block's first cell (x, y, z): nearby blocks, nearby keys."""
+    key = 0
+    for bit in range(21):
+        for a in range(3):
+            key |= ((p[a] >> bit) & 1) << (3 * bit + a)
+    return key
+
+
 def _client_or_none(client):
     if client is not None:
         return client
@@ -257,10 +266,20 @@ def _plan(array, client, spacing, origin):
     if client is None:
         built = [_build(k, part.compute(), *rest) for (k, part, *rest) in args]
     else:
+        # Neighbouring blocks on the same worker: each worker's merged partial then
+        # covers its bricks' footprint, not the whole image, and the tree across workers
+        # moves less (docs/PERFORMANCE.md, issue 14's model). Blocks are taken in Morton
+        # order of their position and cut into one contiguous run per worker.
+        workers = sorted(client.scheduler_info()["workers"])
+        order = sorted(range(len(boxes)), key=lambda i: _morton(boxes[i][2]))
+        home = {}
+        for rank, i in enumerate(order):
+            home[i] = workers[rank * len(workers) // len(order)] if workers else None
         futures = []
-        for key, part, *rest in args:
-            samples = client.compute(part)
-            futures.append(client.submit(_build, key, samples, *rest, pure=False))
+        for i, (key, part, *rest) in enumerate(args):
+            at = {"workers": [home[i]]} if home[i] else {}
+            samples = client.compute(part, **at)
+            futures.append(client.submit(_build, key, samples, *rest, pure=False, **at))
         built = client.gather(futures)
     plan = {
         "dims": dims,
