@@ -339,10 +339,10 @@ def render(
     **options,
 ):
     """Renders the iso-surface ``f = iso`` of a ``dask.array`` ``[z, y, x]`` on a Dask
-    cluster; returns the ``RenderResult`` that ``Renderer(Volume.from_numpy(array,
-    spacing, origin)).render(iso, camera, width, height, **options)`` gives, with the same
-    depth, image and per-pixel work... depth and image exactly (work: the samples the
-    blocks took, summed).
+    cluster; returns a ``RenderResult`` whose ``depth`` and ``image`` are exactly those of
+    ``Renderer(Volume.from_numpy(array, spacing, origin)).render(iso, camera, width,
+    height, **options)`` (``work`` is the samples the blocks took, summed over them;
+    ``stats`` has the blocks' build and render times).
 
     ``client``: a ``distributed.Client`` (default: the current one; without any, the
     blocks are built and rendered in this process). Each chunk of ``array`` is one block,
@@ -369,6 +369,10 @@ def render(
     if array.ndim != 3:
         raise ValueError(
             f"lipvol.dask.render needs a 3-D array indexed [z, y, x], got shape {array.shape}"
+        )
+    if min(array.shape) < 2:
+        raise ValueError(
+            f"lipvol.dask.render: the array of shape {array.shape} [z, y, x] needs at least 2 samples along each axis"
         )
     if any(np.isnan(c) for cs in array.chunks for c in cs):
         raise ValueError("lipvol.dask.render: the array's chunk sizes are unknown; call array.compute_chunk_sizes()")

@@ -145,6 +145,8 @@ def test_bad_arguments_are_refused_clearly(client):
         ldask.render(arr, 100.0, client=client, method="march")
     with pytest.raises(ValueError, match="3-D"):
         ldask.render(da.zeros((4, 4), chunks=2), 1.0, client=client)
+    with pytest.raises(ValueError, match="at least 2 samples"):
+        ldask.render(da.zeros((1, 4, 4), chunks=2), 1.0, client=client)
     bad = VOL.astype(np.float32)
     bad[20, 3, 30] = np.nan
     with pytest.raises(ValueError, match=r"block of samples from \(x, y, z\) = \(\d+, \d+, \d+\).*NaN or infinite"):
