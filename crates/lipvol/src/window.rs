@@ -96,7 +96,8 @@ pub struct BlockRay {
     /// for both sides.
     pub entry: u8,
     /// First crossing in this block for a ray that reached it below (`[0]`) or above
-    /// (`[1]`) `T`; +inf for none.
+    /// (`[1]`) `T`; +inf for none, and for the side the ray does not start on in the
+    /// block that holds its entry (that side is not walked there).
     pub hit: [f64; 2],
 }
 
@@ -407,7 +408,14 @@ impl Block {
             Tracker::on_side(isos, false, ray.t_min, ray.t_max, below),
             Tracker::on_side(isos, true, ray.t_min, ray.t_max, above),
         ];
-        let mut done = [false; 2];
+        // The block holding the entry knows the side: the other side's answer is never
+        // read (the merge takes the side from this block), so it is neither walked nor
+        // shaded.
+        let mut done = match entry {
+            1 => [false, true],
+            2 => [true, false],
+            _ => [false, false],
+        };
         let levels = &self.hierarchy.levels;
         let s = self.stored_lo.map(|v| v as i64);
         let stored_cells = self.stored.grid().cell_dims().map(|v| v as i64);
