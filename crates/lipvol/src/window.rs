@@ -254,8 +254,74 @@ impl Block {
         iso: f64,
         shading: &Shading,
     ) -> Result<BlockFrame> {
+        shading.check()?;
+        self.render_with(camera, width, height, iso, Some(shading))
+    }
+
+    /// [`Block::render`] without colours (`rgba` left empty): the depths and sides alone,
+    /// for a merge that shades only the hit each pixel keeps ([`Block::shade_pixels`]).
+    pub fn render_depths(
+        &self,
+        camera: &Camera,
+        width: usize,
+        height: usize,
+        iso: f64,
+    ) -> Result<BlockFrame> {
+        self.render_with(camera, width, height, iso, None)
+    }
+
+    /// The colours of hits at parameters `ts` of the rays through pixels `pixels`
+    /// (row-major indices into the `width x height` image), RGBA per pixel: exactly what
+    /// [`Block::render`] gives for those hits (the same ray, the same whole-grid gradient
+    /// at `IndexRay::at(t)`). Each `t` must be a hit this block reported for that pixel.
+    pub fn shade_pixels(
+        &self,
+        camera: &Camera,
+        (width, height): (usize, usize),
+        pixels: &[u64],
+        ts: &[f64],
+        shading: &Shading,
+    ) -> Result<Vec<u8>> {
         crate::render::check_image_size(width, height)?;
         shading.check()?;
+        let n = (width * height) as u64;
+        if pixels.len() != ts.len()
+            || pixels.iter().any(|&p| p >= n)
+            || ts.iter().any(|t| !t.is_finite())
+        {
+            return Err(Error::Invalid(format!(
+                "shade_pixels: {} pixels (each below {n}) and {} finite hit parameters",
+                pixels.len(),
+                ts.len()
+            )));
+        }
+        let out: Vec<[u8; 4]> = with_volume!(&self.stored, v => {
+            let field = Field::new(v);
+            pixels
+                .par_iter()
+                .zip(ts.par_iter())
+                .map(|(&p, &t)| {
+                    let (px, py) = ((p % width as u64) as usize, (p / width as u64) as usize);
+                    let ray = camera.ray(px, py, width, height);
+                    match IndexRay::new(&self.whole, &ray) {
+                        Some(iray) => shading.shade(self.gradient(&field, iray.at(t)), ray.dir),
+                        None => shading.background,
+                    }
+                })
+                .collect()
+        });
+        Ok(out.concat())
+    }
+
+    fn render_with(
+        &self,
+        camera: &Camera,
+        width: usize,
+        height: usize,
+        iso: f64,
+        shading: Option<&Shading>,
+    ) -> Result<BlockFrame> {
+        crate::render::check_image_size(width, height)?;
         let isos = IsoSet::single(iso)?;
         let start = Instant::now();
         let (x0, y0, w, h) = self
@@ -299,7 +365,7 @@ impl Block {
         py: usize,
         (x0, w): (usize, usize),
         isos: &IsoSet,
-        shading: &Shading,
+        shading: Option<&Shading>,
     ) -> Row {
         let mut row = Row::default();
         for px in x0..x0 + w {
@@ -311,6 +377,9 @@ impl Block {
             row.entry.push(entry);
             for s in 0..2 {
                 row.hit[s].push(hit[s]);
+                let Some(shading) = shading else {
+                    continue;
+                };
                 let px = match found {
                     Some((_, iray)) if hit[s].is_finite() => {
                         shading.shade(self.gradient(field, iray.at(hit[s])), ray.dir)

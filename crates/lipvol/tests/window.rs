@@ -52,6 +52,35 @@ where
     out
 }
 
+trait At {
+    fn pixels(&self, width: usize) -> Vec<usize>;
+    fn entry_at(&self, i: usize, width: usize) -> u8;
+    fn hit_at(&self, i: usize, width: usize, side: usize) -> f64;
+}
+
+impl At for BlockFrame {
+    /// The image pixels of the footprint.
+    fn pixels(&self, width: usize) -> Vec<usize> {
+        (self.y0..self.y0 + self.h)
+            .flat_map(|y| (self.x0..self.x0 + self.w).map(move |x| y * width + x))
+            .collect()
+    }
+    fn entry_at(&self, i: usize, width: usize) -> u8 {
+        let (x, y) = (i % width, i / width);
+        let inside =
+            (self.x0..self.x0 + self.w).contains(&x) && (self.y0..self.y0 + self.h).contains(&y);
+        if inside {
+            self.entry[(y - self.y0) * self.w + x - self.x0]
+        } else {
+            0
+        }
+    }
+    fn hit_at(&self, i: usize, width: usize, side: usize) -> f64 {
+        let (x, y) = (i % width, i / width);
+        self.hit[side][(y - self.y0) * self.w + x - self.x0]
+    }
+}
+
 /// Merges the blocks' frames: the side comes from the block holding each ray's entry,
 /// the depth is the minimum over blocks for that side, the colour that block's.
 fn merge(frames: &[BlockFrame], width: usize, height: usize, bg: [u8; 4]) -> (Vec<f32>, Vec<u8>) {
@@ -99,6 +128,39 @@ fn check(volume: AnyVolume, blocks: &[Block], camera: &Camera, isos: &[f64], siz
             .map(|b| b.render(camera, w, h, iso, &shading).unwrap())
             .collect();
         let (depth, rgba) = merge(&frames, w, h, shading.background);
+        // The two-round form (`lipvol.dask`'s): depths without colours, then only each
+        // pixel's kept hit shaded, by the block that found it.
+        let bare: Vec<BlockFrame> = blocks
+            .iter()
+            .map(|b| b.render_depths(camera, w, h, iso).unwrap())
+            .collect();
+        assert!(bare.iter().all(|f| f.rgba.iter().all(|c| c.is_empty())));
+        let mut late = shading.background.repeat(w * h);
+        let mut best = vec![(f64::INFINITY, usize::MAX); w * h];
+        let entry = |i: usize| bare.iter().map(|f| f.entry_at(i, w)).max().unwrap();
+        for (b, f) in bare.iter().enumerate() {
+            for i in f.pixels(w) {
+                let e = entry(i);
+                if e > 0 && f.hit_at(i, w, e as usize - 1) < best[i].0 {
+                    best[i] = (f.hit_at(i, w, e as usize - 1), b);
+                }
+            }
+        }
+        for (b, block) in blocks.iter().enumerate() {
+            let mine: Vec<usize> = (0..w * h).filter(|&i| best[i].1 == b).collect();
+            let ts: Vec<f64> = mine.iter().map(|&i| best[i].0).collect();
+            let px: Vec<u64> = mine.iter().map(|&i| i as u64).collect();
+            let c = block
+                .shade_pixels(camera, (w, h), &px, &ts, &shading)
+                .unwrap();
+            for (k, &i) in mine.iter().enumerate() {
+                late[4 * i..4 * i + 4].copy_from_slice(&c[4 * k..4 * k + 4]);
+            }
+        }
+        assert!(
+            late == rgba,
+            "iso {iso}: shading the kept hits alone gives other colours"
+        );
         for method in [Method::DEFAULT, Method::Dda] {
             let prepared = scene.prepare(method, iso).unwrap();
             let whole =
