@@ -104,9 +104,13 @@ def _surfaces(keys, iso):
     return [_held(k).surface_cells(iso) for k in keys]
 
 
-def _render_block(key, view, width, height, iso):
+def _render_block(key, index, view, width, height, iso):
     cpu = time.process_time()
-    part = _held(key).render(view, width, height, iso)
+    # Depths and sides only: colours are computed after the merge, for the one hit each
+    # pixel keeps (`_shade_blocks`), not for every block's hit on both sides.
+    part = _held(key).render(view, width, height, iso, shade=False)
+    del part["rgba"]
+    part["owner"] = np.full((2, part["h"], part["w"]), index, np.int32)
     # CPU seconds of this process (all its render threads): what the block cost,
     # whatever else the machine runs.
     part["block_cpu_seconds"] = [time.process_time() - cpu]
@@ -116,12 +120,17 @@ def _render_block(key, view, width, height, iso):
     return part
 
 
-def _render_blocks(keys, view, width, height, iso):
+def _render_blocks(items, view, width, height, iso):
     """Worker: renders every block it holds of this frame and merges them here, into one
     buffer over the union of their footprints, so that a frame costs one task per
     worker (plus the merge tree across workers), not one per block: the scheduler's
     per-task cost is what grows with the block count."""
-    return _merge([_render_block(k, view, width, height, iso) for k in keys])
+    return _merge([_render_block(k, i, view, width, height, iso) for k, i in items])
+
+
+def _shade_blocks(items, view, width, height):
+    """Worker: the colours of the hits its blocks won, ``[(pixels, rgba), ...]``."""
+    return [(px, _held(k).shade(view, width, height, px, ts)) for k, px, ts in items]
 
 
 def _empty(parts):
@@ -137,7 +146,7 @@ def _empty(parts):
         "h": h,
         "entry": np.zeros((h, w), np.uint8),
         "hit": np.full((2, h, w), np.inf),
-        "rgba": np.zeros((2, h, w, 4), np.uint8),
+        "owner": np.full((2, h, w), -1, np.int32),
         "work": np.zeros((h, w), np.uint32),
         "blocks": 0,
         "block_seconds": [],
@@ -149,9 +158,9 @@ def _empty(parts):
 def _fold(acc, p):
     """Merges partial ``p`` into ``acc`` (whose rectangle holds ``p``'s), in place: the
     entry side is the larger ``entry`` (one block reports it, the others 0), and per
-    side the nearer hit wins, with its colour. Equal hits of two blocks have the same
-    colour (both shade the whole grid's gradient there), so any order and grouping of
-    folds gives the same result."""
+    side the nearer hit wins, with the block that found it (``owner``, which colours it
+    later). Equal hits of two blocks have the same colour (both shade the whole grid's
+    gradient there), so any order and grouping of folds gives the same image."""
     acc["blocks"] += p["blocks"]
     acc["block_seconds"] = acc["block_seconds"] + p["block_seconds"]
     acc["block_pixels"] = acc["block_pixels"] + p["block_pixels"]
@@ -165,7 +174,7 @@ def _fold(acc, p):
     hit = acc["hit"][:, ys, xs]
     nearer = p["hit"] < hit
     np.copyto(hit, p["hit"], where=nearer)
-    np.copyto(acc["rgba"][:, ys, xs], p["rgba"], where=nearer[..., None])
+    np.copyto(acc["owner"][:, ys, xs], p["owner"], where=nearer)
     return acc
 
 
@@ -418,8 +427,10 @@ def render(
         return client.submit(fn, *args, **kw)
 
     by_worker: dict = {}
-    for k, b in zip(keys, built):
+    home = {}
+    for i, (k, b) in enumerate(zip(keys, built)):
         by_worker.setdefault(b["worker"], []).append(k)
+        home[i] = b["worker"]
 
     surface = None
     if _lipvol._camera_frames_surface(camera):
@@ -445,12 +456,15 @@ def render(
         surface=surface,
         iso=iso,
     )
-    parts = [submit(_render_blocks, ks, view, width, height, iso, at=w) for w, ks in by_worker.items()]
+    index = {k: i for i, k in enumerate(keys)}
+    parts = [
+        submit(_render_blocks, [(k, index[k]) for k in ks], view, width, height, iso, at=w)
+        for w, ks in by_worker.items()
+    ]
     if client is None:
         merged = _tree(parts, _combine)
     else:
         merged = _tree(parts, lambda a, b: client.submit(_combine, a, b, pure=False)).result()
-    finished = time.perf_counter()
 
     bg = np.array(view["shading"][5], np.uint8)
     image = np.empty((height, width, 4), np.uint8)
@@ -458,17 +472,32 @@ def render(
     depth = np.full((height, width), np.inf, np.float32)
     work = np.zeros((height, width), np.uint32)
     x0, y0, w, h = merged["x0"], merged["y0"], merged["w"], merged["h"]
+    shade_started = time.perf_counter()
     if w and h:
         entry = merged["entry"]
         side = np.maximum(entry.astype(np.int64) - 1, 0)
         hit = np.take_along_axis(merged["hit"], side[None], axis=0)[0]
-        rgba = np.take_along_axis(merged["rgba"], side[None, :, :, None], axis=0)[0]
+        owner = np.take_along_axis(merged["owner"], side[None], axis=0)[0]
         found = (entry > 0) & np.isfinite(hit)
         d = depth[y0 : y0 + h, x0 : x0 + w]
         d[found] = hit[found].astype(np.float32)
-        im = image[y0 : y0 + h, x0 : x0 + w]
-        im[found] = rgba[found]
         work[y0 : y0 + h, x0 : x0 + w] = merged["work"]
+        # Second round: each kept hit is coloured by the block that found it.
+        yy, xx = np.nonzero(found)
+        pixels = ((yy + y0) * width + (xx + x0)).astype(np.int64)
+        ts, who = hit[found], owner[found]
+        jobs: dict = {}
+        for i in np.unique(who):
+            mine = who == i
+            jobs.setdefault(home[int(i)], []).append((keys[int(i)], pixels[mine], ts[mine]))
+        shaded = [submit(_shade_blocks, items, view, width, height, at=wk) for wk, items in jobs.items()]
+        if client is not None:
+            shaded = client.gather(shaded)
+        flat = image.reshape(-1, 4)
+        for results in shaded:
+            for px, rgba in results:
+                flat[px] = rgba
+    finished = time.perf_counter()
     hits = int(np.isfinite(depth).sum())
     stats = {
         "rays": width * height,
@@ -480,6 +509,7 @@ def render(
         "block_render_ms": [1e3 * s for s in merged["block_seconds"]],
         "block_pixels": merged["block_pixels"],
         "block_cpu_ms": [1e3 * s for s in merged["block_cpu_seconds"]],
+        "shade_ms": 1e3 * (finished - shade_started),
         "render_ms": 1e3 * (finished - started),
     }
     return _lipvol._render_result(

@@ -100,6 +100,9 @@ impl PyBlock {
     /// (h, w) uint8 (0: the ray's first cell is elsewhere; 1/2: here, starting below/above
     /// `iso`); `hit` (2, h, w) float64 per side (inf: none); `rgba` (2, h, w, 4) uint8
     /// per side; `work` (h, w) uint32; `seconds`.
+    /// With `shade=False`, `rgba` is None: colour only the hits kept after the merge,
+    /// with `shade`.
+    #[pyo3(signature = (view, width, height, iso, shade=true))]
     fn render<'py>(
         &self,
         py: Python<'py>,
@@ -107,12 +110,19 @@ impl PyBlock {
         width: usize,
         height: usize,
         iso: f64,
+        shade: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (camera, shading) = parse_view(view)?;
         let block = self.block.clone();
         let f = run_detached(
             py,
-            move || block.render(&camera, width, height, iso, &shading),
+            move || {
+                if shade {
+                    block.render(&camera, width, height, iso, &shading)
+                } else {
+                    block.render_depths(&camera, width, height, iso)
+                }
+            },
             core_err,
         )?;
         let (w, h) = (f.w, f.h);
@@ -125,12 +135,47 @@ impl PyBlock {
         let [h0, h1] = f.hit;
         let hit: Vec<f64> = h0.into_iter().chain(h1).collect();
         d.set_item("hit", PyArray1::from_vec(py, hit).reshape([2, h, w])?)?;
-        let [c0, c1] = f.rgba;
-        let rgba: Vec<u8> = c0.into_iter().chain(c1).collect();
-        d.set_item("rgba", PyArray1::from_vec(py, rgba).reshape([2, h, w, 4])?)?;
+        if shade {
+            let [c0, c1] = f.rgba;
+            let rgba: Vec<u8> = c0.into_iter().chain(c1).collect();
+            d.set_item("rgba", PyArray1::from_vec(py, rgba).reshape([2, h, w, 4])?)?;
+        } else {
+            d.set_item("rgba", py.None())?;
+        }
         d.set_item("work", PyArray1::from_vec(py, f.work).reshape([h, w])?)?;
         d.set_item("seconds", f.render_seconds)?;
         Ok(d)
+    }
+
+    /// RGBA (n, 4) uint8 of the hits at `ts` (float64) of the rays through `pixels`
+    /// (int64 row-major indices into the `width x height` image): the colours `render`
+    /// gives those hits.
+    fn shade<'py>(
+        &self,
+        py: Python<'py>,
+        view: &Bound<'py, PyDict>,
+        width: usize,
+        height: usize,
+        pixels: numpy::PyReadonlyArray1<'py, i64>,
+        ts: numpy::PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (camera, shading) = parse_view(view)?;
+        let pixels: Vec<u64> = pixels
+            .as_array()
+            .iter()
+            .map(|&p| {
+                u64::try_from(p).map_err(|_| PyValueError::new_err(format!("shade: pixel {p} < 0")))
+            })
+            .collect::<PyResult<_>>()?;
+        let ts: Vec<f64> = ts.as_array().to_vec();
+        let n = pixels.len();
+        let block = self.block.clone();
+        let rgba = run_detached(
+            py,
+            move || block.shade_pixels(&camera, (width, height), &pixels, &ts, &shading),
+            core_err,
+        )?;
+        Ok(PyArray1::from_vec(py, rgba).reshape([n, 4])?.into_any())
     }
 
     fn __repr__(&self) -> String {
