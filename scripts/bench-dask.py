@@ -118,7 +118,7 @@ def main():
     part = {
         "x0": 0, "y0": 0, "w": w, "h": h,
         "entry": np.ones((h, w), np.uint8), "hit": np.random.rand(2, h, w),
-        "rgba": np.zeros((2, h, w, 4), np.uint8), "work": np.zeros((h, w), np.uint32),
+        "owner": np.zeros((2, h, w), np.int32), "work": np.zeros((h, w), np.uint32),
         "blocks": 1, "block_seconds": [0.0], "block_pixels": [w * h], "block_cpu_seconds": [0.0],
     }
     t = time.perf_counter()
