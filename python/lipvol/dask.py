@@ -5,9 +5,11 @@ next chunk's first sample (so neighbouring blocks share the samples of their com
 the one-sample overlap that keeps the trilinear field continuous), stored with two more
 samples on every side for the shading gradient. A worker reads its block's samples once,
 builds the block's hierarchy once and keeps it (a worker-side cache keyed by block); every
-later frame, camera and threshold sends only the view and gets back a depth and colour
-image cropped to the block's screen footprint. The partial images merge by minimum depth
-in a tree reduction on the workers. Blocks trace the whole grid's rays and read their own
+later frame, camera and threshold sends only the view and gets back a depth image
+cropped to the block's screen footprint (per pixel: the entry side, and per side the
+nearest hit and the block that found it). A worker folds its blocks' images into one,
+and the workers' images merge by minimum depth in a tree reduction on the workers; then
+each pixel's kept hit is coloured by the block that found it (a second, small round). Blocks trace the whole grid's rays and read their own
 samples at an integer offset, so the merged depth is the single-volume render's exactly
 (``lipvol::window`` states the argument).
 
