@@ -99,8 +99,7 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             .collect();
         (rows, vec![found.len(), 4], stats)
     } else {
-        let (t, stats) =
-            render::trace_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
+        let (t, stats) = render::trace_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
         let n = t.len();
         (t, vec![n], stats)
     };

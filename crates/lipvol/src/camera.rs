@@ -192,35 +192,6 @@ impl Camera {
         })
     }
 
-    /// Image position `(fx, fy)` in pixels (the inverse of [`Camera::ray_at`]) of world
-    /// point `p`; `None` when `p` is not in front of a perspective camera's eye.
-    pub fn project(&self, p: [f64; 3], width: usize, height: usize) -> Option<(f64, f64)> {
-        let aspect = width as f64 / height as f64;
-        let v = sub(p, self.eye);
-        let (x, y) = match self.projection {
-            Projection::Perspective { .. } => {
-                let z = dot(v, self.forward);
-                // Behind (or level with) the eye, or NaN: no image position.
-                if z.is_nan() || z <= 0.0 {
-                    return None;
-                }
-                let h = self.tan_half;
-                (
-                    dot(v, self.right) / (z * h * aspect),
-                    dot(v, self.up) / (z * h),
-                )
-            }
-            Projection::Orthographic { height } => (
-                dot(v, self.right) / (0.5 * height * aspect),
-                dot(v, self.up) / (0.5 * height),
-            ),
-        };
-        Some((
-            0.5 * (x + 1.0) * width as f64,
-            0.5 * (1.0 - y) * height as f64,
-        ))
-    }
-
     /// The world ray through the centre of pixel `(px, py)` of a `width x height` image.
     #[inline]
     pub fn ray(&self, px: usize, py: usize, width: usize, height: usize) -> Ray {

@@ -229,7 +229,7 @@ impl Block {
                 }) as f64
             };
             let world = self.whole.index_to_world([pick(0), pick(1), pick(2)]);
-            let Some((fx, fy)) = camera.project(world, width, height) else {
+            let Some((fx, fy, _)) = camera.project(world, width, height) else {
                 return Some((0, 0, width, height));
             };
             (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(fx), x_hi.max(fx), y_lo.min(fy), y_hi.max(fy));
