@@ -17,8 +17,10 @@
 //!   the stateful decoder with `dicom-object`'s eager reader: every element, sequence, item
 //!   and pixel fragment length it announces is checked before its value is skipped.
 //!
-//! Where the lazy reader stops with an error, the eager one stops at the same bytes; what it
-//! cannot decode at all (an unknown or deflated transfer syntax) is left to the reader, which
+//! Where the lazy reader stops with an error the file is refused: the eager reader does not
+//! always stop at the same bytes (a fuzzed file with a broken item header got past it and
+//! reserved 4 GB), so a data set that cannot be walked is not handed to it. What cannot be
+//! decoded at all (an unknown or deflated transfer syntax) is left to the reader, which
 //! refuses it by name.
 
 use std::io::Cursor;
@@ -58,9 +60,10 @@ pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
     };
     let end = bytes.len() as u64;
     while let Some(token) = reader.advance() {
-        let Ok(token) = token else {
-            return Ok(());
-        };
+        // Where the lazy reader cannot follow the data set, the parser does not stop: it
+        // reads on by other rules (a fuzzed file got past a broken item header this way and
+        // reserved 4 GB for an OB value), so the file is refused here, not left to it.
+        let token = token.map_err(|e| unreadable(&e))?;
         let declared = match &token {
             LazyDataToken::ElementHeader(h) => Some((h.tag.0, h.tag.1, h.len.0)),
             LazyDataToken::SequenceStart { tag, len } => Some((tag.0, tag.1, len.0)),
@@ -83,9 +86,7 @@ pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
                 return Err(too_long(group, elem, at, len, end.saturating_sub(at)));
             }
         }
-        if token.skip().is_err() {
-            return Ok(());
-        }
+        token.skip().map_err(|e| unreadable(&e))?;
     }
     Ok(())
 }
@@ -151,6 +152,10 @@ fn explicit_header(bytes: &[u8], at: usize) -> Result<Option<(u32, usize)>, Stri
         return Err(too_long(group, elem, (at + header) as u64, len, left));
     }
     Ok(Some((len, header)))
+}
+
+fn unreadable(e: &dyn std::fmt::Display) -> String {
+    format!("its data set cannot be followed to its end ({e}), so its lengths cannot be checked")
 }
 
 fn too_long(group: u16, elem: u16, at: u64, len: u32, left: u64) -> String {
