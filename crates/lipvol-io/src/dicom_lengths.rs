@@ -64,6 +64,9 @@ pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
         // reads on by other rules (a fuzzed file got past a broken item header this way and
         // reserved 4 GB for an OB value), so the file is refused here, not left to it.
         let token = token.map_err(|e| unreadable(&e))?;
+        if let LazyDataToken::ElementHeader(h) = &token {
+            check_binary_length(h)?;
+        }
         let declared = match &token {
             LazyDataToken::ElementHeader(h) => Some((h.tag.0, h.tag.1, h.len.0)),
             LazyDataToken::SequenceStart { tag, len } => Some((tag.0, tag.1, len.0)),
@@ -152,6 +155,32 @@ fn explicit_header(bytes: &[u8], at: usize) -> Result<Option<(u32, usize)>, Stri
         return Err(too_long(group, elem, (at + header) as u64, len, left));
     }
     Ok(Some((len, header)))
+}
+
+/// A binary value (PS3.5 6.2: `US`, `FL`, `OW`, ...) holds whole numbers of its element
+/// size. The eager reader reads `len / size` numbers and leaves the remainder unread, where
+/// the lazy walk skips `len` bytes: from there on the two read different elements (a fuzzed
+/// `US` of 105 bytes left the reader one byte short, and it then took sample bytes for a
+/// 3.7 GB `OB`). Such a length is refused.
+fn check_binary_length(h: &dicom_core::DataElementHeader) -> Result<(), String> {
+    use dicom_core::VR;
+    let size = match h.vr {
+        VR::US | VR::SS | VR::OW => 2,
+        VR::UL | VR::SL | VR::FL | VR::AT | VR::OF | VR::OL => 4,
+        VR::FD | VR::SV | VR::UV | VR::OD | VR::OV => 8,
+        _ => return Ok(()),
+    };
+    let len = h.len.0;
+    if len != UNDEFINED && len % size != 0 {
+        return Err(format!(
+            "element ({:04X},{:04X}) of VR {} declares {len} bytes, not a whole number of its \
+             {size}-byte values",
+            h.tag.0,
+            h.tag.1,
+            h.vr.to_string()
+        ));
+    }
+    Ok(())
 }
 
 fn unreadable(e: &dyn std::fmt::Display) -> String {
