@@ -59,29 +59,29 @@ fn seeds_read() {
     );
 }
 
-/// The DICOM inputs that made the parser reserve ~1.4 GB (an element declaring more bytes
-/// than the file holds) are refused by the length check, before the parser reads them, and
-/// the message says which element and how many bytes are missing.
+/// The DICOM inputs that made the parser reserve gigabytes (an element declaring more bytes
+/// than the file holds, or a binary value whose odd length made the reader lose its place) are refused by the length check
+/// before the parser reads them, each with the reason the check found.
 #[test]
 fn dicom_lengths_past_the_end_are_refused_before_reading() {
     let dir = fuzz_dir("regressions").join("dicom");
+    let expected = [
+        ("oom-huge-element-length", "but only"),
+        ("oom-odd-binary-length", "not a whole number of its 2-byte values"),
+    ];
     let mut seen = 0;
     for f in std::fs::read_dir(&dir).unwrap().flatten() {
+        let name = f.file_name().to_string_lossy().into_owned();
+        let Some((_, needle)) = expected.iter().find(|(p, _)| name.starts_with(p)) else {
+            continue;
+        };
         let bytes = std::fs::read(f.path()).unwrap();
         let err = fuzz_read(Format::Dicom, &bytes)
             .err()
             .unwrap_or_else(|| panic!("{} read as a volume", f.path().display()));
         let msg = err.to_string();
-        assert!(
-            msg.contains("declares") && msg.contains("follow"),
-            "{}: {msg}",
-            f.path().display()
-        );
+        assert!(msg.contains(needle), "{}: {msg}", f.path().display());
         seen += 1;
     }
-    assert!(
-        seen >= 2,
-        "only {seen} DICOM regressions in {}",
-        dir.display()
-    );
+    assert!(seen >= 4, "only {seen} DICOM regressions in {}", dir.display());
 }
