@@ -67,7 +67,10 @@ fn dicom_lengths_past_the_end_are_refused_before_reading() {
     let dir = fuzz_dir("regressions").join("dicom");
     let expected = [
         ("oom-huge-element-length", "but only"),
-        ("oom-odd-binary-length", "not a whole number of its 2-byte values"),
+        (
+            "oom-odd-binary-length",
+            "not a whole number of its 2-byte values",
+        ),
     ];
     let mut seen = 0;
     for f in std::fs::read_dir(&dir).unwrap().flatten() {
@@ -83,5 +86,9 @@ fn dicom_lengths_past_the_end_are_refused_before_reading() {
         assert!(msg.contains(needle), "{}: {msg}", f.path().display());
         seen += 1;
     }
-    assert!(seen >= 4, "only {seen} DICOM regressions in {}", dir.display());
+    assert!(
+        seen >= 4,
+        "only {seen} DICOM regressions in {}",
+        dir.display()
+    );
 }
