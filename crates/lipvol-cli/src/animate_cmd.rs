@@ -29,6 +29,9 @@ pub struct AnimateArgs {
     #[command(flatten)]
     pub input: VolumeArgs,
     #[command(flatten)]
+    #[allow(dead_code)] // read by scene::expand before clap parses
+    pub scene: crate::scene::SceneArgs,
+    #[command(flatten)]
     pub surface: SurfaceArgs,
     #[command(flatten)]
     pub look: LookArgs,

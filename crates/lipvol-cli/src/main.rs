@@ -19,12 +19,14 @@ mod memory;
 mod output;
 mod progress;
 mod render_cmd;
+mod scene;
 mod shading_args;
 mod surface;
 mod trace_cmd;
 mod view_cmd;
 
-use clap::{Parser, Subcommand};
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use crate::error::CliError;
 
@@ -94,8 +96,53 @@ fn set_threads(n: Option<u16>) -> Result<(), CliError> {
         .map_err(|e| CliError::failure(format!("cannot start {n} threads: {e}")))
 }
 
+/// Parses the command line with the `--scene` file's options spliced in; a refusal of a
+/// value that came from the file says so.
+fn parse() -> Cli {
+    let fail = |e: CliError| -> ! {
+        eprintln!("lipvol: error: {}", e.message);
+        std::process::exit(e.code);
+    };
+    let expanded =
+        scene::expand(std::env::args_os().collect(), Cli::command()).unwrap_or_else(|e| fail(e));
+    let parsed = Cli::command()
+        .try_get_matches_from(&expanded.argv)
+        .and_then(|m| Cli::from_arg_matches(&m));
+    match parsed {
+        Ok(cli) => cli,
+        Err(e) => {
+            let Some(file) = expanded.file.filter(|_| {
+                !matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
+            }) else {
+                e.exit()
+            };
+            let _ = e.print();
+            // The option clap names looks like `--ao <N[,RADIUS]>`.
+            let culprit = match e.get(ContextKind::InvalidArg) {
+                Some(ContextValue::String(s)) => s
+                    .trim_start_matches('-')
+                    .split([' ', '='])
+                    .next()
+                    .map(str::to_string),
+                _ => None,
+            };
+            match culprit.filter(|c| expanded.keys.contains(c)) {
+                Some(key) => eprintln!(
+                    "note: a value of '--{key}' came from the scene file '{}', key '{key}'",
+                    file.display()
+                ),
+                None => eprintln!(
+                    "note: options were also read from the scene file '{}'",
+                    file.display()
+                ),
+            }
+            std::process::exit(2);
+        }
+    }
+}
+
 fn main() {
-    let cli = Cli::parse();
+    let cli = parse();
     if let Err(e) = set_threads(cli.threads).and_then(|()| run(cli)) {
         eprintln!("lipvol: error: {}", e.message);
         std::process::exit(e.code);

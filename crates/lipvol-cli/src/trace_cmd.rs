@@ -24,6 +24,9 @@ pub struct TraceArgs {
     #[command(flatten)]
     pub input: VolumeArgs,
     #[command(flatten)]
+    #[allow(dead_code)] // read by scene::expand before clap parses
+    pub scene: crate::scene::SceneArgs,
+    #[command(flatten)]
     pub surface: SurfaceArgs,
     /// Rays: .npy of shape (N, 6), float32 or float64 (integer dtypes are read exactly, as
     /// float64; bool is refused): origin xyz then direction xyz (world coordinates;

@@ -15,6 +15,9 @@ use crate::input::VolumeArgs;
 pub struct ViewArgs {
     #[command(flatten)]
     pub input: VolumeArgs,
+    #[command(flatten)]
+    #[allow(dead_code)] // read by scene::expand before clap parses
+    pub scene: crate::scene::SceneArgs,
     /// Port to listen on (default: any free port).
     #[arg(long, default_value_t = 0)]
     pub port: u16,

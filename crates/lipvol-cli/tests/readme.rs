@@ -170,6 +170,12 @@ fn every_readme_command_runs() {
     let dir = tempfile::tempdir().expect("tmp");
     std::os::unix::fs::symlink(Path::new(ROOT).join("data"), dir.path().join("data"))
         .expect("link data/");
+    // The README's scene file example.
+    std::os::unix::fs::symlink(
+        Path::new(ROOT).join("examples"),
+        dir.path().join("examples"),
+    )
+    .expect("link examples/");
     write_stand_ins(dir.path(), &lipvol);
 
     let commands = shell_lines(README);
