@@ -7,11 +7,15 @@
 //! [`DEPTH_TOLERANCE_CELLS`] cells apart), which must be 0 for every exact method.
 //! `--culling both` times each exact method with and without frame culling
 //! ([`lipvol::cull`]) in the same round-robin, so what culling saves is a ratio of one run.
+//! `--look` times issue 9's integrators per exact method on the same rays (two surfaces
+//! composited, shadows, ambient occlusion; [`BenchLook`]), each compared with `dda`'s image
+//! of the same look, so what a look costs over `plain` is a ratio of one run too.
 
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use lipvol::camera::DEFAULT_FOV;
+use lipvol::integrator::{Light, Look, Occlusion};
 use lipvol::render::{self, Control, Frame};
 use lipvol::stats::StepHistogram;
 use lipvol::{AnyVolume, Camera, Method, Projection, Scene, Shading, generate};
@@ -70,6 +74,81 @@ pub struct BenchArgs {
     /// (each exact method twice, the second record marked `"culling": false`).
     #[arg(long, value_enum, default_value_t = Culling::On)]
     pub culling: Culling,
+    /// What each pixel computes (comma-separated): `plain` (the headlight first hit),
+    /// `composite` (the threshold at opacity 0.4 over a second surface halfway to the
+    /// value range's far end), `shadows` (a directional light 1,-1,2 with shadow rays),
+    /// `ao` (8 occlusion rays of 4 cells). The looks other than plain run the exact
+    /// methods only.
+    #[arg(long = "look", value_enum, value_delimiter = ',', default_value = "plain")]
+    pub looks: Vec<BenchLook>,
+}
+
+/// The integrators a bench can time ([`BenchArgs::looks`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchLook {
+    Plain,
+    Composite,
+    Shadows,
+    Ao,
+}
+
+impl BenchLook {
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchLook::Plain => "plain",
+            BenchLook::Composite => "composite",
+            BenchLook::Shadows => "shadows",
+            BenchLook::Ao => "ao",
+        }
+    }
+
+    /// The iso-values to prepare and the look, for threshold `iso` of a volume whose
+    /// values span `range`.
+    fn build(self, iso: f64, range: (f64, f64), shading: Shading) -> (Vec<f64>, Look) {
+        match self {
+            BenchLook::Plain => (vec![iso], Look::headlight(shading)),
+            BenchLook::Composite => {
+                // A second surface halfway from the threshold to the far end of the value
+                // range: inside the first for a density (values rising inwards), around it
+                // for a distance; either way both are crossed by many rays.
+                let far = if range.1 > iso { range.1 } else { range.0 };
+                let second = iso + 0.5 * (far - iso);
+                let styles = [
+                    (iso, Some([0.25, 0.5, 1.0]), 0.4),
+                    (second, Some([1.0, 0.8, 0.5]), 1.0),
+                ];
+                (
+                    vec![iso, second],
+                    Look::styled(shading, &styles, Light::Headlight, false, None, 1),
+                )
+            }
+            BenchLook::Shadows => (
+                vec![iso],
+                Look::styled(
+                    shading,
+                    &[],
+                    Light::Directional([1.0, -1.0, 2.0]),
+                    true,
+                    None,
+                    1,
+                ),
+            ),
+            BenchLook::Ao => (
+                vec![iso],
+                Look::styled(
+                    shading,
+                    &[],
+                    Light::Headlight,
+                    false,
+                    Some(Occlusion {
+                        rays: 8,
+                        radius: 4.0,
+                    }),
+                    1,
+                ),
+            ),
+        }
+    }
 }
 
 /// Which frame-culling settings a bench times.
@@ -182,6 +261,10 @@ pub struct Record {
     pub dims: [usize; 3],
     pub dtype: String,
     pub iso: f64,
+    /// The integrator ([`BenchLook`]): `plain`, `composite`, `shadows` or `ao`.
+    pub look: String,
+    /// The iso-values prepared for the look (two for `composite`).
+    pub look_isos: Vec<f64>,
     pub method: String,
     pub exact: bool,
     /// Whether frame culling cut this method's primary rays (`--culling`).
@@ -209,6 +292,9 @@ pub struct Record {
     pub avg_step_hit: f64,
     pub avg_step_miss: f64,
     pub pixels_differing_from_dda: u64,
+    /// Pixels whose RGBA differs from `dda`'s image of the same look at all (exact
+    /// methods: 0, the same image for every integrator).
+    pub pixels_rgba_differing_from_dda: u64,
 }
 
 pub(crate) fn data_dir(a: &BenchArgs) -> PathBuf {
@@ -305,6 +391,15 @@ fn build_once_ms(method: Method, scene: &Scene) -> f64 {
     }
 }
 
+/// Pixels whose RGBA bytes differ at all.
+fn differing_rgba(a: &Frame, b: &Frame) -> u64 {
+    a.rgba
+        .chunks_exact(4)
+        .zip(b.rgba.chunks_exact(4))
+        .filter(|(x, y)| x != y)
+        .count() as u64
+}
+
 pub(crate) fn differing_pixels(a: &Frame, b: &Frame, tolerance_world: f64) -> u64 {
     a.depth
         .iter()
@@ -333,6 +428,27 @@ pub(crate) fn orbit_camera(
         },
     )
     .map_err(|e| CliError::core("camera", e))
+}
+
+/// `dda`'s frame of the same rays and look: what every record of a look is compared with
+/// (untimed, uncut rays as [`dda_reference`]).
+fn dda_look_reference(
+    scene: &Scene,
+    isos: &[f64],
+    camera: &Camera,
+    (width, height): (usize, usize),
+    look: &Look,
+    name: &str,
+) -> Result<Frame, CliError> {
+    let p = scene
+        .prepare_set(Method::Dda, isos, &Default::default())
+        .map_err(|e| CliError::core(name, e))?;
+    let control = Control {
+        no_culling: true,
+        ..Control::default()
+    };
+    render::render_look(&p, camera, width, height, look, &control)
+        .map_err(|e| CliError::core(name, e))
 }
 
 /// `dda`'s frame of the same rays: what every record is compared with (untimed).
@@ -397,9 +513,10 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
     let mut records = Vec::new();
     let mut histograms: Vec<(String, StepHistogram)> = Vec::new();
     println!(
-        "{:<12} {:>7} {:<17} {:>4} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7}",
+        "{:<12} {:>7} {:<9} {:<17} {:>4} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7} {:>7}",
         "volume",
         "iso",
+        "look",
         "method",
         "view",
         "once ms",
@@ -409,7 +526,8 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         "smp miss",
         "step h",
         "step m",
-        "diff px"
+        "diff px",
+        "diff rgb"
     );
     for (case_index, case) in cases.iter().enumerate() {
         let scenes = scenes(&case.volume, a.culling).map_err(|e| CliError::core(&case.name, e))?;
@@ -421,111 +539,26 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                 let azimuth =
                     lipvol::camera::DEFAULT_AZIMUTH + 360.0 * view as f64 / a.views as f64;
                 let camera = orbit_camera(&grid, azimuth, a.elevation)?;
-                let reference =
-                    dda_reference(scene, iso, &camera, (width, height), &shading, &case.name)?;
-                let prepared: Vec<_> = variants
-                    .iter()
-                    .map(|v| {
-                        scene_for(v, a.culling, &scenes)
-                            .prepare_with(v.method, iso, &options)
-                            .map_err(|e| CliError::core("", e))
-                    })
-                    .collect::<Result<_, _>>()?;
-                // Repeats go round-robin over the methods, so that a change in the machine's
-                // load during the run falls on every method alike.
-                let mut times = vec![Vec::with_capacity(a.repeat); variants.len()];
-                let mut frames: Vec<Option<Frame>> = vec![None; variants.len()];
-                for _ in 0..a.repeat {
-                    for (i, p) in prepared.iter().enumerate() {
-                        let f = render::render(
-                            p,
-                            &camera,
-                            width,
-                            height,
-                            &shading,
-                            &variants[i].control(),
-                        )
-                        .map_err(|e| CliError::core(&case.name, e))?;
-                        times[i].push(1e3 * f.render_seconds);
-                        frames[i] = Some(f);
-                    }
-                }
-                for (i, (variant, prepared)) in variants.iter().zip(&prepared).enumerate() {
-                    let method = variant.method;
-                    let times = &times[i];
-                    let frame = frames[i].take().expect("repeat >= 1");
-                    if a.step_histogram.is_some()
-                        && case_index == 0
-                        && view == 0
-                        && iso == case.isos[0]
-                    {
-                        let f = render::render(
-                            prepared,
-                            &camera,
-                            width,
-                            height,
-                            &shading,
-                            &Control {
-                                step_histogram: true,
-                                ..variant.control()
-                            },
-                        )
-                        .map_err(|e| CliError::core(&case.name, e))?;
-                        histograms.push((variant.label(), f.steps.unwrap_or_default()));
-                    }
-                    let st = &frame.stats;
-                    let render_ms = median(times);
-                    let rec = Record {
-                        volume: case.name.clone(),
-                        dims: grid.dims,
-                        dtype: case.volume.dtype().name().to_string(),
-                        iso,
-                        method: method.name().to_string(),
-                        exact: method.is_exact(),
-                        culling: variant.culling,
-                        view,
-                        azimuth,
-                        elevation: a.elevation,
-                        width,
-                        height,
-                        threads: rayon::current_num_threads(),
-                        build_once_ms: build_once_ms(method, scene),
-                        build_per_iso_ms: 1e3 * prepared.build_seconds,
-                        render_ms,
-                        render_ms_all: times.clone(),
-                        first_image_ms: 1e3 * prepared.build_seconds + times[0],
-                        rays: st.rays,
-                        hit_rays: st.hit_rays,
-                        samples_per_ray_hit: st.samples_per_ray_hit(),
-                        samples_per_ray_miss: st.samples_per_ray_miss(),
-                        avg_step_hit: st.avg_step_hit(),
-                        avg_step_miss: st.avg_step_miss(),
-                        pixels_differing_from_dda: differing_pixels(
-                            &frame,
-                            &reference,
-                            DEPTH_TOLERANCE_CELLS * min_spacing,
-                        ),
-                    };
-                    println!(
-                        "{:<12} {:>7} {:<17} {:>4} {:>9.1} {:>9.1} {:>9.2} {:>8.2} {:>8.2} {:>7.2} {:>7.2} {:>7}",
-                        rec.volume,
-                        rec.iso,
-                        variant.label(),
-                        view,
-                        rec.build_once_ms,
-                        rec.build_per_iso_ms,
-                        rec.render_ms,
-                        rec.samples_per_ray_hit,
-                        rec.samples_per_ray_miss,
-                        rec.avg_step_hit,
-                        rec.avg_step_miss,
-                        rec.pixels_differing_from_dda
-                    );
-                    records.push(rec);
-                    if let Some(p) = &a.json {
-                        // Rewritten after every record, so an interrupted run keeps what it measured.
-                        write_json(p, &records)?;
-                    }
+                for &kind in &a.looks {
+                    bench_look(
+                        &a,
+                        &BenchPoint {
+                            case,
+                            first_case: case_index == 0,
+                            scenes: &scenes,
+                            iso,
+                            view,
+                            azimuth,
+                            camera: &camera,
+                            kind,
+                            shading: &shading,
+                            min_spacing,
+                        },
+                        &variants,
+                        &options,
+                        &mut records,
+                        &mut histograms,
+                    )?;
                 }
             }
         }
@@ -538,6 +571,157 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::failure(e.to_string()))?;
         lipvol_plot::step_histogram_csv(&p.with_extension("csv"), &series)
             .map_err(|e| CliError::failure(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// One volume, threshold, view and look of a bench run.
+struct BenchPoint<'a> {
+    case: &'a Case,
+    first_case: bool,
+    scenes: &'a (Scene, Option<Scene>),
+    iso: f64,
+    view: usize,
+    azimuth: f64,
+    camera: &'a Camera,
+    kind: BenchLook,
+    shading: &'a Shading,
+    min_spacing: f64,
+}
+
+/// Times every configuration on one [`BenchPoint`], prints and records a row for each.
+fn bench_look(
+    a: &BenchArgs,
+    pt: &BenchPoint<'_>,
+    variants: &[Variant],
+    options: &lipvol::method::MethodOptions,
+    records: &mut Vec<Record>,
+    histograms: &mut Vec<(String, StepHistogram)>,
+) -> Result<(), CliError> {
+    let (width, height) = a.size;
+    let (case, camera, iso) = (pt.case, pt.camera, pt.iso);
+    let scene = &pt.scenes.0;
+    let grid = *scene.grid();
+    let plain = pt.kind == BenchLook::Plain;
+    let (isos, look) = pt
+        .kind
+        .build(iso, case.volume.value_range(), *pt.shading);
+    // The looks beyond the first hit need the crossings query: exact methods only.
+    let variants: Vec<Variant> = variants
+        .iter()
+        .filter(|v| plain || v.method.is_exact())
+        .copied()
+        .collect();
+    let reference = if plain {
+        dda_reference(scene, iso, camera, (width, height), pt.shading, &case.name)?
+    } else {
+        dda_look_reference(scene, &isos, camera, (width, height), &look, &case.name)?
+    };
+    let prepared: Vec<_> = variants
+        .iter()
+        .map(|v| {
+            let s = scene_for(v, a.culling, pt.scenes);
+            if plain {
+                s.prepare_with(v.method, iso, options)
+            } else {
+                s.prepare_set(v.method, &isos, options)
+            }
+            .map_err(|e| CliError::core("", e))
+        })
+        .collect::<Result<_, _>>()?;
+    // Repeats go round-robin over the methods, so that a change in the machine's load
+    // during the run falls on every method alike.
+    let mut times = vec![Vec::with_capacity(a.repeat); variants.len()];
+    let mut frames: Vec<Option<Frame>> = vec![None; variants.len()];
+    for _ in 0..a.repeat {
+        for (i, p) in prepared.iter().enumerate() {
+            let f = render::render_look(p, camera, width, height, &look, &variants[i].control())
+                .map_err(|e| CliError::core(&case.name, e))?;
+            times[i].push(1e3 * f.render_seconds);
+            frames[i] = Some(f);
+        }
+    }
+    for (i, (variant, prepared)) in variants.iter().zip(&prepared).enumerate() {
+        let method = variant.method;
+        let times = &times[i];
+        let frame = frames[i].take().expect("repeat >= 1");
+        if a.step_histogram.is_some()
+            && plain
+            && pt.first_case
+            && pt.view == 0
+            && iso == case.isos[0]
+        {
+            let f = render::render_look(
+                prepared,
+                camera,
+                width,
+                height,
+                &look,
+                &Control {
+                    step_histogram: true,
+                    ..variant.control()
+                },
+            )
+            .map_err(|e| CliError::core(&case.name, e))?;
+            histograms.push((variant.label(), f.steps.unwrap_or_default()));
+        }
+        let st = &frame.stats;
+        let rec = Record {
+            volume: case.name.clone(),
+            dims: grid.dims,
+            dtype: case.volume.dtype().name().to_string(),
+            iso,
+            look: pt.kind.name().to_string(),
+            look_isos: isos.clone(),
+            method: method.name().to_string(),
+            exact: method.is_exact(),
+            culling: variant.culling,
+            view: pt.view,
+            azimuth: pt.azimuth,
+            elevation: a.elevation,
+            width,
+            height,
+            threads: rayon::current_num_threads(),
+            build_once_ms: build_once_ms(method, scene),
+            build_per_iso_ms: 1e3 * prepared.build_seconds,
+            render_ms: median(times),
+            render_ms_all: times.clone(),
+            first_image_ms: 1e3 * prepared.build_seconds + times[0],
+            rays: st.rays,
+            hit_rays: st.hit_rays,
+            samples_per_ray_hit: st.samples_per_ray_hit(),
+            samples_per_ray_miss: st.samples_per_ray_miss(),
+            avg_step_hit: st.avg_step_hit(),
+            avg_step_miss: st.avg_step_miss(),
+            pixels_differing_from_dda: differing_pixels(
+                &frame,
+                &reference,
+                DEPTH_TOLERANCE_CELLS * pt.min_spacing,
+            ),
+            pixels_rgba_differing_from_dda: differing_rgba(&frame, &reference),
+        };
+        println!(
+            "{:<12} {:>7} {:<9} {:<17} {:>4} {:>9.1} {:>9.1} {:>9.2} {:>8.2} {:>8.2} {:>7.2} {:>7.2} {:>7} {:>7}",
+            rec.volume,
+            rec.iso,
+            rec.look,
+            variant.label(),
+            rec.view,
+            rec.build_once_ms,
+            rec.build_per_iso_ms,
+            rec.render_ms,
+            rec.samples_per_ray_hit,
+            rec.samples_per_ray_miss,
+            rec.avg_step_hit,
+            rec.avg_step_miss,
+            rec.pixels_differing_from_dda,
+            rec.pixels_rgba_differing_from_dda
+        );
+        records.push(rec);
+        if let Some(p) = &a.json {
+            // Rewritten after every record, so an interrupted run keeps what it measured.
+            write_json(p, records)?;
+        }
     }
     Ok(())
 }
