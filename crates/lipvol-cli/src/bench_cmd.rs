@@ -79,7 +79,12 @@ pub struct BenchArgs {
     /// value range's far end), `shadows` (a directional light 1,-1,2 with shadow rays),
     /// `ao` (8 occlusion rays of 4 cells). The looks other than plain run the exact
     /// methods only.
-    #[arg(long = "look", value_enum, value_delimiter = ',', default_value = "plain")]
+    #[arg(
+        long = "look",
+        value_enum,
+        value_delimiter = ',',
+        default_value = "plain"
+    )]
     pub looks: Vec<BenchLook>,
 }
 
@@ -603,9 +608,7 @@ fn bench_look(
     let scene = &pt.scenes.0;
     let grid = *scene.grid();
     let plain = pt.kind == BenchLook::Plain;
-    let (isos, look) = pt
-        .kind
-        .build(iso, case.volume.value_range(), *pt.shading);
+    let (isos, look) = pt.kind.build(iso, case.volume.value_range(), *pt.shading);
     // The looks beyond the first hit need the crossings query: exact methods only.
     let variants: Vec<Variant> = variants
         .iter()

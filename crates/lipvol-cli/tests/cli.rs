@@ -708,6 +708,87 @@ fn bench_counts_pixels_that_differ_from_dda() {
     );
 }
 
+/// `bench --look`: every integrator of issue 9 timed per exact method, each record saying
+/// its look, and every exact method's image of a look equal to `dda`'s byte for byte;
+/// the sampling methods run the plain look only.
+#[test]
+fn bench_looks_record_each_integrator_equal_to_dda() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 24usize;
+    // A field rising outwards, r^2 about an off-centre point plus a ripple, so that the
+    // second (composite) surface, shadows and occlusion all fall on hit pixels.
+    let mut data = Vec::with_capacity(n * n * n * 4);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y, z) = (i as f32 - 11.3, j as f32 - 12.6, k as f32 - 10.8);
+                let f = x * x + y * y + z * z + 6.0 * (0.7 * i as f32).sin();
+                data.extend_from_slice(&f.to_le_bytes());
+            }
+        }
+    }
+    let vol = write(
+        dir.path(),
+        "field.npy",
+        &npy_bytes("<f4", &[n, n, n], false, &data),
+    );
+    let json = dir.path().join("bench.json");
+    let o = lipvol(&[
+        "bench",
+        "--suite",
+        "none",
+        s(&vol),
+        "--iso",
+        "60",
+        "--methods",
+        "dda,lipschitz,minmax,distance,march",
+        "--look",
+        "plain,composite,shadows,ao",
+        "--size",
+        "48x40",
+        "--repeat",
+        "1",
+        "--json",
+        s(&json),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&json).unwrap();
+    let records: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
+    for look in ["plain", "composite", "shadows", "ao"] {
+        for m in ["dda", "lipschitz", "minmax", "distance"] {
+            let r = records
+                .iter()
+                .find(|r| r["method"] == m && r["look"] == look)
+                .unwrap_or_else(|| panic!("no record for {m} {look}: {text}"));
+            assert!(
+                r["hit_rays"].as_u64().unwrap() > 200,
+                "{m} {look}: few hits"
+            );
+            assert_eq!(r["pixels_differing_from_dda"], 0, "{m} {look}");
+            assert_eq!(r["pixels_rgba_differing_from_dda"], 0, "{m} {look}");
+            let isos = r["look_isos"].as_array().unwrap().len();
+            assert_eq!(isos, if look == "composite" { 2 } else { 1 }, "{m} {look}");
+        }
+        let march = records
+            .iter()
+            .filter(|r| r["method"] == "march" && r["look"] == look)
+            .count();
+        assert_eq!(march, usize::from(look == "plain"), "march under {look}");
+    }
+    let o = lipvol(&[
+        "bench",
+        "--suite",
+        "none",
+        s(&vol),
+        "--iso",
+        "60",
+        "--look",
+        "fog",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("fog"), "{}", stderr(&o));
+}
+
 /// `bench --culling both` times each exact method with and without frame culling in the
 /// same run (records marked `culling`), both equal to `dda`; a sampling method once.
 #[test]
