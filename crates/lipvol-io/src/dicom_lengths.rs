@@ -171,7 +171,7 @@ fn check_binary_length(h: &dicom_core::DataElementHeader) -> Result<(), String> 
         _ => return Ok(()),
     };
     let len = h.len.0;
-    if len != UNDEFINED && len % size != 0 {
+    if len != UNDEFINED && !len.is_multiple_of(size) {
         return Err(format!(
             "element ({:04X},{:04X}) of VR {} declares {len} bytes, not a whole number of its \
              {size}-byte values",
