@@ -151,3 +151,17 @@ def test_refusals(lobster_renderer, cli, tmp_path):
                  ["--clip-box", "0,0,0,1,1"], ["--colorbar"]):
         p = run_cli(cli, "render", LOBSTER, "--iso", LOBSTER_ISO, "-o", out, "--size", "8", "-q", *args, expect=2)
         assert p.stderr.strip() and not out.exists(), args
+
+
+def test_colour_ranges_are_kept_between_renders(lobster_volume):
+    """The field's value and gradient ranges are scanned for once per Renderer and kept;
+    the images are those of a fresh Renderer, which scans again."""
+    r = lipvol.Renderer(lobster_volume)
+    for color_by in ("gradient", "value"):
+        first = r.render(40, width=48, height=40, color_by=color_by, colorbar=True)
+        again = r.render(40, width=48, height=40, color_by=color_by, colorbar=True)
+        fresh = lipvol.Renderer(lobster_volume).render(
+            40, width=48, height=40, color_by=color_by, colorbar=True
+        )
+        np.testing.assert_array_equal(again.image, first.image)
+        np.testing.assert_array_equal(fresh.image, first.image)

@@ -25,6 +25,7 @@ use crate::look::{
 use crate::run::{in_pool, perf_counter, run_cancellable, run_detached};
 use crate::volume::PyVolume;
 use lipvol::look_options::ClipColorOptions;
+use lipvol::surface_color::FieldRanges;
 
 /// Refuses an image whose buffers would not fit in the available memory (the core accepts
 /// any side up to `MAX_IMAGE_SIDE`, but 32768 x 32768 needs tens of GiB), before any
@@ -55,6 +56,9 @@ pub struct PyRenderer {
     scene: Arc<Scene>,
     volume: Py<PyVolume>,
     build_seconds: f64,
+    /// The volume's value and gradient ranges, the default span of `color_by`'s and the
+    /// caps' colormaps: scanned for on the first render that needs them, then kept.
+    ranges: Arc<FieldRanges>,
 }
 
 /// Everything a render needs that is parsed from Python arguments.
@@ -119,6 +123,7 @@ impl PyRenderer {
             scene: Arc::new(scene),
             volume: vol.clone().unbind(),
             build_seconds,
+            ranges: Arc::default(),
         })
     }
 
@@ -265,7 +270,12 @@ impl PyRenderer {
             let rendered = self.scene.volume().clone();
             let options = clip_color.clone();
             let mut l = look.clone();
-            let s = py.detach(move || options.apply(&mut l, &rendered).map(|s| (s, l)));
+            let ranges = self.ranges.clone();
+            let s = py.detach(move || {
+                options
+                    .apply_with(&mut l, &rendered, &ranges)
+                    .map(|s| (s, l))
+            });
             let (s, l) = s.map_err(clip_color_err)?;
             look = l;
             s

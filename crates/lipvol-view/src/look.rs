@@ -1,7 +1,7 @@
 //! The page's surfaces, clip and colour options, and the core [`Look`] they give.
 //!
 //! They mean what `lipvol render`'s flags mean, and go through the same core code
-//! ([`Look::styled`], [`ClipColorOptions::apply`], [`SurfaceColor::new`]):
+//! ([`Look::styled`], [`ClipColorOptions::apply_with`]):
 //!
 //! | page option | `lipvol render` |
 //! | --- | --- |
@@ -18,12 +18,12 @@
 //! Counts are bounded before anything is built: at most [`MAX_SURFACES`] surfaces in all
 //! and [`MAX_CLIP_PLANES`] planes.
 
-use std::sync::OnceLock;
-
 use lipvol::colormap::Colormap;
 use lipvol::integrator::{Look, Solid};
 use lipvol::look_options::{BarScale, ClipColorOptions, Which};
-use lipvol::surface_color::{ColorSource, SurfaceColor};
+use lipvol::surface_color::ColorSource;
+/// The field's own ranges, kept per server (the core's, shared with Python's `Renderer`).
+pub use lipvol::surface_color::FieldRanges;
 use lipvol::volume::AnyVolume;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -165,52 +165,14 @@ pub fn check(
     Ok(())
 }
 
-/// The field's own ranges, which a colormap spans when the page gives no range: each is a
-/// pass over every sample (the gradient's a central difference at each), computed once per
-/// server instead of once per frame. They are the values the core would compute itself.
-#[derive(Debug, Default)]
-pub struct FieldRanges {
-    value: OnceLock<(f64, f64)>,
-    gradient: OnceLock<(f64, f64)>,
-}
-
-impl FieldRanges {
-    /// Starts with the value range already known (the histogram's).
-    pub fn with_value_range(range: (f64, f64)) -> FieldRanges {
-        let r = FieldRanges::default();
-        let _ = r.value.set(range);
-        r
-    }
-
-    fn value(&self, volume: &AnyVolume) -> (f64, f64) {
-        *self.value.get_or_init(|| volume.value_range())
-    }
-
-    fn gradient(&self, volume: &AnyVolume) -> (f64, f64) {
-        *self.gradient.get_or_init(|| {
-            SurfaceColor::new(ColorSource::Gradient, Colormap::DEFAULT, volume, None)
-                .map(|c| c.range)
-                .unwrap_or((0.0, 0.0))
-        })
-    }
-}
-
-/// A cached range to hand to the core in place of `None`: only when the core would accept
-/// it (low below high); a flat field's range is left to the core, which computes the same.
-fn usable(r: (f64, f64)) -> Option<(f64, f64)> {
-    (r.0 < r.1).then_some(r)
-}
-
-/// The page's clip and colour options, applied to `look` through the core's conversions
-/// (what the CLI's flags go through: [`ClipColorOptions::apply`], [`SurfaceColor::new`]);
-/// the scale a colour bar shows (the colour's, else the caps'; `None` when neither is
-/// drawn). `colorbar` without a colour or caps is refused, as `--colorbar` is.
+/// The page's clip and colour options, applied to `look` through the core's conversion
+/// (what the CLI's flags go through: [`ClipColorOptions::apply_with`]); the scale a colour
+/// bar shows (the colour's, else the caps'; `None` when neither is drawn). `colorbar`
+/// without a colour or caps is refused, as `--colorbar` is.
 ///
-/// `ClipColorOptions::apply` with `range: None` spans the caps' colormap over the field's
-/// value range and the surface colour over its source's own range, scanning the volume
-/// each time. The same ranges come from `ranges` here: the caps get the given range or the
-/// value range, and the colour (built after `apply`, as `apply` builds it) the given range
-/// or its source's range, so the look is the one `lipvol render` builds.
+/// Without a given range the colormaps span the field's own ranges, which the core would
+/// scan the volume for on every frame; `ranges` keeps them for the server's lifetime, so
+/// the look is the one `lipvol render` builds at the cost of one scan.
 #[allow(clippy::too_many_arguments)]
 pub fn apply_clip_color(
     look: &mut Look,
@@ -224,44 +186,29 @@ pub fn apply_clip_color(
     color_range: Option<[f64; 2]>,
     colorbar: bool,
 ) -> Result<Option<BarScale>, String> {
-    let given = color_range.map(|[lo, hi]| (lo, hi));
-    let caps_range = match (caps, given) {
-        (Some(_), None) => usable(ranges.value(volume)),
-        _ => given,
-    };
     let options = ClipColorOptions {
         planes: planes.iter().map(|p| ([p[0], p[1], p[2]], p[3])).collect(),
         clip_box: clip_box.map(|b| ([b[0], b[1], b[2]], [b[3], b[4], b[5]])),
         caps: caps.map(CapsSide::solid),
-        // Set below, with its range from `ranges`.
-        color_by: None,
+        color_by: color_by.map(|c| match c {
+            ColorBy::Value => ColorSource::Value,
+            ColorBy::Gradient => ColorSource::Gradient,
+        }),
         colormap: Some(colormap),
-        range: caps_range,
+        range: color_range.map(|[lo, hi]| (lo, hi)),
     };
-    let mut scale = options.apply(look, volume).map_err(|(which, e)| {
-        let what = match which {
-            Which::ClipPlane(i) => format!("clip plane #{}", i + 1),
-            Which::ClipBox => "clip box".into(),
-            Which::Caps => "caps".into(),
-            Which::ColorBy => "colour by".into(),
-            Which::ColorRange => "colour range".into(),
-        };
-        format!("{what}: {e}")
-    })?;
-    if let Some(c) = color_by {
-        let (source, own) = match c {
-            ColorBy::Value => (ColorSource::Value, ranges.value(volume)),
-            ColorBy::Gradient => (ColorSource::Gradient, ranges.gradient(volume)),
-        };
-        let color = SurfaceColor::new(source, colormap, volume, given.or(usable(own)))
-            .map_err(|e| format!("colour by: {e}"))?;
-        // The colour's scale before the caps', as `apply` orders them.
-        scale = Some(BarScale {
-            map: colormap,
-            range: color.range,
-        });
-        look.color = Some(color);
-    }
+    let scale = options
+        .apply_with(look, volume, ranges)
+        .map_err(|(which, e)| {
+            let what = match which {
+                Which::ClipPlane(i) => format!("clip plane #{}", i + 1),
+                Which::ClipBox => "clip box".into(),
+                Which::Caps => "caps".into(),
+                Which::ColorBy => "colour by".into(),
+                Which::ColorRange => "colour range".into(),
+            };
+            format!("{what}: {e}")
+        })?;
     if colorbar && scale.is_none() {
         return Err("a colour bar shows the colormap of colour by or caps: turn one on".into());
     }

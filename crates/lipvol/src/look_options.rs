@@ -11,7 +11,7 @@ use crate::clip::Clip;
 use crate::colormap::Colormap;
 use crate::error::Error;
 use crate::integrator::{Caps, Look, Solid};
-use crate::surface_color::{ColorSource, SurfaceColor, check_range};
+use crate::surface_color::{ColorSource, FieldRanges, SurfaceColor, check_range};
 use crate::volume::AnyVolume;
 
 /// Which option a refusal is about, for the front-end to name in its own spelling.
@@ -54,6 +54,18 @@ impl ClipColorOptions {
         look: &mut Look,
         volume: &AnyVolume,
     ) -> std::result::Result<Option<BarScale>, (Which, Error)> {
+        self.apply_with(look, volume, &FieldRanges::default())
+    }
+
+    /// [`ClipColorOptions::apply`], with the field's own ranges (the default span of the
+    /// caps' and the surface colour's colormaps) taken from and kept in `ranges`, so that a
+    /// renderer or viewer applying options frame after frame scans the volume once.
+    pub fn apply_with(
+        &self,
+        look: &mut Look,
+        volume: &AnyVolume,
+        ranges: &FieldRanges,
+    ) -> std::result::Result<Option<BarScale>, (Which, Error)> {
         let mut clip = Clip::none();
         for (i, &(n, d)) in self.planes.iter().enumerate() {
             clip.add_plane(n, d).map_err(|e| (Which::ClipPlane(i), e))?;
@@ -75,12 +87,12 @@ impl ClipColorOptions {
         look.caps = self.caps.map(|solid| Caps {
             solid,
             map,
-            range: self.range.unwrap_or_else(|| volume.value_range()),
+            range: self.range.unwrap_or_else(|| ranges.value(volume)),
         });
         look.color = match &self.color_by {
             None => None,
             Some(source) => Some(
-                SurfaceColor::new(source.clone(), map, volume, self.range)
+                SurfaceColor::with_ranges(source.clone(), map, volume, self.range, ranges)
                     .map_err(|e| (Which::ColorBy, e))?,
             ),
         };

@@ -11,7 +11,7 @@
 //! volume's `(min, max)`, the field's `(min, max)`, or for the gradient `(0, max |g|)` over
 //! the samples' central-difference gradients.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use rayon::prelude::*;
 
@@ -51,6 +51,45 @@ pub struct SurfaceColor {
     pub range: (f64, f64),
 }
 
+/// The rendered field's own ranges, which a colormap spans when no range is given: its
+/// value range and its gradient's `(0, max |g|)`, each computed on first use and kept. A
+/// scan of every sample (a gradient at each: ~200 ms on the lobster) is paid once by a
+/// renderer or viewer that colours many frames, not once per frame. Keep one per volume:
+/// the ranges are those of the volume first passed in.
+#[derive(Debug, Default)]
+pub struct FieldRanges {
+    value: OnceLock<(f64, f64)>,
+    gradient: OnceLock<(f64, f64)>,
+}
+
+impl FieldRanges {
+    /// Ranges whose value range is already known (e.g. from a histogram of the samples).
+    pub fn with_value_range(range: (f64, f64)) -> FieldRanges {
+        let r = FieldRanges::default();
+        let _ = r.value.set(range);
+        r
+    }
+
+    /// `(min, max)` of `rendered`'s samples.
+    pub fn value(&self, rendered: &AnyVolume) -> (f64, f64) {
+        *self.value.get_or_init(|| rendered.value_range())
+    }
+
+    /// `(0, max |g|)` over `rendered`'s samples' central-difference gradients.
+    pub fn gradient(&self, rendered: &AnyVolume) -> (f64, f64) {
+        *self.gradient.get_or_init(|| (0.0, max_gradient(rendered)))
+    }
+
+    /// `source`'s own range (a second volume's is its sample range, not kept here).
+    pub fn of(&self, source: &ColorSource, rendered: &AnyVolume) -> (f64, f64) {
+        match source {
+            ColorSource::Value => self.value(rendered),
+            ColorSource::Gradient => self.gradient(rendered),
+            ColorSource::Volume(v) => v.value_range(),
+        }
+    }
+}
+
 impl SurfaceColor {
     /// Colour by `source` over its own range (see the module notes); a second volume must
     /// have the rendered volume's dims (`grid`).
@@ -60,16 +99,24 @@ impl SurfaceColor {
         rendered: &AnyVolume,
         range: Option<(f64, f64)>,
     ) -> Result<SurfaceColor> {
+        SurfaceColor::with_ranges(source, map, rendered, range, &FieldRanges::default())
+    }
+
+    /// [`SurfaceColor::new`], taking the field's own ranges from (and keeping them in)
+    /// `ranges` when `range` is not given.
+    pub fn with_ranges(
+        source: ColorSource,
+        map: Colormap,
+        rendered: &AnyVolume,
+        range: Option<(f64, f64)>,
+        ranges: &FieldRanges,
+    ) -> Result<SurfaceColor> {
         if let ColorSource::Volume(v) = &source {
             check_same_grid(rendered.grid(), v.grid())?;
         }
         let range = match range {
             Some(r) => check_range(r)?,
-            None => match &source {
-                ColorSource::Value => rendered.value_range(),
-                ColorSource::Volume(v) => v.value_range(),
-                ColorSource::Gradient => (0.0, max_gradient(rendered)),
-            },
+            None => ranges.of(&source, rendered),
         };
         Ok(SurfaceColor { source, map, range })
     }
