@@ -214,6 +214,9 @@ pub(crate) fn choose(path: &Path, opts: &ReadOptions) -> Result<Format, IoError>
     if let Some(f) = opts.format {
         return Ok(f);
     }
+    if is_zarr(path) {
+        return Err(IoError::unsupported(path, ZARR_REFUSAL));
+    }
     if let Some(f) = Format::from_extension(path) {
         // Given raw options, `.raw` and `.img` (also the name of many headerless files) are
         // read as raw; every other extension of the table names its format.
@@ -252,6 +255,32 @@ pub(crate) fn choose(path: &Path, opts: &ReadOptions) -> Result<Format, IoError>
             known.join(", ")
         ),
     ))
+}
+
+/// Why the CLI and the Rust readers refuse a Zarr store, and where to open it. Zarr is read
+/// by the Python package through zarr-python, not here through the `zarrs` crate: that crate
+/// brings C codec libraries (blosc, zstd, lz4) and minutes of build to every CLI user, and
+/// Zarr's users are in Python already (dask, napari, ome-zarr-py). docs/ARCHITECTURE.md.
+pub(crate) const ZARR_REFUSAL: &str = "is a Zarr store (or part of one): the CLI does not read Zarr; \
+     open it from Python with lipvol.open_zarr(path) (pip install zarr), or render it on \
+     Dask with lipvol.dask.render(path, iso)";
+
+/// The metadata files that make a directory a Zarr array or group: v2's `.zarray` and
+/// `.zgroup` (with `.zattrs` beside them) and v3's `zarr.json`.
+const ZARR_METADATA: [&str; 4] = [".zarray", ".zgroup", ".zattrs", "zarr.json"];
+
+/// Whether `path` is a Zarr store: a directory named `*.zarr` or holding Zarr metadata, or
+/// one of those metadata files itself (a path into the store, as a user may give it).
+fn is_zarr(path: &Path) -> bool {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if path.is_dir() {
+        name.ends_with(".zarr") || ZARR_METADATA.iter().any(|m| path.join(m).is_file())
+    } else {
+        ZARR_METADATA.contains(&name.as_str()) && path.is_file()
+    }
 }
 
 /// The format of the files a directory or glob pattern names: the first file whose extension
