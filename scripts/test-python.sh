@@ -22,13 +22,16 @@ VENV=${LIPVOL_VENV:-.venv}
 # of tests/python/test_interop_sitk.py. pip `vtk` (~570 MB, ~45 s) is not installed: its
 # tests skip; the Rust tests read committed files VTK wrote.
 # dask[distributed] runs tests/python/test_dask.py on a LocalCluster of worker processes.
-DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom SimpleITK selenium "dask[distributed]")
+# zarr (zarr-python 3: Zarr v2 and v3) is what lipvol.open_zarr reads with; ome-zarr
+# (ome-zarr-py, pure Python, ~10 s here with zarr) writes the OME-Zarr images of
+# tests/python/test_zarr.py.
+DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom SimpleITK selenium "dask[distributed]" "zarr>=3" ome-zarr)
 
 if [ ! -x "$VENV/bin/python" ]; then
     echo "== creating $VENV"
     "$PY" -m venv "$VENV"
 fi
-if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, SimpleITK, selenium, dask, distributed" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, SimpleITK, selenium, dask, distributed, zarr, ome_zarr" 2>/dev/null; then
     echo "== installing ${DEPS[*]}"
     "$VENV/bin/python" -m pip install -q --upgrade pip
     "$VENV/bin/python" -m pip install -q "${DEPS[@]}"

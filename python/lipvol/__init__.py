@@ -36,6 +36,7 @@ from ._lipvol import (
     open,
 )
 from ._view import view
+from ._zarr import open_zarr
 
 __all__ = [
     "COLORMAPS",
@@ -58,5 +59,6 @@ __all__ = [
     "Volume",
     "__version__",
     "open",
+    "open_zarr",
     "view",
 ]

@@ -48,6 +48,8 @@ class Volume:
     """
 
     @staticmethod
+    def _with_source(volume: "Volume", source: Optional[str], format: str, notes: List[str]) -> "Volume": ...
+    @staticmethod
     def from_numpy(
         array: npt.ArrayLike,
         spacing: Union[float, _Triple, None] = None,

@@ -19,6 +19,9 @@ samples at an integer offset, so the merged depth is the single-volume render's 
 >>> arr = da.from_zarr("scan.zarr").rechunk(256)                    # doctest: +SKIP
 >>> res = lipvol.dask.render(arr, 0.5, width=1024, height=768)     # doctest: +SKIP
 >>> res.depth                                                      # doctest: +SKIP
+>>> # An OME-Zarr path: its full level (a preview: max_memory=2**30 or level=2), with the
+>>> # level's spacing and origin; each Zarr chunk is one block.
+>>> res = lipvol.dask.render("scan.ome.zarr", 0.5, width=1024)     # doctest: +SKIP
 
 What is supported: one opaque surface (``iso`` a number) with the headlight shading
 (``shading``, ``color``, ``background``), any exact ``method`` (they all give this
@@ -45,6 +48,9 @@ __all__ = ["render", "release", "builds"]
 HALO = 2
 
 _SUPPORTED = {"method", "background", "shading", "color"}
+
+#: What picks the level of a Zarr store given as a path (``lipvol.open_zarr``'s options).
+_ZARR_OPTIONS = ("level", "max_memory", "component")
 
 # Worker side: the blocks this process holds, by key, and how many it has built.
 _BLOCKS: dict = {}
@@ -303,6 +309,14 @@ def _plan(array, client, spacing, origin):
     return plan
 
 
+def _is_zarr_source(obj):
+    """A path, or a zarr-python array, group or store: what ``lipvol.open_zarr`` opens."""
+    if isinstance(obj, str) or hasattr(obj, "__fspath__"):
+        return True
+    module = type(obj).__module__ or ""
+    return module == "zarr" or module.startswith("zarr.")
+
+
 def builds(client=None):
     """How many blocks have been built, summed over the workers (and this process):
     a render that reuses its blocks leaves it unchanged."""
@@ -349,8 +363,8 @@ def render(
     origin=None,
     **options,
 ):
-    """Renders the iso-surface ``f = iso`` of a ``dask.array`` ``[z, y, x]`` on a Dask
-    cluster; returns a ``RenderResult`` whose ``depth`` and ``image`` are exactly those of
+    """Renders the iso-surface ``f = iso`` of a ``dask.array`` ``[z, y, x]`` (or of a Zarr
+    store: see below) on a Dask cluster; returns a ``RenderResult`` whose ``depth`` and ``image`` are exactly those of
     ``Renderer(Volume.from_numpy(array, spacing, origin)).render(iso, camera, width,
     height, **options)`` (``work`` is the samples the blocks took, summed over them;
     ``stats`` has the blocks' build and render times).
@@ -362,16 +376,37 @@ def render(
     (``builds()`` counts). ``release()`` drops them. ``options``: ``method`` (an exact
     method; all give this image), ``shading``, ``color``, ``background`` as in
     ``Renderer.render``.
+
+    ``array`` may instead be a Zarr array or OME-Zarr image: a path (or a zarr-python
+    array, group or store), opened as ``lipvol.open_zarr`` opens it but lazily
+    (``dask.array.from_zarr``, one block per Zarr chunk, read on the workers). By default
+    the full-resolution level (for final renders); ``level=`` or ``max_memory=`` (bytes of
+    the level's samples, summed over all blocks) pick a coarser one for previews, and
+    ``component=`` an image inside the store, as in ``open_zarr``. ``spacing`` and
+    ``origin`` default to the level's metadata; given, they replace it.
     """
     try:
         import dask.array as da
     except ImportError as e:  # pragma: no cover - dask is what this module is for
         raise ImportError("lipvol.dask needs dask: pip install 'dask[distributed]'") from e
-    if isinstance(array, (str, bytes)) or hasattr(array, "__fspath__"):
+    zarr_options = {k: options.pop(k) for k in _ZARR_OPTIONS if k in options}
+    if _is_zarr_source(array):
+        # A Zarr store: the chosen level, lazily, one block per Zarr chunk; its spacing and
+        # origin from the metadata unless given (lipvol.open_zarr says how they are read).
+        from ._zarr import _resolve
+
+        level, _, _ = _resolve(array, **zarr_options, placed=spacing is not None and origin is not None)
+        meta_spacing, meta_origin = level.spacing_origin()
+        array = level.dask()
+        spacing = meta_spacing if spacing is None else spacing
+        origin = meta_origin if origin is None else origin
+    elif zarr_options:
         raise TypeError(
-            "lipvol.dask.render: reading an OME-Zarr path is not built yet; open it with "
-            "dask.array.from_zarr(path, component='0') and pass the array"
+            f"lipvol.dask.render: {', '.join(sorted(zarr_options))} choose(s) the level of a Zarr "
+            "store; they apply only when the first argument is a path or zarr object, not a dask.array"
         )
+    if isinstance(array, bytes):
+        raise TypeError("lipvol.dask.render: give a path as str or pathlib.Path, not bytes")
     if not isinstance(array, da.Array):
         raise TypeError(
             f"lipvol.dask.render needs a dask.array.Array [z, y, x], got {type(array).__name__}"

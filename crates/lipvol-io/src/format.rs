@@ -261,9 +261,9 @@ pub(crate) fn choose(path: &Path, opts: &ReadOptions) -> Result<Format, IoError>
 /// by the Python package through zarr-python, not here through the `zarrs` crate: that crate
 /// brings C codec libraries (blosc, zstd, lz4) and minutes of build to every CLI user, and
 /// Zarr's users are in Python already (dask, napari, ome-zarr-py). docs/ARCHITECTURE.md.
-pub(crate) const ZARR_REFUSAL: &str = "is a Zarr store (or part of one): the CLI does not read Zarr; \
-     open it from Python with lipvol.open_zarr(path) (pip install zarr), or render it on \
-     Dask with lipvol.dask.render(path, iso)";
+pub(crate) const ZARR_REFUSAL: &str = "is a Zarr store (or part of one): lipvol's file readers \
+     (the CLI, lipvol.open) do not read Zarr; open it from Python with lipvol.open_zarr(path) \
+     (pip install zarr), or render it on Dask with lipvol.dask.render(path, iso)";
 
 /// The metadata files that make a directory a Zarr array or group: v2's `.zarray` and
 /// `.zgroup` (with `.zattrs` beside them) and v3's `zarr.json`.

@@ -444,6 +444,31 @@ impl PyVolume {
         })
     }
 
+    /// The same volume (the same samples, shared) with ``info`` saying where it came from:
+    /// for readers written in Python (``lipvol.open_zarr``), whose samples reach Rust
+    /// through ``from_numpy`` and would otherwise say ``format="numpy"``, ``source=None``.
+    /// ``notes`` are added after ``volume``'s own.
+    #[staticmethod]
+    #[pyo3(signature = (volume, source, format, notes))]
+    fn _with_source(
+        volume: &Bound<'_, PyVolume>,
+        source: Option<String>,
+        format: String,
+        notes: Vec<String>,
+    ) -> PyVolume {
+        let v = volume.get();
+        let mut info = v.info.clone();
+        info.source = source.map(PathBuf::from);
+        info.format = format;
+        info.notes.extend(notes);
+        PyVolume {
+            inner: v.inner.clone(),
+            array: v.array.as_ref().map(|a| a.clone_ref(volume.py())),
+            zero_copy: v.zero_copy,
+            info,
+        }
+    }
+
     /// ``(nz, ny, nx)``: the NumPy shape, ``array[z, y, x]``.
     #[getter]
     fn shape(&self) -> (usize, usize, usize) {
@@ -591,7 +616,7 @@ impl PyVolume {
 
     /// Where the volume came from: ``source`` (the path, or ``None`` for an array),
     /// ``format`` (``"numpy"``, ``"nrrd"``, ``"nifti"``, ``"metaimage"``, ``"npy"``,
-    /// ``"raw"``), the reader's ``notes``, the header's ``comments``, ``frame`` (``"RAS"``,
+    /// ``"raw"``, ``"zarr"``, ``"ome-zarr"``), the reader's ``notes``, the header's ``comments``, ``frame`` (``"RAS"``,
     /// ``"LPS"`` or ``None``: the anatomical frame of the world coordinates) and
     /// ``rescale`` (``(slope, intercept)`` applied to the stored values, or ``None``).
     #[getter]
