@@ -437,3 +437,34 @@ def test_dask_render_of_a_path_equals_the_in_memory_level(tmp_path, request, whe
         ldask.render(path, 100.0, max_memory=10, client=c)
     with pytest.raises(FileNotFoundError):
         ldask.render(tmp_path / "missing.zarr", 100.0, client=c)
+
+
+def test_readme_zarr_example_runs(tmp_path):
+    # The README's Zarr lines, as written, in a fresh interpreter (no cluster: dask.render
+    # runs in that process) in a scratch directory; then what their comments say.
+    import subprocess
+    import sys
+    import textwrap
+
+    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    start = readme.index("# Zarr v2/v3 and OME-Zarr")
+    example = readme[start : readme.index("\n\n", start)]
+    code = textwrap.dedent(
+        """
+        import numpy as np, lipvol, lipvol.dask
+        z, y, x = np.mgrid[-1:1:96j, -1:1:96j, -1:1:96j]
+        blob = (np.sin(4 * x) + np.sin(5 * y) + np.sin(6 * z) + 3 * (x*x + y*y + z*z)).astype(np.float32)
+        """
+    ) + example + textwrap.dedent(
+        """
+        assert lipvol.open_zarr("blob.zarr").shape == (96, 96, 96)
+        assert np.array_equal(lipvol.open_zarr("blob.zarr").to_numpy(), blob)
+        assert preview.shape == (96, 48, 48) and preview.spacing == (2.0, 2.0, 1.0), (preview.shape, preview.spacing)
+        want = lipvol.Renderer(lipvol.Volume.from_numpy(blob)).render(2.0, width=256, height=256)
+        assert np.array_equal(res.depth.view(np.uint32), want.depth.view(np.uint32))
+        assert np.isfinite(want.depth).mean() > 0.2
+        print("ok")
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
