@@ -36,6 +36,9 @@ from ._lipvol import DTYPES, FileFormatError, Volume
 
 __all__ = ["open_zarr"]
 
+# What makes a directory a Zarr store: v2's array, group and attribute files, v3's one file.
+_METADATA_FILES = (".zarray", ".zgroup", ".zattrs", "zarr.json")
+
 # NGFF axis units of length (UDUNITS-2 names the spec allows), in metres.
 _LENGTH_UNITS = {
     "angstrom": 1e-10,
@@ -143,7 +146,11 @@ def _node(store, component, where):
             if "://" not in p and not os.path.exists(p):
                 raise FileNotFoundError(2, "no such file or directory", p)
             if os.path.isfile(p):
-                raise _fail(where, "is a file, not a Zarr store (a Zarr store is a directory holding zarr.json, or .zarray or .zgroup)")
+                if os.path.basename(p) in _METADATA_FILES:
+                    # A store's metadata file, as a user may point at it: the store is its directory.
+                    store = os.path.dirname(os.path.abspath(p))
+                else:
+                    raise _fail(where, "is a file, not a Zarr store (a Zarr store is a directory holding zarr.json, or .zarray or .zgroup)")
         try:
             node = zarr.open(store=store, mode="r")
         except (zarr.errors.NodeNotFoundError, FileNotFoundError) as e:
@@ -162,6 +169,32 @@ def _node(store, component, where):
         except KeyError:
             raise _fail(where, f"has no array or group {component!r} ({_contents(node)})") from None
     return node
+
+
+def _parent_image(node, store):
+    """For an array that is one level of an OME-Zarr image (opened by its own path, as
+    ``dask.array.from_zarr(path, component="0")`` users do), the image group and the
+    level's name; None for any other array. Without this, the level's spacing and origin
+    would silently be 1 and 0."""
+    zarr = _zarr()
+    path = (node.path or "").strip("/")
+    try:
+        if path:
+            parent_path, _, name = path.rpartition("/")
+            parent = zarr.open_group(store=node.store, path=parent_path, mode="r")
+        elif isinstance(store, (str, os.PathLike)) and "://" not in os.fspath(store):
+            p = os.path.abspath(os.fspath(store))
+            name = os.path.basename(p)
+            parent = zarr.open_group(os.path.dirname(p), mode="r")
+        else:
+            return None
+    except (zarr.errors.NodeNotFoundError, FileNotFoundError, KeyError, ValueError, TypeError, OSError):
+        return None
+    multiscales, _ = _multiscales(dict(parent.attrs))
+    if not isinstance(multiscales, list) or not multiscales or not isinstance(multiscales[0], dict):
+        return None
+    paths = [d.get("path") for d in multiscales[0].get("datasets") or [] if isinstance(d, dict)]
+    return (parent, name) if name in paths else None
 
 
 def _contents(group) -> str:
@@ -428,7 +461,22 @@ def _resolve(store, level=None, max_memory=None, component=None, placed=False):
         where = f"{where} (component {component!r})"
     max_memory = _memory_arg(max_memory)
     node = _node(store, component, where)
-    levels, meta = _levels(node, where)
+    image = _parent_image(node, store) if isinstance(node, _zarr().Array) else None
+    if image is not None:
+        # One level of an OME-Zarr image, opened by its own path: that level, placed by
+        # the image's metadata.
+        group, name = image
+        levels, meta = _levels(group, where)
+        own = next(lv.index for lv in levels if lv.name == name)
+        if level is not None and level != own:
+            raise ValueError(
+                f"lipvol.open_zarr: {where} is level {own} of its OME-Zarr image; level={level} "
+                "asks for another: open the image (its directory) to choose levels"
+            )
+        level = own
+        meta["notes"] = meta["notes"] + ["opened by the level's own path; placed by its image's multiscales metadata"]
+    else:
+        levels, meta = _levels(node, where)
     if meta["units_problem"] and not placed:
         raise FileFormatError(meta["units_problem"])
     chosen, why = _choose(levels, level, max_memory, where)

@@ -468,3 +468,29 @@ def test_readme_zarr_example_runs(tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_level_opened_by_its_own_path_keeps_its_placement(tmp_path, fmt):
+    # dask.array.from_zarr(path, component="0") users open a level directly: its spacing
+    # and origin still come from the image's metadata, not a silent 1 and 0.
+    arr = as_dtype(blobs((24, 40, 36), seed=9), "uint8")
+    path = tmp_path / "img.ome.zarr"
+    write_ome(path, arr, fmt)
+    for i in range(3):
+        name = ngff(path)["datasets"][i]["path"]
+        want = lipvol.open_zarr(path, level=i)
+        for got in (
+            lipvol.open_zarr(path / name),
+            lipvol.open_zarr(path, component=name),
+            lipvol.open_zarr(zarr.open_group(str(path), mode="r")[name]),
+        ):
+            assert got.spacing == want.spacing and got.origin == want.origin and got.shape == want.shape
+            assert np.array_equal(got.to_numpy(), want.to_numpy())
+            assert any("placed by its image's multiscales" in n for n in got.info["notes"])
+    assert lipvol.open_zarr(path / name, level=2).shape == want.shape
+    with pytest.raises(ValueError, match=r"is level 2 of its OME-Zarr image; level=0 asks for another"):
+        lipvol.open_zarr(path / name, level=0)
+    # A store's metadata file names its directory.
+    meta_file = "zarr.json" if fmt.zarr_format == 3 else ".zattrs"
+    assert lipvol.open_zarr(path / meta_file).shape == arr.shape

@@ -257,6 +257,26 @@ fn bad_input_of_each_format_is_refused() {
 }
 
 #[test]
+fn zarr_stores_are_refused_naming_the_python_reader() {
+    // Zarr is read by the Python package (docs/ARCHITECTURE.md, "Zarr"): the CLI says so
+    // and where, for a v2 and a v3 store, not "none of its files is a slice".
+    let dir = tempfile::tempdir().unwrap();
+    let v2 = dir.path().join("scan.zarr");
+    std::fs::create_dir_all(v2.join("0")).unwrap();
+    std::fs::write(v2.join(".zgroup"), br#"{"zarr_format": 2}"#).unwrap();
+    let v3 = dir.path().join("image");
+    std::fs::create_dir_all(&v3).unwrap();
+    std::fs::write(v3.join("zarr.json"), br#"{"zarr_format": 3}"#).unwrap();
+    for store in [&v2, &v3] {
+        refused(store, &["is a Zarr store", "lipvol.open_zarr(path)"]);
+        let o = lipvol(&["info", s(store)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("lipvol.open_zarr(path)"), "{err}");
+    }
+}
+
+#[test]
 fn convert_refuses_formats_it_cannot_write() {
     let dir = tempfile::tempdir().unwrap();
     let src = oblique_nrrd(dir.path());
