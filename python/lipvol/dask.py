@@ -49,8 +49,9 @@ HALO = 2
 
 _SUPPORTED = {"method", "background", "shading", "color"}
 
-#: What picks the level of a Zarr store given as a path (``lipvol.open_zarr``'s options).
-_ZARR_OPTIONS = ("level", "max_memory", "component")
+#: What picks the level of a Zarr store given as a path (``lipvol.open_zarr``'s options),
+#: and ``chunks``: its blocks, when not the store's chunks.
+_ZARR_OPTIONS = ("level", "max_memory", "component", "chunks")
 
 # Worker side: the blocks this process holds, by key, and how many it has built.
 _BLOCKS: dict = {}
@@ -383,7 +384,10 @@ def render(
     the full-resolution level (for final renders); ``level=`` or ``max_memory=`` (bytes of
     the level's samples, summed over all blocks) pick a coarser one for previews, and
     ``component=`` an image inside the store, as in ``open_zarr``. ``spacing`` and
-    ``origin`` default to the level's metadata; given, they replace it.
+    ``origin`` default to the level's metadata; given, they replace it. ``chunks=`` (as
+    dask's ``rechunk`` takes it) makes blocks of another size than the store's chunks:
+    each block costs a task and a footprint per frame (docs/PERFORMANCE.md), so small
+    Zarr chunks (say 64^3 of a 2048^3 level) are better rendered as ``chunks=256``.
     """
     try:
         import dask.array as da
@@ -395,15 +399,19 @@ def render(
         # origin from the metadata unless given (lipvol.open_zarr says how they are read).
         from ._zarr import _resolve
 
+        chunks = zarr_options.pop("chunks", None)
         level, _, _ = _resolve(array, **zarr_options, placed=spacing is not None and origin is not None)
         meta_spacing, meta_origin = level.spacing_origin()
         array = level.dask()
+        if chunks is not None:
+            array = array.rechunk(chunks)
         spacing = meta_spacing if spacing is None else spacing
         origin = meta_origin if origin is None else origin
     elif zarr_options:
         raise TypeError(
-            f"lipvol.dask.render: {', '.join(sorted(zarr_options))} choose(s) the level of a Zarr "
-            "store; they apply only when the first argument is a path or zarr object, not a dask.array"
+            f"lipvol.dask.render: {', '.join(sorted(zarr_options))}: these pick the level, image or "
+            "blocks of a Zarr store, given as a path or zarr object; a dask.array is rendered as "
+            "it is (rechunk it yourself)"
         )
     if isinstance(array, bytes):
         raise TypeError("lipvol.dask.render: give a path as str or pathlib.Path, not bytes")

@@ -422,6 +422,10 @@ def test_dask_render_of_a_path_equals_the_in_memory_level(tmp_path, request, whe
             shape = want_vol.shape
             per_axis = [-(-(n - 1) // c) for n, c in zip(shape, (8, 16, 12))]
             assert got.stats["blocks"] == np.prod(per_axis), (got.stats["blocks"], per_axis)
+        # Blocks of another size than the store's chunks.
+        got = ldask.render(path, iso, camera=CAM, width=60, height=48, client=c, chunks=(12, 20, 18), **kw)
+        assert np.array_equal(got.depth.view(np.uint32), want.depth.view(np.uint32))
+        assert got.stats["blocks"] == np.prod([-(-(n - 1) // c) for n, c in zip(shape, (12, 20, 18))])
         # Given spacing/origin replace the metadata's.
         got = ldask.render(
             str(path), 3000.0, camera=CAM, width=40, height=40, client=c, spacing=(1, 1, 1), origin=(0, 0, 0)
@@ -431,8 +435,8 @@ def test_dask_render_of_a_path_equals_the_in_memory_level(tmp_path, request, whe
         want = lipvol.Renderer(lipvol.Volume.from_numpy(arr)).render(3000.0, camera=CAM, width=40, height=40)
         assert np.array_equal(got.depth.view(np.uint32), want.depth.view(np.uint32))
     # Refusals: the level options on a dask.array; open_zarr's refusals through render.
-    with pytest.raises(TypeError, match=r"level choose\(s\) the level of a Zarr store"):
-        ldask.render(da.from_array(arr, chunks=12), 100.0, level=1, client=c)
+    with pytest.raises(TypeError, match=r"chunks, level: these pick the level, image or blocks of a Zarr store"):
+        ldask.render(da.from_array(arr, chunks=12), 100.0, level=1, chunks=6, client=c)
     with pytest.raises(MemoryError, match="no level of"):
         ldask.render(path, 100.0, max_memory=10, client=c)
     with pytest.raises(FileNotFoundError):
