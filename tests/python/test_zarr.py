@@ -108,6 +108,12 @@ def test_arrays_in_groups_open_zarr_objects_and_squeezed_axes(tmp_path):
     assert_same_volume(lipvol.open_zarr(g["vol"]), arr)  # an open zarr.Array
     assert_same_volume(lipvol.open_zarr(g, component="vol"), arr)  # an open zarr.Group
     assert_same_volume(lipvol.open_zarr(str(tmp_path / "g.zarr" / "vol")), arr)  # the array's own path
+    # A store object (here in memory; fsspec URLs and stores go the same way).
+    mem = zarr.storage.MemoryStore()
+    zarr.create_array(mem, shape=arr.shape, chunks=(5, 5, 5), dtype=arr.dtype, zarr_format=2)[:] = arr
+    vol = lipvol.open_zarr(mem)
+    assert_same_volume(vol, arr)
+    assert vol.info["source"] is None and vol.info["format"] == "zarr"
     # v3 dimension_names in another order: transposed to [z, y, x].
     t = zarr.create_array(
         str(tmp_path / "xyz.zarr"), shape=arr.T.shape, chunks=(6, 8, 7), dtype=arr.dtype, dimension_names=["x", "y", "z"]
