@@ -23,8 +23,8 @@ VENV=${LIPVOL_VENV:-.venv}
 # tests skip; the Rust tests read committed files VTK wrote.
 # dask[distributed] runs tests/python/test_dask.py on a LocalCluster of worker processes.
 # zarr (zarr-python 3: Zarr v2 and v3) is what lipvol.open_zarr reads with; ome-zarr
-# (ome-zarr-py, pure Python; ~35 s here with zarr into a fresh venv, dask with them) writes the OME-Zarr images of
-# tests/python/test_zarr.py.
+# (ome-zarr-py, pure Python) writes the OME-Zarr images of tests/python/test_zarr.py
+# (the two, with the dask they pull in, ~35 s into a fresh venv here).
 DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom SimpleITK selenium "dask[distributed]" "zarr>=3" ome-zarr)
 
 if [ ! -x "$VENV/bin/python" ]; then
