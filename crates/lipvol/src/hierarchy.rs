@@ -212,37 +212,145 @@ impl Encoding {
         q as u16
     }
 
-    fn encode(&self, nodes: &[Node]) -> Store {
+    /// An empty store of this encoding with room for `len` nodes.
+    fn empty_store(&self, len: usize) -> Store {
+        fn coded<R, B, I>(len: usize, iso: usize) -> Coded<R, B, I> {
+            Coded {
+                range: Vec::with_capacity(len),
+                axis: Vec::with_capacity(len),
+                iso: Vec::with_capacity(iso),
+            }
+        }
+        match self.kind {
+            Kind::Byte => Store::Byte(coded(len, 0)),
+            Kind::Short => Store::Short(coded(len, 0)),
+            // Float isotropic bounds are stored as built: [`Partial::finish`] moves them in.
+            Kind::Float => Store::Float(coded(len, 0)),
+        }
+    }
+
+    /// Appends the value ranges and per-axis bounds of `nodes` to `store` (of this
+    /// encoding's kind). Neither depends on the isotropic scale, so they are stored as each
+    /// batch of nodes is built; the isotropic bounds wait for the root ([`Partial`]).
+    fn append_bounds(&self, store: &mut Store, nodes: &[Node]) {
         // Byte and short ranges/axis values are integers of the sample type, exact in f32.
         let int = |v: f32, off: f64| (v as f64 - off) as u32;
-        match self.kind {
-            Kind::Byte => Store::Byte(Coded {
-                range: nodes
-                    .par_iter()
-                    .map(|n| [int(n.min, self.offset) as u8, int(n.max, self.offset) as u8])
-                    .collect(),
-                axis: nodes.par_iter().map(|n| n.axis.map(|a| a as u8)).collect(),
-                iso: nodes.par_iter().map(|n| self.quantise_iso(n.iso)).collect(),
-            }),
-            Kind::Short => Store::Short(Coded {
-                range: nodes
-                    .par_iter()
-                    .map(|n| {
-                        [
-                            int(n.min, self.offset) as u16,
-                            int(n.max, self.offset) as u16,
-                        ]
-                    })
-                    .collect(),
-                axis: nodes.par_iter().map(|n| n.axis.map(|a| a as u16)).collect(),
-                iso: nodes.par_iter().map(|n| self.quantise_iso(n.iso)).collect(),
-            }),
-            Kind::Float => Store::Float(Coded {
-                range: nodes.par_iter().map(|n| [n.min, n.max]).collect(),
-                axis: nodes.par_iter().map(|n| n.axis).collect(),
-                iso: nodes.par_iter().map(|n| n.iso).collect(),
-            }),
+        let off = self.offset;
+        match store {
+            Store::Byte(c) => {
+                c.range.par_extend(
+                    nodes
+                        .par_iter()
+                        .map(|n| [int(n.min, off) as u8, int(n.max, off) as u8]),
+                );
+                c.axis
+                    .par_extend(nodes.par_iter().map(|n| n.axis.map(|a| a as u8)));
+            }
+            Store::Short(c) => {
+                c.range.par_extend(
+                    nodes
+                        .par_iter()
+                        .map(|n| [int(n.min, off) as u16, int(n.max, off) as u16]),
+                );
+                c.axis
+                    .par_extend(nodes.par_iter().map(|n| n.axis.map(|a| a as u16)));
+            }
+            Store::Float(c) => {
+                c.range.par_extend(nodes.par_iter().map(|n| [n.min, n.max]));
+                c.axis.par_extend(nodes.par_iter().map(|n| n.axis));
+            }
         }
+    }
+}
+
+/// A level while the pyramid is built: value ranges and per-axis bounds already stored
+/// (their encoding depends on the sample type alone), isotropic bounds kept as built (f32)
+/// until the root's — the quantisation scale — is known. A built node is never held in its
+/// 24-byte form for more than one batch of z-slabs ([`build_level`]), so the build holds
+/// the stored pyramid plus 4 bytes per node, not 24.
+struct Partial {
+    shift: u32,
+    dims: [usize; 3],
+    /// Ranges and per-axis bounds; the isotropic arrays are empty until [`Partial::finish`].
+    store: Store,
+    iso: Vec<f32>,
+}
+
+impl Partial {
+    /// Node `i` as it was built. Exact: a stored range or per-axis bound of a byte or short
+    /// encoding is an integer of the sample type (the built f32 was that integer), and a
+    /// float encoding stores the built f32 itself.
+    #[inline]
+    fn node(&self, i: usize, offset: f64) -> Node {
+        let (lo, hi) = with_store!(&self.store, c => c.range(i, offset));
+        let a = with_store!(&self.store, c => c.axis(i));
+        Node {
+            min: lo as f32,
+            max: hi as f32,
+            axis: [a[0] as f32, a[1] as f32, a[2] as f32],
+            iso: self.iso[i],
+        }
+    }
+
+    /// The stored level, its isotropic bounds quantised with `encoding` (the root's scale).
+    fn finish(self, encoding: Encoding) -> Level {
+        let Partial {
+            shift,
+            dims,
+            mut store,
+            iso,
+        } = self;
+        match &mut store {
+            Store::Byte(c) => c.iso = iso.par_iter().map(|&v| encoding.quantise_iso(v)).collect(),
+            Store::Short(c) => c.iso = iso.par_iter().map(|&v| encoding.quantise_iso(v)).collect(),
+            Store::Float(c) => c.iso = iso,
+        }
+        Level {
+            shift,
+            dims,
+            store,
+            encoding,
+        }
+    }
+}
+
+/// Built nodes held at once while a level is built (24 MiB): enough z-slabs per batch to
+/// keep every core busy, few enough that the build's memory is the stored pyramid's.
+const BATCH_NODES: usize = 1 << 20;
+
+/// A level of `dims` nodes, built a batch of z-slabs at a time: `slab(z, out)` computes the
+/// nodes of slab `z` (in parallel over the batch's slabs), and each batch's ranges and
+/// bounds are stored before the next is built.
+fn build_level(
+    shift: u32,
+    dims: [usize; 3],
+    provisional: &Encoding,
+    batch_nodes: usize,
+    slab: impl Fn(usize, &mut [Node]) + Sync,
+) -> Partial {
+    let plane = dims[0] * dims[1];
+    let len = plane * dims[2];
+    let per_batch = (batch_nodes / plane.max(1))
+        .max(2 * rayon::current_num_threads())
+        .min(dims[2].max(1));
+    let mut store = provisional.empty_store(len);
+    let mut iso = Vec::with_capacity(len);
+    let mut built = vec![Node::EMPTY; per_batch * plane];
+    for z0 in (0..dims[2]).step_by(per_batch.max(1)) {
+        let slabs = (dims[2] - z0).min(per_batch);
+        let built = &mut built[..slabs * plane];
+        built
+            .par_chunks_mut(plane.max(1))
+            .enumerate()
+            .for_each(|(dz, out)| slab(z0 + dz, out));
+        provisional.append_bounds(&mut store, built);
+        iso.par_extend(built.par_iter().map(|n| n.iso));
+    }
+    Partial {
+        shift,
+        dims,
+        store,
+        iso,
     }
 }
 
@@ -351,28 +459,33 @@ impl Hierarchy {
     /// Builds the pyramid whose finest stored level has nodes of `2^first_shift` cells
     /// (at least 1).
     pub fn build_from<T: Voxel>(field: &Field<'_, T>, first_shift: u32) -> Hierarchy {
+        Self::build_batched(field, first_shift, BATCH_NODES)
+    }
+
+    /// [`Hierarchy::build_from`] holding at most about `batch_nodes` built nodes at once (the
+    /// tests make batches small to cross batch boundaries on small volumes).
+    fn build_batched<T: Voxel>(
+        field: &Field<'_, T>,
+        first_shift: u32,
+        batch_nodes: usize,
+    ) -> Hierarchy {
         let start = Instant::now();
         let cell_dims = field.cell_dims();
         let first_shift = first_shift.max(1);
-        let mut raw: Vec<(u32, [usize; 3], Vec<Node>)> = Vec::new();
-        let (dims, nodes) = first_level(field, first_shift);
-        raw.push((first_shift, dims, nodes));
-        while raw.last().map(|l| l.1 != [1, 1, 1]).unwrap_or(false) {
-            let (shift, child_dims, child) = raw.last().expect("non-empty");
-            let (dims, nodes) = parent_level(*child_dims, child);
-            raw.push((shift + 1, dims, nodes));
+        // Ranges and per-axis bounds are stored as each batch is built; only the
+        // isotropic scale waits for the root (see [`Partial`]).
+        let provisional = Encoding::for_dtype(T::DTYPE, 0.0);
+        let mut built = vec![first_level(field, first_shift, &provisional, batch_nodes)];
+        while let Some(child) = built.last().filter(|l| l.dims != [1, 1, 1]) {
+            let parent = parent_level(child, &provisional, batch_nodes);
+            built.push(parent);
         }
-        let exact_root = raw.last().expect("at least one level").2[0];
+        let exact_root = built
+            .last()
+            .expect("at least one level")
+            .node(0, provisional.offset);
         let encoding = Encoding::for_dtype(T::DTYPE, exact_root.iso);
-        let levels: Vec<Level> = raw
-            .into_iter()
-            .map(|(shift, dims, nodes)| Level {
-                shift,
-                dims,
-                store: encoding.encode(&nodes),
-                encoding,
-            })
-            .collect();
+        let levels: Vec<Level> = built.into_iter().map(|l| l.finish(encoding)).collect();
         let root = levels.last().expect("at least one level").node_at(0);
         Hierarchy {
             cell_dims,
@@ -577,107 +690,112 @@ impl Acc {
 }
 
 /// The finest stored level, straight from the samples.
-fn first_level<T: Voxel>(field: &Field<'_, T>, shift: u32) -> ([usize; 3], Vec<Node>) {
+fn first_level<T: Voxel>(
+    field: &Field<'_, T>,
+    shift: u32,
+    provisional: &Encoding,
+    batch: usize,
+) -> Partial {
     match T::DTYPE {
-        DType::U8 | DType::I8 | DType::U16 | DType::I16 => first_level_in::<T, f32>(field, shift),
-        _ => first_level_in::<T, f64>(field, shift),
+        DType::U8 | DType::I8 | DType::U16 | DType::I16 => {
+            first_level_in::<T, f32>(field, shift, provisional, batch)
+        }
+        _ => first_level_in::<T, f64>(field, shift, provisional, batch),
     }
 }
 
 /// [`first_level`] computing in `L`: one z-slab of nodes per task, sample rows read in
 /// memory order and converted once.
-fn first_level_in<T: Voxel, L: Lane>(field: &Field<'_, T>, shift: u32) -> ([usize; 3], Vec<Node>) {
+fn first_level_in<T: Voxel, L: Lane>(
+    field: &Field<'_, T>,
+    shift: u32,
+    provisional: &Encoding,
+    batch: usize,
+) -> Partial {
     let cells = field.cell_dims();
     let inv_s = {
         let s = field.spacing();
         [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]]
     };
     let dims = halve(cells, shift);
-    let plane = dims[0] * dims[1];
     let side = 1usize << shift;
     let zero = L::of(field.row(0, 0)[0]);
-    let mut nodes = vec![Node::EMPTY; plane * dims[2]];
-    nodes
-        .par_chunks_mut(plane)
-        .enumerate()
-        .for_each(|(z, out)| {
-            let row = |j: usize, k: usize, buf: &mut Vec<L>| {
-                buf.clear();
-                buf.extend(field.row(j, k).iter().map(|&v| L::of(v)));
-            };
-            let nx = field.dims()[0];
-            let (mut r00, mut r10, mut r01, mut r11) = (
-                Vec::with_capacity(nx),
-                Vec::with_capacity(nx),
-                Vec::with_capacity(nx),
-                Vec::with_capacity(nx),
-            );
-            let mut cell_row = CellRow::new(cells[0], zero);
-            let mut acc = vec![Acc::EMPTY; plane];
-            for ck in (z * side)..((z + 1) * side).min(cells[2]) {
-                row(0, ck, &mut r00);
-                row(0, ck + 1, &mut r01);
-                for cj in 0..cells[1] {
-                    row(cj + 1, ck, &mut r10);
-                    row(cj + 1, ck + 1, &mut r11);
-                    cell_row.compute(&r00, &r10, &r01, &r11, inv_s);
-                    let node_row = &mut acc[(cj >> shift) * dims[0]..][..dims[0]];
-                    for (x, a) in node_row.iter_mut().enumerate() {
-                        let cs = (x * side)..((x + 1) * side).min(cells[0]);
-                        let fold = |v: &[L], init: L, f: fn(L, L) -> L| {
-                            v[cs.clone()].iter().fold(init, |m, &y| f(m, y))
-                        };
-                        a.min = a
-                            .min
-                            .min(fold(&cell_row.min, cell_row.min[cs.start], L::min).f64());
-                        a.max = a
-                            .max
-                            .max(fold(&cell_row.max, cell_row.max[cs.start], L::max).f64());
-                        for d in 0..3 {
-                            a.axis[d] = a.axis[d].max(
-                                fold(&cell_row.axis[d], cell_row.axis[d][cs.start], L::max).f64(),
-                            );
-                        }
-                        a.iso = cell_row.iso[cs.clone()]
-                            .iter()
-                            .fold(a.iso, |m, &y| m.max(y));
+    build_level(shift, dims, provisional, batch, |z, out| {
+        let row = |j: usize, k: usize, buf: &mut Vec<L>| {
+            buf.clear();
+            buf.extend(field.row(j, k).iter().map(|&v| L::of(v)));
+        };
+        let nx = field.dims()[0];
+        let (mut r00, mut r10, mut r01, mut r11) = (
+            Vec::with_capacity(nx),
+            Vec::with_capacity(nx),
+            Vec::with_capacity(nx),
+            Vec::with_capacity(nx),
+        );
+        let mut cell_row = CellRow::new(cells[0], zero);
+        let mut acc = vec![Acc::EMPTY; out.len()];
+        for ck in (z * side)..((z + 1) * side).min(cells[2]) {
+            row(0, ck, &mut r00);
+            row(0, ck + 1, &mut r01);
+            for cj in 0..cells[1] {
+                row(cj + 1, ck, &mut r10);
+                row(cj + 1, ck + 1, &mut r11);
+                cell_row.compute(&r00, &r10, &r01, &r11, inv_s);
+                let node_row = &mut acc[(cj >> shift) * dims[0]..][..dims[0]];
+                for (x, a) in node_row.iter_mut().enumerate() {
+                    let cs = (x * side)..((x + 1) * side).min(cells[0]);
+                    let fold = |v: &[L], init: L, f: fn(L, L) -> L| {
+                        v[cs.clone()].iter().fold(init, |m, &y| f(m, y))
+                    };
+                    a.min = a
+                        .min
+                        .min(fold(&cell_row.min, cell_row.min[cs.start], L::min).f64());
+                    a.max = a
+                        .max
+                        .max(fold(&cell_row.max, cell_row.max[cs.start], L::max).f64());
+                    for d in 0..3 {
+                        a.axis[d] = a.axis[d]
+                            .max(fold(&cell_row.axis[d], cell_row.axis[d][cs.start], L::max).f64());
                     }
-                    std::mem::swap(&mut r00, &mut r10);
-                    std::mem::swap(&mut r01, &mut r11);
+                    a.iso = cell_row.iso[cs.clone()]
+                        .iter()
+                        .fold(a.iso, |m, &y| m.max(y));
                 }
+                std::mem::swap(&mut r00, &mut r10);
+                std::mem::swap(&mut r01, &mut r11);
             }
-            for (o, a) in out.iter_mut().zip(&acc) {
-                *o = a.node();
-            }
-        });
-    (dims, nodes)
+        }
+        for (o, a) in out.iter_mut().zip(&acc) {
+            *o = a.node();
+        }
+    })
 }
 
 /// A level from its children: each node the merge of up to 2 x 2 x 2 children.
-fn parent_level(child_dims: [usize; 3], child: &[Node]) -> ([usize; 3], Vec<Node>) {
+fn parent_level(child: &Partial, provisional: &Encoding, batch: usize) -> Partial {
+    let child_dims = child.dims;
     let dims = halve(child_dims, 1);
-    let plane = dims[0] * dims[1];
-    let mut nodes = vec![Node::EMPTY; plane * dims[2]];
-    let at = |x: usize, y: usize, z: usize| &child[x + child_dims[0] * (y + child_dims[1] * z)];
-    nodes
-        .par_chunks_mut(plane)
-        .enumerate()
-        .for_each(|(z, row)| {
-            for y in 0..dims[1] {
-                for x in 0..dims[0] {
-                    let mut n = Node::EMPTY;
-                    for cz in (2 * z)..(2 * z + 2).min(child_dims[2]) {
-                        for cy in (2 * y)..(2 * y + 2).min(child_dims[1]) {
-                            for cx in (2 * x)..(2 * x + 2).min(child_dims[0]) {
-                                n.merge(at(cx, cy, cz));
-                            }
+    let at = |x: usize, y: usize, z: usize| {
+        child.node(
+            x + child_dims[0] * (y + child_dims[1] * z),
+            provisional.offset,
+        )
+    };
+    build_level(child.shift + 1, dims, provisional, batch, |z, row| {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                let mut n = Node::EMPTY;
+                for cz in (2 * z)..(2 * z + 2).min(child_dims[2]) {
+                    for cy in (2 * y)..(2 * y + 2).min(child_dims[1]) {
+                        for cx in (2 * x)..(2 * x + 2).min(child_dims[0]) {
+                            n.merge(&at(cx, cy, cz));
                         }
                     }
-                    row[x + dims[0] * y] = n;
                 }
+                row[x + dims[0] * y] = n;
             }
-        });
-    (dims, nodes)
+        }
+    })
 }
 
 /// `ceil(n / 2^shift)` per axis.
@@ -692,4 +810,59 @@ pub fn halve(n: [usize; 3], shift: u32) -> [usize; 3] {
 
 pub fn inv(s: [f64; 3]) -> [f64; 3] {
     [1.0 / s[0], 1.0 / s[1], 1.0 / s[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::{Grid, Volume};
+    use proptest::prelude::*;
+
+    /// Every level's shape and every node, decoded, of two hierarchies.
+    fn same(a: &Hierarchy, b: &Hierarchy) -> bool {
+        a.cell_dims == b.cell_dims
+            && a.levels.len() == b.levels.len()
+            && a.levels.iter().zip(&b.levels).all(|(x, y)| {
+                x.shift == y.shift
+                    && x.dims == y.dims
+                    && x.encoding == y.encoding
+                    && (0..x.len()).all(|i| x.node_at(i) == y.node_at(i))
+            })
+            && a.root == b.root
+    }
+
+    fn check<T: Voxel>(dims: [usize; 3], spacing: [f64; 3], samples: Vec<T>) {
+        let grid = Grid::new(dims, spacing, [0.0; 3]).unwrap();
+        let v = Volume::new(grid, samples).unwrap();
+        let field = Field::new(&v);
+        let whole = Hierarchy::build_batched(&field, DEFAULT_FIRST_SHIFT, usize::MAX / 2);
+        // One built node per batch: the fewest slabs a batch may hold (two per thread).
+        let batched = Hierarchy::build_batched(&field, DEFAULT_FIRST_SHIFT, 1);
+        assert!(same(&whole, &batched), "batches changed the hierarchy of {dims:?}");
+        // And the root's isotropic bound, which the quantisation scale comes from, is the
+        // largest of the first level's (nothing is lost on the way up).
+        let first = &whole.levels[0];
+        let top = (0..first.len()).map(|i| first.node_at(i).iso).fold(0.0f32, f32::max);
+        assert!(whole.root.iso >= top, "root {} below a node's {top}", whole.root.iso);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// A hierarchy built a few z-slabs at a time (bounded memory) equals one built with
+        /// every node at once, for each stored encoding (byte, short, float).
+        #[test]
+        fn batches_do_not_change_the_hierarchy(
+            nx in 2usize..30, ny in 2usize..30, nz in 2usize..60,
+            sx in 0.3f64..3.0, seed in any::<u64>(),
+        ) {
+            let n = nx * ny * nz;
+            let mut x = seed | 1;
+            let mut next = move || { x ^= x << 13; x ^= x >> 7; x ^= x << 17; x };
+            let dims = [nx, ny, nz];
+            let spacing = [sx, 1.0, 0.7];
+            check::<u8>(dims, spacing, (0..n).map(|_| next() as u8).collect());
+            check::<i16>(dims, spacing, (0..n).map(|_| (next() % 4000) as i16 - 2000).collect());
+            check::<f32>(dims, spacing, (0..n).map(|_| (next() % 100_000) as f32 * 0.013 - 600.0).collect());
+        }
+    }
 }
