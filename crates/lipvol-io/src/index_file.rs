@@ -3,7 +3,6 @@
 //! ([`lipvol::hierarchy`], `hierarchy/file.rs`); this file adds the file system and the
 //! file's name to every message.
 
-use std::io::Write;
 use std::path::Path;
 
 use lipvol::hierarchy::Hierarchy;
@@ -14,8 +13,9 @@ use crate::error::IoError;
 
 /// Writes the scene's hierarchy to `path` (a temporary file renamed into place).
 pub fn write_index(path: impl AsRef<Path>, scene: &Scene) -> Result<(), IoError> {
-    let bytes = scene.hierarchy().to_index_bytes(scene.volume());
-    write_atomically(path.as_ref(), |w| w.write_all(&bytes))
+    write_atomically(path.as_ref(), |w| {
+        scene.hierarchy().write_index(scene.volume(), w)
+    })
 }
 
 /// Reads the index at `path` for `volume`; a file that is damaged, cut short, of another
@@ -38,6 +38,23 @@ pub fn read_index(path: impl AsRef<Path>, volume: &AnyVolume) -> Result<Hierarch
             ),
         ));
     }
-    let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+    // Mapped, not read: the file's bytes stay page cache (evictable) while the hierarchy is
+    // decoded from them, so a load holds one copy of the hierarchy, not two.
+    let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    let mapped_len = file.metadata().map_err(|e| IoError::io(path, e))?.len();
+    if mapped_len != len {
+        return Err(IoError::format(
+            path,
+            "the file changed while it was opened (its length differs); try again".to_string(),
+        ));
+    }
+    if len == 0 {
+        return Hierarchy::from_index_bytes(&[], volume)
+            .map_err(|e| IoError::format(path, e.to_string()));
+    }
+    // SAFETY: the map is read only within this call, over a length checked on the same
+    // handle; like a mapped volume (`mapped.rs`), a file cut short by another program
+    // during these milliseconds is not defended against.
+    let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| IoError::io(path, e))?;
     Hierarchy::from_index_bytes(&bytes, volume).map_err(|e| IoError::format(path, e.to_string()))
 }

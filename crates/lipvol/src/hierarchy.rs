@@ -838,12 +838,21 @@ mod tests {
         let whole = Hierarchy::build_batched(&field, DEFAULT_FIRST_SHIFT, usize::MAX / 2);
         // One built node per batch: the fewest slabs a batch may hold (two per thread).
         let batched = Hierarchy::build_batched(&field, DEFAULT_FIRST_SHIFT, 1);
-        assert!(same(&whole, &batched), "batches changed the hierarchy of {dims:?}");
+        assert!(
+            same(&whole, &batched),
+            "batches changed the hierarchy of {dims:?}"
+        );
         // And the root's isotropic bound, which the quantisation scale comes from, is the
         // largest of the first level's (nothing is lost on the way up).
         let first = &whole.levels[0];
-        let top = (0..first.len()).map(|i| first.node_at(i).iso).fold(0.0f32, f32::max);
-        assert!(whole.root.iso >= top, "root {} below a node's {top}", whole.root.iso);
+        let top = (0..first.len())
+            .map(|i| first.node_at(i).iso)
+            .fold(0.0f32, f32::max);
+        assert!(
+            whole.root.iso >= top,
+            "root {} below a node's {top}",
+            whole.root.iso
+        );
     }
 
     proptest! {

@@ -32,7 +32,9 @@
 //! digests are hashed again: the same number on any machine and thread count.
 
 use rayon::prelude::*;
-use xxhash_rust::xxh3::xxh3_64;
+use std::io::{self, Write};
+
+use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
 use super::{Coded, Encoding, Hierarchy, Kind, Level, Store, halve};
 use crate::error::Error;
@@ -111,17 +113,56 @@ le!(u64);
 le!(f32);
 le!(f64);
 
-fn put_coded<R: Le, B: Le, I: Le>(c: &Coded<R, B, I>, out: &mut Vec<u8>) {
-    for r in &c.range {
-        r[0].put(out);
-        r[1].put(out);
+/// An index on its way out: hashed for the trailer and written a piece at a time, so
+/// writing one never holds a second copy of the hierarchy.
+struct Out<'a> {
+    w: &'a mut dyn Write,
+    hash: Xxh3,
+    buf: Vec<u8>,
+}
+
+impl Out<'_> {
+    /// Bytes gathered before they are hashed and written.
+    const PIECE: usize = 1 << 20;
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.hash.update(&self.buf);
+        self.w.write_all(&self.buf)?;
+        self.buf.clear();
+        Ok(())
     }
-    for a in &c.axis {
-        a.iter().for_each(|v| v.put(out));
+
+    fn flush_if_full(&mut self) -> io::Result<()> {
+        if self.buf.len() >= Self::PIECE {
+            self.flush()
+        } else {
+            Ok(())
+        }
     }
-    for &i in &c.iso {
-        i.put(out);
+}
+
+fn put_coded<R: Le, B: Le, I: Le>(c: &Coded<R, B, I>, out: &mut Out) -> io::Result<()> {
+    const RUN: usize = 1 << 14;
+    for run in c.range.chunks(RUN) {
+        for r in run {
+            r[0].put(&mut out.buf);
+            r[1].put(&mut out.buf);
+        }
+        out.flush_if_full()?;
     }
+    for run in c.axis.chunks(RUN) {
+        for a in run {
+            a.iter().for_each(|v| v.put(&mut out.buf));
+        }
+        out.flush_if_full()?;
+    }
+    for run in c.iso.chunks(RUN) {
+        for &i in run {
+            i.put(&mut out.buf);
+        }
+        out.flush_if_full()?;
+    }
+    Ok(())
 }
 
 /// What an index must match: read from the volume it is used with.
@@ -144,41 +185,58 @@ impl Identity {
 impl Hierarchy {
     /// The index file of this hierarchy, built from `volume`.
     pub fn to_index_bytes(&self, volume: &AnyVolume) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(self.memory_bytes() + 256);
+        self.write_index(volume, &mut bytes)
+            .expect("writing to a Vec cannot fail");
+        bytes
+    }
+
+    /// Writes the index file of this hierarchy, built from `volume`, to `w`: the bytes of
+    /// [`Hierarchy::to_index_bytes`], a megabyte at a time.
+    pub fn write_index(&self, volume: &AnyVolume, w: &mut dyn Write) -> io::Result<()> {
         let id = Identity::of(volume);
-        let mut out = Vec::with_capacity(self.memory_bytes() + 256);
+        let mut sink = Out {
+            w,
+            hash: Xxh3::new(),
+            buf: Vec::with_capacity(Out::PIECE + (1 << 16)),
+        };
+        let out = &mut sink.buf;
         out.extend_from_slice(MAGIC);
-        INDEX_VERSION.put(&mut out);
+        INDEX_VERSION.put(out);
         let code = DType::ALL
             .iter()
             .position(|&d| d == id.dtype)
             .expect("listed") as u32;
-        code.put(&mut out);
-        id.dims.iter().for_each(|&n| (n as u64).put(&mut out));
-        id.bound_spacing.iter().for_each(|&s| s.put(&mut out));
-        samples_checksum(volume).put(&mut out);
+        code.put(out);
+        id.dims.iter().for_each(|&n| (n as u64).put(out));
+        id.bound_spacing.iter().for_each(|&s| s.put(out));
+        samples_checksum(volume).put(out);
         let enc = self.levels[0].encoding;
         let kind: u32 = match enc.kind {
             Kind::Byte => 0,
             Kind::Short => 1,
             Kind::Float => 2,
         };
-        kind.put(&mut out);
-        0u32.put(&mut out);
-        enc.offset.put(&mut out);
-        enc.iso_scale.put(&mut out);
-        (self.levels.len() as u32).put(&mut out);
+        kind.put(out);
+        0u32.put(out);
+        enc.offset.put(out);
+        enc.iso_scale.put(out);
+        (self.levels.len() as u32).put(out);
         for level in &self.levels {
-            level.shift.put(&mut out);
-            level.dims.iter().for_each(|&n| (n as u64).put(&mut out));
+            level.shift.put(&mut sink.buf);
+            level
+                .dims
+                .iter()
+                .for_each(|&n| (n as u64).put(&mut sink.buf));
             match &level.store {
-                Store::Byte(c) => put_coded(c, &mut out),
-                Store::Short(c) => put_coded(c, &mut out),
-                Store::Float(c) => put_coded(c, &mut out),
+                Store::Byte(c) => put_coded(c, &mut sink)?,
+                Store::Short(c) => put_coded(c, &mut sink)?,
+                Store::Float(c) => put_coded(c, &mut sink)?,
             }
         }
-        let sum = xxh3_64(&out);
-        sum.put(&mut out);
-        out
+        sink.flush()?;
+        let sum = sink.hash.digest();
+        sink.w.write_all(&sum.to_le_bytes())
     }
 
     /// Loads an index written by [`Hierarchy::to_index_bytes`] for `volume`; refused (with
