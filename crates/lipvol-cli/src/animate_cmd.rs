@@ -167,7 +167,8 @@ pub fn run(a: AnimateArgs) -> Result<(), CliError> {
     }
     let mut look = a.look.look(shading);
     let bar = a.clip_color.apply(&mut look, loaded.volume())?;
-    let (scene, _) = loaded.scene()?;
+    let (mut scene, _) = loaded.scene()?;
+    loaded.budget_render(&mut scene, a.size)?;
 
     // Each frame's iso-values and camera.
     let n = a.frames;

@@ -132,12 +132,12 @@ pub fn run(a: InfoArgs) -> Result<(), CliError> {
                 .and_then(|s| s.auto)
                 .or(values.samples.range.map(|(lo, hi)| 0.5 * (lo + hi)))
                 .unwrap_or(0.0);
-            let mapped = loaded
-                .read
-                .notes
-                .iter()
-                .any(|n| n.starts_with("samples memory-mapped"));
-            memory = Some(crate::memory::measure(&scene, mapped, iso));
+            memory = Some(crate::memory::measure(
+                &scene,
+                loaded.samples_mapped(),
+                iso,
+                loaded.max_memory,
+            ));
         }
         let h = scene.hierarchy();
         Some(HierarchyJson {

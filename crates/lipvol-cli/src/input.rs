@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
+use lipvol::hierarchy::Hierarchy;
 use lipvol::{AnyVolume, DType, Scene};
 use lipvol_io::{Endian, Format, RawOptions, ReadOptions, ReadVolume};
 
@@ -56,6 +57,12 @@ pub struct VolumeArgs {
     /// refused when it does not belong to these samples.
     #[arg(long, value_name = "FILE")]
     pub index: Option<PathBuf>,
+    /// The most memory lipvol may hold, e.g. 512M or 4G (binary units; default: the
+    /// available memory). Samples read into memory, the hierarchy and its build, the image
+    /// buffers and the cached leap maps count; samples mapped with --mmap are page cache
+    /// the system evicts, and do not. Refused before anything large is allocated.
+    #[arg(long, value_parser = args::byte_size, value_name = "SIZE")]
+    pub max_memory: Option<u64>,
 }
 
 fn parse_format(s: &str) -> Result<Format, String> {
@@ -74,6 +81,8 @@ pub struct Loaded {
     pub name: String,
     /// `--index`: the saved hierarchy to load instead of building one.
     pub index: Option<PathBuf>,
+    /// `--max-memory`: the budget every large allocation is checked against.
+    pub max_memory: Option<u64>,
 }
 
 impl VolumeArgs {
@@ -108,6 +117,7 @@ impl VolumeArgs {
             mmap: self.mmap,
             series: self.series.clone(),
             array: self.array.clone(),
+            max_bytes: self.max_memory.unwrap_or_else(lipvol_io::default_max_bytes),
             ..ReadOptions::default()
         })
     }
@@ -134,6 +144,9 @@ impl VolumeArgs {
                 e.message
                     .push_str(" (--mmap maps the samples instead of reading them)");
             }
+            if too_large && self.max_memory.is_some() {
+                e.message.push_str(" (the limit is --max-memory)");
+            }
             e
         })?;
         let name = self.name();
@@ -146,6 +159,7 @@ impl VolumeArgs {
             read,
             name,
             index: self.index.clone(),
+            max_memory: self.max_memory,
         })
     }
 }
@@ -155,9 +169,84 @@ impl Loaded {
         &self.read.volume
     }
 
+    /// Whether the samples are a map of the file (`--mmap` granted), not read into memory.
+    pub fn samples_mapped(&self) -> bool {
+        self.read
+            .notes
+            .iter()
+            .any(|n| n.starts_with("samples memory-mapped"))
+    }
+
+    /// The samples' bytes held in memory: none when they are mapped.
+    fn resident_samples(&self) -> u64 {
+        if self.samples_mapped() {
+            0
+        } else {
+            self.read.volume.byte_size() as u64
+        }
+    }
+
+    /// Checks `parts` (what will be held at once, with names) against `--max-memory`.
+    fn check_budget(&self, parts: &[(&str, u64)]) -> Result<(), CliError> {
+        let Some(budget) = self.max_memory else {
+            return Ok(());
+        };
+        let need: u64 = parts.iter().map(|p| p.1).sum();
+        if need <= budget {
+            return Ok(());
+        }
+        let mib = |b: u64| format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64);
+        let listed: Vec<String> = parts
+            .iter()
+            .filter(|p| p.1 > 0)
+            .map(|(what, b)| format!("{what} {}", mib(*b)))
+            .collect();
+        let mut hint = String::new();
+        if !self.samples_mapped() {
+            hint.push_str("; --mmap keeps the samples out of it where the file allows");
+        }
+        Err(CliError::input(format!(
+            "{}: needs about {} ({}), more than --max-memory {}{hint}",
+            self.name,
+            mib(need),
+            listed.join(", "),
+            mib(budget)
+        )))
+    }
+
+    /// Checks a render of `width x height` against `--max-memory` (the samples, the
+    /// hierarchy and the image buffers), and gives the cache of leap maps what is left.
+    pub fn budget_render(
+        &self,
+        scene: &mut Scene,
+        (width, height): (usize, usize),
+    ) -> Result<(), CliError> {
+        let Some(budget) = self.max_memory else {
+            return Ok(());
+        };
+        let image = (width * height) as u64 * crate::memory::RENDER_BYTES_PER_PIXEL;
+        let parts = [
+            ("samples", self.resident_samples()),
+            ("hierarchy", scene.hierarchy().memory_bytes() as u64),
+            ("image buffers", image),
+        ];
+        self.check_budget(&parts)?;
+        let left = budget - parts.iter().map(|p| p.1).sum::<u64>();
+        scene.cap_leap_cache(usize::try_from(left).unwrap_or(usize::MAX));
+        Ok(())
+    }
+
     /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from
-    /// `--index`, timing it.
+    /// `--index`, timing it; with `--max-memory`, checks first that the samples and the
+    /// hierarchy (its build's peak, or the loaded one) fit.
     pub fn scene(&self) -> Result<(Scene, f64), CliError> {
+        let v = &self.read.volume;
+        let planned = Hierarchy::planned_memory(v.grid().cell_dims(), v.dtype());
+        let hierarchy = match &self.index {
+            None => ("hierarchy build", planned.build_peak_bytes),
+            Some(_) => ("hierarchy", planned.stored_bytes),
+        };
+        self.check_budget(&[("samples", self.resident_samples()), hierarchy])?;
         let start = Instant::now();
         let volume = self.read.volume.clone();
         let scene = match &self.index {

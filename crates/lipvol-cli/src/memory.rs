@@ -44,9 +44,15 @@ pub struct Memory {
     /// Samples (when read) + hierarchy + one leap map + image: what a default `lipschitz+`
     /// render holds.
     pub default_render_resident_bytes: u64,
+    /// The most the hierarchy's build holds at once (samples not counted).
+    pub hierarchy_build_peak_bytes: u64,
+    /// `--max-memory`, when given.
+    pub max_memory_bytes: Option<u64>,
+    /// Whether a default render fits `--max-memory` (when given).
+    pub default_render_fits: Option<bool>,
 }
 
-pub fn measure(scene: &Scene, mapped: bool, iso: f64) -> Memory {
+pub fn measure(scene: &Scene, mapped: bool, iso: f64, max_memory: Option<u64>) -> Memory {
     let v = scene.volume();
     let cells = v.grid().cell_dims();
     let levoy = IsoSet::new(&[iso])
@@ -59,6 +65,8 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64) -> Memory {
     let leap = IsoSet::new(&[iso])
         .map(|isos| LeapMap::build(scene.hierarchy(), isos).memory_bytes())
         .unwrap_or(0) as u64;
+    let default_render_resident_bytes =
+        if mapped { 0 } else { samples_bytes } + hierarchy_bytes + leap + image_bytes;
     Memory {
         samples_bytes,
         samples_mapped: mapped,
@@ -71,10 +79,11 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64) -> Memory {
         macrocell_bytes: scene.macrocells().memory_bytes() as u64,
         image_side: side,
         image_bytes,
-        default_render_resident_bytes: if mapped { 0 } else { samples_bytes }
-            + hierarchy_bytes
-            + leap
-            + image_bytes,
+        default_render_resident_bytes,
+        hierarchy_build_peak_bytes: lipvol::hierarchy::Hierarchy::planned_memory(cells, v.dtype())
+            .build_peak_bytes,
+        max_memory_bytes: max_memory,
+        default_render_fits: max_memory.map(|m| default_render_resident_bytes <= m),
     }
 }
 
@@ -106,12 +115,24 @@ pub fn print(m: &Memory) {
         mib(m.image_bytes)
     );
     println!(
-        "            a default render holds {:.1} MiB resident{}",
+        "            a default render holds {:.1} MiB resident{}; building the hierarchy holds {:.1} MiB",
         mib(m.default_render_resident_bytes),
         if m.samples_mapped {
             " plus the pages of the file it reads"
         } else {
             ""
-        }
+        },
+        mib(m.hierarchy_build_peak_bytes)
     );
+    if let (Some(limit), Some(fits)) = (m.max_memory_bytes, m.default_render_fits) {
+        println!(
+            "            --max-memory {:.1} MiB: {}",
+            mib(limit),
+            if fits {
+                "a default render fits"
+            } else {
+                "a default render does not fit"
+            }
+        );
+    }
 }

@@ -232,7 +232,8 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     // The first surface names the render in records and frames the default view.
     let iso = isos[0];
     let grid = *loaded.volume().grid();
-    let (scene, build_once) = loaded.scene()?;
+    let (mut scene, build_once) = loaded.scene()?;
+    loaded.budget_render(&mut scene, a.size)?;
     let prepared = a.surface.prepare(&scene, &isos)?;
     let mut look = a.look.look(shading);
     let bar = a.clip_color.apply(&mut look, loaded.volume())?;

@@ -41,7 +41,9 @@ pub fn run(a: ViewArgs) -> Result<(), CliError> {
         g.dims[2],
         loaded.volume().dtype().name()
     );
-    let (scene, seconds) = loaded.scene()?;
+    let (mut scene, seconds) = loaded.scene()?;
+    // The page's frames are rarely above 1024^2; larger screenshots are not counted.
+    loaded.budget_render(&mut scene, (1024, 1024))?;
     eprintln!("lipvol view: hierarchy built in {:.0} ms", 1e3 * seconds);
     if !is_loopback(&a.host) {
         eprintln!(

@@ -354,6 +354,15 @@ fn build_level(
     }
 }
 
+/// The memory of a hierarchy before it is built ([`Hierarchy::planned_memory`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlannedMemory {
+    /// Bytes of the stored levels.
+    pub stored_bytes: u64,
+    /// The most the build holds at once (the samples not counted).
+    pub build_peak_bytes: u64,
+}
+
 /// One stored level of the pyramid.
 #[derive(Clone, Debug)]
 pub struct Level {
@@ -492,6 +501,49 @@ impl Hierarchy {
             levels,
             root,
             build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// What a hierarchy of a volume with `cell_dims` cells of type `dtype` will hold, known
+    /// before it is built (for memory budgets): its stored bytes (equal to
+    /// [`Hierarchy::memory_bytes`] once built) and the most [`Hierarchy::build`] holds at once:
+    /// every level's stored ranges and per-axis bounds plus 4 bytes per node for the exact
+    /// isotropic bounds, one level's quantised isotropic bounds while it is finished, and one
+    /// batch of 24-byte built nodes.
+    pub fn planned_memory(cell_dims: [usize; 3], dtype: DType) -> PlannedMemory {
+        let enc = Encoding::for_dtype(dtype, 0.0);
+        let (bounds, iso) = match enc.kind {
+            Kind::Byte => (5, 2),
+            Kind::Short => (10, 2),
+            Kind::Float => (20, 4),
+        };
+        let mut dims = halve(cell_dims, DEFAULT_FIRST_SHIFT.max(1));
+        let first_plane = dims[0] * dims[1];
+        let first_slabs = dims[2];
+        let (mut stored, mut building, mut largest) = (0u64, 0u64, 0u64);
+        loop {
+            let nodes = (dims[0] * dims[1] * dims[2]) as u64;
+            stored += nodes * (bounds + iso);
+            building += nodes * (bounds + 4);
+            largest = largest.max(nodes);
+            if dims == [1, 1, 1] {
+                break;
+            }
+            dims = halve(dims, 1);
+        }
+        // A float encoding moves its f32 bounds in; the others quantise into a new array.
+        let finishing = if enc.kind == Kind::Float {
+            0
+        } else {
+            largest * iso
+        };
+        let per_batch = (BATCH_NODES / first_plane.max(1))
+            .max(2 * rayon::current_num_threads())
+            .min(first_slabs.max(1));
+        let batch = (per_batch * first_plane * std::mem::size_of::<Node>()) as u64;
+        PlannedMemory {
+            stored_bytes: stored,
+            build_peak_bytes: building + finishing + batch,
         }
     }
 
@@ -842,6 +894,13 @@ mod tests {
             same(&whole, &batched),
             "batches changed the hierarchy of {dims:?}"
         );
+        let planned = Hierarchy::planned_memory(v.grid().cell_dims(), T::DTYPE);
+        assert_eq!(
+            planned.stored_bytes,
+            whole.memory_bytes() as u64,
+            "{dims:?}"
+        );
+        assert!(planned.build_peak_bytes > planned.stored_bytes);
         // And the root's isotropic bound, which the quantisation scale comes from, is the
         // largest of the first level's (nothing is lost on the way up).
         let first = &whole.levels[0];

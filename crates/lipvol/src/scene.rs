@@ -90,6 +90,13 @@ impl Scene {
         Ok(Scene::assemble(volume, hierarchy))
     }
 
+    /// Caps the cache of leap maps at `bytes` (a memory budget's share), below its usual
+    /// [`LEAP_CACHE_SHARE`] of the volume's bytes; the map in use is always kept.
+    pub fn cap_leap_cache(&mut self, bytes: usize) {
+        let share = (LEAP_CACHE_SHARE * self.volume.byte_size() as f64) as usize;
+        self.leap_maps = LeapCache::new(share.min(bytes));
+    }
+
     pub fn volume(&self) -> &AnyVolume {
         &self.volume
     }
