@@ -258,3 +258,71 @@ fn info_memory_accounts_for_each_part() {
             .contains("per threshold")
     );
 }
+
+/// `--max-memory`: what does not fit is refused before it is allocated (exit 2, the file and
+/// the parts named, no output left), and what fits renders the image an unbudgeted render
+/// does.
+#[test]
+fn max_memory_refuses_what_does_not_fit_and_changes_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy"); // 14858 bytes of samples
+    let out = dir.path().join("out.png");
+    // The read itself: 10 KiB cannot hold the samples.
+    refused(
+        &render_png(&vol, &out, &["--max-memory", "10K"]),
+        &[s(&vol), "--max-memory", "--mmap"],
+    );
+    // Mapped, the samples do not count; the 64 x 48 image's buffers (72 KiB) still do.
+    refused(
+        &render_png(&vol, &out, &["--max-memory", "40K", "--mmap"]),
+        &[s(&vol), "image buffers", "more than --max-memory 0.0 MiB"],
+    );
+    assert!(!out.exists(), "a refused render left {}", out.display());
+    // Enough: the same bytes as without a budget, read or mapped, built or loaded.
+    let free = dir.path().join("free.png");
+    ok(render_png(&vol, &free, &[]));
+    let index = dir.path().join("ball.lvh");
+    ok(lipvol(&[
+        "index",
+        s(&vol),
+        "--max-memory",
+        "1M",
+        "-o",
+        s(&index),
+        "-q",
+    ]));
+    for extra in [
+        &["--max-memory", "1M"][..],
+        &["--max-memory", "1M", "--mmap", "--index", s(&index)][..],
+    ] {
+        let budgeted = dir.path().join("budgeted.png");
+        ok(render_png(&vol, &budgeted, extra));
+        assert_eq!(
+            std::fs::read(&free).unwrap(),
+            std::fs::read(&budgeted).unwrap(),
+            "{extra:?}"
+        );
+    }
+    // Sizes that are not sizes.
+    for bad in ["0", "12Q", "-1G"] {
+        let o = render_png(&vol, &out, &[&format!("--max-memory={bad}")]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--max-memory"));
+    }
+    // info --memory says whether a default (512 x 512) render fits.
+    let info = |limit: &str| -> serde_json::Value {
+        let o = ok(lipvol(&[
+            "info",
+            s(&vol),
+            "--memory",
+            "--json",
+            "--max-memory",
+            limit,
+        ]));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let small = info("1M");
+    assert_eq!(small["memory"]["max_memory_bytes"], 1 << 20);
+    assert_eq!(small["memory"]["default_render_fits"], false);
+    assert_eq!(info("64M")["memory"]["default_render_fits"], true);
+}

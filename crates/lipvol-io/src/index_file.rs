@@ -14,8 +14,39 @@ use crate::error::IoError;
 /// Writes the scene's hierarchy to `path` (a temporary file renamed into place).
 pub fn write_index(path: impl AsRef<Path>, scene: &Scene) -> Result<(), IoError> {
     write_atomically(path.as_ref(), |w| {
-        scene.hierarchy().write_index(scene.volume(), w)
+        let mut w = SyncingWriter { w, unsynced: 0 };
+        scene.hierarchy().write_index(scene.volume(), &mut w)
     })
+}
+
+/// Written pages a write may leave dirty before it waits for them to reach the disk.
+const SYNC_EVERY: u64 = 32 << 20;
+
+/// Writes through to the file and syncs it every [`SYNC_EVERY`] bytes. An index is an
+/// eighth of a `u8` volume; left to the kernel's write-back, its dirty pages would pile up
+/// in page cache that cannot be evicted until written, on top of the hierarchy itself, and
+/// under a memory limit (a container's, `--max-memory`'s demonstration) that gets the
+/// process killed. Clean pages are evicted freely.
+struct SyncingWriter<'a, 'f> {
+    w: &'a mut std::io::BufWriter<&'f std::fs::File>,
+    unsynced: u64,
+}
+
+impl std::io::Write for SyncingWriter<'_, '_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.w.write(buf)?;
+        self.unsynced += n as u64;
+        if self.unsynced >= SYNC_EVERY {
+            self.w.flush()?;
+            self.w.get_ref().sync_data()?;
+            self.unsynced = 0;
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
 }
 
 /// Reads the index at `path` for `volume`; a file that is damaged, cut short, of another

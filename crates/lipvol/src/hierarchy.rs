@@ -314,9 +314,9 @@ impl Partial {
     }
 }
 
-/// Built nodes held at once while a level is built (24 MiB): enough z-slabs per batch to
+/// Built nodes held at once while a level is built (6 MiB): enough z-slabs per batch to
 /// keep every core busy, few enough that the build's memory is the stored pyramid's.
-const BATCH_NODES: usize = 1 << 20;
+const BATCH_NODES: usize = 1 << 18;
 
 /// A level of `dims` nodes, built a batch of z-slabs at a time: `slab(z, out)` computes the
 /// nodes of slab `z` (in parallel over the batch's slabs), and each batch's ranges and
