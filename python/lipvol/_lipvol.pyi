@@ -344,9 +344,21 @@ class Renderer:
 
     ``index``: a saved hierarchy (``Renderer.save_index`` or ``lipvol index VOLUME -o
     FILE``) loaded instead of building one; a file that is damaged or was built from other
-    samples raises :class:`FileFormatError` naming it."""
+    samples raises :class:`FileFormatError` naming it.
 
-    def __init__(self, volume: Volume, index: Optional[_Path] = None) -> None: ...
+    ``max_memory``: the most memory this renderer may hold, in bytes or as a size such as
+    ``"512M"`` or ``"4G"`` (the CLI's ``--max-memory``). The samples (unless mapped with
+    ``open(..., mmap=True)``), the hierarchy's build and each render's image buffers are
+    checked against it before they are allocated, and :class:`MemoryError` says what does
+    not fit; the cache of per-threshold leap maps gets what a 512 x 512 render leaves."""
+
+    def __init__(
+        self,
+        volume: Volume,
+        index: Optional[_Path] = None,
+        *,
+        max_memory: Optional[Union[int, str]] = None,
+    ) -> None: ...
     def save_index(self, path: _Path) -> None:
         """Writes the hierarchy to ``path`` (atomically), for ``Renderer(volume, index=path)``
         and the CLI's ``--index``."""

@@ -96,3 +96,34 @@ def test_saved_index_renders_the_same_and_bad_ones_are_refused(tmp_path):
         lipvol.Renderer(v, index=cut)
     with pytest.raises(FileNotFoundError):
         lipvol.Renderer(v, index=tmp_path / "missing.lvh")
+
+
+def test_max_memory_refuses_what_does_not_fit_and_changes_nothing_else(tmp_path):
+    a = ball(np.uint16)  # 14858 bytes of samples
+    p = tmp_path / "a.npy"
+    np.save(p, a)
+    cam = lipvol.Camera.orbit(30, 20)
+    free = lipvol.Renderer(lipvol.open(p)).render(42.0, cam, 64, 48)
+    # The samples read into memory count; 10 KiB cannot hold them.
+    with pytest.raises(MemoryError, match=r"samples .*more than max_memory 0\.0 MiB"):
+        lipvol.Renderer(lipvol.open(p), max_memory=10 << 10)
+    # Mapped, they do not; a 512 x 512 image's buffers (6 MiB) are still checked...
+    mm = lipvol.open(p, mmap=True)
+    assert mapped(mm)
+    with pytest.raises(MemoryError, match="image buffers"):
+        lipvol.Renderer(mm, max_memory="1M")
+    # ...and each render's own size.
+    r = lipvol.Renderer(mm, max_memory="7M")
+    with pytest.raises(MemoryError, match="image buffers"):
+        r.render(42.0, cam, 1024, 1024)
+    # What fits renders what an unbudgeted renderer does, built or loaded from an index.
+    np.testing.assert_array_equal(r.render(42.0, cam, 64, 48).image, free.image)
+    index = tmp_path / "a.lvh"
+    r.save_index(index)
+    loaded = lipvol.Renderer(lipvol.open(p), index=index, max_memory="7M")
+    got = loaded.render(42.0, cam, 64, 48)
+    np.testing.assert_array_equal(got.depth, free.depth)
+    np.testing.assert_array_equal(got.image, free.image)
+    for bad, err in [(0, ValueError), ("12Q", ValueError), (True, TypeError), (1.5, TypeError)]:
+        with pytest.raises(err, match="max_memory"):
+            lipvol.Renderer(mm, max_memory=bad)

@@ -72,53 +72,14 @@ pub fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses a memory size: a whole number of bytes, or a number with a binary unit
-/// (`K`, `M`, `G`, `T`, with or without `iB`/`B`: `512M` is 512 MiB, `1.5G` 1.5 GiB).
+/// Parses a memory size (`--max-memory`): see [`lipvol::budget::parse_memory_size`].
 pub fn byte_size(s: &str) -> Result<u64, String> {
-    let t = s.trim();
-    let digits = t
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(t.len());
-    let (number, unit) = t.split_at(digits);
-    let shift = match unit.trim().to_ascii_uppercase().as_str() {
-        "" | "B" => 0,
-        "K" | "KB" | "KIB" => 10,
-        "M" | "MB" | "MIB" => 20,
-        "G" | "GB" | "GIB" => 30,
-        "T" | "TB" | "TIB" => 40,
-        _ => {
-            return Err(format!(
-                "'{s}' is not a memory size (use bytes, or a number with K, M, G or T: 512M, 4G)"
-            ));
-        }
-    };
-    let n: f64 = number
-        .parse()
-        .map_err(|_| format!("'{s}' is not a memory size (use e.g. 512M or 4G)"))?;
-    let bytes = n * (1u64 << shift) as f64;
-    if !(bytes >= 1.0 && bytes < 2f64.powi(63)) {
-        return Err(format!(
-            "'{s}' is not a usable memory size (at least 1 byte)"
-        ));
-    }
-    Ok(bytes as u64)
+    lipvol::budget::parse_memory_size(s)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn parses_memory_sizes() {
-        assert_eq!(byte_size("4096"), Ok(4096));
-        assert_eq!(byte_size("512M"), Ok(512 << 20));
-        assert_eq!(byte_size("512MiB"), Ok(512 << 20));
-        assert_eq!(byte_size("1.5g"), Ok(3 << 29));
-        assert_eq!(byte_size(" 2 GB "), Ok(2 << 30));
-        for bad in ["", "M", "-1G", "0", "0.1", "4Q", "1e3", "12 apples"] {
-            assert!(byte_size(bad).is_err(), "{bad}");
-        }
-    }
 
     #[test]
     fn parses_values() {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use lipvol::hierarchy::Hierarchy;
+use lipvol::budget::{MemoryBudget, OverBudget};
 use lipvol::{AnyVolume, DType, Scene};
 use lipvol_io::{Endian, Format, RawOptions, ReadOptions, ReadVolume};
 
@@ -118,7 +118,6 @@ impl VolumeArgs {
             series: self.series.clone(),
             array: self.array.clone(),
             max_bytes: self.max_memory.unwrap_or_else(lipvol_io::default_max_bytes),
-            ..ReadOptions::default()
         })
     }
 
@@ -177,76 +176,45 @@ impl Loaded {
             .any(|n| n.starts_with("samples memory-mapped"))
     }
 
-    /// The samples' bytes held in memory: none when they are mapped.
-    fn resident_samples(&self) -> u64 {
-        if self.samples_mapped() {
-            0
-        } else {
-            self.read.volume.byte_size() as u64
-        }
+    /// `--max-memory` as a budget, when given.
+    fn budget(&self) -> Option<MemoryBudget> {
+        self.max_memory.map(|limit_bytes| MemoryBudget {
+            limit_bytes,
+            samples_mapped: self.samples_mapped(),
+        })
     }
 
-    /// Checks `parts` (what will be held at once, with names) against `--max-memory`.
-    fn check_budget(&self, parts: &[(&str, u64)]) -> Result<(), CliError> {
-        let Some(budget) = self.max_memory else {
-            return Ok(());
+    /// The refusal of what does not fit `--max-memory`, naming the file.
+    fn over_budget(&self, over: OverBudget) -> CliError {
+        let hint = if self.samples_mapped() {
+            ""
+        } else {
+            "; --mmap keeps the samples out of it where the file allows"
         };
-        let need: u64 = parts.iter().map(|p| p.1).sum();
-        if need <= budget {
-            return Ok(());
-        }
-        let mib = |b: u64| format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64);
-        let listed: Vec<String> = parts
-            .iter()
-            .filter(|p| p.1 > 0)
-            .map(|(what, b)| format!("{what} {}", mib(*b)))
-            .collect();
-        let mut hint = String::new();
-        if !self.samples_mapped() {
-            hint.push_str("; --mmap keeps the samples out of it where the file allows");
-        }
-        Err(CliError::input(format!(
-            "{}: needs about {} ({}), more than --max-memory {}{hint}",
+        CliError::input(format!(
+            "{}: {}{hint}",
             self.name,
-            mib(need),
-            listed.join(", "),
-            mib(budget)
-        )))
+            over.describe("--max-memory")
+        ))
     }
 
     /// Checks a render of `width x height` against `--max-memory` (the samples, the
     /// hierarchy and the image buffers), and gives the cache of leap maps what is left.
-    pub fn budget_render(
-        &self,
-        scene: &mut Scene,
-        (width, height): (usize, usize),
-    ) -> Result<(), CliError> {
-        let Some(budget) = self.max_memory else {
-            return Ok(());
-        };
-        let image = (width * height) as u64 * crate::memory::RENDER_BYTES_PER_PIXEL;
-        let parts = [
-            ("samples", self.resident_samples()),
-            ("hierarchy", scene.hierarchy().memory_bytes() as u64),
-            ("image buffers", image),
-        ];
-        self.check_budget(&parts)?;
-        let left = budget - parts.iter().map(|p| p.1).sum::<u64>();
-        scene.cap_leap_cache(usize::try_from(left).unwrap_or(usize::MAX));
-        Ok(())
+    pub fn budget_render(&self, scene: &mut Scene, size: (usize, usize)) -> Result<(), CliError> {
+        match self.budget() {
+            Some(b) => b.fit_render(scene, size).map_err(|o| self.over_budget(o)),
+            None => Ok(()),
+        }
     }
 
     /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from
     /// `--index`, timing it; with `--max-memory`, checks first that the samples and the
     /// hierarchy (its build's peak, or the loaded one) fit.
     pub fn scene(&self) -> Result<(Scene, f64), CliError> {
-        let v = &self.read.volume;
-        let planned = Hierarchy::planned_memory(v.grid().cell_dims(), v.dtype());
-        let hierarchy = match &self.index {
-            None => ("hierarchy build", planned.build_peak_bytes),
-            Some(_) => ("hierarchy", planned.stored_bytes),
-        };
-        self.check_budget(&[("samples", self.resident_samples()), hierarchy])?;
+        if let Some(b) = self.budget() {
+            b.check_scene(&self.read.volume, self.index.is_some())
+                .map_err(|o| self.over_budget(o))?;
+        }
         let start = Instant::now();
         let volume = self.read.volume.clone();
         let scene = match &self.index {

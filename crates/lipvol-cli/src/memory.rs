@@ -21,8 +21,7 @@ use lipvol::traversal::levoy::Occupancy;
 use lipvol::{Scene, with_volume};
 use serde::Serialize;
 
-/// Bytes per pixel a render holds at its peak (see `lipvol::render::MAX_IMAGE_PIXELS`).
-pub const RENDER_BYTES_PER_PIXEL: u64 = 24;
+use lipvol::budget::RENDER_BYTES_PER_PIXEL;
 
 #[derive(Serialize)]
 pub struct Memory {

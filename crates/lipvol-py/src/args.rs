@@ -138,6 +138,33 @@ pub fn image_side(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     }
 }
 
+/// A memory size (`max_memory=`): a whole number of bytes >= 1, or a string such as
+/// ``"512M"`` or ``"4G"`` (binary units, as the CLI's `--max-memory`).
+pub fn memory_size(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u64> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be a number of bytes or a size such as \"512M\", got a bool"
+        )));
+    }
+    if let Ok(text) = obj.extract::<String>() {
+        return lipvol::budget::parse_memory_size(&text)
+            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")));
+    }
+    let index = obj.call_method0("__index__").map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be a number of bytes or a size such as \"512M\", got {}",
+            type_name(obj)
+        ))
+    })?;
+    match index.extract::<i128>() {
+        Ok(v) if v >= 1 && v < i128::from(i64::MAX) => Ok(v as u64),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} {} is invalid: give at least 1 byte",
+            repr(&index)
+        ))),
+    }
+}
+
 /// The most worker threads a call may ask for (the CLI's `--threads` range).
 pub const MAX_THREADS: i128 = 4096;
 

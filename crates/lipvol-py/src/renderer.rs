@@ -5,13 +5,14 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use lipvol::Scene;
+use lipvol::budget::{MemoryBudget, OverBudget, RENDER_BYTES_PER_PIXEL};
 use lipvol::integrator::Look;
 use lipvol::iso::IsoSpec;
 use lipvol::method::MethodOptions;
 use lipvol::render::{self, Control};
 use lipvol::stats::StepHistogram;
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyImportError, PyTypeError, PyUserWarning, PyValueError};
+use pyo3::exceptions::{PyImportError, PyMemoryError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
@@ -44,9 +45,10 @@ pub fn check_image_memory(width: usize, height: usize, bytes_per_pixel: u64) -> 
     Ok(())
 }
 
-/// Bytes a render holds per pixel at its peak: the tiles' RGBA + depth + work and the
-/// assembled frame's (4 + 4 + 4 each).
-const RENDER_BYTES_PER_PIXEL: u64 = 24;
+/// What does not fit `max_memory=`, as Python's MemoryError.
+fn over_budget(o: OverBudget) -> PyErr {
+    PyMemoryError::new_err(o.describe("max_memory"))
+}
 
 /// Casts rays through one volume. Building it computes the threshold-independent
 /// hierarchy once (GIL released); `render` and `trace` then work for any iso-value and
@@ -59,6 +61,8 @@ pub struct PyRenderer {
     /// The volume's value and gradient ranges, the default span of `color_by`'s and the
     /// caps' colormaps: scanned for on the first render that needs them, then kept.
     ranges: Arc<FieldRanges>,
+    /// `max_memory=`: every render is checked against it.
+    budget: Option<MemoryBudget>,
 }
 
 /// Everything a render needs that is parsed from Python arguments.
@@ -83,11 +87,12 @@ impl PyRenderer {
 #[pymethods]
 impl PyRenderer {
     #[new]
-    #[pyo3(signature = (volume, index=None))]
+    #[pyo3(signature = (volume, index=None, *, max_memory=None))]
     fn new(
         py: Python<'_>,
         volume: &Bound<'_, PyAny>,
         index: Option<std::path::PathBuf>,
+        max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyRenderer> {
         let vol = volume.cast::<PyVolume>().map_err(|_| {
             PyTypeError::new_err(format!(
@@ -96,6 +101,16 @@ impl PyRenderer {
             ))
         })?;
         let any = vol.get().any().clone();
+        let budget = match max_memory.filter(|m| !m.is_none()) {
+            None => None,
+            Some(m) => Some(MemoryBudget {
+                limit_bytes: args::memory_size(m, "max_memory")?,
+                samples_mapped: vol.get().samples_mapped(),
+            }),
+        };
+        if let Some(b) = &budget {
+            b.check_scene(&any, index.is_some()).map_err(over_budget)?;
+        }
         // Built here, or loaded from a saved index (checked against these samples).
         enum Failed {
             Core(lipvol::Error),
@@ -119,11 +134,19 @@ impl PyRenderer {
                 Failed::Io(e) => crate::errors::io_err(py, e),
             },
         )?;
+        let mut scene = scene;
+        if let Some(b) = &budget {
+            // The leap maps get what a default-sized render leaves.
+            let side = lipvol::camera::DEFAULT_IMAGE_SIZE;
+            b.fit_render(&mut scene, (side, side))
+                .map_err(over_budget)?;
+        }
         Ok(PyRenderer {
             scene: Arc::new(scene),
             volume: vol.clone().unbind(),
             build_seconds,
             ranges: Arc::default(),
+            budget,
         })
     }
 
@@ -247,6 +270,10 @@ impl PyRenderer {
             .map_or(Ok(size), |h| args::image_side(h, "height"))?;
         render::check_image_size(width, height).map_err(core_err)?;
         check_image_memory(width, height, RENDER_BYTES_PER_PIXEL)?;
+        if let Some(b) = &self.budget {
+            b.check_render(&self.scene, (width, height))
+                .map_err(over_budget)?;
+        }
         let mut shading = shading_arg(shading)?;
         if let Some(bg) = background.filter(|b| !b.is_none()) {
             shading.background = args::color(bg, "background")?;

@@ -88,6 +88,14 @@ pub struct PyVolume {
 }
 
 impl PyVolume {
+    /// Whether the samples are a map of their file (`open(..., mmap=True)` granted).
+    pub(crate) fn samples_mapped(&self) -> bool {
+        self.info
+            .notes
+            .iter()
+            .any(|n| n.starts_with("samples memory-mapped"))
+    }
+
     pub fn any(&self) -> &AnyVolume {
         &self.inner
     }

@@ -16,6 +16,7 @@
 
 pub mod affine;
 pub mod bounds;
+pub mod budget;
 pub mod camera;
 pub mod cell;
 pub mod clip;
