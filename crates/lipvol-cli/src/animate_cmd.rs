@@ -220,6 +220,7 @@ pub fn run(a: AnimateArgs) -> Result<(), CliError> {
     for (k, camera) in cameras.iter().enumerate() {
         let isos_k = frame_isos(k);
         let prepared = a.surface.prepare(&scene, &isos_k)?;
+        loaded.budget_prepared(&scene, a.size, &prepared)?;
         let mut look_k = look.clone();
         if a.iso_sweep.is_some() {
             look_k.surfaces.clear();

@@ -207,6 +207,22 @@ impl Loaded {
         }
     }
 
+    /// Checks a prepared threshold's structures (built, no ray cast yet) against
+    /// `--max-memory` beside the rest of a `width x height` render.
+    pub fn budget_prepared(
+        &self,
+        scene: &Scene,
+        size: (usize, usize),
+        prepared: &lipvol::Prepared<'_>,
+    ) -> Result<(), CliError> {
+        match self.budget() {
+            Some(b) => b
+                .check_prepared(scene, size, prepared)
+                .map_err(|o| self.over_budget(o)),
+            None => Ok(()),
+        }
+    }
+
     /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from
     /// `--index`, timing it; with `--max-memory`, checks first that the samples and the
     /// hierarchy (its build's peak, or the loaded one) fit.

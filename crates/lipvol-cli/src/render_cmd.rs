@@ -235,6 +235,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (mut scene, build_once) = loaded.scene()?;
     loaded.budget_render(&mut scene, a.size)?;
     let prepared = a.surface.prepare(&scene, &isos)?;
+    loaded.budget_prepared(&scene, a.size, &prepared)?;
     let mut look = a.look.look(shading);
     let bar = a.clip_color.apply(&mut look, loaded.volume())?;
     look.check(&prepared).map_err(LookArgs::refused)?;

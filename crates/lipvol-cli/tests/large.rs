@@ -303,6 +303,19 @@ fn max_memory_refuses_what_does_not_fit_and_changes_nothing_else() {
             "{extra:?}"
         );
     }
+    // A threshold's own structures count once built, before any ray: the 64 x 48 image
+    // (72 KiB) and the hierarchy (1.7 KiB) fit 77 KiB, and so does the default method's
+    // leap map (under 1.1 KiB), but not `distance`'s map of a byte per cell (6.2 KiB).
+    let tight = ["--mmap", "--max-memory", "77K"];
+    let budgeted = dir.path().join("tight.png");
+    ok(render_png(&vol, &budgeted, &tight));
+    let mut distance = tight.to_vec();
+    distance.extend_from_slice(&["--method", "distance"]);
+    refused(
+        &render_png(&vol, &out, &distance),
+        &[s(&vol), "distance map 0.0 MiB", "more than --max-memory"],
+    );
+    assert!(!out.exists());
     // Sizes that are not sizes.
     for bad in ["0", "12Q", "-1G"] {
         let o = render_png(&vol, &out, &[&format!("--max-memory={bad}")]);

@@ -9,7 +9,8 @@
 //! the process itself (code, thread stacks) and per-tile scratch, a few MiB in all.
 
 use crate::hierarchy::Hierarchy;
-use crate::scene::Scene;
+use crate::method::Method;
+use crate::scene::{Prepared, Scene};
 use crate::volume::AnyVolume;
 
 /// Bytes per pixel a render holds at its peak: RGBA, depth and work, per tile and in the
@@ -86,21 +87,48 @@ impl MemoryBudget {
             .map(|_| ())
     }
 
-    /// Checks that a render of `width x height` fits beside the scene's samples and
-    /// hierarchy; returns the bytes left (for the cache of leap maps).
-    pub fn check_render(
+    /// What a render of `width x height` holds besides per-threshold structures.
+    fn render_parts(
         &self,
         scene: &Scene,
         (width, height): (usize, usize),
-    ) -> Result<u64, OverBudget> {
+    ) -> Vec<(&'static str, u64)> {
         let image = (width as u64)
             .saturating_mul(height as u64)
             .saturating_mul(RENDER_BYTES_PER_PIXEL);
-        self.check(vec![
+        vec![
             ("samples", self.samples(scene.volume())),
             ("hierarchy", scene.hierarchy().memory_bytes() as u64),
             ("image buffers", image),
-        ])
+        ]
+    }
+
+    /// Checks that a render of `width x height` fits beside the scene's samples and
+    /// hierarchy; returns the bytes left (for the cache of leap maps).
+    pub fn check_render(&self, scene: &Scene, size: (usize, usize)) -> Result<u64, OverBudget> {
+        self.check(self.render_parts(scene, size))
+    }
+
+    /// Checks, once a threshold is prepared (its per-threshold structures built, no ray
+    /// cast yet), that they fit beside the rest of a `width x height` render:
+    /// `lipschitz+`'s cached leap maps as held now, `distance`'s map of one byte per cell.
+    /// (`levoy`'s occupancy bits, about a seventh of a byte per cell, are not counted.)
+    pub fn check_prepared(
+        &self,
+        scene: &Scene,
+        size: (usize, usize),
+        prepared: &Prepared<'_>,
+    ) -> Result<(), OverBudget> {
+        let mut parts = self.render_parts(scene, size);
+        match prepared.method {
+            Method::LipschitzPlus => parts.push(("leap maps", scene.leap_cache_usage().1 as u64)),
+            Method::Distance => {
+                let c = scene.grid().cell_dims();
+                parts.push(("distance map", (c[0] * c[1] * c[2]) as u64));
+            }
+            _ => {}
+        }
+        self.check(parts).map(|_| ())
     }
 
     /// [`MemoryBudget::check_render`], then caps the scene's cache of leap maps at what is
