@@ -51,8 +51,9 @@ VOLUME_BYTES=$(( SIZE * SIZE * SIZE ))
 echo "volume $VOL: $VOLUME_BYTES bytes; limit $LIMIT ($LIMIT_BYTES bytes): $(awk "BEGIN{printf \"%.1f\", $VOLUME_BYTES/$LIMIT_BYTES}")x the limit"
 
 RENDER=(--iso "$ISO" --method "$METHOD" --size 512x512 --threads 2)
-echo "reference: an in-memory render, no limit"
+t0=$(date +%s.%N)
 "$LIPVOL" render "$VOL" "${RENDER[@]}" -o "$DIR/ref.png" --depth "$DIR/ref-depth.npy" --quiet
+printf 'reference: read into memory, no limit, built and rendered in %.1f s\n' "$(echo "$(date +%s.%N) - $t0" | bc)"
 
 # Runs a command inside the cgroup, killed after TIMEOUT s; prints its exit status, wall
 # time, the cgroup's peak (anonymous memory and page cache together: the limit, once the
