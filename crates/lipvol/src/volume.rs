@@ -89,7 +89,7 @@ impl fmt::Display for DType {
 }
 
 /// A sample type. Conversions to `f64` are exact for every supported type.
-pub trait Voxel: Copy + Send + Sync + PartialOrd + fmt::Debug + 'static {
+pub trait Voxel: bytemuck::Pod + Send + Sync + PartialOrd + fmt::Debug + 'static {
     const DTYPE: DType;
     fn to_f64(self) -> f64;
     /// Whether the value is a finite number (always true for integers).

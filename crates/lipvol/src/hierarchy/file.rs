@@ -57,6 +57,11 @@ fn checksum_of<T: Voxel>(samples: &[T]) -> u64 {
     let digests: Vec<u8> = samples
         .par_chunks(HASH_CHUNK)
         .map(|chunk| {
+            // In memory, a little-endian machine's samples are their little-endian bytes:
+            // hashed where they lie, with no copy (a load then costs one read of them).
+            if cfg!(target_endian = "little") {
+                return xxh3_64(bytemuck::cast_slice(chunk)).to_le_bytes();
+            }
             let mut bytes = Vec::with_capacity(chunk.len() * T::DTYPE.size());
             le_bytes(chunk, &mut bytes);
             xxh3_64(&bytes).to_le_bytes()
