@@ -167,7 +167,8 @@ pub fn run(a: AnimateArgs) -> Result<(), CliError> {
     }
     let mut look = a.look.look(shading);
     let bar = a.clip_color.apply(&mut look, loaded.volume())?;
-    let (scene, _) = loaded.scene()?;
+    let (mut scene, _) = loaded.scene()?;
+    loaded.budget_render(&mut scene, a.size)?;
 
     // Each frame's iso-values and camera.
     let n = a.frames;
@@ -219,6 +220,7 @@ pub fn run(a: AnimateArgs) -> Result<(), CliError> {
     for (k, camera) in cameras.iter().enumerate() {
         let isos_k = frame_isos(k);
         let prepared = a.surface.prepare(&scene, &isos_k)?;
+        loaded.budget_prepared(&scene, a.size, &prepared)?;
         let mut look_k = look.clone();
         if a.iso_sweep.is_some() {
             look_k.surfaces.clear();

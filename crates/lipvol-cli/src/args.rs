@@ -72,6 +72,11 @@ pub fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Parses a memory size (`--max-memory`): see [`lipvol::budget::parse_memory_size`].
+pub fn byte_size(s: &str) -> Result<u64, String> {
+    lipvol::budget::parse_memory_size(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

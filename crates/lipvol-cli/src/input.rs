@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
+use lipvol::budget::{MemoryBudget, OverBudget};
 use lipvol::{AnyVolume, DType, Scene};
 use lipvol_io::{Endian, Format, RawOptions, ReadOptions, ReadVolume};
 
@@ -56,6 +57,12 @@ pub struct VolumeArgs {
     /// refused when it does not belong to these samples.
     #[arg(long, value_name = "FILE")]
     pub index: Option<PathBuf>,
+    /// The most memory lipvol may hold, e.g. 512M or 4G (binary units; default: the
+    /// available memory). Samples read into memory, the hierarchy and its build, the image
+    /// buffers and the cached leap maps count; samples mapped with --mmap are page cache
+    /// the system evicts, and do not. Refused before anything large is allocated.
+    #[arg(long, value_parser = args::byte_size, value_name = "SIZE")]
+    pub max_memory: Option<u64>,
 }
 
 fn parse_format(s: &str) -> Result<Format, String> {
@@ -74,6 +81,8 @@ pub struct Loaded {
     pub name: String,
     /// `--index`: the saved hierarchy to load instead of building one.
     pub index: Option<PathBuf>,
+    /// `--max-memory`: the budget every large allocation is checked against.
+    pub max_memory: Option<u64>,
 }
 
 impl VolumeArgs {
@@ -108,7 +117,7 @@ impl VolumeArgs {
             mmap: self.mmap,
             series: self.series.clone(),
             array: self.array.clone(),
-            ..ReadOptions::default()
+            max_bytes: self.max_memory.unwrap_or_else(lipvol_io::default_max_bytes),
         })
     }
 
@@ -134,6 +143,9 @@ impl VolumeArgs {
                 e.message
                     .push_str(" (--mmap maps the samples instead of reading them)");
             }
+            if too_large && self.max_memory.is_some() {
+                e.message.push_str(" (the limit is --max-memory)");
+            }
             e
         })?;
         let name = self.name();
@@ -146,6 +158,7 @@ impl VolumeArgs {
             read,
             name,
             index: self.index.clone(),
+            max_memory: self.max_memory,
         })
     }
 }
@@ -155,9 +168,69 @@ impl Loaded {
         &self.read.volume
     }
 
+    /// Whether the samples are a map of the file (`--mmap` granted), not read into memory.
+    pub fn samples_mapped(&self) -> bool {
+        self.read
+            .notes
+            .iter()
+            .any(|n| n.starts_with("samples memory-mapped"))
+    }
+
+    /// `--max-memory` as a budget, when given.
+    fn budget(&self) -> Option<MemoryBudget> {
+        self.max_memory.map(|limit_bytes| MemoryBudget {
+            limit_bytes,
+            samples_mapped: self.samples_mapped(),
+        })
+    }
+
+    /// The refusal of what does not fit `--max-memory`, naming the file.
+    fn over_budget(&self, over: OverBudget) -> CliError {
+        let hint = if self.samples_mapped() {
+            ""
+        } else {
+            "; --mmap keeps the samples out of it where the file allows"
+        };
+        CliError::input(format!(
+            "{}: {}{hint}",
+            self.name,
+            over.describe("--max-memory")
+        ))
+    }
+
+    /// Checks a render of `width x height` against `--max-memory` (the samples, the
+    /// hierarchy and the image buffers), and gives the cache of leap maps what is left.
+    pub fn budget_render(&self, scene: &mut Scene, size: (usize, usize)) -> Result<(), CliError> {
+        match self.budget() {
+            Some(b) => b.fit_render(scene, size).map_err(|o| self.over_budget(o)),
+            None => Ok(()),
+        }
+    }
+
+    /// Checks a prepared threshold's structures (built, no ray cast yet) against
+    /// `--max-memory` beside the rest of a `width x height` render.
+    pub fn budget_prepared(
+        &self,
+        scene: &Scene,
+        size: (usize, usize),
+        prepared: &lipvol::Prepared<'_>,
+    ) -> Result<(), CliError> {
+        match self.budget() {
+            Some(b) => b
+                .check_prepared(scene, size, prepared)
+                .map_err(|o| self.over_budget(o)),
+            None => Ok(()),
+        }
+    }
+
     /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from
-    /// `--index`, timing it.
+    /// `--index`, timing it; with `--max-memory`, checks first that the samples and the
+    /// hierarchy (its build's peak, or the loaded one) fit.
     pub fn scene(&self) -> Result<(Scene, f64), CliError> {
+        if let Some(b) = self.budget() {
+            b.check_scene(&self.read.volume, self.index.is_some())
+                .map_err(|o| self.over_budget(o))?;
+        }
         let start = Instant::now();
         let volume = self.read.volume.clone();
         let scene = match &self.index {
