@@ -28,10 +28,11 @@ from __future__ import annotations
 import json
 import math
 import os
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+from . import _lipvol
 from ._lipvol import DTYPES, FileFormatError, Volume
 
 __all__ = ["open_zarr"]
@@ -395,15 +396,10 @@ def _levels(node, where):
 
 
 def _memory_arg(max_memory):
+    """Bytes, or a size such as "2G" (as ``Renderer(max_memory=...)`` and ``--max-memory``)."""
     if max_memory is None:
         return None
-    if isinstance(max_memory, bool) or not isinstance(max_memory, (int, np.integer)):
-        raise TypeError(
-            f"lipvol.open_zarr: max_memory must be a number of bytes (an int, e.g. 2 * 1024**3), got {max_memory!r}"
-        )
-    if max_memory <= 0:
-        raise ValueError(f"lipvol.open_zarr: max_memory must be positive, got {max_memory}")
-    return int(max_memory)
+    return _lipvol._memory_size(max_memory, "lipvol.open_zarr: max_memory")
 
 
 def _gib(n: int) -> str:
@@ -504,7 +500,7 @@ def open_zarr(
     store,
     *,
     level: Optional[int] = None,
-    max_memory: Optional[int] = None,
+    max_memory: Optional[Union[int, str]] = None,
     component: Optional[str] = None,
     spacing=None,
     origin=None,
@@ -517,7 +513,7 @@ def open_zarr(
     (as in ``dask.array.from_zarr``), e.g. ``"0"`` for a bioformats2raw layout.
 
     OME-Zarr: ``level`` picks a level (0 the finest); without it the finest level whose
-    samples fit ``max_memory`` (bytes), and without that too level 0. Spacing and origin
+    samples fit ``max_memory`` (bytes, or a size such as ``"2G"``), and without that too level 0. Spacing and origin
     are the level's ``coordinateTransformations`` composed with the multiscale's, in the
     axes' unit (``info["notes"]`` names it); ``spacing``/``origin`` (x, y, z) replace them.
     Axes other than z, y, x must have length 1 (they are squeezed).

@@ -339,10 +339,14 @@ def test_refusals_name_the_store_and_the_problem(tmp_path):
         lipvol.open_zarr(tmp_path / "o.zarr", level=3)
     with pytest.raises(TypeError, match="level must be an integer"):
         lipvol.open_zarr(tmp_path / "o.zarr", level="0")
-    with pytest.raises(TypeError, match=r"max_memory must be a number of bytes"):
-        lipvol.open_zarr(tmp_path / "o.zarr", max_memory="2G")
-    with pytest.raises(ValueError, match="max_memory must be positive"):
+    with pytest.raises(TypeError, match=r"max_memory must be a number of bytes or a size"):
+        lipvol.open_zarr(tmp_path / "o.zarr", max_memory=[2])
+    with pytest.raises(ValueError, match=r"max_memory: '2Q' is not a memory size"):
+        lipvol.open_zarr(tmp_path / "o.zarr", max_memory="2Q")
+    with pytest.raises(ValueError, match="max_memory 0 is invalid: give at least 1 byte"):
         lipvol.open_zarr(tmp_path / "o.zarr", max_memory=0)
+    # A size as a string, as --max-memory takes it.
+    assert lipvol.open_zarr(tmp_path / "o.zarr", max_memory="2G").shape == arr.shape
     # NGFF metadata lipvol cannot use.
     cases = [
         ([{"name": "y", "type": "space"}, {"name": "x", "type": "space"}, {"name": "c", "type": "channel"}],

@@ -165,6 +165,12 @@ pub fn memory_size(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u64> {
     }
 }
 
+/// [`memory_size`] for the package's Python code (`open_zarr`'s ``max_memory``).
+#[pyfunction]
+pub fn _memory_size(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u64> {
+    memory_size(obj, name)
+}
+
 /// The most worker threads a call may ask for (the CLI's `--threads` range).
 pub const MAX_THREADS: i128 = 4096;
 

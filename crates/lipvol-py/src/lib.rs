@@ -35,6 +35,7 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<camera::PyCamera>()?;
     m.add_class::<camera::PyShading>()?;
     m.add_function(wrap_pyfunction!(volume::open, m)?)?;
+    m.add_function(wrap_pyfunction!(args::_memory_size, m)?)?;
     m.add_class::<dask::PyBlock>()?;
     m.add_function(wrap_pyfunction!(dask::_dask_view, m)?)?;
     m.add_function(wrap_pyfunction!(dask::_camera_frames_surface, m)?)?;
