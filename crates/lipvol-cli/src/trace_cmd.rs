@@ -2,7 +2,7 @@
 //! or with `--all-crossings` every crossing of a set of iso-values.
 //!
 //! With `--clip-plane`/`--clip-box` each ray is cut to the kept region before its
-//! traversal, exactly as `render` cuts its primary rays ([`render::trace_clipped`]), so a
+//! traversal, exactly as `render` cuts its primary rays ([`render::trace_rows_clipped`]), so a
 //! first hit here is `render --depth`'s value for the pixel whose ray it is. Caps are not
 //! hits of the iso-value and are not reported.
 
@@ -78,11 +78,16 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
             "{rays_name}: rays must have shape (N, 6) (origin xyz, direction xyz), found {shape:?}"
         )));
     }
-    let rows: Vec<[f64; 6]> = values
-        .chunks_exact(6)
-        .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
-        .collect();
-    let rays = render::rays_from_rows(&rows).map_err(|e| CliError::core(&rays_name, e))?;
+    // Read in place from the file's values and checked in parallel (no rows or `Ray`s
+    // copied out); the shape was checked above, so the rows fit.
+    let rays = render::RayRows::interleaved(&values)
+        .ok_or_else(|| {
+            CliError::input(format!(
+                "{rays_name}: rays must have shape (N, 6) (origin xyz, direction xyz)"
+            ))
+        })?
+        .check()
+        .map_err(|e| CliError::core(&rays_name, e))?;
     let clip = clip_of(&a)?;
     let loaded = a.input.load()?;
     let isos = a
@@ -95,14 +100,16 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let core = |e| CliError::core(&loaded.name, e);
     let (values, shape, stats) = if a.all_crossings {
         let (found, stats) =
-            render::trace_crossings_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
+            render::trace_crossings_rows_clipped(&prepared, &rays, &clip, &control)
+                .map_err(core)?;
         let rows: Vec<f64> = found
             .iter()
             .flat_map(|(r, c)| [*r as f64, c.t, c.iso as f64, c.direction()])
             .collect();
         (rows, vec![found.len(), 4], stats)
     } else {
-        let (t, stats) = render::trace_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
+        let (t, stats) =
+            render::trace_rows_clipped(&prepared, &rays, &clip, &control).map_err(core)?;
         let n = t.len();
         (t, vec![n], stats)
     };

@@ -411,9 +411,11 @@ impl PyRenderer {
         let isos = iso_args(py, iso, &self.scene)?;
         let method = args::method(method)?;
         let options = options_arg(step)?;
-        let o = ray_array(py, origins, "origins")?;
-        let d = ray_array(py, directions, "directions")?;
-        let n = match (o.len(), d.len()) {
+        // Read in place (no copy of a C-contiguous float64 array; others converted once by
+        // NumPy), checked and normalised in parallel with the GIL released.
+        let (o, o_rows) = ray_array(py, origins, "origins")?;
+        let (d, d_rows) = ray_array(py, directions, "directions")?;
+        let n = match (o_rows, d_rows) {
             (a, b) if a == b => a,
             (1, b) => b,
             (a, 1) => a,
@@ -423,40 +425,49 @@ impl PyRenderer {
                 )));
             }
         };
-        // The rows, the rays and the result: 48 + 48 + 8 bytes per ray.
-        check_memory(n as u64 * 104, "rays")?;
-        let rows: Vec<[f64; 6]> = (0..n)
-            .map(|i| {
-                let a = o[if o.len() == 1 { 0 } else { i }];
-                let b = d[if d.len() == 1 { 0 } else { i }];
-                [a[0], a[1], a[2], b[0], b[1], b[2]]
-            })
-            .collect();
-        let rays = render::rays_from_rows(&rows).map_err(|e| core_err_in("trace", e))?;
-        drop(rows);
+        // The result (8 bytes per ray); the rays themselves are read in place.
+        check_memory(n as u64 * 8, "rays")?;
+        let not_contiguous = |e: numpy::AsSliceError| PyValueError::new_err(e.to_string());
+        let os = o.as_slice().map_err(not_contiguous)?;
+        let ds = d.as_slice().map_err(not_contiguous)?;
+        // One row is given to every ray (stride 0).
+        let stride = |rows: usize| if rows == 1 { 0 } else { 3 };
+        let rows = render::RayRows::new(os, stride(o_rows), ds, stride(d_rows), n)
+            .ok_or_else(|| PyValueError::new_err("origins/directions: fewer numbers than rows"))?;
         let scene = &*self.scene;
         let (out, stats, per_iso) = run_cancellable(
             py,
             |cancel| {
                 in_pool(threads, || {
+                    // Bad rays are refused before the threshold is prepared, as before
+                    // (the inner result: reported as `trace: ...`).
+                    let rays = match rows.check() {
+                        Ok(rays) => rays,
+                        Err(e) => return Ok(Err(e)),
+                    };
                     let prepared = scene.prepare_set(method, &isos, &options)?;
                     let control = Control {
                         cancel: Some(cancel),
                         ..Control::default()
                     };
                     let (out, stats) = if all_crossings {
-                        let (c, stats) =
-                            render::trace_crossings_clipped(&prepared, &rays, &clip, &control)?;
+                        let (c, stats) = render::trace_crossings_rows_clipped(
+                            &prepared, &rays, &clip, &control,
+                        )?;
                         (Traced::Crossings(c), stats)
                     } else {
-                        let (t, stats) = render::trace_clipped(&prepared, &rays, &clip, &control)?;
+                        let (t, stats) =
+                            render::trace_rows_clipped(&prepared, &rays, &clip, &control)?;
                         (Traced::FirstHits(t), stats)
                     };
-                    Ok((out, stats, prepared.build_seconds))
+                    Ok(Ok((out, stats, prepared.build_seconds)))
                 })
             },
             core_err,
-        )?;
+        )?
+        .map_err(|e| core_err_in("trace", e))?;
+        // The arrays were borrowed (read in place) until here.
+        drop((o, d));
         warn_if_missed(py, &stats, &isos, &self.scene)?;
         let result = match out {
             Traced::FirstHits(t) => PyArray1::from_vec(py, t).into_any(),
@@ -585,10 +596,16 @@ fn check_memory(need: u64, what: &str) -> PyResult<()> {
     Ok(())
 }
 
-/// `(N, 3)` (or `(3,)`) real numbers as rows of float64. Integer and float dtypes are
-/// widened to float64 (exactly, or to the nearest double for 64-bit integers); complex,
-/// bool, object and string arrays are refused.
-fn ray_array(py: Python<'_>, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+/// `(N, 3)` (or `(3,)`) real numbers as rows of float64, and how many rows. A C-contiguous,
+/// aligned float64 array is read in place (`np.require` returns it as it is); other
+/// integer and float dtypes and layouts are converted once, by NumPy, to float64 (exactly,
+/// or to the nearest double for 64-bit integers); complex, bool, object and string arrays
+/// are refused.
+fn ray_array<'py>(
+    py: Python<'py>,
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<(numpy::PyReadonlyArrayDyn<'py, f64>, usize)> {
     let np = py.import("numpy")?;
     let arr = np
         .call_method1("asarray", (obj,))
@@ -615,19 +632,17 @@ fn ray_array(py: Python<'_>, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec
             )));
         }
     };
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    // C order and aligned, native float64: the array itself when it already is one.
     let f = np
-        .getattr("ascontiguousarray")?
-        .call((&arr,), Some(&kwargs))?
+        .getattr("require")?
+        .call1((&arr, np.getattr("float64")?, ("C", "A")))?
         .cast_into::<numpy::PyArrayDyn<f64>>()
         .map_err(|e| PyTypeError::new_err(e.to_string()))?;
-    let ro = f.readonly();
-    let flat = ro
-        .as_slice()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    debug_assert_eq!(flat.len(), rows * 3);
-    Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    let ro = f
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+    debug_assert_eq!(ro.len(), rows * 3);
+    Ok((ro, rows))
 }
 
 /// The core's statistics summary (totals and per-ray averages) as a dict.

@@ -288,24 +288,162 @@ pub fn render_look(
     Ok(frame)
 }
 
+/// Why a row `(origin xyz, direction xyz)` is not a ray, in [`Error::BadRay`]'s words, or
+/// the ray (its direction normalised by [`Ray::new`]).
+#[inline]
+fn ray_of_row(r: [f64; 6]) -> std::result::Result<Ray, &'static str> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err("origin or direction is not finite");
+    }
+    Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]]).ok_or("direction has zero length")
+}
+
 /// Validates explicit rays given as `(origin, direction)` rows; zero-length or non-finite
 /// rows are refused with their index.
 pub fn rays_from_rows(rows: &[[f64; 6]]) -> Result<Vec<Ray>> {
     rows.iter()
         .enumerate()
         .map(|(index, r)| {
-            if r.iter().any(|v| !v.is_finite()) {
-                return Err(Error::BadRay {
-                    index,
-                    problem: "origin or direction is not finite".into(),
-                });
-            }
-            Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]]).ok_or(Error::BadRay {
+            ray_of_row(*r).map_err(|problem| Error::BadRay {
                 index,
-                problem: "direction has zero length".into(),
+                problem: problem.into(),
             })
         })
         .collect()
+}
+
+/// Explicit rays read in place from arrays of numbers (a NumPy array's buffer, a .npy
+/// file's values), so that a batch is never copied into rows or `Ray`s: ray `i`'s origin
+/// is `origins[i * origin_stride..][..3]` and its direction
+/// `directions[i * direction_stride..][..3]`. A stride of 0 gives every ray the same row
+/// (one row broadcast to all). Build with [`RayRows::new`], then [`RayRows::check`] them.
+#[derive(Clone, Copy, Debug)]
+pub struct RayRows<'a> {
+    origins: &'a [f64],
+    origin_stride: usize,
+    directions: &'a [f64],
+    direction_stride: usize,
+    len: usize,
+}
+
+impl<'a> RayRows<'a> {
+    /// `len` rays over the two arrays (see the type); `None` when a slice is too short
+    /// for `len` rows at its stride.
+    pub fn new(
+        origins: &'a [f64],
+        origin_stride: usize,
+        directions: &'a [f64],
+        direction_stride: usize,
+        len: usize,
+    ) -> Option<RayRows<'a>> {
+        // Row `len - 1` ends at `(len - 1) * stride + 3`.
+        let fits = |s: &[f64], stride: usize| {
+            len == 0
+                || (len - 1)
+                    .checked_mul(stride)
+                    .and_then(|k| k.checked_add(3))
+                    .is_some_and(|end| end <= s.len())
+        };
+        (fits(origins, origin_stride) && fits(directions, direction_stride)).then_some(RayRows {
+            origins,
+            origin_stride,
+            directions,
+            direction_stride,
+            len,
+        })
+    }
+
+    /// Rows of six numbers, origin xyz then direction xyz (an `(N, 6)` array, as `lipvol
+    /// trace --rays` reads); `None` when the length is not a multiple of 6.
+    pub fn interleaved(rows: &'a [f64]) -> Option<RayRows<'a>> {
+        if !rows.len().is_multiple_of(6) {
+            return None;
+        }
+        let directions = rows.get(3..).unwrap_or(&[]);
+        RayRows::new(rows, 6, directions, 6, rows.len() / 6)
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    #[inline(always)]
+    fn row(&self, i: usize) -> [f64; 6] {
+        let o = &self.origins[i * self.origin_stride..][..3];
+        let d = &self.directions[i * self.direction_stride..][..3];
+        [o[0], o[1], o[2], d[0], d[1], d[2]]
+    }
+
+    /// Checks every row as [`rays_from_rows`] does (finite, a direction of non-zero
+    /// length), in parallel, before anything is traced. The error names the first bad row
+    /// (the smallest index, as the sequential check does) with the same words.
+    pub fn check(self) -> Result<CheckedRays<'a>> {
+        // `find_map_first` returns the match of smallest index, whatever the split.
+        let bad = (0..self.len)
+            .into_par_iter()
+            .with_min_len(4096)
+            .find_map_first(|i| ray_of_row(self.row(i)).err().map(|p| (i, p)));
+        match bad {
+            None => Ok(CheckedRays(self)),
+            Some((index, problem)) => Err(Error::BadRay {
+                index,
+                problem: problem.into(),
+            }),
+        }
+    }
+}
+
+/// Rows that passed [`RayRows::check`]: every one is a ray, normalised (by [`Ray::new`],
+/// the same bits as [`rays_from_rows`]) when it is traced, never stored.
+#[derive(Clone, Copy, Debug)]
+pub struct CheckedRays<'a>(RayRows<'a>);
+
+impl CheckedRays<'_> {
+    pub fn len(&self) -> usize {
+        self.0.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.len == 0
+    }
+
+    /// Ray `i`. `None` only if the numbers changed since the check (memory that another
+    /// thread writes while it is traced, e.g. a NumPy array modified by Python code
+    /// during the call); the tracers then count the ray as missing the volume.
+    #[inline]
+    pub fn ray(&self, i: usize) -> Option<Ray> {
+        ray_of_row(self.0.row(i)).ok()
+    }
+}
+
+/// Explicit rays by index: a slice of [`Ray`]s, or checked rows read in place.
+trait RaySource: Sync {
+    fn count(&self) -> usize;
+    fn get(&self, i: usize) -> Option<Ray>;
+}
+
+impl RaySource for [Ray] {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn get(&self, i: usize) -> Option<Ray> {
+        Some(self[i])
+    }
+}
+
+impl RaySource for CheckedRays<'_> {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn get(&self, i: usize) -> Option<Ray> {
+        self.ray(i)
+    }
 }
 
 /// First-hit distances of explicit rays (`+inf` for a miss), in parallel.
@@ -334,46 +472,68 @@ pub fn trace_clipped(
     clip: &Clip,
     control: &Control<'_>,
 ) -> Result<(Vec<f64>, RenderStats)> {
+    trace_source(prepared, rays, clip, control)
+}
+
+/// [`trace_clipped`] of rays read in place ([`RayRows`]): the same distances, bit for bit.
+pub fn trace_rows_clipped(
+    prepared: &Prepared<'_>,
+    rays: &CheckedRays<'_>,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(Vec<f64>, RenderStats)> {
+    trace_source(prepared, rays, clip, control)
+}
+
+/// Whether `control` asks the work to stop.
+fn cancelled(control: &Control<'_>) -> bool {
+    control
+        .cancel
+        .map(|c| c.load(Ordering::Relaxed))
+        .unwrap_or(false)
+}
+
+fn trace_source<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(Vec<f64>, RenderStats)> {
     const CHUNK: usize = 4096;
-    let cancelled = || {
-        control
-            .cancel
-            .map(|c| c.load(Ordering::Relaxed))
-            .unwrap_or(false)
-    };
-    let parts: Vec<(Vec<f64>, RenderStats)> = rays
-        .par_chunks(CHUNK)
-        .map(|chunk| {
+    // Each chunk writes its own part of the output; the chunks' statistics are merged in
+    // ray order afterwards, so the sums do not depend on the scheduling.
+    let mut out = vec![f64::INFINITY; rays.count()];
+    let parts: Vec<RenderStats> = out
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(k, chunk)| {
             let mut stats = RenderStats::default();
-            if cancelled() {
-                return (Vec::new(), stats);
+            if cancelled(control) {
+                return stats;
             }
-            let t = chunk
-                .iter()
-                .map(|r| match cut(prepared, clip, r) {
-                    None => {
-                        stats.add(&RayLog::new(), false, false, 0.0);
-                        f64::INFINITY
-                    }
+            for (j, t) in chunk.iter_mut().enumerate() {
+                match rays
+                    .get(k * CHUNK + j)
+                    .and_then(|r| cut(prepared, clip, &r))
+                {
+                    None => stats.add(&RayLog::new(), false, false, 0.0),
                     Some(iray) => {
                         let mut log = RayLog::new();
                         let hit = prepared.first_hit(&iray, &mut log);
                         stats.add(&log, true, hit.is_some(), iray.cells_per_t);
-                        hit.unwrap_or(f64::INFINITY)
+                        *t = hit.unwrap_or(f64::INFINITY);
                     }
-                })
-                .collect();
-            (t, stats)
+                }
+            }
+            stats
         })
         .collect();
-    if cancelled() {
+    if cancelled(control) {
         return Err(Error::Interrupted);
     }
-    let mut out = Vec::with_capacity(rays.len());
     let mut stats = RenderStats::default();
-    for (t, s) in parts {
-        out.extend(t);
-        stats.merge(&s);
+    for s in &parts {
+        stats.merge(s);
     }
     Ok((out, stats))
 }
@@ -398,25 +558,38 @@ pub fn trace_crossings_clipped(
     clip: &Clip,
     control: &Control<'_>,
 ) -> Result<(RayCrossings, RenderStats)> {
+    crossings_source(prepared, rays, clip, control)
+}
+
+/// [`trace_crossings_clipped`] of rays read in place ([`RayRows`]).
+pub fn trace_crossings_rows_clipped(
+    prepared: &Prepared<'_>,
+    rays: &CheckedRays<'_>,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(RayCrossings, RenderStats)> {
+    crossings_source(prepared, rays, clip, control)
+}
+
+fn crossings_source<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(RayCrossings, RenderStats)> {
     const CHUNK: usize = 1024;
-    let cancelled = || {
-        control
-            .cancel
-            .map(|c| c.load(Ordering::Relaxed))
-            .unwrap_or(false)
-    };
-    let parts: Vec<Result<(RayCrossings, RenderStats)>> = rays
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(k, chunk)| {
+    let n = rays.count();
+    let parts: Vec<Result<(RayCrossings, RenderStats)>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|k| {
             let mut stats = RenderStats::default();
             let mut out = Vec::new();
-            if cancelled() {
+            if cancelled(control) {
                 return Ok((out, stats));
             }
             let mut sink = AllCrossings::default();
-            for (j, r) in chunk.iter().enumerate() {
-                let Some(iray) = cut(prepared, clip, r) else {
+            for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
+                let Some(iray) = rays.get(i).and_then(|r| cut(prepared, clip, &r)) else {
                     stats.add(&RayLog::new(), false, false, 0.0);
                     continue;
                 };
@@ -424,12 +597,12 @@ pub fn trace_crossings_clipped(
                 sink.crossings.clear();
                 prepared.crossings(&iray, &Segment::WHOLE, &mut sink, &mut log)?;
                 stats.add(&log, true, !sink.crossings.is_empty(), iray.cells_per_t);
-                out.extend(sink.crossings.iter().map(|c| (k * CHUNK + j, *c)));
+                out.extend(sink.crossings.iter().map(|c| (i, *c)));
             }
             Ok((out, stats))
         })
         .collect();
-    if cancelled() {
+    if cancelled(control) {
         return Err(Error::Interrupted);
     }
     let mut out = Vec::new();
