@@ -10,10 +10,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::camera::Camera;
+use crate::camera::{Camera, Projection, add, dot, normalize};
 use crate::clip::Clip;
 use crate::crossing::{AllCrossings, Crossing, Segment};
-use crate::cull::{Span, TileSpans};
+use crate::cull::{MAX_BOXES, Span, TileSpans};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
@@ -485,6 +485,151 @@ pub fn trace_rows_clipped(
     trace_source(prepared, rays, clip, control)
 }
 
+/// The fewest explicit rays that [`PinholeSpans`] culls: projecting the active boxes (up to
+/// [`MAX_BOXES`] of them, on one thread) costs about what culling saves on fewer rays.
+pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
+
+/// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point:
+/// every perspective camera's primary rays, or any batch given one origin row. Such rays
+/// are the primary rays of a pinhole camera at that point, whatever produced them, so the
+/// same tiles and the same proof serve: a synthetic camera looks along the rays' mean
+/// direction with a field of view just wider than the widest ray (every ray within 60
+/// degrees of it, or no culling), its image about one pixel per ray; each ray's tile is
+/// found from its direction, and the ray is cut to that tile's interval.
+///
+/// **Why it is exact.** A ray `x(t) = e + t d` (`|d| = 1`, `t >= 0`) from the camera's eye
+/// is the camera's primary ray through the image position `(fx, fy)` of `e + d`, the
+/// position every point of it projects to; [`crate::cull`]'s argument holds for a primary
+/// ray through any position inside a tile's pixels (it covers sub-pixel samples), with
+/// the ray parameter the world distance from the eye along the unit direction, which is
+/// the traced `t`. That argument's margin (the one-cell padding of each active box, next
+/// to rounding of relative `1e-15`) also absorbs that `(fx, fy)` is computed from
+/// `e + d` rather than from the exact direction. Rays go forward of the camera (`d .
+/// forward >= 0.5`), so boxes behind the eye are rightly dropped. A position outside the
+/// image (rounding at its rim) is not culled.
+struct PinholeSpans {
+    camera: Camera,
+    side: usize,
+    spans: TileSpans,
+}
+
+impl PinholeSpans {
+    /// `None` (no culling) for the sampling methods, fewer than [`TRACE_CULL_MIN_RAYS`]
+    /// rays, rays of more than one origin, or rays not within 60 degrees of their mean.
+    fn new<S: RaySource + ?Sized>(prepared: &Prepared<'_>, rays: &S) -> Option<PinholeSpans> {
+        const CHUNK: usize = 4096;
+        let boxes = prepared.cull_boxes.as_ref()?;
+        let n = rays.count();
+        if n < TRACE_CULL_MIN_RAYS {
+            return None;
+        }
+        let eye = rays.get(0)?.origin;
+        // The sum of the unit directions, chunk sums added in ray order (the camera does
+        // not depend on the scheduling); `None` if a ray leaves another point.
+        let sums: Vec<Option<[f64; 3]>> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|k| {
+                let mut sum = [0.0; 3];
+                for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
+                    let r = rays.get(i)?;
+                    if r.origin != eye {
+                        return None;
+                    }
+                    sum = add(sum, r.dir);
+                }
+                Some(sum)
+            })
+            .collect();
+        let mut sum = [0.0; 3];
+        for s in sums {
+            sum = add(sum, s?);
+        }
+        let forward = normalize(sum)?;
+        // Up: the world axis least along the view (never parallel to it).
+        let a = (0..3)
+            .min_by(|&i, &j| forward[i].abs().total_cmp(&forward[j].abs()))
+            .unwrap_or(2);
+        let hint = std::array::from_fn(|k| if k == a { 1.0 } else { 0.0 });
+        let target = add(eye, forward);
+        let basis =
+            Camera::look_at(eye, target, hint, Projection::Perspective { fov_deg: 90.0 }).ok()?;
+        // The widest ray: max(|d . right|, |d . up|) / (d . forward), the tangent a square
+        // view must reach; +inf when a ray is more than 60 degrees off.
+        let widest = (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| {
+                let d = rays.get(i).map_or([0.0; 3], |r| r.dir);
+                let z = dot(d, basis.forward);
+                if !(z >= 0.5) {
+                    return f64::INFINITY;
+                }
+                dot(d, basis.right).abs().max(dot(d, basis.up).abs()) / z
+            })
+            .reduce(|| 0.0, f64::max);
+        if !widest.is_finite() {
+            return None;
+        }
+        let tan_half = (widest * (1.0 + 1e-6)).max(1e-9);
+        let fov_deg = 2.0 * tan_half.atan().to_degrees();
+        let camera =
+            Camera::look_at(eye, target, hint, Projection::Perspective { fov_deg }).ok()?;
+        let side = ((n as f64).sqrt() as usize).clamp(64, 4096);
+        let spans = TileSpans::new(boxes, &prepared.grid, &camera, side, side);
+        Some(PinholeSpans {
+            camera,
+            side,
+            spans,
+        })
+    }
+
+    /// The interval `ray` (one of the batch) is cut to.
+    #[inline]
+    fn span(&self, ray: &Ray) -> Span {
+        let side = self.side as f64;
+        match self
+            .camera
+            .project(add(self.camera.eye, ray.dir), self.side, self.side)
+        {
+            Some((fx, fy, _)) if fx >= 0.0 && fy >= 0.0 && fx < side && fy < side => {
+                self.spans.span(fx as usize, fy as usize)
+            }
+            _ => Span::ALL,
+        }
+    }
+}
+
+/// The pinhole culling of `rays` unless `control` turns culling off.
+fn pinhole<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    control: &Control<'_>,
+) -> Option<PinholeSpans> {
+    if control.no_culling {
+        return None;
+    }
+    PinholeSpans::new(prepared, rays)
+}
+
+/// Ray `i` of `rays` in index space, cut to `clip` and to its culling interval: `Err(true)`
+/// when culled, `Err(false)` when it misses the volume or the kept region.
+#[inline]
+fn prepare_ray<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    i: usize,
+    clip: &Clip,
+    spans: Option<&PinholeSpans>,
+) -> std::result::Result<IndexRay, bool> {
+    let r = rays.get(i).ok_or(false)?;
+    let span = spans.map_or(Span::ALL, |s| s.span(&r));
+    if span.is_empty() {
+        return Err(true);
+    }
+    let iray = cut(prepared, clip, &r).ok_or(false)?;
+    iray.narrowed(span.t0, span.t1).ok_or(true)
+}
+
 /// Whether `control` asks the work to stop.
 fn cancelled(control: &Control<'_>) -> bool {
     control
@@ -502,6 +647,7 @@ fn trace_source<S: RaySource + ?Sized>(
     const CHUNK: usize = 4096;
     // Each chunk writes its own part of the output; the chunks' statistics are merged in
     // ray order afterwards, so the sums do not depend on the scheduling.
+    let spans = pinhole(prepared, rays, control);
     let mut out = vec![f64::INFINITY; rays.count()];
     let parts: Vec<RenderStats> = out
         .par_chunks_mut(CHUNK)
@@ -512,12 +658,10 @@ fn trace_source<S: RaySource + ?Sized>(
                 return stats;
             }
             for (j, t) in chunk.iter_mut().enumerate() {
-                match rays
-                    .get(k * CHUNK + j)
-                    .and_then(|r| cut(prepared, clip, &r))
-                {
-                    None => stats.add(&RayLog::new(), false, false, 0.0),
-                    Some(iray) => {
+                match prepare_ray(prepared, rays, k * CHUNK + j, clip, spans.as_ref()) {
+                    Err(false) => stats.add(&RayLog::new(), false, false, 0.0),
+                    Err(true) => stats.add_culled(),
+                    Ok(iray) => {
                         let mut log = RayLog::new();
                         let hit = prepared.first_hit(&iray, &mut log);
                         stats.add(&log, true, hit.is_some(), iray.cells_per_t);
@@ -579,6 +723,7 @@ fn crossings_source<S: RaySource + ?Sized>(
 ) -> Result<(RayCrossings, RenderStats)> {
     const CHUNK: usize = 1024;
     let n = rays.count();
+    let spans = pinhole(prepared, rays, control);
     let parts: Vec<Result<(RayCrossings, RenderStats)>> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|k| {
@@ -589,9 +734,16 @@ fn crossings_source<S: RaySource + ?Sized>(
             }
             let mut sink = AllCrossings::default();
             for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
-                let Some(iray) = rays.get(i).and_then(|r| cut(prepared, clip, &r)) else {
-                    stats.add(&RayLog::new(), false, false, 0.0);
-                    continue;
+                let iray = match prepare_ray(prepared, rays, i, clip, spans.as_ref()) {
+                    Ok(iray) => iray,
+                    Err(false) => {
+                        stats.add(&RayLog::new(), false, false, 0.0);
+                        continue;
+                    }
+                    Err(true) => {
+                        stats.add_culled();
+                        continue;
+                    }
                 };
                 let mut log = RayLog::new();
                 sink.crossings.clear();

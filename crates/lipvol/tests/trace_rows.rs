@@ -239,3 +239,186 @@ fn the_first_bad_row_is_named() {
     rows.clear();
     assert_eq!(message(&rows), None);
 }
+
+// --- Culling of rays that share an origin (`render.rs`, `PinholeSpans`) -----------------
+
+/// Gaussian blobs on a sheared-spacing grid: a sparse surface, so that culling removes
+/// rays (the comparisons below would prove nothing otherwise).
+fn blobs(dims: [usize; 3], rng: &mut Rng, n: usize) -> Scene {
+    let centres: Vec<([f64; 3], f64)> = (0..n)
+        .map(|_| {
+            (
+                std::array::from_fn(|a| rng.range(0.0, (dims[a] - 1) as f64)),
+                rng.range(1.0, 4.0),
+            )
+        })
+        .collect();
+    Scene::new(lipvol::AnyVolume::from_fn_f32(
+        grid(dims, [1.0, 0.8, 1.3]),
+        |i, j, k| {
+            let p = [i as f64, j as f64, k as f64];
+            centres
+                .iter()
+                .map(|(c, r)| {
+                    let d2: f64 = (0..3).map(|a| (p[a] - c[a]).powi(2)).sum();
+                    100.0 * (-d2 / (r * r)).exp()
+                })
+                .fold(0.0, f64::max) as f32
+        },
+    ))
+    .unwrap()
+}
+
+/// Traces `rows` (one origin for all) culled and not: the same bits (first hits and every
+/// crossing of `isos`), for every exact method; returns the rays culled (by the default
+/// method) and whether some ray hit.
+fn culled_same(scene: &Scene, isos: &[f64], rows: &[[f64; 6]], clip: &Clip) -> (u64, bool) {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let rays = RayRows::interleaved(&flat).unwrap().check().unwrap();
+    let plain = Control::default();
+    let off = Control {
+        no_culling: true,
+        ..Control::default()
+    };
+    let mut culled = 0;
+    let mut hit = false;
+    for m in Method::ALL.iter().copied().filter(|m| m.is_exact()) {
+        let p = scene.prepare_set(m, isos, &Default::default()).unwrap();
+        let (want, want_s) = render::trace_rows_clipped(&p, &rays, clip, &off).unwrap();
+        let (got, got_s) = render::trace_rows_clipped(&p, &rays, clip, &plain).unwrap();
+        assert_eq!(bits(&got), bits(&want), "{m}");
+        assert_eq!(want_s.culled_rays, 0);
+        assert_eq!(
+            (got_s.rays, got_s.hit_rays),
+            (want_s.rays, want_s.hit_rays),
+            "{m}"
+        );
+        let (want, _) = render::trace_crossings_rows_clipped(&p, &rays, clip, &off).unwrap();
+        let (got, got_cs) = render::trace_crossings_rows_clipped(&p, &rays, clip, &plain).unwrap();
+        assert_eq!(got_cs.culled_rays, got_s.culled_rays, "{m}");
+        assert_eq!(got.len(), want.len(), "{m}");
+        for ((ri, ci), (rj, cj)) in got.iter().zip(&want) {
+            assert_eq!(
+                (ri, ci.t.to_bits(), ci.iso),
+                (rj, cj.t.to_bits(), cj.iso),
+                "{m}"
+            );
+        }
+        if m == Method::LipschitzPlus {
+            culled = got_s.culled_rays;
+        }
+        hit |= want.iter().any(|_| true);
+    }
+    (culled, hit)
+}
+
+fn camera_rows(cam: &lipvol::Camera, w: usize, h: usize) -> Vec<[f64; 6]> {
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let r = cam.ray(x, y, w, h);
+            [
+                r.origin[0],
+                r.origin[1],
+                r.origin[2],
+                r.dir[0],
+                r.dir[1],
+                r.dir[2],
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn a_cameras_rays_are_culled_and_trace_to_the_same_bits_and_the_render_depth() {
+    use lipvol::{Camera, Projection};
+    let mut rng = Rng(0xc011_10b5);
+    let (w, h) = (160, 128); // 20480 rays: above TRACE_CULL_MIN_RAYS
+    assert!(w * h >= render::TRACE_CULL_MIN_RAYS);
+    for v in 0..3 {
+        let scene = blobs([24, 21, 17], &mut rng, 2 + v);
+        let g = *scene.grid();
+        let fov = Projection::Perspective { fov_deg: 40.0 };
+        let cams = [
+            Camera::orbit(
+                &g,
+                rng.range(-180.0, 180.0),
+                rng.range(-80.0, 80.0),
+                None,
+                fov,
+            )
+            .unwrap(),
+            Camera::orbit(
+                &g,
+                30.0,
+                20.0,
+                Some(60.0),
+                Projection::Perspective { fov_deg: 90.0 },
+            )
+            .unwrap(),
+            // Inside the volume, looking across it.
+            Camera::look_at([3.0, 4.0, 5.0], [20.0, 14.0, 12.0], [0.0, 0.0, 1.0], fov).unwrap(),
+        ];
+        for (c, cam) in cams.iter().enumerate() {
+            let rows = camera_rows(cam, w, h);
+            let (culled, hit) = culled_same(&scene, &[50.0], &rows, &Clip::none());
+            assert!(hit);
+            // The render's depth, pixel for pixel (the render culls per 8 x 8 tile).
+            let p = scene.prepare(Method::LipschitzPlus, 50.0).unwrap();
+            let frame =
+                render::render(&p, cam, w, h, &Default::default(), &Control::default()).unwrap();
+            let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+            let rays = RayRows::interleaved(&flat).unwrap().check().unwrap();
+            let (t, _) =
+                render::trace_rows_clipped(&p, &rays, &Clip::none(), &Control::default()).unwrap();
+            let depth: Vec<u32> = t.iter().map(|&x| (x as f32).to_bits()).collect();
+            let want: Vec<u32> = frame.depth.iter().map(|x| x.to_bits()).collect();
+            assert_eq!(depth, want);
+            // (Measured: 12-14 k and 19.5 k of the 20480 rays for the outside cameras; 0-4 k
+            // for the one inside, whose nearby boxes cover every tile.)
+            if c < 2 {
+                assert!(culled > 0, "nothing culled: the comparison proves nothing");
+            }
+        }
+        // Several iso-values, and a clip plane.
+        let rows = camera_rows(&cams[0], w, h);
+        let mut clip = Clip::none();
+        clip.add_plane([0.2, 1.0, -0.3], 9.0).unwrap();
+        let (culled, _) = culled_same(&scene, &[20.0, 50.0, 80.0], &rows, &clip);
+        assert!(v > 0 || culled > 0);
+    }
+}
+
+#[test]
+fn one_origin_rays_in_any_order_are_culled_exactly_and_others_are_not_culled() {
+    let mut rng = Rng(99);
+    let scene = blobs([20, 22, 18], &mut rng, 3);
+    let n = 20000;
+    // Random directions within 50 degrees of a view from outside, in random order (no
+    // image order: each ray finds its own tile).
+    let eye: [f64; 3] = [-25.0, 8.0, 30.0];
+    let centre: [f64; 3] = [10.0, 9.0, 11.0];
+    let view = [centre[0] - eye[0], centre[1] - eye[1], centre[2] - eye[2]];
+    let rows: Vec<[f64; 6]> = (0..n)
+        .map(|_| {
+            let s = 0.35 * (view[0] * view[0] + view[1] * view[1] + view[2] * view[2]).sqrt();
+            let d: [f64; 3] = std::array::from_fn(|a| view[a] + rng.range(-s, s));
+            [eye[0], eye[1], eye[2], d[0], d[1], d[2]]
+        })
+        .collect();
+    let (culled, hit) = culled_same(&scene, &[50.0], &rows, &Clip::none());
+    assert!(culled > 0 && hit);
+    // A wider spread than 60 degrees from the mean: traced whole (and the same).
+    let mut wide = rows.clone();
+    wide[7][3..].copy_from_slice(&[-view[0], view[1], -view[2]]);
+    assert_eq!(culled_same(&scene, &[50.0], &wide, &Clip::none()).0, 0);
+    // One ray from elsewhere: not one origin, traced whole.
+    let mut other = rows.clone();
+    other[n - 1][0] += 1e-9;
+    assert_eq!(culled_same(&scene, &[50.0], &other, &Clip::none()).0, 0);
+    // Too few rays to be worth culling.
+    assert_eq!(
+        culled_same(&scene, &[50.0], &rows[..1000], &Clip::none()).0,
+        0
+    );
+}
