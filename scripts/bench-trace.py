@@ -13,6 +13,7 @@ float32, as tests/python/test_render.py checks).
 import argparse
 import statistics
 import time
+import warnings
 
 import numpy as np
 
@@ -31,6 +32,8 @@ def main():
     p.add_argument("--azimuth", type=float, default=-90.0)
     p.add_argument("--elevation", type=float, default=35.0)
     a = p.parse_args()
+    # The miss rays hit nothing, which `trace` warns about on every call.
+    warnings.simplefilter("ignore", UserWarning)
 
     vol = lipvol.open(a.volume)
     r = lipvol.Renderer(vol)

@@ -327,7 +327,7 @@ impl PyRenderer {
             core_err,
         )?;
 
-        warn_if_missed(py, &frame.stats, &job.isos, &self.scene)?;
+        warn_if_missed(py, &frame.stats, &job.isos, &self.scene, &self.ranges)?;
         let stats = stats_dict(py, &frame.stats)?;
         stats.set_item("build_once_ms", 1e3 * self.build_seconds)?;
         stats.set_item("build_per_iso_ms", 1e3 * build_per_iso)?;
@@ -378,9 +378,12 @@ impl PyRenderer {
     /// direction to the first point where the field equals ``iso``, ``inf`` for a miss.
     /// With ``return_stats=True``, returns ``(distances, stats)``. Integer arrays are read
     /// exactly (as float64); bool arrays are refused. ``threads=N`` runs it on a pool of N
-    /// workers built for the call. ``clip_planes`` and ``clip_box`` (as for ``render``) cut
-    /// each ray to the kept region first, as a render cuts its rays: the first hits of a
-    /// camera's pixel rays are the depth of a render with the same clip.
+    /// workers built for the call. A C-contiguous float64 array is read in place (not
+    /// copied); other layouts and dtypes are converted once. The statistics include
+    /// ``rays_ms`` (checking the rays) and ``trace_ms`` (the traversal). ``clip_planes``
+    /// and ``clip_box`` (as for ``render``) cut each ray to the kept region first, as a
+    /// render cuts its rays: the first hits of a camera's pixel rays are the depth of a
+    /// render with the same clip.
     #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, clip_planes=None, clip_box=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn trace<'py>(
@@ -435,21 +438,24 @@ impl PyRenderer {
         let rows = render::RayRows::new(os, stride(o_rows), ds, stride(d_rows), n)
             .ok_or_else(|| PyValueError::new_err("origins/directions: fewer numbers than rows"))?;
         let scene = &*self.scene;
-        let (out, stats, per_iso) = run_cancellable(
+        let (out, stats, per_iso, rays_s, trace_s) = run_cancellable(
             py,
             |cancel| {
                 in_pool(threads, || {
                     // Bad rays are refused before the threshold is prepared, as before
                     // (the inner result: reported as `trace: ...`).
+                    let start = Instant::now();
                     let rays = match rows.check() {
                         Ok(rays) => rays,
                         Err(e) => return Ok(Err(e)),
                     };
+                    let rays_s = start.elapsed().as_secs_f64();
                     let prepared = scene.prepare_set(method, &isos, &options)?;
                     let control = Control {
                         cancel: Some(cancel),
                         ..Control::default()
                     };
+                    let start = Instant::now();
                     let (out, stats) = if all_crossings {
                         let (c, stats) = render::trace_crossings_rows_clipped(
                             &prepared, &rays, &clip, &control,
@@ -460,7 +466,8 @@ impl PyRenderer {
                             render::trace_rows_clipped(&prepared, &rays, &clip, &control)?;
                         (Traced::FirstHits(t), stats)
                     };
-                    Ok(Ok((out, stats, prepared.build_seconds)))
+                    let trace_s = start.elapsed().as_secs_f64();
+                    Ok(Ok((out, stats, prepared.build_seconds, rays_s, trace_s)))
                 })
             },
             core_err,
@@ -468,7 +475,7 @@ impl PyRenderer {
         .map_err(|e| core_err_in("trace", e))?;
         // The arrays were borrowed (read in place) until here.
         drop((o, d));
-        warn_if_missed(py, &stats, &isos, &self.scene)?;
+        warn_if_missed(py, &stats, &isos, &self.scene, &self.ranges)?;
         let result = match out {
             Traced::FirstHits(t) => PyArray1::from_vec(py, t).into_any(),
             Traced::Crossings(c) => {
@@ -490,6 +497,8 @@ impl PyRenderer {
         if return_stats {
             let s = stats_dict(py, &stats)?;
             s.set_item("build_per_iso_ms", 1e3 * per_iso)?;
+            s.set_item("rays_ms", 1e3 * rays_s)?;
+            s.set_item("trace_ms", 1e3 * trace_s)?;
             s.set_item(
                 "threads",
                 threads.unwrap_or_else(rayon::current_num_threads),
@@ -537,12 +546,14 @@ fn warn_if_missed(
     stats: &lipvol::RenderStats,
     isos: &[f64],
     scene: &Scene,
+    ranges: &FieldRanges,
 ) -> PyResult<()> {
     // No rays asked for is not a miss.
     if stats.hit_rays > 0 || stats.rays == 0 {
         return Ok(());
     }
-    let range = Some(scene.volume().value_range());
+    // Scanned once per renderer (a pass over every sample), not on every missed call.
+    let range = Some(ranges.value(scene.volume()));
     for &iso in isos {
         let text = lipvol::iso::miss_message(iso, range).replace(
             "a percentile (p99) or auto",

@@ -60,8 +60,10 @@
 //! What is not culled: secondary rays (shadow, occlusion: they start on surfaces anywhere
 //! and go in any direction); caps, which are drawn where a clip plane meets the solid,
 //! possibly deep inside it where no node is active (a tile's rays are still cut after
-//! their caps test, never skipped); the explicit rays of [`crate::render::trace`] (no
-//! camera). Clip planes cut a ray before the interval does; both only narrow it.
+//! their caps test, never skipped); the explicit rays of [`crate::render::trace`], except
+//! a batch that shares one origin, which `render.rs` culls through a synthetic camera at
+//! it (`PinholeSpans`). Clip planes cut a ray before the interval does; both only narrow
+//! it.
 
 use crate::camera::{Camera, Projection, dot, norm, sub};
 use crate::crossing::IsoSet;
