@@ -298,6 +298,19 @@ fn ray_of_row(r: [f64; 6]) -> std::result::Result<Ray, &'static str> {
     Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]]).ok_or("direction has zero length")
 }
 
+/// Why a row is not a ray ([`ray_of_row`]'s verdict) without normalising it: a direction
+/// has a length `sqrt(s)` that is finite and > 0 exactly when `s = |d|^2` is (the
+/// components are finite here, so `s` is finite or `+inf`, never NaN; `sqrt` keeps 0 and
+/// `+inf` and maps every other finite `s > 0` to a finite value > 0).
+#[inline]
+fn row_problem(r: [f64; 6]) -> Option<&'static str> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Some("origin or direction is not finite");
+    }
+    let s = r[3] * r[3] + r[4] * r[4] + r[5] * r[5];
+    (!(s.is_finite() && s > 0.0)).then_some("direction has zero length")
+}
+
 /// Validates explicit rays given as `(origin, direction)` rows; zero-length or non-finite
 /// rows are refused with their index.
 pub fn rays_from_rows(rows: &[[f64; 6]]) -> Result<Vec<Ray>> {
@@ -386,7 +399,7 @@ impl<'a> RayRows<'a> {
         let bad = (0..self.len)
             .into_par_iter()
             .with_min_len(4096)
-            .find_map_first(|i| ray_of_row(self.row(i)).err().map(|p| (i, p)));
+            .find_map_first(|i| row_problem(self.row(i)).map(|p| (i, p)));
         match bad {
             None => Ok(CheckedRays(self)),
             Some((index, problem)) => Err(Error::BadRay {
@@ -424,6 +437,8 @@ impl CheckedRays<'_> {
 trait RaySource: Sync {
     fn count(&self) -> usize;
     fn get(&self, i: usize) -> Option<Ray>;
+    /// Ray `i`'s origin and its direction as given (not normalised).
+    fn row(&self, i: usize) -> ([f64; 3], [f64; 3]);
 }
 
 impl RaySource for [Ray] {
@@ -434,6 +449,10 @@ impl RaySource for [Ray] {
     fn get(&self, i: usize) -> Option<Ray> {
         Some(self[i])
     }
+    #[inline(always)]
+    fn row(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        (self[i].origin, self[i].dir)
+    }
 }
 
 impl RaySource for CheckedRays<'_> {
@@ -443,6 +462,11 @@ impl RaySource for CheckedRays<'_> {
     #[inline(always)]
     fn get(&self, i: usize) -> Option<Ray> {
         self.ray(i)
+    }
+    #[inline(always)]
+    fn row(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let r = self.0.row(i);
+        ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
     }
 }
 
@@ -523,26 +547,13 @@ impl PinholeSpans {
         if n < TRACE_CULL_MIN_RAYS {
             return None;
         }
-        let eye = rays.get(0)?.origin;
-        // The sum of the unit directions, chunk sums added in ray order (the camera does
-        // not depend on the scheduling); `None` if a ray leaves another point.
-        let sums: Vec<Option<[f64; 3]>> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|k| {
-                let mut sum = [0.0; 3];
-                for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
-                    let r = rays.get(i)?;
-                    if r.origin != eye {
-                        return None;
-                    }
-                    sum = add(sum, r.dir);
-                }
-                Some(sum)
-            })
-            .collect();
+        let (eye, _) = rays.row(0);
+        // The view: the mean of up to 4096 evenly spaced rays' unit directions (any
+        // direction inside the bundle will do; the pass below checks every ray against it).
+        let step = n.div_ceil(4096);
         let mut sum = [0.0; 3];
-        for s in sums {
-            sum = add(sum, s?);
+        for i in (0..n).step_by(step) {
+            sum = add(sum, rays.get(i)?.dir);
         }
         let forward = normalize(sum)?;
         // Up: the world axis least along the view (never parallel to it).
@@ -553,15 +564,17 @@ impl PinholeSpans {
         let target = add(eye, forward);
         let basis =
             Camera::look_at(eye, target, hint, Projection::Perspective { fov_deg: 90.0 }).ok()?;
-        // The widest ray: max(|d . right|, |d . up|) / (d . forward), the tangent a square
-        // view must reach; +inf when a ray is more than 60 degrees off.
+        // One pass over every ray: the same origin, within 60 degrees of the view
+        // (`d . f >= |d| / 2`, squared: no square root), and the widest ray's tangent
+        // `max(|d . right|, |d . up|) / (d . f)`, which a square view must reach (all of
+        // it invariant to `|d|`, so the rows are read as given); +inf when a ray fails.
         let widest = (0..n)
             .into_par_iter()
             .with_min_len(CHUNK)
             .map(|i| {
-                let d = rays.get(i).map_or([0.0; 3], |r| r.dir);
+                let (o, d) = rays.row(i);
                 let z = dot(d, basis.forward);
-                if !(z >= 0.5) {
+                if o != eye || !(z > 0.0 && 4.0 * z * z >= dot(d, d)) {
                     return f64::INFINITY;
                 }
                 dot(d, basis.right).abs().max(dot(d, basis.up).abs()) / z

@@ -180,6 +180,9 @@ fn the_first_bad_row_is_named() {
     };
     let mut rows = vec![good; n];
     assert_eq!(message(&rows), None);
+    rows[17] = [0.0, 0.0, 0.0, 1e-160, 0.0, 0.0]; // |d|^2 = 1e-320, subnormal but > 0
+    rows[18] = [0.0, 0.0, 0.0, 1e150, -1e150, 1e150]; // |d|^2 finite
+    assert_eq!(message(&rows), None);
     // Alone, at chunk edges, at both ends, and several (the smallest index wins).
     for (bad, at, problem) in [
         (
@@ -206,6 +209,12 @@ fn the_first_bad_row_is_named() {
             [1.0, 2.0, 3.0, 0.0, -0.0, 0.0],
             vec![99_999, 88_888, 77_777, 8193],
             "ray 8193:",
+        ),
+        // A length that underflows to 0 is zero (as before), one that does not is not.
+        (
+            [0.0, 0.0, 0.0, 1e-200, 0.0, 1e-170],
+            vec![60000],
+            "ray 60000: direction has zero length",
         ),
         // An overflowing length is not a finite direction either (as before).
         (
