@@ -150,3 +150,24 @@ def test_a_bad_row_in_a_large_batch_is_named(renderer, threads):
         d[123_457] = 1.0
         d[-1] = 0.0
         renderer.trace(np.zeros(3), d, 60.0, threads=threads)
+
+
+@pytest.mark.parametrize("method", lipvol.METHODS)
+def test_a_views_rays_are_culled_like_its_render(renderer, method):
+    # 160 x 128 = 20480 rays from one eye: enough for trace to cull them as a render culls
+    # its tiles (exact methods); the distances are the render's depth either way.
+    w, h = 160, 128
+    cam = lipvol.Camera.orbit(30, 20)
+    res = renderer.render(60.0, camera=cam, width=w, height=h, method=method)
+    origins, dirs = cam.rays(renderer.volume, w, h, iso=60.0)
+    t, stats = renderer.trace(origins, dirs, 60.0, method=method, return_stats=True)
+    np.testing.assert_array_equal(t.astype(np.float32).reshape(h, w), res.depth)
+    t1 = renderer.trace(origins[0], dirs, 60.0, method=method)
+    same_bits(t1, t)
+    if method in lipvol.EXACT_METHODS:
+        assert stats["culled_rays"] > 0
+        # Shuffled: each ray finds its own tile; the same distances.
+        perm = np.random.default_rng(1).permutation(len(dirs))
+        same_bits(renderer.trace(origins[0], dirs[perm], 60.0, method=method), t[perm])
+    else:
+        assert stats["culled_rays"] == 0
