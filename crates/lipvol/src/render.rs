@@ -394,34 +394,66 @@ impl<'a> RayRows<'a> {
     /// Checks every row as [`rays_from_rows`] does (finite, a direction of non-zero
     /// length), in parallel, before anything is traced. The error names the first bad row
     /// (the smallest index, as the sequential check does) with the same words.
+    ///
+    /// The same pass finds whether the rays form a bundle that [`PinholeSpans`] can cull
+    /// (one origin, within 60 degrees of a view), so that culling costs no pass of its own.
     pub fn check(self) -> Result<CheckedRays<'a>> {
-        // `find_map_first` returns the match of smallest index, whatever the split.
-        let bad = (0..self.len)
+        const CHUNK: usize = 4096;
+        let n = self.len;
+        let split = |r: [f64; 6]| ([r[0], r[1], r[2]], [r[3], r[4], r[5]]);
+        let bundle = (n >= TRACE_CULL_MIN_RAYS)
+            .then(|| Bundle::sample(n, |i| split(self.row(i))))
+            .flatten();
+        // Per chunk, in order: its first bad row (it stops there), else the widest
+        // tangent of its rays against the bundle's view.
+        let parts: Vec<(Option<(usize, &'static str)>, f64)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .with_min_len(4096)
-            .find_map_first(|i| row_problem(self.row(i)).map(|p| (i, p)));
-        match bad {
-            None => Ok(CheckedRays(self)),
-            Some((index, problem)) => Err(Error::BadRay {
-                index,
-                problem: problem.into(),
-            }),
+            .map(|k| {
+                let mut widest: f64 = 0.0;
+                for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
+                    let r = self.row(i);
+                    if let Some(problem) = row_problem(r) {
+                        return (Some((i, problem)), widest);
+                    }
+                    if let Some(b) = &bundle {
+                        let (o, d) = split(r);
+                        widest = widest.max(b.tangent(o, d));
+                    }
+                }
+                (None, widest)
+            })
+            .collect();
+        let mut widest: f64 = 0.0;
+        for (bad, w) in parts {
+            if let Some((index, problem)) = bad {
+                return Err(Error::BadRay {
+                    index,
+                    problem: problem.into(),
+                });
+            }
+            widest = widest.max(w);
         }
+        let view = bundle.and_then(|b| b.camera(widest));
+        Ok(CheckedRays { rows: self, view })
     }
 }
 
 /// Rows that passed [`RayRows::check`]: every one is a ray, normalised (by [`Ray::new`],
 /// the same bits as [`rays_from_rows`]) when it is traced, never stored.
 #[derive(Clone, Copy, Debug)]
-pub struct CheckedRays<'a>(RayRows<'a>);
+pub struct CheckedRays<'a> {
+    rows: RayRows<'a>,
+    /// The synthetic camera of [`PinholeSpans`], when the rows are such a bundle.
+    view: Option<Camera>,
+}
 
 impl CheckedRays<'_> {
     pub fn len(&self) -> usize {
-        self.0.len
+        self.rows.len
     }
 
     pub fn is_empty(&self) -> bool {
-        self.0.len == 0
+        self.rows.len == 0
     }
 
     /// Ray `i`. `None` only if the numbers changed since the check (memory that another
@@ -429,7 +461,7 @@ impl CheckedRays<'_> {
     /// during the call); the tracers then count the ray as missing the volume.
     #[inline]
     pub fn ray(&self, i: usize) -> Option<Ray> {
-        ray_of_row(self.0.row(i)).ok()
+        ray_of_row(self.rows.row(i)).ok()
     }
 }
 
@@ -439,6 +471,9 @@ trait RaySource: Sync {
     fn get(&self, i: usize) -> Option<Ray>;
     /// Ray `i`'s origin and its direction as given (not normalised).
     fn row(&self, i: usize) -> ([f64; 3], [f64; 3]);
+    /// The synthetic camera of [`PinholeSpans`] when the rays are a bundle it can cull
+    /// (at least [`TRACE_CULL_MIN_RAYS`] of them).
+    fn view(&self) -> Option<Camera>;
 }
 
 impl RaySource for [Ray] {
@@ -453,6 +488,19 @@ impl RaySource for [Ray] {
     fn row(&self, i: usize) -> ([f64; 3], [f64; 3]) {
         (self[i].origin, self[i].dir)
     }
+    fn view(&self) -> Option<Camera> {
+        let n = self.len();
+        if n < TRACE_CULL_MIN_RAYS {
+            return None;
+        }
+        let bundle = Bundle::sample(n, |i| self.row(i))?;
+        let widest = self
+            .par_iter()
+            .with_min_len(4096)
+            .map(|r| bundle.tangent(r.origin, r.dir))
+            .reduce(|| 0.0, f64::max);
+        bundle.camera(widest)
+    }
 }
 
 impl RaySource for CheckedRays<'_> {
@@ -465,8 +513,11 @@ impl RaySource for CheckedRays<'_> {
     }
     #[inline(always)]
     fn row(&self, i: usize) -> ([f64; 3], [f64; 3]) {
-        let r = self.0.row(i);
+        let r = self.rows.row(i);
         ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
+    }
+    fn view(&self) -> Option<Camera> {
+        self.view
     }
 }
 
@@ -541,52 +592,13 @@ impl PinholeSpans {
     /// `None` (no culling) for the sampling methods, fewer than [`TRACE_CULL_MIN_RAYS`]
     /// rays, rays of more than one origin, or rays not within 60 degrees of their mean.
     fn new<S: RaySource + ?Sized>(prepared: &Prepared<'_>, rays: &S) -> Option<PinholeSpans> {
-        const CHUNK: usize = 4096;
         let boxes = prepared.cull_boxes.as_ref()?;
         let n = rays.count();
         if n < TRACE_CULL_MIN_RAYS {
             return None;
         }
-        let (eye, _) = rays.row(0);
-        // The view: the mean of up to 4096 evenly spaced rays' unit directions (any
-        // direction inside the bundle will do; the pass below checks every ray against it).
-        let step = n.div_ceil(4096);
-        let mut sum = [0.0; 3];
-        for i in (0..n).step_by(step) {
-            sum = add(sum, rays.get(i)?.dir);
-        }
-        let forward = normalize(sum)?;
-        // Up: the world axis least along the view (never parallel to it).
-        let a = (0..3)
-            .min_by(|&i, &j| forward[i].abs().total_cmp(&forward[j].abs()))
-            .unwrap_or(2);
-        let hint = std::array::from_fn(|k| if k == a { 1.0 } else { 0.0 });
-        let target = add(eye, forward);
-        let basis =
-            Camera::look_at(eye, target, hint, Projection::Perspective { fov_deg: 90.0 }).ok()?;
-        // One pass over every ray: the same origin, within 60 degrees of the view
-        // (`d . f >= |d| / 2`, squared: no square root), and the widest ray's tangent
-        // `max(|d . right|, |d . up|) / (d . f)`, which a square view must reach (all of
-        // it invariant to `|d|`, so the rows are read as given); +inf when a ray fails.
-        let widest = (0..n)
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .map(|i| {
-                let (o, d) = rays.row(i);
-                let z = dot(d, basis.forward);
-                if o != eye || !(z > 0.0 && 4.0 * z * z >= dot(d, d)) {
-                    return f64::INFINITY;
-                }
-                dot(d, basis.right).abs().max(dot(d, basis.up).abs()) / z
-            })
-            .reduce(|| 0.0, f64::max);
-        if !widest.is_finite() {
-            return None;
-        }
-        let tan_half = (widest * (1.0 + 1e-6)).max(1e-9);
-        let fov_deg = 2.0 * tan_half.atan().to_degrees();
-        let camera =
-            Camera::look_at(eye, target, hint, Projection::Perspective { fov_deg }).ok()?;
+        let camera = rays.view()?;
+        // About one pixel per ray: a square view's rays meet tiles of its own size.
         let side = ((n as f64).sqrt() as usize).clamp(64, 4096);
         let spans = TileSpans::new(boxes, &prepared.grid, &camera, side, side);
         Some(PinholeSpans {
@@ -609,6 +621,75 @@ impl PinholeSpans {
             }
             _ => Span::ALL,
         }
+    }
+}
+
+/// The view of a bundle of rays from one point, found before the pass over every ray
+/// that decides whether [`PinholeSpans`] can cull them ([`Bundle::tangent`]).
+#[derive(Clone, Copy, Debug)]
+struct Bundle {
+    /// At row 0's origin, looking along the mean of up to 4096 evenly spaced rows' unit
+    /// directions (any direction inside the bundle will do: every ray is checked against
+    /// it); `right` and `up` span the image plane.
+    basis: Camera,
+    hint: [f64; 3],
+}
+
+impl Bundle {
+    /// `None` when a sampled row is not a ray or the sampled directions cancel out.
+    fn sample(n: usize, row: impl Fn(usize) -> ([f64; 3], [f64; 3])) -> Option<Bundle> {
+        let (eye, _) = row(0);
+        let mut sum = [0.0; 3];
+        for i in (0..n).step_by(n.div_ceil(4096).max(1)) {
+            let (o, d) = row(i);
+            sum = add(sum, Ray::new(o, d)?.dir);
+        }
+        let forward = normalize(sum)?;
+        // Up: the world axis least along the view (never parallel to it).
+        let a = (0..3)
+            .min_by(|&i, &j| forward[i].abs().total_cmp(&forward[j].abs()))
+            .unwrap_or(2);
+        let hint = std::array::from_fn(|k| if k == a { 1.0 } else { 0.0 });
+        let basis = Camera::look_at(
+            eye,
+            add(eye, forward),
+            hint,
+            Projection::Perspective { fov_deg: 90.0 },
+        )
+        .ok()?;
+        Some(Bundle { basis, hint })
+    }
+
+    /// The tangent a square view must reach to hold the ray `o + t d`:
+    /// `max(|d . right|, |d . up|) / (d . forward)`, invariant to `|d|` (so rows are read
+    /// as given); `+inf` when the ray leaves another point or is more than 60 degrees off
+    /// the view (`d . f >= |d| / 2`, squared: no square root).
+    #[inline]
+    fn tangent(&self, o: [f64; 3], d: [f64; 3]) -> f64 {
+        let b = &self.basis;
+        let z = dot(d, b.forward);
+        if o != b.eye || !(z > 0.0 && 4.0 * z * z >= dot(d, d)) {
+            return f64::INFINITY;
+        }
+        dot(d, b.right).abs().max(dot(d, b.up).abs()) / z
+    }
+
+    /// The synthetic camera: a square view just wider than the widest ray.
+    fn camera(&self, widest: f64) -> Option<Camera> {
+        if !widest.is_finite() {
+            return None;
+        }
+        let tan_half = (widest * (1.0 + 1e-6)).max(1e-9);
+        let fov_deg = 2.0 * tan_half.atan().to_degrees();
+        let b = &self.basis;
+        let target = add(b.eye, b.forward);
+        Camera::look_at(
+            b.eye,
+            target,
+            self.hint,
+            Projection::Perspective { fov_deg },
+        )
+        .ok()
     }
 }
 

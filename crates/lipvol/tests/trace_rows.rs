@@ -107,7 +107,7 @@ fn interleaved_and_separate_rows_trace_as_rays_do() {
 fn one_row_broadcasts_to_every_ray() {
     let mut rng = Rng(77);
     let scene = scene(&mut rng);
-    let rows = random_rows(&scene, &mut rng, 5000);
+    let rows = random_rows(&scene, &mut rng, 20000); // enough to cull the pinhole
     let directions: Vec<f64> = rows.iter().flat_map(|r| [r[3], r[4], r[5]]).collect();
     let origins: Vec<f64> = rows.iter().flat_map(|r| [r[0], r[1], r[2]]).collect();
     // One origin for all (a pinhole), and one direction for all (a parallel bundle).
