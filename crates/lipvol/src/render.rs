@@ -461,7 +461,10 @@ impl CheckedRays<'_> {
     /// during the call); the tracers then count the ray as missing the volume.
     #[inline]
     pub fn ray(&self, i: usize) -> Option<Ray> {
-        ray_of_row(self.rows.row(i)).ok()
+        // `Ray::new` alone: the row's numbers were found finite, and it still refuses a
+        // non-finite origin or length (so also a NaN or infinite component written since).
+        let r = self.rows.row(i);
+        Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]])
     }
 }
 
