@@ -58,17 +58,27 @@ def main():
         t = r.trace(o, d, a.iso, method=m, threads=a.threads)
         same = np.array_equal(t.astype(np.float32).reshape(n, n), res.depth)
         print(f"{m}: trace == render depth (float32): {same}")
+    stats = {}
     for _ in range(a.repeat):
         for m in methods:
             clock(("render", m), lambda: r.render(a.iso, camera=cam, width=n, height=n, method=m, threads=a.threads))
-            clock(("trace", m), lambda: r.trace(o, d, a.iso, method=m, threads=a.threads))
+            _, s = clock(("trace", m), lambda: r.trace(o, d, a.iso, method=m, threads=a.threads, return_stats=True))
+            for k in ("rays_ms", "trace_ms"):
+                stats.setdefault((k, m), []).append(s[k])
         if a.miss:
             clock(("miss", methods[0]), lambda: r.trace(mo, md, a.iso, method=methods[0], threads=a.threads))
     med = {k: statistics.median(v) for k, v in times.items()}
     print(f"{a.volume} iso {a.iso} {n}x{n}, {a.threads} threads, median of {a.repeat} (ms)")
     for m in methods:
         rr, tt = med[("render", m)], med[("trace", m)]
-        print(f"  {m:12s} render {rr:8.1f}  trace {tt:8.1f}  trace/render {tt / rr:.2f}")
+        # Per round, trace / the render next to it: what load changes least.
+        ratio = statistics.median(t / r_ for t, r_ in zip(times[("trace", m)], times[("render", m)]))
+        rays_ms = statistics.median(stats[("rays_ms", m)])
+        trace_ms = statistics.median(stats[("trace_ms", m)])
+        print(
+            f"  {m:12s} render {rr:8.1f}  trace {tt:8.1f} (rays_ms {rays_ms:.1f}, trace_ms {trace_ms:.1f})"
+            f"  trace/render {tt / rr:.2f}, per round {ratio:.2f}"
+        )
     if a.miss:
         print(f"  {a.miss} miss rays ({methods[0]}): {med[('miss', methods[0])]:.1f}")
 
