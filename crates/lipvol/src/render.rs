@@ -10,10 +10,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::camera::Camera;
+use crate::camera::{Camera, Projection, add, dot, normalize};
 use crate::clip::Clip;
 use crate::crossing::{AllCrossings, Crossing, Segment};
-use crate::cull::{Span, TileSpans};
+use crate::cull::{MAX_BOXES, Span, TileSpans};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
@@ -288,24 +288,240 @@ pub fn render_look(
     Ok(frame)
 }
 
+/// Why a row `(origin xyz, direction xyz)` is not a ray, in [`Error::BadRay`]'s words, or
+/// the ray (its direction normalised by [`Ray::new`]).
+#[inline]
+fn ray_of_row(r: [f64; 6]) -> std::result::Result<Ray, &'static str> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err("origin or direction is not finite");
+    }
+    Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]]).ok_or("direction has zero length")
+}
+
+/// Why a row is not a ray ([`ray_of_row`]'s verdict) without normalising it: a direction
+/// has a length `sqrt(s)` that is finite and > 0 exactly when `s = |d|^2` is (the
+/// components are finite here, so `s` is finite or `+inf`, never NaN; `sqrt` keeps 0 and
+/// `+inf` and maps every other finite `s > 0` to a finite value > 0).
+#[inline]
+fn row_problem(r: [f64; 6]) -> Option<&'static str> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Some("origin or direction is not finite");
+    }
+    let s = r[3] * r[3] + r[4] * r[4] + r[5] * r[5];
+    (!(s.is_finite() && s > 0.0)).then_some("direction has zero length")
+}
+
 /// Validates explicit rays given as `(origin, direction)` rows; zero-length or non-finite
 /// rows are refused with their index.
 pub fn rays_from_rows(rows: &[[f64; 6]]) -> Result<Vec<Ray>> {
     rows.iter()
         .enumerate()
         .map(|(index, r)| {
-            if r.iter().any(|v| !v.is_finite()) {
-                return Err(Error::BadRay {
-                    index,
-                    problem: "origin or direction is not finite".into(),
-                });
-            }
-            Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]]).ok_or(Error::BadRay {
+            ray_of_row(*r).map_err(|problem| Error::BadRay {
                 index,
-                problem: "direction has zero length".into(),
+                problem: problem.into(),
             })
         })
         .collect()
+}
+
+/// Explicit rays read in place from arrays of numbers (a NumPy array's buffer, a .npy
+/// file's values), so that a batch is never copied into rows or `Ray`s: ray `i`'s origin
+/// is `origins[i * origin_stride..][..3]` and its direction
+/// `directions[i * direction_stride..][..3]`. A stride of 0 gives every ray the same row
+/// (one row broadcast to all). Build with [`RayRows::new`], then [`RayRows::check`] them.
+#[derive(Clone, Copy, Debug)]
+pub struct RayRows<'a> {
+    origins: &'a [f64],
+    origin_stride: usize,
+    directions: &'a [f64],
+    direction_stride: usize,
+    len: usize,
+}
+
+impl<'a> RayRows<'a> {
+    /// `len` rays over the two arrays (see the type); `None` when a slice is too short
+    /// for `len` rows at its stride.
+    pub fn new(
+        origins: &'a [f64],
+        origin_stride: usize,
+        directions: &'a [f64],
+        direction_stride: usize,
+        len: usize,
+    ) -> Option<RayRows<'a>> {
+        // Row `len - 1` ends at `(len - 1) * stride + 3`.
+        let fits = |s: &[f64], stride: usize| {
+            len == 0
+                || (len - 1)
+                    .checked_mul(stride)
+                    .and_then(|k| k.checked_add(3))
+                    .is_some_and(|end| end <= s.len())
+        };
+        (fits(origins, origin_stride) && fits(directions, direction_stride)).then_some(RayRows {
+            origins,
+            origin_stride,
+            directions,
+            direction_stride,
+            len,
+        })
+    }
+
+    /// Rows of six numbers, origin xyz then direction xyz (an `(N, 6)` array, as `lipvol
+    /// trace --rays` reads); `None` when the length is not a multiple of 6.
+    pub fn interleaved(rows: &'a [f64]) -> Option<RayRows<'a>> {
+        if !rows.len().is_multiple_of(6) {
+            return None;
+        }
+        let directions = rows.get(3..).unwrap_or(&[]);
+        RayRows::new(rows, 6, directions, 6, rows.len() / 6)
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    #[inline(always)]
+    fn row(&self, i: usize) -> [f64; 6] {
+        let o = &self.origins[i * self.origin_stride..][..3];
+        let d = &self.directions[i * self.direction_stride..][..3];
+        [o[0], o[1], o[2], d[0], d[1], d[2]]
+    }
+
+    /// Checks every row as [`rays_from_rows`] does (finite, a direction of non-zero
+    /// length), in parallel, before anything is traced. The error names the first bad row
+    /// (the smallest index, as the sequential check does) with the same words.
+    ///
+    /// The same pass finds whether the rays form a bundle that [`PinholeSpans`] can cull
+    /// (one origin, within 60 degrees of a view), so that culling costs no pass of its own.
+    pub fn check(self) -> Result<CheckedRays<'a>> {
+        const CHUNK: usize = 4096;
+        let n = self.len;
+        let split = |r: [f64; 6]| ([r[0], r[1], r[2]], [r[3], r[4], r[5]]);
+        let bundle = (n >= TRACE_CULL_MIN_RAYS)
+            .then(|| Bundle::sample(n, |i| split(self.row(i))))
+            .flatten();
+        // Per chunk, in order: its first bad row (it stops there), else the widest
+        // tangent of its rays against the bundle's view.
+        let parts: Vec<(Option<(usize, &'static str)>, f64)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|k| {
+                let mut widest: f64 = 0.0;
+                for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
+                    let r = self.row(i);
+                    if let Some(problem) = row_problem(r) {
+                        return (Some((i, problem)), widest);
+                    }
+                    if let Some(b) = &bundle {
+                        let (o, d) = split(r);
+                        widest = widest.max(b.tangent(o, d));
+                    }
+                }
+                (None, widest)
+            })
+            .collect();
+        let mut widest: f64 = 0.0;
+        for (bad, w) in parts {
+            if let Some((index, problem)) = bad {
+                return Err(Error::BadRay {
+                    index,
+                    problem: problem.into(),
+                });
+            }
+            widest = widest.max(w);
+        }
+        let view = bundle.and_then(|b| b.camera(widest));
+        Ok(CheckedRays { rows: self, view })
+    }
+}
+
+/// Rows that passed [`RayRows::check`]: every one is a ray, normalised (by [`Ray::new`],
+/// the same bits as [`rays_from_rows`]) when it is traced, never stored.
+#[derive(Clone, Copy, Debug)]
+pub struct CheckedRays<'a> {
+    rows: RayRows<'a>,
+    /// The synthetic camera of [`PinholeSpans`], when the rows are such a bundle.
+    view: Option<Camera>,
+}
+
+impl CheckedRays<'_> {
+    pub fn len(&self) -> usize {
+        self.rows.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rows.len == 0
+    }
+
+    /// Ray `i`. `None` only if the numbers changed since the check (memory that another
+    /// thread writes while it is traced, e.g. a NumPy array modified by Python code
+    /// during the call); the tracers then count the ray as missing the volume.
+    #[inline]
+    pub fn ray(&self, i: usize) -> Option<Ray> {
+        // `Ray::new` alone: the row's numbers were found finite, and it still refuses a
+        // non-finite origin or length (so also a NaN or infinite component written since).
+        let r = self.rows.row(i);
+        Ray::new([r[0], r[1], r[2]], [r[3], r[4], r[5]])
+    }
+}
+
+/// Explicit rays by index: a slice of [`Ray`]s, or checked rows read in place.
+trait RaySource: Sync {
+    fn count(&self) -> usize;
+    fn get(&self, i: usize) -> Option<Ray>;
+    /// Ray `i`'s origin and its direction as given (not normalised).
+    fn row(&self, i: usize) -> ([f64; 3], [f64; 3]);
+    /// The synthetic camera of [`PinholeSpans`] when the rays are a bundle it can cull
+    /// (at least [`TRACE_CULL_MIN_RAYS`] of them).
+    fn view(&self) -> Option<Camera>;
+}
+
+impl RaySource for [Ray] {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn get(&self, i: usize) -> Option<Ray> {
+        Some(self[i])
+    }
+    #[inline(always)]
+    fn row(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        (self[i].origin, self[i].dir)
+    }
+    fn view(&self) -> Option<Camera> {
+        let n = self.len();
+        if n < TRACE_CULL_MIN_RAYS {
+            return None;
+        }
+        let bundle = Bundle::sample(n, |i| self.row(i))?;
+        let widest = self
+            .par_iter()
+            .with_min_len(4096)
+            .map(|r| bundle.tangent(r.origin, r.dir))
+            .reduce(|| 0.0, f64::max);
+        bundle.camera(widest)
+    }
+}
+
+impl RaySource for CheckedRays<'_> {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn get(&self, i: usize) -> Option<Ray> {
+        self.ray(i)
+    }
+    #[inline(always)]
+    fn row(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let r = self.rows.row(i);
+        ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
+    }
+    fn view(&self) -> Option<Camera> {
+        self.view
+    }
 }
 
 /// First-hit distances of explicit rays (`+inf` for a miss), in parallel.
@@ -334,46 +550,231 @@ pub fn trace_clipped(
     clip: &Clip,
     control: &Control<'_>,
 ) -> Result<(Vec<f64>, RenderStats)> {
-    const CHUNK: usize = 4096;
-    let cancelled = || {
-        control
-            .cancel
-            .map(|c| c.load(Ordering::Relaxed))
-            .unwrap_or(false)
-    };
-    let parts: Vec<(Vec<f64>, RenderStats)> = rays
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            let mut stats = RenderStats::default();
-            if cancelled() {
-                return (Vec::new(), stats);
+    trace_source(prepared, rays, clip, control)
+}
+
+/// [`trace_clipped`] of rays read in place ([`RayRows`]): the same distances, bit for bit.
+pub fn trace_rows_clipped(
+    prepared: &Prepared<'_>,
+    rays: &CheckedRays<'_>,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(Vec<f64>, RenderStats)> {
+    trace_source(prepared, rays, clip, control)
+}
+
+/// The fewest explicit rays that [`PinholeSpans`] culls: projecting the active boxes (up to
+/// [`MAX_BOXES`] of them, on one thread) costs about what culling saves on fewer rays.
+pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
+
+/// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point:
+/// every perspective camera's primary rays, or any batch given one origin row. Such rays
+/// are the primary rays of a pinhole camera at that point, whatever produced them, so the
+/// same tiles and the same proof serve: a synthetic camera looks along the rays' mean
+/// direction with a field of view just wider than the widest ray (every ray within 60
+/// degrees of it, or no culling), its image about one pixel per ray; each ray's tile is
+/// found from its direction, and the ray is cut to that tile's interval.
+///
+/// **Why it is exact.** A ray `x(t) = e + t d` (`|d| = 1`, `t >= 0`) from the camera's eye
+/// is the camera's primary ray through the image position `(fx, fy)` of `e + d`, the
+/// position every point of it projects to; [`crate::cull`]'s argument holds for a primary
+/// ray through any position inside a tile's pixels (it covers sub-pixel samples), with
+/// the ray parameter the world distance from the eye along the unit direction, which is
+/// the traced `t`. That argument's margin (the one-cell padding of each active box, next
+/// to rounding of relative `1e-15`) also absorbs that `(fx, fy)` is computed from
+/// `e + d` rather than from the exact direction. Rays go forward of the camera (`d .
+/// forward >= 0.5`), so boxes behind the eye are rightly dropped. A position outside the
+/// image (rounding at its rim) is not culled.
+struct PinholeSpans {
+    camera: Camera,
+    side: usize,
+    spans: TileSpans,
+}
+
+impl PinholeSpans {
+    /// `None` (no culling) for the sampling methods, fewer than [`TRACE_CULL_MIN_RAYS`]
+    /// rays, rays of more than one origin, or rays not within 60 degrees of their mean.
+    fn new<S: RaySource + ?Sized>(prepared: &Prepared<'_>, rays: &S) -> Option<PinholeSpans> {
+        let boxes = prepared.cull_boxes.as_ref()?;
+        let n = rays.count();
+        if n < TRACE_CULL_MIN_RAYS {
+            return None;
+        }
+        let camera = rays.view()?;
+        // About one pixel per ray: a square view's rays meet tiles of its own size.
+        let side = ((n as f64).sqrt() as usize).clamp(64, 4096);
+        let spans = TileSpans::new(boxes, &prepared.grid, &camera, side, side);
+        Some(PinholeSpans {
+            camera,
+            side,
+            spans,
+        })
+    }
+
+    /// The interval `ray` (one of the batch) is cut to.
+    #[inline]
+    fn span(&self, ray: &Ray) -> Span {
+        let side = self.side as f64;
+        match self
+            .camera
+            .project(add(self.camera.eye, ray.dir), self.side, self.side)
+        {
+            Some((fx, fy, _)) if fx >= 0.0 && fy >= 0.0 && fx < side && fy < side => {
+                self.spans.span(fx as usize, fy as usize)
             }
-            let t = chunk
-                .iter()
-                .map(|r| match cut(prepared, clip, r) {
-                    None => {
-                        stats.add(&RayLog::new(), false, false, 0.0);
-                        f64::INFINITY
-                    }
-                    Some(iray) => {
+            _ => Span::ALL,
+        }
+    }
+}
+
+/// The view of a bundle of rays from one point, found before the pass over every ray
+/// that decides whether [`PinholeSpans`] can cull them ([`Bundle::tangent`]).
+#[derive(Clone, Copy, Debug)]
+struct Bundle {
+    /// At row 0's origin, looking along the mean of up to 4096 evenly spaced rows' unit
+    /// directions (any direction inside the bundle will do: every ray is checked against
+    /// it); `right` and `up` span the image plane.
+    basis: Camera,
+    hint: [f64; 3],
+}
+
+impl Bundle {
+    /// `None` when a sampled row is not a ray or the sampled directions cancel out.
+    fn sample(n: usize, row: impl Fn(usize) -> ([f64; 3], [f64; 3])) -> Option<Bundle> {
+        let (eye, _) = row(0);
+        let mut sum = [0.0; 3];
+        for i in (0..n).step_by(n.div_ceil(4096).max(1)) {
+            let (o, d) = row(i);
+            sum = add(sum, Ray::new(o, d)?.dir);
+        }
+        let forward = normalize(sum)?;
+        // Up: the world axis least along the view (never parallel to it).
+        let a = (0..3)
+            .min_by(|&i, &j| forward[i].abs().total_cmp(&forward[j].abs()))
+            .unwrap_or(2);
+        let hint = std::array::from_fn(|k| if k == a { 1.0 } else { 0.0 });
+        let basis = Camera::look_at(
+            eye,
+            add(eye, forward),
+            hint,
+            Projection::Perspective { fov_deg: 90.0 },
+        )
+        .ok()?;
+        Some(Bundle { basis, hint })
+    }
+
+    /// The tangent a square view must reach to hold the ray `o + t d`:
+    /// `max(|d . right|, |d . up|) / (d . forward)`, invariant to `|d|` (so rows are read
+    /// as given); `+inf` when the ray leaves another point or is more than 60 degrees off
+    /// the view (`d . f >= |d| / 2`, squared: no square root).
+    #[inline]
+    fn tangent(&self, o: [f64; 3], d: [f64; 3]) -> f64 {
+        let b = &self.basis;
+        let z = dot(d, b.forward);
+        if o != b.eye || !(z > 0.0 && 4.0 * z * z >= dot(d, d)) {
+            return f64::INFINITY;
+        }
+        dot(d, b.right).abs().max(dot(d, b.up).abs()) / z
+    }
+
+    /// The synthetic camera: a square view just wider than the widest ray.
+    fn camera(&self, widest: f64) -> Option<Camera> {
+        if !widest.is_finite() {
+            return None;
+        }
+        let tan_half = (widest * (1.0 + 1e-6)).max(1e-9);
+        let fov_deg = 2.0 * tan_half.atan().to_degrees();
+        let b = &self.basis;
+        let target = add(b.eye, b.forward);
+        Camera::look_at(
+            b.eye,
+            target,
+            self.hint,
+            Projection::Perspective { fov_deg },
+        )
+        .ok()
+    }
+}
+
+/// The pinhole culling of `rays` unless `control` turns culling off.
+fn pinhole<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    control: &Control<'_>,
+) -> Option<PinholeSpans> {
+    if control.no_culling {
+        return None;
+    }
+    PinholeSpans::new(prepared, rays)
+}
+
+/// Ray `i` of `rays` in index space, cut to `clip` and to its culling interval: `Err(true)`
+/// when culled, `Err(false)` when it misses the volume or the kept region.
+#[inline]
+fn prepare_ray<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    i: usize,
+    clip: &Clip,
+    spans: Option<&PinholeSpans>,
+) -> std::result::Result<IndexRay, bool> {
+    let r = rays.get(i).ok_or(false)?;
+    let span = spans.map_or(Span::ALL, |s| s.span(&r));
+    if span.is_empty() {
+        return Err(true);
+    }
+    let iray = cut(prepared, clip, &r).ok_or(false)?;
+    iray.narrowed(span.t0, span.t1).ok_or(true)
+}
+
+/// Whether `control` asks the work to stop.
+fn cancelled(control: &Control<'_>) -> bool {
+    control
+        .cancel
+        .map(|c| c.load(Ordering::Relaxed))
+        .unwrap_or(false)
+}
+
+fn trace_source<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(Vec<f64>, RenderStats)> {
+    const CHUNK: usize = 4096;
+    // Each chunk writes its own part of the output; the chunks' statistics are merged in
+    // ray order afterwards, so the sums do not depend on the scheduling.
+    let spans = pinhole(prepared, rays, control);
+    let mut out = vec![f64::INFINITY; rays.count()];
+    let parts: Vec<RenderStats> = out
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(k, chunk)| {
+            let mut stats = RenderStats::default();
+            if cancelled(control) {
+                return stats;
+            }
+            for (j, t) in chunk.iter_mut().enumerate() {
+                match prepare_ray(prepared, rays, k * CHUNK + j, clip, spans.as_ref()) {
+                    Err(false) => stats.add(&RayLog::new(), false, false, 0.0),
+                    Err(true) => stats.add_culled(),
+                    Ok(iray) => {
                         let mut log = RayLog::new();
                         let hit = prepared.first_hit(&iray, &mut log);
                         stats.add(&log, true, hit.is_some(), iray.cells_per_t);
-                        hit.unwrap_or(f64::INFINITY)
+                        *t = hit.unwrap_or(f64::INFINITY);
                     }
-                })
-                .collect();
-            (t, stats)
+                }
+            }
+            stats
         })
         .collect();
-    if cancelled() {
+    if cancelled(control) {
         return Err(Error::Interrupted);
     }
-    let mut out = Vec::with_capacity(rays.len());
     let mut stats = RenderStats::default();
-    for (t, s) in parts {
-        out.extend(t);
-        stats.merge(&s);
+    for s in &parts {
+        stats.merge(s);
     }
     Ok((out, stats))
 }
@@ -398,38 +799,59 @@ pub fn trace_crossings_clipped(
     clip: &Clip,
     control: &Control<'_>,
 ) -> Result<(RayCrossings, RenderStats)> {
+    crossings_source(prepared, rays, clip, control)
+}
+
+/// [`trace_crossings_clipped`] of rays read in place ([`RayRows`]).
+pub fn trace_crossings_rows_clipped(
+    prepared: &Prepared<'_>,
+    rays: &CheckedRays<'_>,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(RayCrossings, RenderStats)> {
+    crossings_source(prepared, rays, clip, control)
+}
+
+fn crossings_source<S: RaySource + ?Sized>(
+    prepared: &Prepared<'_>,
+    rays: &S,
+    clip: &Clip,
+    control: &Control<'_>,
+) -> Result<(RayCrossings, RenderStats)> {
     const CHUNK: usize = 1024;
-    let cancelled = || {
-        control
-            .cancel
-            .map(|c| c.load(Ordering::Relaxed))
-            .unwrap_or(false)
-    };
-    let parts: Vec<Result<(RayCrossings, RenderStats)>> = rays
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(k, chunk)| {
+    let n = rays.count();
+    let spans = pinhole(prepared, rays, control);
+    let parts: Vec<Result<(RayCrossings, RenderStats)>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|k| {
             let mut stats = RenderStats::default();
             let mut out = Vec::new();
-            if cancelled() {
+            if cancelled(control) {
                 return Ok((out, stats));
             }
             let mut sink = AllCrossings::default();
-            for (j, r) in chunk.iter().enumerate() {
-                let Some(iray) = cut(prepared, clip, r) else {
-                    stats.add(&RayLog::new(), false, false, 0.0);
-                    continue;
+            for i in k * CHUNK..((k + 1) * CHUNK).min(n) {
+                let iray = match prepare_ray(prepared, rays, i, clip, spans.as_ref()) {
+                    Ok(iray) => iray,
+                    Err(false) => {
+                        stats.add(&RayLog::new(), false, false, 0.0);
+                        continue;
+                    }
+                    Err(true) => {
+                        stats.add_culled();
+                        continue;
+                    }
                 };
                 let mut log = RayLog::new();
                 sink.crossings.clear();
                 prepared.crossings(&iray, &Segment::WHOLE, &mut sink, &mut log)?;
                 stats.add(&log, true, !sink.crossings.is_empty(), iray.cells_per_t);
-                out.extend(sink.crossings.iter().map(|c| (k * CHUNK + j, *c)));
+                out.extend(sink.crossings.iter().map(|c| (i, *c)));
             }
             Ok((out, stats))
         })
         .collect();
-    if cancelled() {
+    if cancelled(control) {
         return Err(Error::Interrupted);
     }
     let mut out = Vec::new();
