@@ -24,11 +24,21 @@ fn main() {
     let volume = generate::blobs_u8([side; 3], 2).expect("blobs");
     let t = Instant::now();
     let hierarchy = with_volume!(&volume, v => Hierarchy::build(&Field::new(v)));
-    println!("blobs{side}: hierarchy {:.0} ms, {} finest nodes", 1e3 * t.elapsed().as_secs_f64(), hierarchy.levels[0].len());
+    println!(
+        "blobs{side}: hierarchy {:.0} ms, {} finest nodes",
+        1e3 * t.elapsed().as_secs_f64(),
+        hierarchy.levels[0].len()
+    );
     let isos: Vec<f64> = (0..36).map(|i| 120.0 + 80.0 * i as f64 / 35.0).collect();
-    let (mut map_ms, mut box_ms) = (Vec::new(), Vec::new());
+    let (mut map_ms, mut ref_ms, mut box_ms) = (Vec::new(), Vec::new(), Vec::new());
     for &iso in &isos {
         let set = IsoSet::one(iso);
+        // The old build and the new one alternate, so that both see the same load.
+        let t = Instant::now();
+        let old = LeapMap::build_reference(&hierarchy, set.clone());
+        ref_ms.push(1e3 * t.elapsed().as_secs_f64());
+        std::hint::black_box(&old);
+        drop(old);
         let t = Instant::now();
         let map = LeapMap::build(&hierarchy, set.clone());
         map_ms.push(1e3 * t.elapsed().as_secs_f64());
@@ -45,9 +55,12 @@ fn main() {
         prep_ms.push(1e3 * p.build_seconds);
     }
     println!(
-        "p50 ms over {} thresholds: LeapMap::build {:.2}, ActiveBoxes::build {:.2}, prepare (build_per_iso_ms) {:.2}",
+        "p50 ms over {} thresholds (min): LeapMap::build_reference {:.2} ({:.2}), LeapMap::build {:.2} ({:.2}), ActiveBoxes::build {:.2}, prepare (build_per_iso_ms) {:.2}",
         isos.len(),
+        p50(&mut ref_ms),
+        ref_ms[0],
         p50(&mut map_ms),
+        map_ms[0],
         p50(&mut box_ms),
         p50(&mut prep_ms)
     );

@@ -24,7 +24,10 @@
 //! proven empty or visited.
 //!
 //! Cost and memory: one byte per node (1/64 byte per cell, 1.6% of a `u8` volume); the build
-//! is one parallel pass over the node ranges and two sequential raster passes.
+//! is one parallel pass over the planes of node ranges (the range test and the exact 2-D
+//! distance inside each plane) and one sweep each way over the planes, each step of it a
+//! vectorisable pass over a whole plane (the transform is separable: [`plane_transform`],
+//! [`sweep_planes`]).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -62,10 +65,64 @@ pub struct LeapMap {
 
 impl LeapMap {
     /// Builds the map for `isos` from the finest stored level of `hierarchy`.
+    ///
+    /// One parallel pass per plane of nodes finds the active nodes (their range test), the
+    /// plane's box of them, and the plane's exact 2-D chessboard distance
+    /// ([`plane_transform`]); one sequential sweep each way over the planes, each step a
+    /// vectorisable pass over a whole plane, makes it 3-D ([`sweep_planes`]); the active
+    /// bits of the cell masks come from the finished map (`D = 0` exactly at the active
+    /// nodes) in parallel. The result equals [`LeapMap::build_reference`]'s bit for bit.
     pub fn build(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
         let start = Instant::now();
         let level = &hierarchy.levels[0];
         // Cell masks are 64 bits: one per cell of a 4^3-cell node.
+        assert_eq!(
+            level.shift, 2,
+            "the leap map needs a hierarchy of 4^3-cell nodes"
+        );
+        let dims = level.dims;
+        let plane = dims[0] * dims[1];
+        let mut dist = vec![CAP; level.len()];
+        // The single-value test without the set's length check per node.
+        let boxes: Vec<Option<NodeBox>> = if isos.len() == 1 {
+            let t = isos.values()[0];
+            planes_pass(&mut dist, dims, |i| {
+                let (lo, hi) = level.range(i);
+                lo <= t && t <= hi
+            })
+        } else {
+            planes_pass(&mut dist, dims, |i| {
+                let (lo, hi) = level.range(i);
+                isos.any_in(lo, hi)
+            })
+        };
+        let nodes = boxes.into_iter().flatten().reduce(NodeBox::hull);
+        let active_box = nodes.map(|b| b.padded_cells(level.shift, hierarchy.cell_dims));
+        if plane > 0 {
+            sweep_planes(&mut dist, dims);
+        }
+        let masks = CellMasks::from_zeros(&dist);
+        let cd = hierarchy.cell_dims;
+        LeapMap {
+            isos,
+            shift: level.shift,
+            dims,
+            cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
+            dist,
+            active_box,
+            masks,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The build before the separable transform (issue 10's first leap map): occupancy in
+    /// parallel, then the active box, the masks' bits and the 3-D two-pass chamfer of
+    /// `distance`, each sequential. Kept as the oracle [`LeapMap::build`] is tested against
+    /// and for timing the two in one run (`examples/leap_build.rs`).
+    #[doc(hidden)]
+    pub fn build_reference(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
+        let start = Instant::now();
+        let level = &hierarchy.levels[0];
         assert_eq!(
             level.shift, 2,
             "the leap map needs a hierarchy of 4^3-cell nodes"
@@ -237,6 +294,28 @@ impl CellMasks {
                 active[i >> 6] |= 1 << (i & 63);
             }
         }
+        CellMasks::with_bits(active)
+    }
+
+    /// The same from the finished map (0 exactly at the active nodes), the bits in
+    /// parallel.
+    fn from_zeros(dist: &[u8]) -> CellMasks {
+        let mut active = vec![0u64; dist.len().div_ceil(64)];
+        active
+            .par_chunks_mut(1024)
+            .zip(dist.par_chunks(64 * 1024))
+            .for_each(|(words, d)| {
+                for (w, c) in words.iter_mut().zip(d.chunks(64)) {
+                    *w = c
+                        .iter()
+                        .enumerate()
+                        .fold(0u64, |m, (i, &v)| m | ((v == 0) as u64) << i);
+                }
+            });
+        CellMasks::with_bits(active)
+    }
+
+    fn with_bits(active: Vec<u64>) -> CellMasks {
         let mut ranks = Vec::with_capacity(active.len());
         let mut n = 0u32;
         for w in &active {
@@ -313,6 +392,212 @@ fn padded_active_box(
     })
 }
 
+/// Nodes `[lo, hi)` per axis holding the active nodes of a part of the grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct NodeBox {
+    lo: [usize; 3],
+    hi: [usize; 3],
+}
+
+impl NodeBox {
+    fn hull(self, o: NodeBox) -> NodeBox {
+        NodeBox {
+            lo: std::array::from_fn(|a| self.lo[a].min(o.lo[a])),
+            hi: std::array::from_fn(|a| self.hi[a].max(o.hi[a])),
+        }
+    }
+
+    /// The cells of the nodes grown by one cell on every side, clipped to the grid (what
+    /// [`LeapMap::clip`] needs; see there).
+    fn padded_cells(self, shift: u32, cell_dims: [usize; 3]) -> ([i64; 3], [i64; 3]) {
+        let mut l = [0i64; 3];
+        let mut h = [0i64; 3];
+        for a in 0..3 {
+            l[a] = ((self.lo[a] << shift) as i64 - 1).max(0);
+            h[a] = (((self.hi[a] << shift) + 1).min(cell_dims[a])) as i64;
+        }
+        (l, h)
+    }
+}
+
+/// The parallel pass over the planes of nodes: every plane of `d` (`dims` nodes, x
+/// fastest) becomes the capped 2-D chessboard distance, inside the plane, to its nodes
+/// for which `active(index)` holds; returns each plane's box of active nodes.
+fn planes_pass(
+    d: &mut [u8],
+    dims: [usize; 3],
+    active: impl Fn(usize) -> bool + Sync,
+) -> Vec<Option<NodeBox>> {
+    let plane = dims[0] * dims[1];
+    if plane == 0 {
+        return Vec::new();
+    }
+    d.par_chunks_mut(plane)
+        .enumerate()
+        .map(|(z, p)| plane_transform(p, [dims[0], dims[1]], z, |j| active(z * plane + j)))
+        .collect()
+}
+
+/// One plane of [`planes_pass`] (`z` its index, `active(j)` the test of its node `j`).
+///
+/// **Rows.** In a row, the distance to the nearest active node is the exact 1-D
+/// transform `D1(x) = min over active x' of |x - x'|`: a forward sweep
+/// `F(x) = min(occ(x), F(x - 1) + 1)` and a backward one over it.
+///
+/// **Rows to the plane.** Let `D2(x, y)` be the distance to the plane's active nodes,
+/// `max(|x - x'|, |y - y'|)` minimised over them, and `F(x, y)` the same over the active
+/// nodes of rows `y' <= y` only. A node of a row `y' < y` is at distance
+/// `max(|x - x'|, y - y')` from `(x, y)`, and over the three neighbours `x + e`, `|e| <= 1`,
+/// of `(x, y - 1)`
+///
+/// ```text
+/// min_e max(|x + e - x'|, y - 1 - y') + 1 = max(max(|x - x'| - 1, 0), y - 1 - y') + 1
+///                                        = max(|x - x'|, y - y')      (as y - y' >= 1)
+/// ```
+///
+/// so `F(x, y) = min(D1(x, y), min_e F(x + e, y - 1) + 1)`, exactly. The backward sweep,
+/// `B(y) = min(F(y), min_e B(x + e, y + 1) + 1)` run over `F` in place, ends as `D2`: it
+/// is at most `F` and at most the same sweep over `D1` alone (which gives the distance to
+/// the rows `y' >= y`, as above), so at most `D2`; and never below it, since `F >= D2` and
+/// `D2` changes by at most 1 between neighbours. Every `+ 1` saturates at
+/// [`CAP`], and `min(a, CAP)` commutes with `min` and with a saturating `+ 1`, so every
+/// value is the distance capped at `CAP`. A sweep step is a pass over a whole row
+/// (vectorised); only the 1-D row sweeps are sequential per node.
+fn plane_transform(
+    p: &mut [u8],
+    [nx, ny]: [usize; 2],
+    z: usize,
+    active: impl Fn(usize) -> bool,
+) -> Option<NodeBox> {
+    let mut bx: Option<NodeBox> = None;
+    for (y, row) in p.chunks_mut(nx).enumerate() {
+        let base = y * nx;
+        let mut left = CAP;
+        for (x, v) in row.iter_mut().enumerate() {
+            left = if active(base + x) {
+                0
+            } else {
+                left.saturating_add(1)
+            };
+            *v = left;
+        }
+        // Before the row's first active node the forward sweep left CAP, after its last
+        // the distance to it: the backward sweep needs to run from the last one only.
+        let Some(last) = row.iter().rposition(|&v| v == 0) else {
+            continue;
+        };
+        let first = row.iter().position(|&v| v == 0).unwrap_or(last);
+        let mut right = 0u8;
+        for v in row[..last].iter_mut().rev() {
+            right = (*v).min(right.saturating_add(1));
+            *v = right;
+        }
+        let b = NodeBox {
+            lo: [first, y, z],
+            hi: [last + 1, y + 1, z + 1],
+        };
+        bx = Some(bx.map_or(b, |o| o.hull(b)));
+    }
+    // Nothing active in the plane: it stays CAP (no 2-D sweep can lower it).
+    let bx = bx?;
+    for y in 1..ny {
+        let (done, rest) = p.split_at_mut(y * nx);
+        relax_row(&done[(y - 1) * nx..], &mut rest[..nx]);
+    }
+    for y in (0..ny.saturating_sub(1)).rev() {
+        let (head, tail) = p.split_at_mut((y + 1) * nx);
+        relax_row(&tail[..nx], &mut head[y * nx..]);
+    }
+    Some(bx)
+}
+
+/// `cur[x] = min(cur[x], min(src[x - 1], src[x], src[x + 1]) + 1)` over the indices that
+/// exist, the `+ 1` saturating.
+#[inline]
+fn relax_row(src: &[u8], cur: &mut [u8]) {
+    let n = src.len();
+    debug_assert_eq!(cur.len(), n);
+    if n == 1 {
+        cur[0] = cur[0].min(src[0].saturating_add(1));
+        return;
+    }
+    cur[0] = cur[0].min(src[0].min(src[1]).saturating_add(1));
+    cur[n - 1] = cur[n - 1].min(src[n - 2].min(src[n - 1]).saturating_add(1));
+    for (((c, &a), &b), &e) in cur[1..n - 1]
+        .iter_mut()
+        .zip(&src[..n - 2])
+        .zip(&src[1..n - 1])
+        .zip(&src[2..])
+    {
+        *c = (*c).min(a.min(b).min(e).saturating_add(1));
+    }
+}
+
+/// `out[x] = min(src[x - 1], src[x], src[x + 1])` over the indices that exist.
+#[inline]
+fn min3_row(src: &[u8], out: &mut [u8]) {
+    let n = src.len();
+    if n == 1 {
+        out[0] = src[0];
+        return;
+    }
+    out[0] = src[0].min(src[1]);
+    out[n - 1] = src[n - 2].min(src[n - 1]);
+    for (((o, &a), &b), &e) in out[1..n - 1]
+        .iter_mut()
+        .zip(&src[..n - 2])
+        .zip(&src[1..n - 1])
+        .zip(&src[2..])
+    {
+        *o = a.min(b).min(e);
+    }
+}
+
+/// Planes to the volume: `d` holds every plane's 2-D distance `D2` ([`plane_transform`])
+/// and ends as the capped 3-D chessboard distance to the active nodes.
+///
+/// The argument of [`plane_transform`] one dimension up: over the nine neighbours
+/// `(x + e, y + f)`, `|e|, |f| <= 1`, of a node of plane `z - 1`, a node `(x', y', z')`
+/// with `z' < z` is at `min max(|x + e - x'|, |y + f - y'|, z - 1 - z') + 1 =
+/// max(|x - x'|, |y - y'|, z - z')`, so with `F` the distance to the nodes of planes
+/// `z' <= z`, `F(z) = min(D2(z), min3x3(F(z - 1)) + 1)`; the backward sweep over `F` adds
+/// the planes `z' > z`. Each step is a 3 x 3 min-filter of the previous plane (rows
+/// first, then across rows) and a min: passes over whole rows.
+fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
+    let [nx, ny, nz] = dims;
+    let plane = nx * ny;
+    let mut rows = vec![CAP; plane];
+    let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
+        for (s, o) in src.chunks(nx).zip(rows.chunks_mut(nx)) {
+            min3_row(s, o);
+        }
+        for (y, c) in cur.chunks_mut(nx).enumerate() {
+            let mid = &rows[y * nx..(y + 1) * nx];
+            let below = if y > 0 {
+                &rows[(y - 1) * nx..y * nx]
+            } else {
+                mid
+            };
+            let above = if y + 1 < ny {
+                &rows[(y + 1) * nx..(y + 2) * nx]
+            } else {
+                mid
+            };
+            for (((v, &a), &b), &e) in c.iter_mut().zip(below).zip(mid).zip(above) {
+                *v = (*v).min(a.min(b).min(e).saturating_add(1));
+            }
+        }
+    };
+    for z in 1..nz {
+        let (done, rest) = d.split_at_mut(z * plane);
+        step(&done[(z - 1) * plane..], &mut rest[..plane], &mut rows);
+    }
+    for z in (0..nz.saturating_sub(1)).rev() {
+        let (head, tail) = d.split_at_mut((z + 1) * plane);
+        step(&tail[..plane], &mut head[z * plane..], &mut rows);
+    }
+}
+
 /// The leap maps of the iso-sets used last, kept by a scene so that returning to a
 /// threshold (a slider dragged back, the next frame of an orbit) rebuilds nothing. The
 /// bytes held are bounded: at most `budget_bytes` of maps (but always the newest one),
@@ -374,6 +659,152 @@ mod tests {
     use super::*;
     use crate::field::Field;
     use crate::volume::{Grid, Volume};
+
+    use proptest::prelude::*;
+
+    /// The capped chessboard distance by its definition.
+    fn brute_force(occ: &[bool], dims: [usize; 3]) -> Vec<u8> {
+        let at = |i: usize| {
+            [
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            ]
+        };
+        let active: Vec<[usize; 3]> = (0..occ.len()).filter(|&i| occ[i]).map(at).collect();
+        (0..occ.len())
+            .map(|i| {
+                let c = at(i);
+                active
+                    .iter()
+                    .map(|q| (0..3).map(|a| c[a].abs_diff(q[a])).max().unwrap())
+                    .min()
+                    .unwrap_or(255)
+                    .min(255) as u8
+            })
+            .collect()
+    }
+
+    /// The new build's transform of an occupancy grid, and its box of active nodes.
+    fn separable(occ: &[bool], dims: [usize; 3]) -> (Vec<u8>, Option<NodeBox>) {
+        let mut d = vec![CAP; occ.len()];
+        let b = planes_pass(&mut d, dims, |i| occ[i])
+            .into_iter()
+            .flatten()
+            .reduce(NodeBox::hull);
+        if dims[0] * dims[1] > 0 {
+            sweep_planes(&mut d, dims);
+        }
+        (d, b)
+    }
+
+    fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
+        (
+            [1usize..=20, 1usize..=20, 1usize..=20],
+            prop_oneof![Just(0u32), Just(100), 1u32..5, 0u32..=100],
+            any::<u64>(),
+        )
+            .prop_map(|(dims, percent, seed)| {
+                let mut r = seed | 1;
+                let occ = (0..dims[0] * dims[1] * dims[2])
+                    .map(|_| {
+                        r ^= r << 13;
+                        r ^= r >> 7;
+                        r ^= r << 17;
+                        (r % 100) < percent as u64
+                    })
+                    .collect();
+                (dims, occ)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// The separable transform is the chessboard distance, capped, on any grid
+        /// (empty and full ones included), and its box is the active nodes' box.
+        #[test]
+        fn separable_transform_is_the_chessboard_distance((dims, occ) in occupancy()) {
+            let (d, b) = separable(&occ, dims);
+            prop_assert_eq!(&d, &brute_force(&occ, dims));
+            // The same as the old transform, too.
+            let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+            chessboard_transform(&mut old, dims);
+            prop_assert_eq!(&d, &old);
+            let want = (0..occ.len()).filter(|&i| occ[i]).fold(None, |b: Option<NodeBox>, i| {
+                let n = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+                let nb = NodeBox { lo: n, hi: n.map(|v| v + 1) };
+                Some(b.map_or(nb, |o| o.hull(nb)))
+            });
+            prop_assert_eq!(b, want);
+        }
+
+        /// The build equals the reference build bit for bit: distances, the padded active
+        /// box, the active bits and ranks of the masks.
+        #[test]
+        fn build_equals_the_reference(
+            dims in [2usize..=40, 2usize..=40, 2usize..=40],
+            seed in any::<u64>(),
+            isos in prop::collection::vec(0.0f64..60.0, 1..4),
+        ) {
+            let mut r = seed | 1;
+            let n = dims[0] * dims[1] * dims[2];
+            let data: Vec<u8> = (0..n)
+                .map(|i| {
+                    r ^= r << 13;
+                    r ^= r >> 7;
+                    r ^= r << 17;
+                    // Smooth-ish in z with noise, so that some thresholds leave whole
+                    // regions inactive.
+                    ((i / (dims[0] * dims[1])) as u64 * 3 + r % 8) as u8
+                })
+                .collect();
+            let v = Volume::new(Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap(), data).unwrap();
+            let h = Hierarchy::build(&Field::new(&v));
+            let set = IsoSet::new(&isos).unwrap();
+            let a = LeapMap::build(&h, set.clone());
+            let b = LeapMap::build_reference(&h, set);
+            prop_assert_eq!(&a.dist, &b.dist);
+            prop_assert_eq!(a.active_box, b.active_box);
+            prop_assert_eq!(&a.masks.active, &b.masks.active);
+            prop_assert_eq!(&a.masks.ranks, &b.masks.ranks);
+            prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
+            prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
+        }
+    }
+
+    /// Distances past the cap, along each axis and across planes.
+    #[test]
+    fn separable_transform_saturates_at_the_cap() {
+        for dims in [[600usize, 1, 1], [1, 600, 1], [1, 1, 600], [300, 2, 300]] {
+            let n = dims[0] * dims[1] * dims[2];
+            let mut occ = vec![false; n];
+            occ[0] = true;
+            let (d, _) = separable(&occ, dims);
+            for (i, &v) in d.iter().enumerate() {
+                let c = [
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                ];
+                assert_eq!(
+                    v as usize,
+                    c[0].max(c[1]).max(c[2]).min(255),
+                    "{dims:?} {c:?}"
+                );
+            }
+        }
+        let dims = [270usize, 5, 265];
+        let mut occ = vec![false; dims[0] * dims[1] * dims[2]];
+        for c in [[3usize, 1, 2], [269, 4, 140]] {
+            occ[c[0] + dims[0] * (c[1] + dims[1] * c[2])] = true;
+        }
+        let (d, _) = separable(&occ, dims);
+        let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+        chessboard_transform(&mut old, dims);
+        assert_eq!(d, old);
+        assert!(d.contains(&255) && d.iter().any(|&v| v > 200 && v < 255));
+    }
 
     /// The map against its definition, recomputed by brute force from the node ranges.
     #[test]
