@@ -2,7 +2,7 @@
 //! `Scene::prepare` as a whole) on the 512^3 generated field of
 //! `lipvol bench --suite interactive` (blobs512), over the same slider drag 120 -> 200.
 //!
-//! `cargo run --release -p lipvol --example leap_build [-- SIDE]`
+//! `cargo run --release -p lipvol --example leap_build [-- SIDE [COUNT]]`
 use std::time::Instant;
 
 use lipvol::cull::ActiveBoxes;
@@ -29,7 +29,16 @@ fn main() {
         1e3 * t.elapsed().as_secs_f64(),
         hierarchy.levels[0].len()
     );
-    let isos: Vec<f64> = (0..36).map(|i| 120.0 + 80.0 * i as f64 / 35.0).collect();
+    let count: usize = std::env::args()
+        .nth(2)
+        .map(|s| {
+            s.parse()
+                .expect("COUNT: a number of thresholds, at least 2")
+        })
+        .unwrap_or(36);
+    let isos: Vec<f64> = (0..count)
+        .map(|i| 120.0 + 80.0 * i as f64 / (count - 1) as f64)
+        .collect();
     let (mut map_ms, mut ref_ms, mut box_ms) = (Vec::new(), Vec::new(), Vec::new());
     for &iso in &isos {
         let set = IsoSet::one(iso);

@@ -272,6 +272,25 @@ impl LeapMap {
     }
 }
 
+/// Bit `i` set where byte `i` of `c` (at most 64 bytes) is 0, eight bytes at a time: in
+/// each byte, `(b & 0x7f) + 0x7f` has its high bit set when the low seven bits are not
+/// all 0 (no carry leaves the byte), so `!(that | b | 0x7f)` keeps exactly the high bits
+/// of the zero bytes; the multiply moves bit `8 j + 7` (shifted down to `8 j`) to bit
+/// `56 + j` (the magic has bits `56 - 7 j`; no two products share a bit, so no carries).
+#[inline]
+fn zero_bits(c: &[u8]) -> u64 {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    let mut m = 0u64;
+    for (k, w) in c.chunks(8).enumerate() {
+        let mut b = [0xffu8; 8];
+        b[..w.len()].copy_from_slice(w);
+        let x = u64::from_le_bytes(b);
+        let y = !(((x & LOW7).wrapping_add(LOW7)) | x | LOW7);
+        m |= ((y >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k);
+    }
+    m
+}
+
 /// "Not computed yet" in [`CellMasks`].
 const UNKNOWN: u64 = 0;
 
@@ -306,10 +325,7 @@ impl CellMasks {
             .zip(dist.par_chunks(64 * 1024))
             .for_each(|(words, d)| {
                 for (w, c) in words.iter_mut().zip(d.chunks(64)) {
-                    *w = c
-                        .iter()
-                        .enumerate()
-                        .fold(0u64, |m, (i, &v)| m | ((v == 0) as u64) << i);
+                    *w = zero_bits(c);
                 }
             });
         CellMasks::with_bits(active)
@@ -325,7 +341,12 @@ impl CellMasks {
         CellMasks {
             active,
             ranks,
-            masks: (0..n).map(|_| AtomicU64::new(UNKNOWN)).collect(),
+            // A zeroed allocation turned into atomics in place (same size and alignment:
+            // the standard library's in-place collect), not one constructor call each.
+            masks: vec![UNKNOWN; n as usize]
+                .into_iter()
+                .map(AtomicU64::new)
+                .collect(),
         }
     }
 
@@ -523,13 +544,17 @@ fn relax_row(src: &[u8], cur: &mut [u8]) {
     }
     cur[0] = cur[0].min(src[0].min(src[1]).saturating_add(1));
     cur[n - 1] = cur[n - 1].min(src[n - 2].min(src[n - 1]).saturating_add(1));
-    for (((c, &a), &b), &e) in cur[1..n - 1]
-        .iter_mut()
-        .zip(&src[..n - 2])
-        .zip(&src[1..n - 1])
-        .zip(&src[2..])
-    {
-        *c = (*c).min(a.min(b).min(e).saturating_add(1));
+    relax3(&mut cur[1..n - 1], &src[..n - 2], &src[1..n - 1], &src[2..]);
+}
+
+/// `c[i] = min(c[i], min(a[i], b[i], e[i]) + 1)`, saturating: indexed over slices of one
+/// length, the form the compiler vectorises (`pminub`, `paddusb`).
+#[inline(always)]
+fn relax3(c: &mut [u8], a: &[u8], b: &[u8], e: &[u8]) {
+    let n = c.len();
+    let (a, b, e) = (&a[..n], &b[..n], &e[..n]);
+    for i in 0..n {
+        c[i] = c[i].min(a[i].min(b[i]).min(e[i]).saturating_add(1));
     }
 }
 
@@ -543,13 +568,11 @@ fn min3_row(src: &[u8], out: &mut [u8]) {
     }
     out[0] = src[0].min(src[1]);
     out[n - 1] = src[n - 2].min(src[n - 1]);
-    for (((o, &a), &b), &e) in out[1..n - 1]
-        .iter_mut()
-        .zip(&src[..n - 2])
-        .zip(&src[1..n - 1])
-        .zip(&src[2..])
-    {
-        *o = a.min(b).min(e);
+    let o = &mut out[1..n - 1];
+    let m = o.len();
+    let (a, b, e) = (&src[..m], &src[1..m + 1], &src[2..m + 2]);
+    for i in 0..m {
+        o[i] = a[i].min(b[i]).min(e[i]);
     }
 }
 
@@ -583,9 +606,7 @@ fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
             } else {
                 mid
             };
-            for (((v, &a), &b), &e) in c.iter_mut().zip(below).zip(mid).zip(above) {
-                *v = (*v).min(a.min(b).min(e).saturating_add(1));
-            }
+            relax3(c, below, mid, above);
         }
     };
     for z in 1..nz {
@@ -770,6 +791,15 @@ mod tests {
             prop_assert_eq!(&a.masks.ranks, &b.masks.ranks);
             prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
             prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
+        }
+    }
+
+    proptest! {
+        /// The bit trick against the obvious loop.
+        #[test]
+        fn zero_bits_marks_the_zero_bytes(c in prop::collection::vec(prop_oneof![Just(0u8), any::<u8>()], 0..=64)) {
+            let want = c.iter().enumerate().fold(0u64, |m, (i, &v)| m | ((v == 0) as u64) << i);
+            prop_assert_eq!(zero_bits(&c), want);
         }
     }
 
