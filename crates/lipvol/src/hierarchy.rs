@@ -36,6 +36,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::bounds::{CellBounds, f32_down, f32_up, isotropic_bound};
+use crate::crossing::IsoSet;
 use crate::field::Field;
 use crate::volume::{DType, Voxel};
 
@@ -141,6 +142,39 @@ impl<R: Code, B: Code, I: Code> Coded<R, B, I> {
     #[inline(always)]
     fn iso(&self, i: usize, scale: f64) -> f64 {
         self.iso[i].to_f64() * scale
+    }
+}
+
+/// [`Level::holds_any`] over integer codes `0..=max`.
+fn holds_coded<R: Code + Into<u32>>(
+    ranges: &[[R; 2]],
+    isos: &IsoSet,
+    offset: f64,
+    max: u32,
+    out: &mut [bool],
+) {
+    let f = |c: u32| c as f64 + offset;
+    // How many codes `0..=max` satisfy `pred`, true on a prefix of them.
+    let count = |pred: &dyn Fn(u32) -> bool| {
+        let (mut lo, mut hi) = (0u32, max + 1);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if pred(mid) { lo = mid + 1 } else { hi = mid }
+        }
+        lo
+    };
+    out.fill(false);
+    for &t in isos.values() {
+        // `f(lo) <= t` for `lo < n_le`; `t <= f(hi)` for `hi >= c_ge`.
+        let n_le = count(&|c| f(c) <= t);
+        let c_ge = count(&|c| f(c) < t);
+        if n_le == 0 || c_ge > max {
+            continue;
+        }
+        for (o, r) in out.iter_mut().zip(ranges) {
+            let (lo, hi): (u32, u32) = (r[0].into(), r[1].into());
+            *o |= (lo < n_le) & (hi >= c_ge);
+        }
     }
 }
 
@@ -279,6 +313,30 @@ impl Level {
     pub fn range(&self, i: usize) -> (f64, f64) {
         let off = self.encoding.offset;
         with_store!(&self.store, c => c.range(i, off))
+    }
+
+    /// `out[j]` = whether the range of node `start + j` holds a value of `isos`: exactly
+    /// `isos.any_in(self.range(start + j))`, for a run of nodes at once (the leap map's
+    /// per-threshold pass).
+    ///
+    /// For integer codes the decoded bound `f(c) = c + offset` (in f64, as
+    /// [`Level::range`] computes it) does not decrease with the code `c`, so `f(lo) <= T`
+    /// holds exactly for the codes below some `n_le(T)`, and `T <= f(hi)` exactly from some
+    /// `c_ge(T)` on; both are found once per iso-value by bisection over the codes, and the
+    /// test per node becomes two integer comparisons per iso-value (no decode, and a loop
+    /// the compiler vectorises).
+    pub fn holds_any(&self, isos: &IsoSet, start: usize, out: &mut [bool]) {
+        let off = self.encoding.offset;
+        let end = start + out.len();
+        match &self.store {
+            Store::Byte(c) => holds_coded(&c.range[start..end], isos, off, u8::MAX as u32, out),
+            Store::Short(c) => holds_coded(&c.range[start..end], isos, off, u16::MAX as u32, out),
+            Store::Float(c) => {
+                for (o, r) in out.iter_mut().zip(&c.range[start..end]) {
+                    *o = isos.any_in(r[0] as f64 + off, r[1] as f64 + off);
+                }
+            }
+        }
     }
 
     /// Whether the surface `f = iso` may pass through the node holding cell `c`.

@@ -83,19 +83,9 @@ impl LeapMap {
         let dims = level.dims;
         let plane = dims[0] * dims[1];
         let mut dist = vec![CAP; level.len()];
-        // The single-value test without the set's length check per node.
-        let boxes: Vec<Option<NodeBox>> = if isos.len() == 1 {
-            let t = isos.values()[0];
-            planes_pass(&mut dist, dims, |i| {
-                let (lo, hi) = level.range(i);
-                lo <= t && t <= hi
-            })
-        } else {
-            planes_pass(&mut dist, dims, |i| {
-                let (lo, hi) = level.range(i);
-                isos.any_in(lo, hi)
-            })
-        };
+        let boxes = planes_pass(&mut dist, dims, |start, out| {
+            level.holds_any(&isos, start, out)
+        });
         let nodes = boxes.into_iter().flatten().reduce(NodeBox::hull);
         let active_box = nodes.map(|b| b.padded_cells(level.shift, hierarchy.cell_dims));
         if plane > 0 {
@@ -442,12 +432,13 @@ impl NodeBox {
 }
 
 /// The parallel pass over the planes of nodes: every plane of `d` (`dims` nodes, x
-/// fastest) becomes the capped 2-D chessboard distance, inside the plane, to its nodes
-/// for which `active(index)` holds; returns each plane's box of active nodes.
+/// fastest) becomes the capped 2-D chessboard distance, inside the plane, to its active
+/// nodes (`active(start, out)` sets `out[j]` for node `start + j`, a row at a time);
+/// returns each plane's box of active nodes.
 fn planes_pass(
     d: &mut [u8],
     dims: [usize; 3],
-    active: impl Fn(usize) -> bool + Sync,
+    active: impl Fn(usize, &mut [bool]) + Sync,
 ) -> Vec<Option<NodeBox>> {
     let plane = dims[0] * dims[1];
     if plane == 0 {
@@ -455,11 +446,23 @@ fn planes_pass(
     }
     d.par_chunks_mut(plane)
         .enumerate()
-        .map(|(z, p)| plane_transform(p, [dims[0], dims[1]], z, |j| active(z * plane + j)))
+        .map_init(
+            || vec![false; dims[0]],
+            |row, (z, p)| {
+                plane_transform(
+                    p,
+                    [dims[0], dims[1]],
+                    z,
+                    |y, out| active(z * plane + y * dims[0], out),
+                    row,
+                )
+            },
+        )
         .collect()
 }
 
-/// One plane of [`planes_pass`] (`z` its index, `active(j)` the test of its node `j`).
+/// One plane of [`planes_pass`] (`z` its index, `active(y, out)` the test of row `y`'s
+/// nodes, `row` a buffer for it).
 ///
 /// **Rows.** In a row, the distance to the nearest active node is the exact 1-D
 /// transform `D1(x) = min over active x' of |x - x'|`: a forward sweep
@@ -488,18 +491,19 @@ fn plane_transform(
     p: &mut [u8],
     [nx, ny]: [usize; 2],
     z: usize,
-    active: impl Fn(usize) -> bool,
+    active: impl Fn(usize, &mut [bool]),
+    occ: &mut [bool],
 ) -> Option<NodeBox> {
     let mut bx: Option<NodeBox> = None;
     for (y, row) in p.chunks_mut(nx).enumerate() {
-        let base = y * nx;
+        active(y, occ);
+        if !occ.contains(&true) {
+            // Nothing active in the row: it stays CAP until the sweep over rows.
+            continue;
+        }
         let mut left = CAP;
-        for (x, v) in row.iter_mut().enumerate() {
-            left = if active(base + x) {
-                0
-            } else {
-                left.saturating_add(1)
-            };
+        for (v, &o) in row.iter_mut().zip(occ.iter()) {
+            left = if o { 0 } else { left.saturating_add(1) };
             *v = left;
         }
         // Before the row's first active node the forward sweep left CAP, after its last
@@ -590,23 +594,41 @@ fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
     let [nx, ny, nz] = dims;
     let plane = nx * ny;
     let mut rows = vec![CAP; plane];
+    // One step: `cur = min(cur, min3x3(src) + 1)`, each part as long runs over the plane.
     let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
-        for (s, o) in src.chunks(nx).zip(rows.chunks_mut(nx)) {
-            min3_row(s, o);
+        // The 3-min along x of the whole plane as one run; its ends of every row mixed in
+        // the neighbouring row's end, so they are redone.
+        if nx == 1 {
+            rows.copy_from_slice(src);
+        } else {
+            min3_row(src, rows);
+            for y in 0..ny {
+                let (a, b) = (y * nx, y * nx + nx - 1);
+                rows[a] = src[a].min(src[a + 1]);
+                rows[b] = src[b - 1].min(src[b]);
+            }
         }
-        for (y, c) in cur.chunks_mut(nx).enumerate() {
-            let mid = &rows[y * nx..(y + 1) * nx];
-            let below = if y > 0 {
-                &rows[(y - 1) * nx..y * nx]
-            } else {
-                mid
-            };
-            let above = if y + 1 < ny {
-                &rows[(y + 1) * nx..(y + 2) * nx]
-            } else {
-                mid
-            };
-            relax3(c, below, mid, above);
+        // Across rows: the inner rows as one run, the first and last (whose missing
+        // neighbour row is replaced by their own) apart.
+        if ny == 1 {
+            relax3(cur, rows, rows, rows);
+            return;
+        }
+        let last = plane - nx;
+        relax3(&mut cur[..nx], &rows[..nx], &rows[..nx], &rows[nx..2 * nx]);
+        relax3(
+            &mut cur[last..],
+            &rows[last - nx..last],
+            &rows[last..],
+            &rows[last..],
+        );
+        if ny > 2 {
+            relax3(
+                &mut cur[nx..last],
+                &rows[..last - nx],
+                &rows[nx..last],
+                &rows[2 * nx..],
+            );
         }
     };
     for z in 1..nz {
@@ -679,7 +701,7 @@ impl LeapCache {
 mod tests {
     use super::*;
     use crate::field::Field;
-    use crate::volume::{Grid, Volume};
+    use crate::volume::{Grid, Volume, Voxel};
 
     use proptest::prelude::*;
 
@@ -709,10 +731,12 @@ mod tests {
     /// The new build's transform of an occupancy grid, and its box of active nodes.
     fn separable(occ: &[bool], dims: [usize; 3]) -> (Vec<u8>, Option<NodeBox>) {
         let mut d = vec![CAP; occ.len()];
-        let b = planes_pass(&mut d, dims, |i| occ[i])
-            .into_iter()
-            .flatten()
-            .reduce(NodeBox::hull);
+        let b = planes_pass(&mut d, dims, |start, out| {
+            out.copy_from_slice(&occ[start..start + out.len()])
+        })
+        .into_iter()
+        .flatten()
+        .reduce(NodeBox::hull);
         if dims[0] * dims[1] > 0 {
             sweep_planes(&mut d, dims);
         }
@@ -761,43 +785,77 @@ mod tests {
         }
 
         /// The build equals the reference build bit for bit: distances, the padded active
-        /// box, the active bits and ranks of the masks.
+        /// box, the active bits and ranks of the masks; and the hierarchy's run test
+        /// (`Level::holds_any`, its integer form for the integer codes) is `any_in` on
+        /// every node of every level. Every sample type the hierarchy codes differently.
         #[test]
         fn build_equals_the_reference(
             dims in [2usize..=40, 2usize..=40, 2usize..=40],
             seed in any::<u64>(),
-            isos in prop::collection::vec(0.0f64..60.0, 1..4),
+            dtype in 0usize..5,
+            picks in prop::collection::vec((any::<prop::sample::Index>(), -1.0f64..1.0), 1..4),
         ) {
             let mut r = seed | 1;
             let n = dims[0] * dims[1] * dims[2];
-            let data: Vec<u8> = (0..n)
+            // Rising in z with noise, so that some thresholds leave whole regions inactive;
+            // scaled and shifted into each type's range (negative for the signed ones).
+            let (scale, shift) = [(1.0, 0.0), (1.0, -100.0), (400.0, 7.0), (300.0, -20000.0), (0.37, -3.1)][dtype];
+            let vals: Vec<f64> = (0..n)
                 .map(|i| {
                     r ^= r << 13;
                     r ^= r >> 7;
                     r ^= r << 17;
-                    // Smooth-ish in z with noise, so that some thresholds leave whole
-                    // regions inactive.
-                    ((i / (dims[0] * dims[1])) as u64 * 3 + r % 8) as u8
+                    (((i / (dims[0] * dims[1])) as u64 * 3 + r % 8) as f64) * scale + shift
                 })
                 .collect();
-            let v = Volume::new(Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap(), data).unwrap();
-            let h = Hierarchy::build(&Field::new(&v));
+            // Thresholds at sample values (the range ends themselves) and between them.
+            let isos: Vec<f64> = picks
+                .iter()
+                .map(|(ix, frac)| {
+                    let v = vals[ix.index(n)];
+                    if *frac > 0.3 { v } else { v + frac * scale }
+                })
+                .collect();
             let set = IsoSet::new(&isos).unwrap();
-            let a = LeapMap::build(&h, set.clone());
-            let b = LeapMap::build_reference(&h, set);
-            prop_assert_eq!(&a.dist, &b.dist);
-            prop_assert_eq!(a.active_box, b.active_box);
-            prop_assert_eq!(&a.masks.active, &b.masks.active);
-            prop_assert_eq!(&a.masks.ranks, &b.masks.ranks);
-            prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
-            prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
+            let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
+            fn check<T: Voxel>(grid: Grid, vals: &[f64], set: &IsoSet) -> Result<(), TestCaseError> {
+                let data: Vec<T> = vals.iter().map(|&v| T::from_f64(v)).collect();
+                let v = Volume::new(grid, data).unwrap();
+                let h = Hierarchy::build(&Field::new(&v));
+                for level in &h.levels {
+                    let mut got = vec![false; level.len()];
+                    level.holds_any(set, 0, &mut got);
+                    for (i, &g) in got.iter().enumerate() {
+                        let (lo, hi) = level.range(i);
+                        prop_assert_eq!(g, set.any_in(lo, hi), "node {} range {:?}", i, (lo, hi));
+                    }
+                }
+                let a = LeapMap::build(&h, set.clone());
+                let b = LeapMap::build_reference(&h, set.clone());
+                prop_assert_eq!(&a.dist, &b.dist);
+                prop_assert_eq!(a.active_box, b.active_box);
+                prop_assert_eq!(&a.masks.active, &b.masks.active);
+                prop_assert_eq!(&a.masks.ranks, &b.masks.ranks);
+                prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
+                prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
+                Ok(())
+            }
+            match dtype {
+                0 => check::<u8>(grid, &vals, &set)?,
+                1 => check::<i8>(grid, &vals, &set)?,
+                2 => check::<u16>(grid, &vals, &set)?,
+                3 => check::<i16>(grid, &vals, &set)?,
+                _ => check::<f32>(grid, &vals, &set)?,
+            }
         }
     }
 
     proptest! {
         /// The bit trick against the obvious loop.
         #[test]
-        fn zero_bits_marks_the_zero_bytes(c in prop::collection::vec(prop_oneof![Just(0u8), any::<u8>()], 0..=64)) {
+        fn zero_bits_marks_the_zero_bytes(
+            c in prop::collection::vec(prop_oneof![Just(0u8), any::<u8>()], 0..=64),
+        ) {
             let want = c.iter().enumerate().fold(0u64, |m, (i, &v)| m | ((v == 0) as u64) << i);
             prop_assert_eq!(zero_bits(&c), want);
         }
