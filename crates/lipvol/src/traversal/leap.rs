@@ -433,7 +433,7 @@ impl NodeBox {
 
 /// The parallel pass over the planes of nodes: every plane of `d` (`dims` nodes, x
 /// fastest) becomes the capped 2-D chessboard distance, inside the plane, to its active
-/// nodes (`active(start, out)` sets `out[j]` for node `start + j`, a row at a time);
+/// nodes (`active(start, out)` sets `out[j]` for node `start + j`, a plane at a time);
 /// returns each plane's box of active nodes.
 fn planes_pass(
     d: &mut [u8],
@@ -447,22 +447,16 @@ fn planes_pass(
     d.par_chunks_mut(plane)
         .enumerate()
         .map_init(
-            || vec![false; dims[0]],
-            |row, (z, p)| {
-                plane_transform(
-                    p,
-                    [dims[0], dims[1]],
-                    z,
-                    |y, out| active(z * plane + y * dims[0], out),
-                    row,
-                )
+            || vec![false; plane],
+            |occ, (z, p)| {
+                active(z * plane, occ);
+                plane_transform(p, [dims[0], dims[1]], z, occ)
             },
         )
         .collect()
 }
 
-/// One plane of [`planes_pass`] (`z` its index, `active(y, out)` the test of row `y`'s
-/// nodes, `row` a buffer for it).
+/// One plane of [`planes_pass`] (`z` its index, `occ` its active nodes).
 ///
 /// **Rows.** In a row, the distance to the nearest active node is the exact 1-D
 /// transform `D1(x) = min over active x' of |x - x'|`: a forward sweep
@@ -487,16 +481,9 @@ fn planes_pass(
 /// [`CAP`], and `min(a, CAP)` commutes with `min` and with a saturating `+ 1`, so every
 /// value is the distance capped at `CAP`. A sweep step is a pass over a whole row
 /// (vectorised); only the 1-D row sweeps are sequential per node.
-fn plane_transform(
-    p: &mut [u8],
-    [nx, ny]: [usize; 2],
-    z: usize,
-    active: impl Fn(usize, &mut [bool]),
-    occ: &mut [bool],
-) -> Option<NodeBox> {
+fn plane_transform(p: &mut [u8], [nx, ny]: [usize; 2], z: usize, occ: &[bool]) -> Option<NodeBox> {
     let mut bx: Option<NodeBox> = None;
-    for (y, row) in p.chunks_mut(nx).enumerate() {
-        active(y, occ);
+    for (y, (row, occ)) in p.chunks_mut(nx).zip(occ.chunks(nx)).enumerate() {
         if !occ.contains(&true) {
             // Nothing active in the row: it stays CAP until the sweep over rows.
             continue;
@@ -809,13 +796,15 @@ mod tests {
                 })
                 .collect();
             // Thresholds at sample values (the range ends themselves) and between them.
-            let isos: Vec<f64> = picks
+            let mut isos: Vec<f64> = picks
                 .iter()
                 .map(|(ix, frac)| {
                     let v = vals[ix.index(n)];
                     if *frac > 0.3 { v } else { v + frac * scale }
                 })
                 .collect();
+            isos.sort_by(f64::total_cmp);
+            isos.dedup();
             let set = IsoSet::new(&isos).unwrap();
             let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
             fn check<T: Voxel>(grid: Grid, vals: &[f64], set: &IsoSet) -> Result<(), TestCaseError> {
