@@ -1,0 +1,89 @@
+//! Times `lipschitz+`'s per-threshold build: the leap map (the build and, in the same run,
+//! alternating with it, the build it replaced, `LeapMap::build_reference`), the culling
+//! boxes, and `Scene::prepare` as a whole (what `build_per_iso_ms` reports), over a slider
+//! drag of COUNT thresholds FROM -> TO, as `lipvol bench --suite interactive` does.
+//!
+//! ```text
+//! cargo run --release -p lipvol-cli --example leap_build -- [VOLUME [FROM TO [COUNT]]]
+//! ```
+//!
+//! VOLUME is a file `lipvol` reads, or `blobsN` for the generated field of side N (the
+//! default, `blobs512` from 120 to 200, is the suite's 512^3 volume).
+use std::time::Instant;
+
+use lipvol::cull::ActiveBoxes;
+use lipvol::field::Field;
+use lipvol::hierarchy::Hierarchy;
+use lipvol::traversal::leap::LeapMap;
+use lipvol::{IsoSet, Method, generate, with_volume};
+
+fn p50(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let name = args.first().map_or("blobs512", String::as_str);
+    let num = |i: usize, default: f64| {
+        args.get(i)
+            .map_or(default, |s| s.parse().expect("FROM, TO and COUNT are numbers"))
+    };
+    let (from, to) = (num(1, 120.0), num(2, 200.0));
+    let count = (num(3, 36.0) as usize).max(2);
+    let volume = match name.strip_prefix("blobs") {
+        Some(side) => {
+            let side: usize = side.parse().expect("blobsN: N a number of samples per axis");
+            generate::blobs_u8([side; 3], 2).expect("blobs")
+        }
+        None => {
+            lipvol_io::read_volume(name, &lipvol_io::ReadOptions::default())
+                .expect("a volume lipvol reads")
+                .volume
+        }
+    };
+    let t = Instant::now();
+    let hierarchy = with_volume!(&volume, v => Hierarchy::build(&Field::new(v)));
+    println!(
+        "{name}: hierarchy {:.0} ms, {} finest nodes, rayon threads {}",
+        1e3 * t.elapsed().as_secs_f64(),
+        hierarchy.levels[0].len(),
+        rayon::current_num_threads()
+    );
+    let isos: Vec<f64> = (0..count)
+        .map(|i| from + (to - from) * i as f64 / (count - 1) as f64)
+        .collect();
+    let (mut new_ms, mut ref_ms, mut box_ms) = (Vec::new(), Vec::new(), Vec::new());
+    for &iso in &isos {
+        let set = IsoSet::one(iso);
+        // The old build and the new one alternate, so that both see the same load.
+        let t = Instant::now();
+        let old = LeapMap::build_reference(&hierarchy, set.clone());
+        ref_ms.push(1e3 * t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let map = LeapMap::build(&hierarchy, set.clone());
+        new_ms.push(1e3 * t.elapsed().as_secs_f64());
+        assert_eq!(map.memory_bytes(), old.memory_bytes());
+        std::hint::black_box((&map, &old));
+        let t = Instant::now();
+        let boxes = ActiveBoxes::build(&hierarchy, &set);
+        box_ms.push(1e3 * t.elapsed().as_secs_f64());
+        std::hint::black_box(&boxes);
+    }
+    let scene = lipvol::Scene::with_hierarchy(volume, hierarchy).expect("scene");
+    let mut prep_ms = Vec::new();
+    for &iso in &isos {
+        let p = scene.prepare(Method::LipschitzPlus, iso).expect("prepare");
+        prep_ms.push(1e3 * p.build_seconds);
+    }
+    let (r, n) = (p50(&mut ref_ms), p50(&mut new_ms));
+    println!(
+        "p50 (min) ms over {count} thresholds {from}..{to}: build_reference {r:.2} ({:.2}), build {n:.2} ({:.2}), ratio {:.2}; ActiveBoxes::build {:.2}; prepare (build_per_iso_ms) {:.2} ({:.2})",
+        ref_ms[0],
+        new_ms[0],
+        n / r,
+        p50(&mut box_ms),
+        p50(&mut prep_ms),
+        prep_ms[0],
+    );
+}
