@@ -26,14 +26,17 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().map_or("blobs512", String::as_str);
     let num = |i: usize, default: f64| {
-        args.get(i)
-            .map_or(default, |s| s.parse().expect("FROM, TO and COUNT are numbers"))
+        args.get(i).map_or(default, |s| {
+            s.parse().expect("FROM, TO and COUNT are numbers")
+        })
     };
     let (from, to) = (num(1, 120.0), num(2, 200.0));
     let count = (num(3, 36.0) as usize).max(2);
     let volume = match name.strip_prefix("blobs") {
         Some(side) => {
-            let side: usize = side.parse().expect("blobsN: N a number of samples per axis");
+            let side: usize = side
+                .parse()
+                .expect("blobsN: N a number of samples per axis");
             generate::blobs_u8([side; 3], 2).expect("blobs")
         }
         None => {

@@ -459,8 +459,7 @@ fn planes_pass(
 /// One plane of [`planes_pass`] (`z` its index, `occ` its active nodes).
 ///
 /// **Rows.** In a row, the distance to the nearest active node is the exact 1-D
-/// transform `D1(x) = min over active x' of |x - x'|`: a forward sweep
-/// `F(x) = min(occ(x), F(x - 1) + 1)` and a backward one over it.
+/// transform `D1(x) = min over active x' of |x - x'|` ([`row_transform`]).
 ///
 /// **Rows to the plane.** Let `D2(x, y)` be the distance to the plane's active nodes,
 /// `max(|x - x'|, |y - y'|)` minimised over them, and `F(x, y)` the same over the active
@@ -479,31 +478,19 @@ fn planes_pass(
 /// the rows `y' >= y`, as above), so at most `D2`; and never below it, since `F >= D2` and
 /// `D2` changes by at most 1 between neighbours. Every `+ 1` saturates at
 /// [`CAP`], and `min(a, CAP)` commutes with `min` and with a saturating `+ 1`, so every
-/// value is the distance capped at `CAP`. A sweep step is a pass over a whole row
-/// (vectorised); only the 1-D row sweeps are sequential per node.
+/// value is the distance capped at `CAP`. Every step is a pass over a whole row
+/// (vectorised); rows without an active node are skipped until the sweep over rows.
 fn plane_transform(p: &mut [u8], [nx, ny]: [usize; 2], z: usize, occ: &[bool]) -> Option<NodeBox> {
     let mut bx: Option<NodeBox> = None;
+    let tmp = &mut vec![0u8; nx][..];
     for (y, (row, occ)) in p.chunks_mut(nx).zip(occ.chunks(nx)).enumerate() {
         if !occ.contains(&true) {
             // Nothing active in the row: it stays CAP until the sweep over rows.
             continue;
         }
-        let mut left = CAP;
-        for (v, &o) in row.iter_mut().zip(occ.iter()) {
-            left = if o { 0 } else { left.saturating_add(1) };
-            *v = left;
-        }
-        // Before the row's first active node the forward sweep left CAP, after its last
-        // the distance to it: the backward sweep needs to run from the last one only.
-        let Some(last) = row.iter().rposition(|&v| v == 0) else {
-            continue;
-        };
-        let first = row.iter().position(|&v| v == 0).unwrap_or(last);
-        let mut right = 0u8;
-        for v in row[..last].iter_mut().rev() {
-            right = (*v).min(right.saturating_add(1));
-            *v = right;
-        }
+        let first = occ.iter().position(|&o| o).unwrap_or(0);
+        let last = occ.iter().rposition(|&o| o).unwrap_or(0);
+        row_transform(row, occ, tmp);
         let b = NodeBox {
             lo: [first, y, z],
             hi: [last + 1, y + 1, z + 1],
@@ -521,6 +508,35 @@ fn plane_transform(p: &mut [u8], [nx, ny]: [usize; 2], z: usize, occ: &[bool]) -
         relax_row(&tail[..nx], &mut head[y * nx..]);
     }
     Some(bx)
+}
+
+/// The row's 1-D distance `D1(x) = min over active x' of |x - x'|` (capped), by doubling
+/// steps over whole rows (vectorised) instead of a sweep per node: after the steps with
+/// shifts `1, 2, ..., k`, `v[x] = min(v[x], v[x - k] + k, v[x + k] + k)` each, `v[x]` is the
+/// least `|d|` with `x + d` active over `|d| <= 2k - 1`, because every such `d` is a sum
+/// of distinct shifts of one sign (its binary digits), reached through nodes between `x`
+/// and `x + d`, while a path of mixed signs costs more than its offset. So once every
+/// value is at most the radius `2k - 1` reached (or the radius spans the row), all are
+/// final. `tmp` is a buffer of the row's length.
+fn row_transform(row: &mut [u8], occ: &[bool], tmp: &mut [u8]) {
+    let n = row.len();
+    for (v, &o) in row.iter_mut().zip(occ) {
+        *v = if o { 0 } else { CAP };
+    }
+    let (mut k, mut radius) = (1usize, 0usize);
+    while radius + 1 < n && row.iter().copied().max().unwrap_or(0) as usize > radius {
+        tmp.copy_from_slice(row);
+        // A shift of 255 or more saturates whatever it adds to.
+        let add = k.min(CAP as usize) as u8;
+        for (v, &t) in row[k..].iter_mut().zip(&tmp[..n - k]) {
+            *v = (*v).min(t.saturating_add(add));
+        }
+        for (v, &t) in row[..n - k].iter_mut().zip(&tmp[k..]) {
+            *v = (*v).min(t.saturating_add(add));
+        }
+        radius += k;
+        k *= 2;
+    }
 }
 
 /// `cur[x] = min(cur[x], min(src[x - 1], src[x], src[x + 1]) + 1)` over the indices that
