@@ -83,15 +83,19 @@ impl LeapMap {
         let dims = level.dims;
         let plane = dims[0] * dims[1];
         let mut dist = vec![CAP; level.len()];
-        let boxes = planes_pass(&mut dist, dims, |start, out| {
-            level.holds_any(&isos, start, out)
-        });
+        let parallel = level.len() >= PARALLEL_NODES;
+        let boxes = planes_pass(
+            &mut dist,
+            dims,
+            |start, out| level.holds_any(&isos, start, out),
+            parallel,
+        );
         let nodes = boxes.into_iter().flatten().reduce(NodeBox::hull);
         let active_box = nodes.map(|b| b.padded_cells(level.shift, hierarchy.cell_dims));
         if plane > 0 {
             sweep_planes(&mut dist, dims);
         }
-        let masks = CellMasks::from_zeros(&dist);
+        let masks = CellMasks::from_zeros(&dist, parallel);
         let cd = hierarchy.cell_dims;
         LeapMap {
             isos,
@@ -308,16 +312,21 @@ impl CellMasks {
 
     /// The same from the finished map (0 exactly at the active nodes), the bits in
     /// parallel.
-    fn from_zeros(dist: &[u8]) -> CellMasks {
+    fn from_zeros(dist: &[u8], parallel: bool) -> CellMasks {
         let mut active = vec![0u64; dist.len().div_ceil(64)];
-        active
-            .par_chunks_mut(1024)
-            .zip(dist.par_chunks(64 * 1024))
-            .for_each(|(words, d)| {
-                for (w, c) in words.iter_mut().zip(d.chunks(64)) {
-                    *w = zero_bits(c);
-                }
-            });
+        let bits = |(words, d): (&mut [u64], &[u8])| {
+            for (w, c) in words.iter_mut().zip(d.chunks(64)) {
+                *w = zero_bits(c);
+            }
+        };
+        if !parallel {
+            bits((&mut active, dist));
+        } else {
+            active
+                .par_chunks_mut(1024)
+                .zip(dist.par_chunks(64 * 1024))
+                .for_each(bits);
+        }
         CellMasks::with_bits(active)
     }
 
@@ -439,22 +448,34 @@ fn planes_pass(
     d: &mut [u8],
     dims: [usize; 3],
     active: impl Fn(usize, &mut [bool]) + Sync,
+    parallel: bool,
 ) -> Vec<Option<NodeBox>> {
     let plane = dims[0] * dims[1];
     if plane == 0 {
         return Vec::new();
     }
+    let one = |occ: &mut Vec<bool>, (z, p): (usize, &mut [u8])| {
+        active(z * plane, occ);
+        plane_transform(p, [dims[0], dims[1]], z, occ)
+    };
+    if !parallel {
+        let mut occ = vec![false; plane];
+        return d
+            .chunks_mut(plane)
+            .enumerate()
+            .map(|zp| one(&mut occ, zp))
+            .collect();
+    }
     d.par_chunks_mut(plane)
         .enumerate()
-        .map_init(
-            || vec![false; plane],
-            |occ, (z, p)| {
-                active(z * plane, occ);
-                plane_transform(p, [dims[0], dims[1]], z, occ)
-            },
-        )
+        .map_init(|| vec![false; plane], one)
         .collect()
 }
+
+/// Below this many nodes the build runs on the calling thread (`parallel` false): its whole work is then
+/// well under a millisecond (the lobster's 85 k nodes: 0.2 ms), less than waking the
+/// pool's threads for a parallel pass can cost on a busy machine.
+const PARALLEL_NODES: usize = 1 << 18;
 
 /// One plane of [`planes_pass`] (`z` its index, `occ` its active nodes).
 ///
@@ -732,11 +753,14 @@ mod tests {
     }
 
     /// The new build's transform of an occupancy grid, and its box of active nodes.
-    fn separable(occ: &[bool], dims: [usize; 3]) -> (Vec<u8>, Option<NodeBox>) {
+    fn separable(occ: &[bool], dims: [usize; 3], parallel: bool) -> (Vec<u8>, Option<NodeBox>) {
         let mut d = vec![CAP; occ.len()];
-        let b = planes_pass(&mut d, dims, |start, out| {
-            out.copy_from_slice(&occ[start..start + out.len()])
-        })
+        let b = planes_pass(
+            &mut d,
+            dims,
+            |start, out| out.copy_from_slice(&occ[start..start + out.len()]),
+            parallel,
+        )
         .into_iter()
         .flatten()
         .reduce(NodeBox::hull);
@@ -744,6 +768,11 @@ mod tests {
             sweep_planes(&mut d, dims);
         }
         (d, b)
+    }
+
+    /// The old build's input: 0 at the active nodes, CAP elsewhere.
+    fn old_input(occ: &[bool]) -> Vec<u8> {
+        occ.iter().map(|&o| if o { 0 } else { CAP }).collect()
     }
 
     fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
@@ -773,8 +802,14 @@ mod tests {
         /// (empty and full ones included), and its box is the active nodes' box.
         #[test]
         fn separable_transform_is_the_chessboard_distance((dims, occ) in occupancy()) {
-            let (d, b) = separable(&occ, dims);
+            let (d, b) = separable(&occ, dims, false);
             prop_assert_eq!(&d, &brute_force(&occ, dims));
+            // The parallel pass and the parallel active bits give the same.
+            let (dp, bp) = separable(&occ, dims, true);
+            prop_assert_eq!(&dp, &d);
+            prop_assert_eq!(bp, b);
+            prop_assert_eq!(&CellMasks::from_zeros(&d, true).active, &CellMasks::new(&old_input(&occ)).active);
+            prop_assert_eq!(&CellMasks::from_zeros(&d, false).active, &CellMasks::new(&old_input(&occ)).active);
             // The same as the old transform, too.
             let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
             chessboard_transform(&mut old, dims);
@@ -873,7 +908,7 @@ mod tests {
             let n = dims[0] * dims[1] * dims[2];
             let mut occ = vec![false; n];
             occ[0] = true;
-            let (d, _) = separable(&occ, dims);
+            let (d, _) = separable(&occ, dims, true);
             for (i, &v) in d.iter().enumerate() {
                 let c = [
                     i % dims[0],
@@ -892,7 +927,7 @@ mod tests {
         for c in [[3usize, 1, 2], [269, 4, 140]] {
             occ[c[0] + dims[0] * (c[1] + dims[1] * c[2])] = true;
         }
-        let (d, _) = separable(&occ, dims);
+        let (d, _) = separable(&occ, dims, true);
         let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
         chessboard_transform(&mut old, dims);
         assert_eq!(d, old);
