@@ -24,7 +24,10 @@
 //! proven empty or visited.
 //!
 //! Cost and memory: one byte per node (1/64 byte per cell, 1.6% of a `u8` volume); the build
-//! is one parallel pass over the node ranges and two sequential raster passes.
+//! is one parallel pass over the planes of node ranges (the range test and the exact 2-D
+//! distance inside each plane) and one sweep each way over the planes, each step of it a
+//! vectorisable pass over a whole plane (the transform is separable: [`plane_transform`],
+//! [`sweep_planes`]).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -62,10 +65,58 @@ pub struct LeapMap {
 
 impl LeapMap {
     /// Builds the map for `isos` from the finest stored level of `hierarchy`.
+    ///
+    /// One parallel pass per plane of nodes finds the active nodes (their range test), the
+    /// plane's box of them, and the plane's exact 2-D chessboard distance
+    /// ([`plane_transform`]); one sequential sweep each way over the planes, each step a
+    /// vectorisable pass over a whole plane, makes it 3-D ([`sweep_planes`]); the active
+    /// bits of the cell masks come from the finished map (`D = 0` exactly at the active
+    /// nodes) in parallel. The result equals [`LeapMap::build_reference`]'s bit for bit.
     pub fn build(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
         let start = Instant::now();
         let level = &hierarchy.levels[0];
         // Cell masks are 64 bits: one per cell of a 4^3-cell node.
+        assert_eq!(
+            level.shift, 2,
+            "the leap map needs a hierarchy of 4^3-cell nodes"
+        );
+        let dims = level.dims;
+        let plane = dims[0] * dims[1];
+        let mut dist = vec![CAP; level.len()];
+        let parallel = level.len() >= PARALLEL_NODES;
+        let boxes = planes_pass(
+            &mut dist,
+            dims,
+            |start, out| level.holds_any(&isos, start, out),
+            parallel,
+        );
+        let nodes = boxes.into_iter().flatten().reduce(NodeBox::hull);
+        let active_box = nodes.map(|b| b.padded_cells(level.shift, hierarchy.cell_dims));
+        if plane > 0 {
+            sweep_planes(&mut dist, dims);
+        }
+        let masks = CellMasks::from_zeros(&dist, parallel);
+        let cd = hierarchy.cell_dims;
+        LeapMap {
+            isos,
+            shift: level.shift,
+            dims,
+            cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
+            dist,
+            active_box,
+            masks,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The build before the separable transform (issue 10's first leap map): occupancy in
+    /// parallel, then the active box, the masks' bits and the 3-D two-pass chamfer of
+    /// `distance`, each sequential. Kept as the oracle [`LeapMap::build`] is tested against
+    /// and for timing the two in one run (`examples/leap_build.rs`).
+    #[doc(hidden)]
+    pub fn build_reference(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
+        let start = Instant::now();
+        let level = &hierarchy.levels[0];
         assert_eq!(
             level.shift, 2,
             "the leap map needs a hierarchy of 4^3-cell nodes"
@@ -215,6 +266,25 @@ impl LeapMap {
     }
 }
 
+/// Bit `i` set where byte `i` of `c` (at most 64 bytes) is 0, eight bytes at a time: in
+/// each byte, `(b & 0x7f) + 0x7f` has its high bit set when the low seven bits are not
+/// all 0 (no carry leaves the byte), so `!(that | b | 0x7f)` keeps exactly the high bits
+/// of the zero bytes; the multiply moves bit `8 j + 7` (shifted down to `8 j`) to bit
+/// `56 + j` (the magic has bits `56 - 7 j`; no two products share a bit, so no carries).
+#[inline]
+fn zero_bits(c: &[u8]) -> u64 {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    let mut m = 0u64;
+    for (k, w) in c.chunks(8).enumerate() {
+        let mut b = [0xffu8; 8];
+        b[..w.len()].copy_from_slice(w);
+        let x = u64::from_le_bytes(b);
+        let y = !(((x & LOW7).wrapping_add(LOW7)) | x | LOW7);
+        m |= ((y >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k);
+    }
+    m
+}
+
 /// "Not computed yet" in [`CellMasks`].
 const UNKNOWN: u64 = 0;
 
@@ -237,6 +307,30 @@ impl CellMasks {
                 active[i >> 6] |= 1 << (i & 63);
             }
         }
+        CellMasks::with_bits(active)
+    }
+
+    /// The same from the finished map (0 exactly at the active nodes), the bits in
+    /// parallel.
+    fn from_zeros(dist: &[u8], parallel: bool) -> CellMasks {
+        let mut active = vec![0u64; dist.len().div_ceil(64)];
+        let bits = |(words, d): (&mut [u64], &[u8])| {
+            for (w, c) in words.iter_mut().zip(d.chunks(64)) {
+                *w = zero_bits(c);
+            }
+        };
+        if !parallel {
+            bits((&mut active, dist));
+        } else {
+            active
+                .par_chunks_mut(1024)
+                .zip(dist.par_chunks(64 * 1024))
+                .for_each(bits);
+        }
+        CellMasks::with_bits(active)
+    }
+
+    fn with_bits(active: Vec<u64>) -> CellMasks {
         let mut ranks = Vec::with_capacity(active.len());
         let mut n = 0u32;
         for w in &active {
@@ -246,7 +340,12 @@ impl CellMasks {
         CellMasks {
             active,
             ranks,
-            masks: (0..n).map(|_| AtomicU64::new(UNKNOWN)).collect(),
+            // A zeroed allocation turned into atomics in place (same size and alignment:
+            // the standard library's in-place collect), not one constructor call each.
+            masks: vec![UNKNOWN; n as usize]
+                .into_iter()
+                .map(AtomicU64::new)
+                .collect(),
         }
     }
 
@@ -313,6 +412,259 @@ fn padded_active_box(
     })
 }
 
+/// Nodes `[lo, hi)` per axis holding the active nodes of a part of the grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct NodeBox {
+    lo: [usize; 3],
+    hi: [usize; 3],
+}
+
+impl NodeBox {
+    fn hull(self, o: NodeBox) -> NodeBox {
+        NodeBox {
+            lo: std::array::from_fn(|a| self.lo[a].min(o.lo[a])),
+            hi: std::array::from_fn(|a| self.hi[a].max(o.hi[a])),
+        }
+    }
+
+    /// The cells of the nodes grown by one cell on every side, clipped to the grid (what
+    /// [`LeapMap::clip`] needs; see there).
+    fn padded_cells(self, shift: u32, cell_dims: [usize; 3]) -> ([i64; 3], [i64; 3]) {
+        let mut l = [0i64; 3];
+        let mut h = [0i64; 3];
+        for a in 0..3 {
+            l[a] = ((self.lo[a] << shift) as i64 - 1).max(0);
+            h[a] = (((self.hi[a] << shift) + 1).min(cell_dims[a])) as i64;
+        }
+        (l, h)
+    }
+}
+
+/// The parallel pass over the planes of nodes: every plane of `d` (`dims` nodes, x
+/// fastest) becomes the capped 2-D chessboard distance, inside the plane, to its active
+/// nodes (`active(start, out)` sets `out[j]` for node `start + j`, a plane at a time);
+/// returns each plane's box of active nodes.
+fn planes_pass(
+    d: &mut [u8],
+    dims: [usize; 3],
+    active: impl Fn(usize, &mut [bool]) + Sync,
+    parallel: bool,
+) -> Vec<Option<NodeBox>> {
+    let plane = dims[0] * dims[1];
+    if plane == 0 {
+        return Vec::new();
+    }
+    let one = |occ: &mut Vec<bool>, (z, p): (usize, &mut [u8])| {
+        active(z * plane, occ);
+        plane_transform(p, [dims[0], dims[1]], z, occ)
+    };
+    if !parallel {
+        let mut occ = vec![false; plane];
+        return d
+            .chunks_mut(plane)
+            .enumerate()
+            .map(|zp| one(&mut occ, zp))
+            .collect();
+    }
+    d.par_chunks_mut(plane)
+        .enumerate()
+        .map_init(|| vec![false; plane], one)
+        .collect()
+}
+
+/// Below this many nodes the build runs on the calling thread (`parallel` false): its whole work is then
+/// well under a millisecond (the lobster's 85 k nodes: 0.2 ms), less than waking the
+/// pool's threads for a parallel pass can cost on a busy machine.
+const PARALLEL_NODES: usize = 1 << 18;
+
+/// One plane of [`planes_pass`] (`z` its index, `occ` its active nodes).
+///
+/// **Rows.** In a row, the distance to the nearest active node is the exact 1-D
+/// transform `D1(x) = min over active x' of |x - x'|` ([`row_transform`]).
+///
+/// **Rows to the plane.** Let `D2(x, y)` be the distance to the plane's active nodes,
+/// `max(|x - x'|, |y - y'|)` minimised over them, and `F(x, y)` the same over the active
+/// nodes of rows `y' <= y` only. A node of a row `y' < y` is at distance
+/// `max(|x - x'|, y - y')` from `(x, y)`, and over the three neighbours `x + e`, `|e| <= 1`,
+/// of `(x, y - 1)`
+///
+/// ```text
+/// min_e max(|x + e - x'|, y - 1 - y') + 1 = max(max(|x - x'| - 1, 0), y - 1 - y') + 1
+///                                        = max(|x - x'|, y - y')      (as y - y' >= 1)
+/// ```
+///
+/// so `F(x, y) = min(D1(x, y), min_e F(x + e, y - 1) + 1)`, exactly. The backward sweep,
+/// `B(y) = min(F(y), min_e B(x + e, y + 1) + 1)` run over `F` in place, ends as `D2`: it
+/// is at most `F` and at most the same sweep over `D1` alone (which gives the distance to
+/// the rows `y' >= y`, as above), so at most `D2`; and never below it, since `F >= D2` and
+/// `D2` changes by at most 1 between neighbours. Every `+ 1` saturates at
+/// [`CAP`], and `min(a, CAP)` commutes with `min` and with a saturating `+ 1`, so every
+/// value is the distance capped at `CAP`. Every step is a pass over a whole row
+/// (vectorised); rows without an active node are skipped until the sweep over rows.
+fn plane_transform(p: &mut [u8], [nx, ny]: [usize; 2], z: usize, occ: &[bool]) -> Option<NodeBox> {
+    let mut bx: Option<NodeBox> = None;
+    let tmp = &mut vec![0u8; nx][..];
+    for (y, (row, occ)) in p.chunks_mut(nx).zip(occ.chunks(nx)).enumerate() {
+        if !occ.contains(&true) {
+            // Nothing active in the row: it stays CAP until the sweep over rows.
+            continue;
+        }
+        let first = occ.iter().position(|&o| o).unwrap_or(0);
+        let last = occ.iter().rposition(|&o| o).unwrap_or(0);
+        row_transform(row, occ, tmp);
+        let b = NodeBox {
+            lo: [first, y, z],
+            hi: [last + 1, y + 1, z + 1],
+        };
+        bx = Some(bx.map_or(b, |o| o.hull(b)));
+    }
+    // Nothing active in the plane: it stays CAP (no 2-D sweep can lower it).
+    let bx = bx?;
+    for y in 1..ny {
+        let (done, rest) = p.split_at_mut(y * nx);
+        relax_row(&done[(y - 1) * nx..], &mut rest[..nx]);
+    }
+    for y in (0..ny.saturating_sub(1)).rev() {
+        let (head, tail) = p.split_at_mut((y + 1) * nx);
+        relax_row(&tail[..nx], &mut head[y * nx..]);
+    }
+    Some(bx)
+}
+
+/// The row's 1-D distance `D1(x) = min over active x' of |x - x'|` (capped), by doubling
+/// steps over whole rows (vectorised) instead of a sweep per node: after the steps with
+/// shifts `1, 2, ..., k`, `v[x] = min(v[x], v[x - k] + k, v[x + k] + k)` each, `v[x]` is the
+/// least `|d|` with `x + d` active over `|d| <= 2k - 1`, because every such `d` is a sum
+/// of distinct shifts of one sign (its binary digits), reached through nodes between `x`
+/// and `x + d`, while a path of mixed signs costs more than its offset. So once every
+/// value is at most the radius `2k - 1` reached (or the radius spans the row), all are
+/// final. `tmp` is a buffer of the row's length.
+fn row_transform(row: &mut [u8], occ: &[bool], tmp: &mut [u8]) {
+    let n = row.len();
+    for (v, &o) in row.iter_mut().zip(occ) {
+        *v = if o { 0 } else { CAP };
+    }
+    let (mut k, mut radius) = (1usize, 0usize);
+    while radius + 1 < n && row.iter().copied().max().unwrap_or(0) as usize > radius {
+        tmp.copy_from_slice(row);
+        // A shift of 255 or more saturates whatever it adds to.
+        let add = k.min(CAP as usize) as u8;
+        for (v, &t) in row[k..].iter_mut().zip(&tmp[..n - k]) {
+            *v = (*v).min(t.saturating_add(add));
+        }
+        for (v, &t) in row[..n - k].iter_mut().zip(&tmp[k..]) {
+            *v = (*v).min(t.saturating_add(add));
+        }
+        radius += k;
+        k *= 2;
+    }
+}
+
+/// `cur[x] = min(cur[x], min(src[x - 1], src[x], src[x + 1]) + 1)` over the indices that
+/// exist, the `+ 1` saturating.
+#[inline]
+fn relax_row(src: &[u8], cur: &mut [u8]) {
+    let n = src.len();
+    debug_assert_eq!(cur.len(), n);
+    if n == 1 {
+        cur[0] = cur[0].min(src[0].saturating_add(1));
+        return;
+    }
+    cur[0] = cur[0].min(src[0].min(src[1]).saturating_add(1));
+    cur[n - 1] = cur[n - 1].min(src[n - 2].min(src[n - 1]).saturating_add(1));
+    relax3(&mut cur[1..n - 1], &src[..n - 2], &src[1..n - 1], &src[2..]);
+}
+
+/// `c[i] = min(c[i], min(a[i], b[i], e[i]) + 1)`, saturating: indexed over slices of one
+/// length, the form the compiler vectorises (`pminub`, `paddusb`).
+#[inline(always)]
+fn relax3(c: &mut [u8], a: &[u8], b: &[u8], e: &[u8]) {
+    let n = c.len();
+    let (a, b, e) = (&a[..n], &b[..n], &e[..n]);
+    for i in 0..n {
+        c[i] = c[i].min(a[i].min(b[i]).min(e[i]).saturating_add(1));
+    }
+}
+
+/// `out[x] = min(src[x - 1], src[x], src[x + 1])` over the indices that exist.
+#[inline]
+fn min3_row(src: &[u8], out: &mut [u8]) {
+    let n = src.len();
+    if n == 1 {
+        out[0] = src[0];
+        return;
+    }
+    out[0] = src[0].min(src[1]);
+    out[n - 1] = src[n - 2].min(src[n - 1]);
+    let o = &mut out[1..n - 1];
+    let m = o.len();
+    let (a, b, e) = (&src[..m], &src[1..m + 1], &src[2..m + 2]);
+    for i in 0..m {
+        o[i] = a[i].min(b[i]).min(e[i]);
+    }
+}
+
+/// Planes to the volume: `d` holds every plane's 2-D distance `D2` ([`plane_transform`])
+/// and ends as the capped 3-D chessboard distance to the active nodes.
+///
+/// The argument of [`plane_transform`] one dimension up: over the nine neighbours
+/// `(x + e, y + f)`, `|e|, |f| <= 1`, of a node of plane `z - 1`, a node `(x', y', z')`
+/// with `z' < z` is at `min max(|x + e - x'|, |y + f - y'|, z - 1 - z') + 1 =
+/// max(|x - x'|, |y - y'|, z - z')`, so with `F` the distance to the nodes of planes
+/// `z' <= z`, `F(z) = min(D2(z), min3x3(F(z - 1)) + 1)`; the backward sweep over `F` adds
+/// the planes `z' > z`. Each step is a 3 x 3 min-filter of the previous plane (rows
+/// first, then across rows) and a min: passes over whole rows.
+fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
+    let [nx, ny, nz] = dims;
+    let plane = nx * ny;
+    let mut rows = vec![CAP; plane];
+    // One step: `cur = min(cur, min3x3(src) + 1)`, each part as long runs over the plane.
+    let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
+        // The 3-min along x of the whole plane as one run; its ends of every row mixed in
+        // the neighbouring row's end, so they are redone.
+        if nx == 1 {
+            rows.copy_from_slice(src);
+        } else {
+            min3_row(src, rows);
+            for y in 0..ny {
+                let (a, b) = (y * nx, y * nx + nx - 1);
+                rows[a] = src[a].min(src[a + 1]);
+                rows[b] = src[b - 1].min(src[b]);
+            }
+        }
+        // Across rows: the inner rows as one run, the first and last (whose missing
+        // neighbour row is replaced by their own) apart.
+        if ny == 1 {
+            relax3(cur, rows, rows, rows);
+            return;
+        }
+        let last = plane - nx;
+        relax3(&mut cur[..nx], &rows[..nx], &rows[..nx], &rows[nx..2 * nx]);
+        relax3(
+            &mut cur[last..],
+            &rows[last - nx..last],
+            &rows[last..],
+            &rows[last..],
+        );
+        if ny > 2 {
+            relax3(
+                &mut cur[nx..last],
+                &rows[..last - nx],
+                &rows[nx..last],
+                &rows[2 * nx..],
+            );
+        }
+    };
+    for z in 1..nz {
+        let (done, rest) = d.split_at_mut(z * plane);
+        step(&done[(z - 1) * plane..], &mut rest[..plane], &mut rows);
+    }
+    for z in (0..nz.saturating_sub(1)).rev() {
+        let (head, tail) = d.split_at_mut((z + 1) * plane);
+        step(&tail[..plane], &mut head[z * plane..], &mut rows);
+    }
+}
+
 /// The leap maps of the iso-sets used last, kept by a scene so that returning to a
 /// threshold (a slider dragged back, the next frame of an orbit) rebuilds nothing. The
 /// bytes held are bounded: at most `budget_bytes` of maps (but always the newest one),
@@ -373,7 +725,214 @@ impl LeapCache {
 mod tests {
     use super::*;
     use crate::field::Field;
-    use crate::volume::{Grid, Volume};
+    use crate::volume::{Grid, Volume, Voxel};
+
+    use proptest::prelude::*;
+
+    /// The capped chessboard distance by its definition.
+    fn brute_force(occ: &[bool], dims: [usize; 3]) -> Vec<u8> {
+        let at = |i: usize| {
+            [
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            ]
+        };
+        let active: Vec<[usize; 3]> = (0..occ.len()).filter(|&i| occ[i]).map(at).collect();
+        (0..occ.len())
+            .map(|i| {
+                let c = at(i);
+                active
+                    .iter()
+                    .map(|q| (0..3).map(|a| c[a].abs_diff(q[a])).max().unwrap())
+                    .min()
+                    .unwrap_or(255)
+                    .min(255) as u8
+            })
+            .collect()
+    }
+
+    /// The new build's transform of an occupancy grid, and its box of active nodes.
+    fn separable(occ: &[bool], dims: [usize; 3], parallel: bool) -> (Vec<u8>, Option<NodeBox>) {
+        let mut d = vec![CAP; occ.len()];
+        let b = planes_pass(
+            &mut d,
+            dims,
+            |start, out| out.copy_from_slice(&occ[start..start + out.len()]),
+            parallel,
+        )
+        .into_iter()
+        .flatten()
+        .reduce(NodeBox::hull);
+        if dims[0] * dims[1] > 0 {
+            sweep_planes(&mut d, dims);
+        }
+        (d, b)
+    }
+
+    /// The old build's input: 0 at the active nodes, CAP elsewhere.
+    fn old_input(occ: &[bool]) -> Vec<u8> {
+        occ.iter().map(|&o| if o { 0 } else { CAP }).collect()
+    }
+
+    fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
+        (
+            [1usize..=20, 1usize..=20, 1usize..=20],
+            prop_oneof![Just(0u32), Just(100), 1u32..5, 0u32..=100],
+            any::<u64>(),
+        )
+            .prop_map(|(dims, percent, seed)| {
+                let mut r = seed | 1;
+                let occ = (0..dims[0] * dims[1] * dims[2])
+                    .map(|_| {
+                        r ^= r << 13;
+                        r ^= r >> 7;
+                        r ^= r << 17;
+                        (r % 100) < percent as u64
+                    })
+                    .collect();
+                (dims, occ)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// The separable transform is the chessboard distance, capped, on any grid
+        /// (empty and full ones included), and its box is the active nodes' box.
+        #[test]
+        fn separable_transform_is_the_chessboard_distance((dims, occ) in occupancy()) {
+            let (d, b) = separable(&occ, dims, false);
+            prop_assert_eq!(&d, &brute_force(&occ, dims));
+            // The parallel pass and the parallel active bits give the same.
+            let (dp, bp) = separable(&occ, dims, true);
+            prop_assert_eq!(&dp, &d);
+            prop_assert_eq!(bp, b);
+            prop_assert_eq!(&CellMasks::from_zeros(&d, true).active, &CellMasks::new(&old_input(&occ)).active);
+            prop_assert_eq!(&CellMasks::from_zeros(&d, false).active, &CellMasks::new(&old_input(&occ)).active);
+            // The same as the old transform, too.
+            let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+            chessboard_transform(&mut old, dims);
+            prop_assert_eq!(&d, &old);
+            let want = (0..occ.len()).filter(|&i| occ[i]).fold(None, |b: Option<NodeBox>, i| {
+                let n = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+                let nb = NodeBox { lo: n, hi: n.map(|v| v + 1) };
+                Some(b.map_or(nb, |o| o.hull(nb)))
+            });
+            prop_assert_eq!(b, want);
+        }
+
+        /// The build equals the reference build bit for bit: distances, the padded active
+        /// box, the active bits and ranks of the masks; and the hierarchy's run test
+        /// (`Level::holds_any`, its integer form for the integer codes) is `any_in` on
+        /// every node of every level. Every sample type the hierarchy codes differently.
+        #[test]
+        fn build_equals_the_reference(
+            dims in [2usize..=40, 2usize..=40, 2usize..=40],
+            seed in any::<u64>(),
+            dtype in 0usize..5,
+            picks in prop::collection::vec((any::<prop::sample::Index>(), -1.0f64..1.0), 1..4),
+        ) {
+            let mut r = seed | 1;
+            let n = dims[0] * dims[1] * dims[2];
+            // Rising in z with noise, so that some thresholds leave whole regions inactive;
+            // scaled and shifted into each type's range (negative for the signed ones).
+            let (scale, shift) = [(1.0, 0.0), (1.0, -100.0), (400.0, 7.0), (300.0, -20000.0), (0.37, -3.1)][dtype];
+            let vals: Vec<f64> = (0..n)
+                .map(|i| {
+                    r ^= r << 13;
+                    r ^= r >> 7;
+                    r ^= r << 17;
+                    (((i / (dims[0] * dims[1])) as u64 * 3 + r % 8) as f64) * scale + shift
+                })
+                .collect();
+            // Thresholds at sample values (the range ends themselves) and between them.
+            let mut isos: Vec<f64> = picks
+                .iter()
+                .map(|(ix, frac)| {
+                    let v = vals[ix.index(n)];
+                    if *frac > 0.3 { v } else { v + frac * scale }
+                })
+                .collect();
+            isos.sort_by(f64::total_cmp);
+            isos.dedup();
+            let set = IsoSet::new(&isos).unwrap();
+            let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
+            fn check<T: Voxel>(grid: Grid, vals: &[f64], set: &IsoSet) -> Result<(), TestCaseError> {
+                let data: Vec<T> = vals.iter().map(|&v| T::from_f64(v)).collect();
+                let v = Volume::new(grid, data).unwrap();
+                let h = Hierarchy::build(&Field::new(&v));
+                for level in &h.levels {
+                    let mut got = vec![false; level.len()];
+                    level.holds_any(set, 0, &mut got);
+                    for (i, &g) in got.iter().enumerate() {
+                        let (lo, hi) = level.range(i);
+                        prop_assert_eq!(g, set.any_in(lo, hi), "node {} range {:?}", i, (lo, hi));
+                    }
+                }
+                let a = LeapMap::build(&h, set.clone());
+                let b = LeapMap::build_reference(&h, set.clone());
+                prop_assert_eq!(&a.dist, &b.dist);
+                prop_assert_eq!(a.active_box, b.active_box);
+                prop_assert_eq!(&a.masks.active, &b.masks.active);
+                prop_assert_eq!(&a.masks.ranks, &b.masks.ranks);
+                prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
+                prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
+                Ok(())
+            }
+            match dtype {
+                0 => check::<u8>(grid, &vals, &set)?,
+                1 => check::<i8>(grid, &vals, &set)?,
+                2 => check::<u16>(grid, &vals, &set)?,
+                3 => check::<i16>(grid, &vals, &set)?,
+                _ => check::<f32>(grid, &vals, &set)?,
+            }
+        }
+    }
+
+    proptest! {
+        /// The bit trick against the obvious loop.
+        #[test]
+        fn zero_bits_marks_the_zero_bytes(
+            c in prop::collection::vec(prop_oneof![Just(0u8), any::<u8>()], 0..=64),
+        ) {
+            let want = c.iter().enumerate().fold(0u64, |m, (i, &v)| m | ((v == 0) as u64) << i);
+            prop_assert_eq!(zero_bits(&c), want);
+        }
+    }
+
+    /// Distances past the cap, along each axis and across planes.
+    #[test]
+    fn separable_transform_saturates_at_the_cap() {
+        for dims in [[600usize, 1, 1], [1, 600, 1], [1, 1, 600], [300, 2, 300]] {
+            let n = dims[0] * dims[1] * dims[2];
+            let mut occ = vec![false; n];
+            occ[0] = true;
+            let (d, _) = separable(&occ, dims, true);
+            for (i, &v) in d.iter().enumerate() {
+                let c = [
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                ];
+                assert_eq!(
+                    v as usize,
+                    c[0].max(c[1]).max(c[2]).min(255),
+                    "{dims:?} {c:?}"
+                );
+            }
+        }
+        let dims = [270usize, 5, 265];
+        let mut occ = vec![false; dims[0] * dims[1] * dims[2]];
+        for c in [[3usize, 1, 2], [269, 4, 140]] {
+            occ[c[0] + dims[0] * (c[1] + dims[1] * c[2])] = true;
+        }
+        let (d, _) = separable(&occ, dims, true);
+        let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+        chessboard_transform(&mut old, dims);
+        assert_eq!(d, old);
+        assert!(d.contains(&255) && d.iter().any(|&v| v > 200 && v < 255));
+    }
 
     /// The map against its definition, recomputed by brute force from the node ranges.
     #[test]
