@@ -270,25 +270,21 @@ impl Encoding {
         // Byte and short ranges/axis values are integers of the sample type, exact in f32.
         let int = |v: f32, off: f64| (v as f64 - off) as u32;
         let off = self.offset;
+        // The integer encodings differ only in their code type.
+        macro_rules! append_codes {
+            ($c:expr, $code:ty) => {{
+                $c.range.par_extend(
+                    nodes
+                        .par_iter()
+                        .map(|n| [int(n.min, off) as $code, int(n.max, off) as $code]),
+                );
+                $c.axis
+                    .par_extend(nodes.par_iter().map(|n| n.axis.map(|a| a as $code)));
+            }};
+        }
         match store {
-            Store::Byte(c) => {
-                c.range.par_extend(
-                    nodes
-                        .par_iter()
-                        .map(|n| [int(n.min, off) as u8, int(n.max, off) as u8]),
-                );
-                c.axis
-                    .par_extend(nodes.par_iter().map(|n| n.axis.map(|a| a as u8)));
-            }
-            Store::Short(c) => {
-                c.range.par_extend(
-                    nodes
-                        .par_iter()
-                        .map(|n| [int(n.min, off) as u16, int(n.max, off) as u16]),
-                );
-                c.axis
-                    .par_extend(nodes.par_iter().map(|n| n.axis.map(|a| a as u16)));
-            }
+            Store::Byte(c) => append_codes!(c, u8),
+            Store::Short(c) => append_codes!(c, u16),
             Store::Float(c) => {
                 c.range.par_extend(nodes.par_iter().map(|n| [n.min, n.max]));
                 c.axis.par_extend(nodes.par_iter().map(|n| n.axis));

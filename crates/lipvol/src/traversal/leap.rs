@@ -96,11 +96,23 @@ impl LeapMap {
             sweep_planes(&mut dist, dims);
         }
         let masks = CellMasks::from_zeros(&dist, parallel);
+        LeapMap::assemble(hierarchy, isos, dist, active_box, masks, start)
+    }
+
+    /// The map of finished parts, timed from `start`.
+    fn assemble(
+        hierarchy: &Hierarchy,
+        isos: IsoSet,
+        dist: Vec<u8>,
+        active_box: Option<([i64; 3], [i64; 3])>,
+        masks: CellMasks,
+        start: Instant,
+    ) -> LeapMap {
         let cd = hierarchy.cell_dims;
         LeapMap {
             isos,
-            shift: level.shift,
-            dims,
+            shift: hierarchy.levels[0].shift,
+            dims: hierarchy.levels[0].dims,
             cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
             dist,
             active_box,
@@ -138,17 +150,7 @@ impl LeapMap {
         let active_box = padded_active_box(&dist, dims, level.shift, hierarchy.cell_dims);
         let masks = CellMasks::new(&dist);
         chessboard_transform(&mut dist, dims);
-        let cd = hierarchy.cell_dims;
-        LeapMap {
-            isos,
-            shift: level.shift,
-            dims,
-            cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
-            dist,
-            active_box,
-            masks,
-            build_seconds: start.elapsed().as_secs_f64(),
-        }
+        LeapMap::assemble(hierarchy, isos, dist, active_box, masks, start)
     }
 
     /// `seg` cut to the part of the ray that can hold a crossing: the padded box of active
