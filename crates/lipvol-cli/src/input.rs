@@ -207,6 +207,22 @@ impl Loaded {
         }
     }
 
+    /// Checks `extra` (named parts) against `--max-memory` beside the scene's samples and
+    /// hierarchy.
+    pub fn budget_with(
+        &self,
+        scene: &Scene,
+        extra: &[(&'static str, u64)],
+    ) -> Result<(), CliError> {
+        match self.budget() {
+            Some(b) => b
+                .check_with(scene, extra)
+                .map(|_| ())
+                .map_err(|o| self.over_budget(o)),
+            None => Ok(()),
+        }
+    }
+
     /// Checks a prepared threshold's structures (built, no ray cast yet) against
     /// `--max-memory` beside the rest of a `width x height` render.
     pub fn budget_prepared(

@@ -71,7 +71,12 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     if let Some(p) = &a.stats {
         check_writable(p)?;
     }
-    let (shape, values) = lipvol_io::read_npy_array_f64(&a.rays)?;
+    // The rays are read first; with --max-memory they are held to it too.
+    let ray_limit = a
+        .input
+        .max_memory
+        .unwrap_or_else(lipvol_io::default_max_bytes);
+    let (shape, values) = lipvol_io::npy::read_npy_array_f64_limited(&a.rays, ray_limit)?;
     let rays_name = a.rays.display().to_string();
     if shape.len() != 2 || shape[1] != 6 {
         return Err(CliError::input(format!(
@@ -94,6 +99,10 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
         .surface
         .resolve_isos(loaded.volume(), &loaded.name, a.quiet, &[])?;
     let (scene, build_once) = loaded.scene()?;
+    // The rays as read and, for first hits, one distance per ray.
+    let ray_bytes = (values.len() * std::mem::size_of::<f64>()) as u64;
+    let result_bytes = if a.all_crossings { 0 } else { ray_bytes / 6 };
+    loaded.budget_with(&scene, &[("rays", ray_bytes), ("distances", result_bytes)])?;
     let prepared = a.surface.prepare(&scene, &isos)?;
     let start = std::time::Instant::now();
     let control = Control::default();

@@ -339,3 +339,71 @@ fn max_memory_refuses_what_does_not_fit_and_changes_nothing_else() {
     assert_eq!(small["memory"]["default_render_fits"], false);
     assert_eq!(info("64M")["memory"]["default_render_fits"], true);
 }
+
+/// `trace --max-memory`: the rays file is read under the limit, and the rays with their
+/// distances are counted beside the scene before any ray is traced.
+#[test]
+fn trace_max_memory_counts_the_rays() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy");
+    // 2000 rays (N, 6) float64 = 96000 bytes, aimed at the ball's centre from outside.
+    let n = 2000usize;
+    let mut data = Vec::new();
+    for i in 0..n {
+        let a = i as f64 * 0.01;
+        let (ox, oy, oz) = (11.0 + 40.0 * a.cos(), 8.0 + 40.0 * a.sin(), 9.0);
+        for v in [ox, oy, oz, 11.0 - ox, 8.0 - oy, 0.0] {
+            data.extend_from_slice(&f64::to_le_bytes(v));
+        }
+    }
+    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({n}, 6), }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    bytes.extend_from_slice(&data);
+    let rays = dir.path().join("rays.npy");
+    std::fs::write(&rays, bytes).unwrap();
+    let out = dir.path().join("t.npy");
+    let trace = |limit: &str| {
+        lipvol(&[
+            "trace",
+            s(&vol),
+            "--rays",
+            s(&rays),
+            "--iso",
+            "42",
+            "--mmap",
+            "--max-memory",
+            limit,
+            "--out",
+            s(&out),
+            "-q",
+        ])
+    };
+    // Too small for the file's values: refused while reading it, naming it.
+    refused(&trace("50K"), &[s(&rays)]);
+    // The values fit the read, but not beside their 16000 bytes of distances.
+    refused(
+        &trace("100K"),
+        &[s(&vol), "rays 0.1 MiB", "distances", "--max-memory"],
+    );
+    assert!(!out.exists());
+    ok(trace("200K"));
+    let budgeted = std::fs::read(&out).unwrap();
+    ok(lipvol(&[
+        "trace",
+        s(&vol),
+        "--rays",
+        s(&rays),
+        "--iso",
+        "42",
+        "--out",
+        s(&out),
+        "-q",
+    ]));
+    assert_eq!(budgeted, std::fs::read(&out).unwrap());
+}

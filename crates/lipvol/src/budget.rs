@@ -4,7 +4,8 @@
 //! What counts: samples held in memory — not mapped ones, whose pages are page cache the
 //! system evicts under pressure; the hierarchy (while it is built, the peak
 //! [`Hierarchy::planned_memory`] gives, which is known before the build starts); a render's
-//! image buffers ([`RENDER_BYTES_PER_PIXEL`]); and the cache of leap maps, which is given
+//! image buffers ([`RENDER_BYTES_PER_PIXEL`]); a trace's rays and distances; and the cache
+//! of leap maps, which is given
 //! what is left ([`Scene::cap_leap_cache`]; the map in use is always kept). What does not:
 //! the process itself (code, thread stacks) and per-tile scratch, a few MiB in all.
 
@@ -96,11 +97,31 @@ impl MemoryBudget {
         let image = (width as u64)
             .saturating_mul(height as u64)
             .saturating_mul(RENDER_BYTES_PER_PIXEL);
-        vec![
+        self.scene_parts(scene, &[("image buffers", image)])
+    }
+
+    /// The scene's parts (samples, hierarchy) and `extra`.
+    fn scene_parts(
+        &self,
+        scene: &Scene,
+        extra: &[(&'static str, u64)],
+    ) -> Vec<(&'static str, u64)> {
+        let mut parts = vec![
             ("samples", self.samples(scene.volume())),
             ("hierarchy", scene.hierarchy().memory_bytes() as u64),
-            ("image buffers", image),
-        ]
+        ];
+        parts.extend_from_slice(extra);
+        parts
+    }
+
+    /// Checks that `extra` (named parts such as a batch of rays and their results) fits
+    /// beside the scene's samples and hierarchy; returns the bytes left.
+    pub fn check_with(
+        &self,
+        scene: &Scene,
+        extra: &[(&'static str, u64)],
+    ) -> Result<u64, OverBudget> {
+        self.check(self.scene_parts(scene, extra))
     }
 
     /// Checks that a render of `width x height` fits beside the scene's samples and
