@@ -4,10 +4,10 @@
 //! What counts: samples held in memory — not mapped ones, whose pages are page cache the
 //! system evicts under pressure; the hierarchy (while it is built, the peak
 //! [`Hierarchy::planned_memory`] gives, which is known before the build starts); a render's
-//! image buffers ([`RENDER_BYTES_PER_PIXEL`]); a trace's rays and distances; and the cache
-//! of leap maps, which is given
-//! what is left ([`Scene::cap_leap_cache`]; the map in use is always kept). What does not:
-//! the process itself (code, thread stacks) and per-tile scratch, a few MiB in all.
+//! image buffers ([`RENDER_BYTES_PER_PIXEL`]); a trace's rays and distances; a prepared
+//! threshold's maps; and the cache of leap maps, which is given what is left
+//! ([`Scene::cap_leap_cache`]; the map in use is always kept). What does not: the process
+//! itself (code, thread stacks) and per-tile scratch, a few MiB in all.
 
 use crate::hierarchy::Hierarchy;
 use crate::method::Method;
