@@ -45,8 +45,18 @@ pub fn ball_npy(dir: &Path, name: &str) -> PathBuf {
             }
         }
     }
-    let mut header =
-        format!("{{'descr': '<u2', 'fortran_order': False, 'shape': ({nz}, {ny}, {nx}), }}");
+    write_npy(
+        &dir.join(name),
+        "<u2",
+        &format!("({nz}, {ny}, {nx})"),
+        &data,
+    )
+}
+
+/// Writes a `.npy` of `descr` and `shape` (a Python tuple) holding `data`, in NumPy's
+/// header layout (64-byte aligned data).
+fn write_npy(path: &Path, descr: &str, shape: &str, data: &[u8]) -> PathBuf {
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
     }
@@ -54,10 +64,9 @@ pub fn ball_npy(dir: &Path, name: &str) -> PathBuf {
     let mut out = b"\x93NUMPY\x01\x00".to_vec();
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(&data);
-    let p = dir.join(name);
-    std::fs::write(&p, out).unwrap();
-    p
+    out.extend_from_slice(data);
+    std::fs::write(path, out).unwrap();
+    path.to_path_buf()
 }
 
 #[test]
@@ -356,17 +365,12 @@ fn trace_max_memory_counts_the_rays() {
             data.extend_from_slice(&f64::to_le_bytes(v));
         }
     }
-    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({n}, 6), }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    bytes.extend_from_slice(header.as_bytes());
-    bytes.extend_from_slice(&data);
-    let rays = dir.path().join("rays.npy");
-    std::fs::write(&rays, bytes).unwrap();
+    let rays = write_npy(
+        &dir.path().join("rays.npy"),
+        "<f8",
+        &format!("({n}, 6)"),
+        &data,
+    );
     let out = dir.path().join("t.npy");
     let trace = |limit: &str| {
         lipvol(&[
