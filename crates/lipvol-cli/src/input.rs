@@ -170,10 +170,7 @@ impl Loaded {
 
     /// Whether the samples are a map of the file (`--mmap` granted), not read into memory.
     pub fn samples_mapped(&self) -> bool {
-        self.read
-            .notes
-            .iter()
-            .any(|n| n.starts_with("samples memory-mapped"))
+        lipvol_io::mapped::samples_mapped(&self.read.notes)
     }
 
     /// `--max-memory` as a budget, when given.
@@ -198,13 +195,21 @@ impl Loaded {
         ))
     }
 
+    /// Runs `check` on the `--max-memory` budget, when one is given.
+    fn within_budget<T>(
+        &self,
+        check: impl FnOnce(&MemoryBudget) -> Result<T, OverBudget>,
+    ) -> Result<(), CliError> {
+        match self.budget() {
+            Some(b) => check(&b).map(|_| ()).map_err(|o| self.over_budget(o)),
+            None => Ok(()),
+        }
+    }
+
     /// Checks a render of `width x height` against `--max-memory` (the samples, the
     /// hierarchy and the image buffers), and gives the cache of leap maps what is left.
     pub fn budget_render(&self, scene: &mut Scene, size: (usize, usize)) -> Result<(), CliError> {
-        match self.budget() {
-            Some(b) => b.fit_render(scene, size).map_err(|o| self.over_budget(o)),
-            None => Ok(()),
-        }
+        self.within_budget(|b| b.fit_render(scene, size))
     }
 
     /// Checks `extra` (named parts) against `--max-memory` beside the scene's samples and
@@ -214,13 +219,7 @@ impl Loaded {
         scene: &Scene,
         extra: &[(&'static str, u64)],
     ) -> Result<(), CliError> {
-        match self.budget() {
-            Some(b) => b
-                .check_with(scene, extra)
-                .map(|_| ())
-                .map_err(|o| self.over_budget(o)),
-            None => Ok(()),
-        }
+        self.within_budget(|b| b.check_with(scene, extra))
     }
 
     /// Checks a prepared threshold's structures (built, no ray cast yet) against
@@ -231,22 +230,14 @@ impl Loaded {
         size: (usize, usize),
         prepared: &lipvol::Prepared<'_>,
     ) -> Result<(), CliError> {
-        match self.budget() {
-            Some(b) => b
-                .check_prepared(scene, size, prepared)
-                .map_err(|o| self.over_budget(o)),
-            None => Ok(()),
-        }
+        self.within_budget(|b| b.check_prepared(scene, size, prepared))
     }
 
     /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from
     /// `--index`, timing it; with `--max-memory`, checks first that the samples and the
     /// hierarchy (its build's peak, or the loaded one) fit.
     pub fn scene(&self) -> Result<(Scene, f64), CliError> {
-        if let Some(b) = self.budget() {
-            b.check_scene(&self.read.volume, self.index.is_some())
-                .map_err(|o| self.over_budget(o))?;
-        }
+        self.within_budget(|b| b.check_scene(&self.read.volume, self.index.is_some()))?;
         let start = Instant::now();
         let volume = self.read.volume.clone();
         let scene = match &self.index {

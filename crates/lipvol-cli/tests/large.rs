@@ -372,22 +372,22 @@ fn trace_max_memory_counts_the_rays() {
         &data,
     );
     let out = dir.path().join("t.npy");
-    let trace = |limit: &str| {
-        lipvol(&[
+    let trace_with = |extra: &[&str]| {
+        let mut args = vec![
             "trace",
             s(&vol),
             "--rays",
             s(&rays),
             "--iso",
             "42",
-            "--mmap",
-            "--max-memory",
-            limit,
             "--out",
             s(&out),
             "-q",
-        ])
+        ];
+        args.extend_from_slice(extra);
+        lipvol(&args)
     };
+    let trace = |limit: &str| trace_with(&["--mmap", "--max-memory", limit]);
     // Too small for the file's values: refused while reading it, naming it.
     refused(&trace("50K"), &[s(&rays)]);
     // The values fit the read, but not beside their 16000 bytes of distances.
@@ -398,16 +398,6 @@ fn trace_max_memory_counts_the_rays() {
     assert!(!out.exists());
     ok(trace("200K"));
     let budgeted = std::fs::read(&out).unwrap();
-    ok(lipvol(&[
-        "trace",
-        s(&vol),
-        "--rays",
-        s(&rays),
-        "--iso",
-        "42",
-        "--out",
-        s(&out),
-        "-q",
-    ]));
+    ok(trace_with(&[]));
     assert_eq!(budgeted, std::fs::read(&out).unwrap());
 }

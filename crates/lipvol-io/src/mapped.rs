@@ -38,6 +38,14 @@ use crate::ReadOptions;
 use crate::error::IoError;
 use crate::samples::{Endian, Sample};
 
+/// How a reader's notes begin when the samples were mapped (`lipvol info` prints it).
+pub const MAPPED_NOTE: &str = "samples memory-mapped";
+
+/// Whether a read's `notes` say its samples are a map of the file, not read into memory.
+pub fn samples_mapped(notes: &[String]) -> bool {
+    notes.iter().any(|n| n.starts_with(MAPPED_NOTE))
+}
+
 /// The samples of a volume as a read-only map of part of a file.
 pub struct MappedSamples<T> {
     map: Mmap,
@@ -146,7 +154,7 @@ pub(crate) fn map_samples<T: Sample>(
         return declined("the map is not aligned for the sample type", notes);
     }
     notes.push(format!(
-        "samples memory-mapped from {} ({bytes} bytes at offset {})",
+        "{MAPPED_NOTE} from {} ({bytes} bytes at offset {})",
         spot.file.display(),
         spot.offset
     ));

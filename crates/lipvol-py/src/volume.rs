@@ -90,10 +90,7 @@ pub struct PyVolume {
 impl PyVolume {
     /// Whether the samples are a map of their file (`open(..., mmap=True)` granted).
     pub(crate) fn samples_mapped(&self) -> bool {
-        self.info
-            .notes
-            .iter()
-            .any(|n| n.starts_with("samples memory-mapped"))
+        lipvol_io::mapped::samples_mapped(&self.info.notes)
     }
 
     pub fn any(&self) -> &AnyVolume {
