@@ -351,8 +351,12 @@ class Renderer:
     ``max_memory``: the most memory this renderer may hold, in bytes or as a size such as
     ``"512M"`` or ``"4G"`` (the CLI's ``--max-memory``). The samples (unless mapped with
     ``open(..., mmap=True)``), the hierarchy's build and each render's image buffers are
-    checked against it before they are allocated, and :class:`MemoryError` says what does
-    not fit; the cache of per-threshold leap maps gets what a 512 x 512 render leaves."""
+    checked against it before they are allocated; a threshold's own structures
+    (``distance``'s map, ``levoy``'s occupancy bits, the leap maps) once built, before any
+    ray; a ``trace``'s distances and any float64 copy of its rays; and every frame and
+    screenshot of ``lipvol.view(renderer)``. :class:`MemoryError` (for the viewer, a
+    refused request) says what does not fit; the cache of per-threshold leap maps gets what
+    a 512 x 512 render leaves."""
 
     def __init__(
         self,

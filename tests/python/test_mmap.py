@@ -127,3 +127,51 @@ def test_max_memory_refuses_what_does_not_fit_and_changes_nothing_else(tmp_path)
     for bad, err in [(0, ValueError), ("12Q", ValueError), (True, TypeError), (1.5, TypeError)]:
         with pytest.raises(err, match="max_memory"):
             lipvol.Renderer(mm, max_memory=bad)
+
+
+def test_max_memory_counts_a_traces_distances_and_ray_copies(tmp_path):
+    p = tmp_path / "a.npy"
+    np.save(p, ball(np.uint16))
+    mm = lipvol.open(p, mmap=True)
+    r = lipvol.Renderer(mm, max_memory="7M")  # a 512 x 512 render's 6 MiB fit
+    free = lipvol.Renderer(mm)
+    origin = np.array([-40.0, 8.0, 9.0])
+    # 1M float64 directions are read in place; their 8 MB of distances do not fit.
+    rng = np.random.default_rng(5)
+    many = rng.normal(size=(1_000_000, 3)) * [0.1, 0.1, 0.1] + [1.0, 0.0, 0.0]
+    with pytest.raises(MemoryError, match=r"distances 7\.6 MiB.*more than max_memory 7\.0 MiB"):
+        r.trace(origin, many, 42.0)
+    # 300k float32 rows are copied to float64 (6.9 MB) before tracing: that copy counts...
+    some = many[:300_000]
+    with pytest.raises(MemoryError, match=r"ray copies 6\.9 MiB"):
+        r.trace(origin, some.astype(np.float32), 42.0)
+    # ...the same rows as float64 are read in place and fit, with the unbudgeted answer.
+    got = r.trace(origin, some, 42.0)
+    assert np.isfinite(got).any()
+    np.testing.assert_array_equal(got, free.trace(origin, some, 42.0))
+
+
+def test_max_memory_counts_a_thresholds_own_structures(tmp_path):
+    # A 192^3 u8 ball, mapped (its 7 MB of samples do not count): the default method's
+    # leap maps are small, `distance`'s byte per cell (6.6 MiB) and `levoy`'s bits are not.
+    n = 192
+    z, y, x = np.mgrid[0:n, 0:n, 0:n].astype(np.float32)
+    a = np.minimum(np.sqrt((x - 95.3) ** 2 + (y - 96.1) ** 2 + (z - 94.7) ** 2), 255).astype(np.uint8)
+    p = tmp_path / "big.npy"
+    np.save(p, a)
+    mm = lipvol.open(p, mmap=True)
+    r = lipvol.Renderer(mm, max_memory="7.6M")
+    cam = lipvol.Camera.orbit(30, 20)
+    free_tracer = lipvol.Renderer(mm)
+    free = free_tracer.render(60.0, cam, 512, 512)
+    np.testing.assert_array_equal(r.render(60.0, cam, 512, 512).depth, free.depth)
+    with pytest.raises(MemoryError, match=r"distance map 6\.6 MiB"):
+        r.render(60.0, cam, 512, 512, method="distance")
+    with pytest.raises(MemoryError, match=r"occupancy bits"):
+        r.render(60.0, cam, 512, 512, method="levoy")
+    # A trace counts them too (it holds no image: the hierarchy and the map, 7.4 MiB).
+    tracer = lipvol.Renderer(mm, max_memory="7.1M")
+    rays = ([-40.0, 96.0, 96.0], [[1.0, 0.0, 0.0]] * 1000)
+    with pytest.raises(MemoryError, match=r"hierarchy 0\.8 MiB.*distance map 6\.6 MiB"):
+        tracer.trace(*rays, 60.0, method="distance")
+    np.testing.assert_array_equal(tracer.trace(*rays, 60.0), free_tracer.trace(*rays, 60.0))

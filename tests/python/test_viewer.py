@@ -63,6 +63,26 @@ def test_view_serves_and_closes(lobster_renderer):
         _get(v.url + "api/info")
 
 
+def test_view_holds_screenshots_to_the_renderers_max_memory():
+    import urllib.parse
+
+    r = lipvol.Renderer(lipvol.open(LOBSTER), max_memory="40M")
+    v = lipvol.view(r, open_browser=False)
+    try:
+        q = {"seq": 0, "iso": 40.0, "size": [2000, 2000], "quality": 95, "options": {"method": "lipschitz+"}}
+        url = v.url + "api/screenshot?q=" + urllib.parse.quote(json.dumps(q))
+        with pytest.raises(urllib.error.HTTPError) as e:
+            _get(url)
+        assert e.value.code == 400
+        msg = e.value.read().decode()
+        assert "2000 x 2000 frame" in msg and "more than max_memory 40.0 MiB" in msg, msg
+        q["size"] = [64, 48]
+        status, png = _get(v.url + "api/screenshot?q=" + urllib.parse.quote(json.dumps(q)))
+        assert status == 200 and png[:8] == b"\x89PNG\r\n\x1a\n"
+    finally:
+        v.close()
+
+
 def test_view_takes_a_volume_and_checks_arguments():
     z, y, x = np.mgrid[-1:1:24j, -1:1:24j, -1:1:24j]
     vol = lipvol.Volume.from_numpy((x * x + y * y + z * z).astype(np.float32))

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use clap::Args;
+use lipvol::budget::image_part;
 use lipvol::render::{self, Control};
 use lipvol::{Camera, Shading};
 use lipvol_io::AnimationFormat;
@@ -220,7 +221,7 @@ pub fn run(a: AnimateArgs) -> Result<(), CliError> {
     for (k, camera) in cameras.iter().enumerate() {
         let isos_k = frame_isos(k);
         let prepared = a.surface.prepare(&scene, &isos_k)?;
-        loaded.budget_prepared(&scene, a.size, &prepared)?;
+        loaded.budget_prepared(&scene, &[image_part(a.size)], &prepared)?;
         let mut look_k = look.clone();
         if a.iso_sweep.is_some() {
             look_k.surfaces.clear();

@@ -174,7 +174,7 @@ impl Loaded {
     }
 
     /// `--max-memory` as a budget, when given.
-    fn budget(&self) -> Option<MemoryBudget> {
+    pub fn budget(&self) -> Option<MemoryBudget> {
         self.max_memory.map(|limit_bytes| MemoryBudget {
             limit_bytes,
             samples_mapped: self.samples_mapped(),
@@ -223,14 +223,15 @@ impl Loaded {
     }
 
     /// Checks a prepared threshold's structures (built, no ray cast yet) against
-    /// `--max-memory` beside the rest of a `width x height` render.
+    /// `--max-memory` beside the scene and `extra` (a render's image buffers, a trace's
+    /// rays).
     pub fn budget_prepared(
         &self,
         scene: &Scene,
-        size: (usize, usize),
+        extra: &[(&'static str, u64)],
         prepared: &lipvol::Prepared<'_>,
     ) -> Result<(), CliError> {
-        self.within_budget(|b| b.check_prepared(scene, size, prepared))
+        self.within_budget(|b| b.check_prepared(scene, extra, prepared))
     }
 
     /// Builds the scene (the threshold-independent hierarchy), or loads its hierarchy from

@@ -21,7 +21,7 @@ use lipvol::traversal::levoy::Occupancy;
 use lipvol::{Scene, with_volume};
 use serde::Serialize;
 
-use lipvol::budget::RENDER_BYTES_PER_PIXEL;
+use lipvol::budget::image_part;
 
 #[derive(Serialize)]
 pub struct Memory {
@@ -58,7 +58,7 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64, max_memory: Option<u64>) -
         .map(|isos| with_volume!(v, v => Occupancy::build(&Field::new(v), isos).memory_bytes()))
         .unwrap_or(0) as u64;
     let side = lipvol::camera::DEFAULT_IMAGE_SIZE;
-    let image_bytes = (side * side) as u64 * RENDER_BYTES_PER_PIXEL;
+    let image_bytes = image_part((side, side)).1;
     let samples_bytes = v.byte_size() as u64;
     let hierarchy_bytes = scene.hierarchy().memory_bytes() as u64;
     let leap = IsoSet::new(&[iso])

@@ -6,6 +6,7 @@ use std::sync::atomic::AtomicBool;
 use clap::Args;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use lipvol::Scene;
+use lipvol::budget::image_part;
 use lipvol::camera::DEFAULT_FOV;
 use lipvol::render::{self, Control};
 use lipvol::view::{DEFAULT_MARGIN, Framing, NamedView, Resolved, ViewSpec};
@@ -235,7 +236,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
     let (mut scene, build_once) = loaded.scene()?;
     loaded.budget_render(&mut scene, a.size)?;
     let prepared = a.surface.prepare(&scene, &isos)?;
-    loaded.budget_prepared(&scene, a.size, &prepared)?;
+    loaded.budget_prepared(&scene, &[image_part(a.size)], &prepared)?;
     let mut look = a.look.look(shading);
     let bar = a.clip_color.apply(&mut look, loaded.volume())?;
     look.check(&prepared).map_err(LookArgs::refused)?;

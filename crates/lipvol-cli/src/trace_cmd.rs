@@ -102,8 +102,10 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     // The rays as read and, for first hits, one distance per ray.
     let ray_bytes = (values.len() * std::mem::size_of::<f64>()) as u64;
     let result_bytes = if a.all_crossings { 0 } else { ray_bytes / 6 };
-    loaded.budget_with(&scene, &[("rays", ray_bytes), ("distances", result_bytes)])?;
+    let held = [("rays", ray_bytes), ("distances", result_bytes)];
+    loaded.budget_with(&scene, &held)?;
     let prepared = a.surface.prepare(&scene, &isos)?;
+    loaded.budget_prepared(&scene, &held, &prepared)?;
     let start = std::time::Instant::now();
     let control = Control::default();
     let core = |e| CliError::core(&loaded.name, e);

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use clap::Args;
 use lipvol_view::access::is_loopback;
-use lipvol_view::{Viewer, ViewerConfig};
+use lipvol_view::{FrameBudget, Viewer, ViewerConfig};
 
 use crate::error::CliError;
 use crate::input::VolumeArgs;
@@ -42,7 +42,8 @@ pub fn run(a: ViewArgs) -> Result<(), CliError> {
         loaded.volume().dtype().name()
     );
     let (mut scene, seconds) = loaded.scene()?;
-    // The page's frames are rarely above 1024^2; larger screenshots are not counted.
+    // The page's frames are rarely above 1024^2: the leap maps get what such a frame leaves.
+    // Every frame and screenshot is checked again before it renders.
     loaded.budget_render(&mut scene, (1024, 1024))?;
     eprintln!("lipvol view: hierarchy built in {:.0} ms", 1e3 * seconds);
     if !is_loopback(&a.host) {
@@ -56,6 +57,10 @@ pub fn run(a: ViewArgs) -> Result<(), CliError> {
         host: a.host.clone(),
         port: a.port,
         name: loaded.name.clone(),
+        budget: loaded.budget().map(|budget| FrameBudget {
+            budget,
+            option: "--max-memory",
+        }),
     };
     let viewer = Viewer::start(Arc::new(scene), &config).map_err(CliError::failure)?;
     let mut out = std::io::stdout().lock();

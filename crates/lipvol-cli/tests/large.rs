@@ -268,6 +268,37 @@ fn info_memory_accounts_for_each_part() {
     );
 }
 
+/// `levoy`'s occupancy bits count once built, as `info --memory` gives them: a limit one
+/// byte short of image, hierarchy and bits is refused naming them, the exact sum renders
+/// the unbudgeted image.
+#[test]
+fn max_memory_counts_levoy_occupancy_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let vol = ball_npy(dir.path(), "ball.npy");
+    let info: serde_json::Value =
+        serde_json::from_slice(&ok(lipvol(&["info", s(&vol), "--json", "--memory"])).stdout)
+            .unwrap();
+    let m = &info["memory"];
+    let bits = m["levoy_occupancy_bytes"].as_u64().unwrap();
+    let need = 64 * 48 * 24 + m["hierarchy_bytes"].as_u64().unwrap() + bits;
+    let free = dir.path().join("free.png");
+    ok(render_png(&vol, &free, &["--method", "levoy"]));
+    let out = dir.path().join("out.png");
+    let short = format!("--max-memory={}", need - 1);
+    refused(
+        &render_png(&vol, &out, &["--method", "levoy", "--mmap", &short]),
+        &[s(&vol), "occupancy bits", "more than --max-memory"],
+    );
+    assert!(!out.exists());
+    let exact = format!("--max-memory={need}");
+    ok(render_png(
+        &vol,
+        &out,
+        &["--method", "levoy", "--mmap", &exact],
+    ));
+    assert_eq!(std::fs::read(&free).unwrap(), std::fs::read(&out).unwrap());
+}
+
 /// `--max-memory`: what does not fit is refused before it is allocated (exit 2, the file and
 /// the parts named, no output left), and what fits renders the image an unbudgeted render
 /// does.

@@ -4,13 +4,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use lipvol::Scene;
-use lipvol::budget::{MemoryBudget, OverBudget, RENDER_BYTES_PER_PIXEL};
+use lipvol::budget::{MemoryBudget, OverBudget, RENDER_BYTES_PER_PIXEL, image_part};
 use lipvol::integrator::Look;
 use lipvol::iso::IsoSpec;
 use lipvol::method::MethodOptions;
 use lipvol::render::{self, Control};
 use lipvol::stats::StepHistogram;
+use lipvol::{Method, Prepared, Scene};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyImportError, PyMemoryError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
@@ -50,6 +50,21 @@ fn over_budget(o: OverBudget) -> PyErr {
     PyMemoryError::new_err(o.describe("max_memory"))
 }
 
+/// Prepares a threshold and, with `max_memory=`, checks its structures (built, no ray cast
+/// yet) beside the scene and `extra`: the outer error is the core's, the inner a refusal.
+fn prepare_within<'s>(
+    scene: &'s Scene,
+    budget: Option<MemoryBudget>,
+    extra: &[(&'static str, u64)],
+    (method, isos, options): (Method, &[f64], &MethodOptions),
+) -> lipvol::Result<Result<Prepared<'s>, OverBudget>> {
+    let prepared = scene.prepare_set(method, isos, options)?;
+    Ok(match budget {
+        Some(b) => b.check_prepared(scene, extra, &prepared).map(|()| prepared),
+        None => Ok(prepared),
+    })
+}
+
 /// Casts rays through one volume. Building it computes the threshold-independent
 /// hierarchy once (GIL released); `render` and `trace` then work for any iso-value and
 /// method, from any number of threads at once.
@@ -81,6 +96,11 @@ impl PyRenderer {
     /// The scene, shared with whoever else serves it (the viewer).
     pub fn scene(&self) -> Arc<Scene> {
         self.scene.clone()
+    }
+
+    /// `max_memory=`, when given: the viewer checks its frames against it too.
+    pub fn budget(&self) -> Option<MemoryBudget> {
+        self.budget
     }
 }
 
@@ -330,12 +350,21 @@ impl PyRenderer {
             height,
         };
         let scene = &*self.scene;
+        let budget = self.budget;
         let (frame, build_per_iso, start, end) = run_cancellable(
             py,
             |cancel| {
                 in_pool(threads, || {
                     let start = Instant::now();
-                    let prepared = scene.prepare_set(job.method, &job.isos, &job.options)?;
+                    let prepared = match prepare_within(
+                        scene,
+                        budget,
+                        &[image_part((job.width, job.height))],
+                        (job.method, &job.isos, &job.options),
+                    )? {
+                        Ok(p) => p,
+                        Err(o) => return Ok(Err(o)),
+                    };
                     let frame = render::render_look(
                         &prepared,
                         &job.camera,
@@ -348,11 +377,12 @@ impl PyRenderer {
                             ..Control::default()
                         },
                     )?;
-                    Ok((frame, prepared.build_seconds, start, Instant::now()))
+                    Ok(Ok((frame, prepared.build_seconds, start, Instant::now())))
                 })
             },
             core_err,
-        )?;
+        )?
+        .map_err(over_budget)?;
 
         warn_if_missed(py, &frame.stats, &job.isos, &self.scene, &self.ranges)?;
         let stats = stats_dict(py, &frame.stats)?;
@@ -443,8 +473,9 @@ impl PyRenderer {
         let options = options_arg(step)?;
         // Read in place (no copy of a C-contiguous float64 array; others converted once by
         // NumPy), checked and normalised in parallel with the GIL released.
-        let (o, o_rows) = ray_array(py, origins, "origins")?;
-        let (d, d_rows) = ray_array(py, directions, "directions")?;
+        let o = ray_array(py, origins, "origins")?;
+        let d = ray_array(py, directions, "directions")?;
+        let (o_rows, d_rows) = (o.rows, d.rows);
         let n = match (o_rows, d_rows) {
             (a, b) if a == b => a,
             (1, b) => b,
@@ -455,8 +486,19 @@ impl PyRenderer {
                 )));
             }
         };
-        // The result (8 bytes per ray); the rays themselves are read in place.
-        check_memory(n as u64 * 8, "rays")?;
+        // The result (8 bytes per ray, for first hits) and any float64 copy of the rays
+        // (none when they are read in place), before either is made.
+        let distance_bytes = if all_crossings { 0 } else { n as u64 * 8 };
+        check_memory(distance_bytes + o.copy_bytes + d.copy_bytes, "rays")?;
+        let held = [
+            ("ray copies", o.copy_bytes + d.copy_bytes),
+            ("distances", distance_bytes),
+        ];
+        if let Some(b) = &self.budget {
+            b.check_with(&self.scene, &held).map_err(over_budget)?;
+        }
+        let o = o.read(py, "origins")?;
+        let d = d.read(py, "directions")?;
         let not_contiguous = |e: numpy::AsSliceError| PyValueError::new_err(e.to_string());
         let os = o.as_slice().map_err(not_contiguous)?;
         let ds = d.as_slice().map_err(not_contiguous)?;
@@ -465,6 +507,7 @@ impl PyRenderer {
         let rows = render::RayRows::new(os, stride(o_rows), ds, stride(d_rows), n)
             .ok_or_else(|| PyValueError::new_err("origins/directions: fewer numbers than rows"))?;
         let scene = &*self.scene;
+        let budget = self.budget;
         let (out, stats, per_iso, rays_s, trace_s) = run_cancellable(
             py,
             |cancel| {
@@ -474,10 +517,14 @@ impl PyRenderer {
                     let start = Instant::now();
                     let rays = match rows.check() {
                         Ok(rays) => rays,
-                        Err(e) => return Ok(Err(e)),
+                        Err(e) => return Ok(Err(TraceRefusal::Rays(e))),
                     };
                     let rays_s = start.elapsed().as_secs_f64();
-                    let prepared = scene.prepare_set(method, &isos, &options)?;
+                    let prepared =
+                        match prepare_within(scene, budget, &held, (method, &isos, &options))? {
+                            Ok(p) => p,
+                            Err(o) => return Ok(Err(TraceRefusal::Budget(o))),
+                        };
                     let control = Control {
                         cancel: Some(cancel),
                         ..Control::default()
@@ -499,7 +546,10 @@ impl PyRenderer {
             },
             core_err,
         )?
-        .map_err(|e| core_err_in("trace", e))?;
+        .map_err(|refusal| match refusal {
+            TraceRefusal::Rays(e) => core_err_in("trace", e),
+            TraceRefusal::Budget(o) => over_budget(o),
+        })?;
         // The arrays were borrowed (read in place) until here.
         drop((o, d));
         warn_if_missed(py, &stats, &isos, &self.scene, &self.ranges)?;
@@ -639,11 +689,7 @@ fn check_memory(need: u64, what: &str) -> PyResult<()> {
 /// integer and float dtypes and layouts are converted once, by NumPy, to float64 (exactly,
 /// or to the nearest double for 64-bit integers); complex, bool, object and string arrays
 /// are refused.
-fn ray_array<'py>(
-    py: Python<'py>,
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-) -> PyResult<(numpy::PyReadonlyArrayDyn<'py, f64>, usize)> {
+fn ray_array<'py>(py: Python<'py>, obj: &Bound<'py, PyAny>, name: &str) -> PyResult<RayArray<'py>> {
     let np = py.import("numpy")?;
     let arr = np
         .call_method1("asarray", (obj,))
@@ -670,17 +716,52 @@ fn ray_array<'py>(
             )));
         }
     };
-    // C order and aligned, native float64: the array itself when it already is one.
-    let f = np
-        .getattr("require")?
-        .call1((&arr, np.getattr("float64")?, ("C", "A")))?
-        .cast_into::<numpy::PyArrayDyn<f64>>()
-        .map_err(|e| PyTypeError::new_err(e.to_string()))?;
-    let ro = f
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
-    debug_assert_eq!(ro.len(), rows * 3);
-    Ok((ro, rows))
+    // `np.require(a, float64, ("C", "A"))` returns `a` itself exactly when it is native
+    // float64, C-contiguous and aligned; otherwise it makes a float64 copy.
+    let in_place = {
+        use numpy::PyArrayDescrMethods;
+        let flags = arr.getattr("flags")?;
+        arr.dtype().is_equiv_to(&numpy::dtype::<f64>(py))
+            && flags.getattr("c_contiguous")?.extract::<bool>()?
+            && flags.getattr("aligned")?.extract::<bool>()?
+    };
+    let copy_bytes = if in_place { 0 } else { rows as u64 * 24 };
+    Ok(RayArray {
+        arr,
+        rows,
+        copy_bytes,
+    })
+}
+
+/// Why a trace stopped before its rays were traced: a bad ray, or `max_memory=`.
+enum TraceRefusal {
+    Rays(lipvol::Error),
+    Budget(OverBudget),
+}
+
+/// A ray array as given, before any conversion: its rows, and the bytes a float64 copy
+/// of it would take (0 when it is read in place), so a budget is checked before the copy.
+struct RayArray<'py> {
+    arr: Bound<'py, PyUntypedArray>,
+    rows: usize,
+    copy_bytes: u64,
+}
+
+impl<'py> RayArray<'py> {
+    /// The rows as float64, C order and aligned: the array itself when it already is one.
+    fn read(self, py: Python<'py>, name: &str) -> PyResult<numpy::PyReadonlyArrayDyn<'py, f64>> {
+        let np = py.import("numpy")?;
+        let f = np
+            .getattr("require")?
+            .call1((&self.arr, np.getattr("float64")?, ("C", "A")))?
+            .cast_into::<numpy::PyArrayDyn<f64>>()
+            .map_err(|e| PyTypeError::new_err(e.to_string()))?;
+        let ro = f
+            .try_readonly()
+            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+        debug_assert_eq!(ro.len(), self.rows * 3);
+        Ok(ro)
+    }
 }
 
 /// The core's statistics summary (totals and per-ray averages) as a dict.

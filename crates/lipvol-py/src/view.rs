@@ -4,7 +4,7 @@
 
 use std::sync::Mutex;
 
-use lipvol_view::{Viewer, ViewerConfig};
+use lipvol_view::{FrameBudget, Viewer, ViewerConfig};
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 
@@ -74,6 +74,10 @@ pub fn _view(
         host: host.to_string(),
         port,
         name: name.to_string(),
+        budget: renderer.get().budget().map(|budget| FrameBudget {
+            budget,
+            option: "max_memory",
+        }),
     };
     let viewer = py
         .detach(move || Viewer::start(scene, &config))

@@ -8,11 +8,13 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use lipvol::budget::image_part;
 use lipvol::render::{self, Control};
 use lipvol::stats::StatsSummary;
 use lipvol::{Frame, Scene};
 use serde::Serialize;
 
+use crate::FrameBudget;
 use crate::look::{ColorBy, FieldRanges};
 use crate::request::FrameRequest;
 
@@ -61,6 +63,7 @@ pub struct Rendered {
 pub fn render_request(
     scene: &Scene,
     ranges: &FieldRanges,
+    budget: Option<FrameBudget>,
     req: &FrameRequest,
     cancel: &AtomicBool,
 ) -> lipvol::Result<Rendered> {
@@ -73,6 +76,14 @@ pub fn render_request(
     let prepare_ms = 1e3 * start.elapsed().as_secs_f64();
     let camera = req.camera.camera(scene.grid())?;
     let [w, h] = req.size;
+    // Checked once the threshold's structures exist, before the image buffers do.
+    if let Some(b) = budget {
+        b.budget
+            .check_prepared(scene, &[image_part((w, h))], &prepared)
+            .map_err(|o| {
+                lipvol::Error::Invalid(format!("a {w} x {h} frame {}", o.describe(b.option)))
+            })?;
+    }
     // Composites, shadows and occlusion need an exact method (the crossings query).
     look.check(&prepared)?;
     let frame: Frame = render::render_look(

@@ -25,6 +25,7 @@ use std::net::{SocketAddr, TcpListener};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
+use lipvol::budget::MemoryBudget;
 use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_FOV};
 use lipvol::colormap::Colormap;
 use lipvol::{Camera, Method, Scene};
@@ -43,6 +44,16 @@ pub struct ViewerConfig {
     pub port: u16,
     /// The volume's name (its file name), shown in the page and in screenshot names.
     pub name: String,
+    /// The memory limit every frame and screenshot is checked against before it renders.
+    pub budget: Option<FrameBudget>,
+}
+
+/// A memory limit ([`MemoryBudget`]) and the option that set it (`--max-memory`,
+/// `max_memory`), named in a refusal.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameBudget {
+    pub budget: MemoryBudget,
+    pub option: &'static str,
 }
 
 impl Default for ViewerConfig {
@@ -51,6 +62,7 @@ impl Default for ViewerConfig {
             host: "127.0.0.1".into(),
             port: 0,
             name: "volume".into(),
+            budget: None,
         }
     }
 }
@@ -85,6 +97,7 @@ impl Viewer {
             access,
             info,
             histogram,
+            budget: config.budget,
         });
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)

@@ -19,6 +19,7 @@ use axum::routing::get;
 use lipvol::Scene;
 use serde::Deserialize;
 
+use crate::FrameBudget;
 use crate::access::Access;
 use crate::frame::{png_bytes, render_request};
 use crate::histogram::Histogram;
@@ -35,6 +36,8 @@ pub struct AppState {
     pub ranges: FieldRanges,
     /// A file-name-safe label for screenshots.
     pub label: String,
+    /// The memory limit frames and screenshots are checked against.
+    pub budget: Option<FrameBudget>,
 }
 
 const INDEX: &str = include_str!("../assets/index.html");
@@ -153,7 +156,8 @@ async fn screenshot(State(state): State<Arc<AppState>>, query: Query<ScreenshotQ
     let st = state.clone();
     let out = tokio::task::spawn_blocking(move || {
         let never = AtomicBool::new(false);
-        let r = render_request(&st.scene, &st.ranges, &req, &never).map_err(|e| e.to_string())?;
+        let r = render_request(&st.scene, &st.ranges, st.budget, &req, &never)
+            .map_err(|e| e.to_string())?;
         png_bytes(&r)
     })
     .await;

@@ -83,7 +83,7 @@ fn start(state: &Arc<AppState>, req: FrameRequest) -> Running {
     let cancel = Arc::new(AtomicBool::new(false));
     let (state, flag, seq) = (state.clone(), cancel.clone(), req.seq);
     let handle = tokio::task::spawn_blocking(move || {
-        match render_request(&state.scene, &state.ranges, &req, &flag) {
+        match render_request(&state.scene, &state.ranges, state.budget, &req, &flag) {
             Ok(r) => jpeg_message(r, req.quality).map_err(Failure::Message),
             Err(lipvol::Error::Interrupted) => Err(Failure::Stale),
             Err(e) => Err(Failure::Message(e.to_string())),

@@ -50,6 +50,12 @@ fn get_json(url: &str) -> Value {
 
 /// A raw HTTP/1.1 GET with chosen headers; the status code.
 fn status(viewer: &Viewer, path: &str, headers: &[(&str, &str)]) -> u16 {
+    let out = raw_get(viewer, path, headers);
+    out.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+/// A raw HTTP/1.1 GET with chosen headers; the whole response as text.
+fn raw_get(viewer: &Viewer, path: &str, headers: &[(&str, &str)]) -> String {
     let mut s = TcpStream::connect(viewer.addr()).unwrap();
     let mut req = format!("GET {path} HTTP/1.1\r\nConnection: close\r\n");
     let has_host = headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host"));
@@ -61,9 +67,9 @@ fn status(viewer: &Viewer, path: &str, headers: &[(&str, &str)]) -> u16 {
     }
     req += "\r\n";
     s.write_all(req.as_bytes()).unwrap();
-    let mut out = String::new();
-    let _ = s.read_to_string(&mut out);
-    out.split_whitespace().nth(1).unwrap().parse().unwrap()
+    let mut out = Vec::new();
+    let _ = s.read_to_end(&mut out);
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 fn token_path(viewer: &Viewer) -> String {
@@ -421,6 +427,44 @@ fn screenshot_is_the_exact_full_resolution_render() {
     };
     assert_eq!(status_of(&too_big), 400);
     assert_eq!(status_of("{"), 400);
+}
+
+/// With a memory limit, a screenshot that does not fit is refused (400, the limit and the
+/// parts named) before it renders; one that fits is the render it always was.
+#[test]
+fn screenshots_are_held_to_the_memory_limit() {
+    let sc = scene();
+    let budget = lipvol::budget::MemoryBudget {
+        limit_bytes: 4 << 20,
+        samples_mapped: false,
+    };
+    let v = Viewer::start(
+        sc.clone(),
+        &ViewerConfig {
+            budget: Some(lipvol_view::FrameBudget {
+                budget,
+                option: "--max-memory",
+            }),
+            ..ViewerConfig::default()
+        },
+    )
+    .unwrap();
+    let path = |w: usize, h: usize| {
+        let q = request(0, 120.0, w, h, "lipschitz+").to_string();
+        format!("{}api/screenshot?q={}", token_path(&v), percent(&q))
+    };
+    // 1000 x 1000 pixels hold about 22.9 MiB of buffers, more than 4 MiB.
+    let refused = raw_get(&v, &path(1000, 1000), &[]);
+    assert!(refused.starts_with("HTTP/1.1 400"), "{refused}");
+    for needle in [
+        "1000 x 1000 frame",
+        "image buffers 22.9 MiB",
+        "--max-memory 4.0 MiB",
+    ] {
+        assert!(refused.contains(needle), "{needle:?} not in {refused}");
+    }
+    let fits = raw_get(&v, &path(150, 110), &[]);
+    assert!(fits.starts_with("HTTP/1.1 200"), "{fits}");
 }
 
 /// Percent-encodes a query value.

@@ -89,15 +89,8 @@ impl MemoryBudget {
     }
 
     /// What a render of `width x height` holds besides per-threshold structures.
-    fn render_parts(
-        &self,
-        scene: &Scene,
-        (width, height): (usize, usize),
-    ) -> Vec<(&'static str, u64)> {
-        let image = (width as u64)
-            .saturating_mul(height as u64)
-            .saturating_mul(RENDER_BYTES_PER_PIXEL);
-        self.scene_parts(scene, &[("image buffers", image)])
+    fn render_parts(&self, scene: &Scene, size: (usize, usize)) -> Vec<(&'static str, u64)> {
+        self.scene_parts(scene, &[image_part(size)])
     }
 
     /// The scene's parts (samples, hierarchy) and `extra`.
@@ -131,24 +124,18 @@ impl MemoryBudget {
     }
 
     /// Checks, once a threshold is prepared (its per-threshold structures built, no ray
-    /// cast yet), that they fit beside the rest of a `width x height` render:
-    /// `lipschitz+`'s cached leap maps as held now, `distance`'s map of one byte per cell.
-    /// (`levoy`'s occupancy bits, about a seventh of a byte per cell, are not counted.)
+    /// cast yet), that they fit beside the scene's samples and hierarchy and `extra` (a
+    /// render's [`image_part`], a trace's rays and distances): `lipschitz+`'s cached leap
+    /// maps as held now, `distance`'s map of one byte per cell, `levoy`'s occupancy bits
+    /// (a bit per cell and a seventh more for the upper levels).
     pub fn check_prepared(
         &self,
         scene: &Scene,
-        size: (usize, usize),
+        extra: &[(&'static str, u64)],
         prepared: &Prepared<'_>,
     ) -> Result<(), OverBudget> {
-        let mut parts = self.render_parts(scene, size);
-        match prepared.method {
-            Method::LipschitzPlus => parts.push(("leap maps", scene.leap_cache_usage().1 as u64)),
-            Method::Distance => {
-                let c = scene.grid().cell_dims();
-                parts.push(("distance map", (c[0] * c[1] * c[2]) as u64));
-            }
-            _ => {}
-        }
+        let mut parts = self.scene_parts(scene, extra);
+        parts.extend(prepared_parts(scene, prepared));
         self.check(parts).map(|_| ())
     }
 
@@ -159,6 +146,25 @@ impl MemoryBudget {
         scene.cap_leap_cache(usize::try_from(left).unwrap_or(usize::MAX));
         Ok(())
     }
+}
+
+/// A render's image buffers, `width x height` pixels of [`RENDER_BYTES_PER_PIXEL`].
+pub fn image_part((width, height): (usize, usize)) -> (&'static str, u64) {
+    let bytes = (width as u64)
+        .saturating_mul(height as u64)
+        .saturating_mul(RENDER_BYTES_PER_PIXEL);
+    ("image buffers", bytes)
+}
+
+/// The per-threshold structures a preparation holds, named for [`OverBudget::describe`].
+fn prepared_parts(scene: &Scene, prepared: &Prepared<'_>) -> Option<(&'static str, u64)> {
+    let (name, bytes) = match prepared.method {
+        Method::LipschitzPlus => ("leap maps", scene.leap_cache_usage().1),
+        Method::Distance => ("distance map", prepared.held_bytes()),
+        Method::Levoy => ("occupancy bits", prepared.held_bytes()),
+        _ => return None,
+    };
+    Some((name, bytes as u64))
 }
 
 /// Parses a memory size: a whole number of bytes, or a number with a binary unit

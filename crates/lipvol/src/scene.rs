@@ -276,6 +276,13 @@ pub struct Prepared<'a> {
 }
 
 impl Prepared<'_> {
+    /// Bytes of the per-threshold structures this preparation holds itself (`levoy`'s
+    /// occupancy bits, `distance`'s map); `lipschitz+`'s leap maps are the scene's
+    /// ([`Scene::leap_cache_usage`]).
+    pub fn held_bytes(&self) -> usize {
+        self.traversal.held_bytes()
+    }
+
     /// First hit of a clipped index-space ray.
     #[inline]
     pub fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {

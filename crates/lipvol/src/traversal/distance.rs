@@ -236,6 +236,10 @@ impl<'a, T: Voxel> Distance<'a, T> {
 }
 
 impl<T: Voxel> Walk for Distance<'_, T> {
+    fn held_bytes(&self) -> usize {
+        self.map.memory_bytes()
+    }
+
     fn walk<S: Sink + ?Sized>(
         &self,
         ray: &IndexRay,

@@ -235,4 +235,8 @@ impl<T: Voxel> Walk for Levoy<'_, T> {
         let o = &self.occupancy;
         pyramid_crossings(&self.field, o, &o.isos, ray, seg, sink, log);
     }
+
+    fn held_bytes(&self) -> usize {
+        self.occupancy.memory_bytes()
+    }
 }

@@ -77,6 +77,14 @@ pub trait Traversal: Sync {
         self.crossings(ray, &Segment::WHOLE, &mut first, log).ok()?;
         first.hit.map(|c| c.t)
     }
+
+    /// Bytes of per-threshold structures this traversal holds (`levoy`'s occupancy bits,
+    /// `distance`'s map); 0 for the threshold-independent methods. `lipschitz+`'s leap
+    /// maps live in the scene's cache and are counted there
+    /// ([`crate::Scene::leap_cache_usage`]).
+    fn held_bytes(&self) -> usize {
+        0
+    }
 }
 
 /// An exact method's walk along one ray, generic over the sink: every exact method is a
@@ -85,6 +93,11 @@ pub trait Traversal: Sync {
 /// through `dyn Sink` per crossing).
 pub(crate) trait Walk: Sync {
     fn walk<S: Sink + ?Sized>(&self, ray: &IndexRay, seg: &Segment, sink: &mut S, log: &mut RayLog);
+
+    /// [`Traversal::held_bytes`].
+    fn held_bytes(&self) -> usize {
+        0
+    }
 }
 
 impl<W: Walk> Traversal for W {
@@ -105,6 +118,10 @@ impl<W: Walk> Traversal for W {
         let mut first = FirstHit::default();
         self.walk(ray, &Segment::WHOLE, &mut first, log);
         first.hit.map(|c| c.t)
+    }
+
+    fn held_bytes(&self) -> usize {
+        Walk::held_bytes(self)
     }
 }
 
