@@ -24,14 +24,16 @@ VENV=${LIPVOL_VENV:-.venv}
 # dask[distributed] runs tests/python/test_dask.py on a LocalCluster of worker processes.
 # zarr (zarr-python 3: Zarr v2 and v3) is what lipvol.open_zarr reads with; ome-zarr
 # (ome-zarr-py, pure Python) writes the OME-Zarr images of tests/python/test_zarr.py
-# (the two, with the dask they pull in, ~35 s into a fresh venv here).
-DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom SimpleITK selenium "dask[distributed]" "zarr>=3" ome-zarr)
+# (the two, with the dask they pull in, ~35 s into a fresh venv here); fsspec and aiohttp
+# are zarr-python's HTTP client, for the stores tests/python/test_zarr_http.py serves on
+# loopback.
+DEPS=(maturin numpy pytest pillow pynrrd nibabel tifffile pydicom SimpleITK selenium "dask[distributed]" "zarr>=3" ome-zarr fsspec aiohttp)
 
 if [ ! -x "$VENV/bin/python" ]; then
     echo "== creating $VENV"
     "$PY" -m venv "$VENV"
 fi
-if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, SimpleITK, selenium, dask, distributed, zarr, ome_zarr" 2>/dev/null; then
+if ! "$VENV/bin/python" -c "import maturin, numpy, pytest, PIL, nrrd, nibabel, tifffile, pydicom, SimpleITK, selenium, dask, distributed, zarr, ome_zarr, fsspec, aiohttp" 2>/dev/null; then
     echo "== installing ${DEPS[*]}"
     "$VENV/bin/python" -m pip install -q --upgrade pip
     "$VENV/bin/python" -m pip install -q "${DEPS[@]}"
