@@ -89,6 +89,23 @@ def lobster_renderer(lobster_volume):
     return lipvol.Renderer(lobster_volume)
 
 
+@pytest.fixture(scope="module")
+def dask_client():
+    """A ``dask.distributed`` client of a two-process ``LocalCluster`` on loopback (one
+    thread per worker), its lipvol blocks released and the cluster closed after the module."""
+    distributed = pytest.importorskip("distributed")
+    import lipvol.dask as ldask
+
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    c = distributed.Client(cluster)
+    yield c
+    ldask.release(client=c)
+    c.close()
+    cluster.close()
+
+
 def sphere_array(n=24, dtype=np.float32, scale=1.0):
     """x^2 + y^2 + z^2 around the centre, in index units, as `dtype` (``[z, y, x]``)."""
     c = (n - 1) / 2.0

@@ -385,28 +385,13 @@ def test_the_cli_readers_refuse_zarr_naming_open_zarr(tmp_path):
 # --- lipvol.dask.render of a path -------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def client():
-    distributed = pytest.importorskip("distributed")
-    import lipvol.dask as ldask
-
-    cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
-    c = distributed.Client(cluster)
-    yield c
-    ldask.release(client=c)
-    c.close()
-    cluster.close()
-
-
 @pytest.mark.parametrize("where", ["in-process", "cluster"])  # in-process first: before the cluster exists
 def test_dask_render_of_a_path_equals_the_in_memory_level(tmp_path, request, where):
     # On a LocalCluster the workers read the Zarr chunks from the store themselves.
     da = pytest.importorskip("dask.array")
     import lipvol.dask as ldask
 
-    c = request.getfixturevalue("client") if where == "cluster" else None
+    c = request.getfixturevalue("dask_client") if where == "cluster" else None
     if c is None:
         distributed = pytest.importorskip("distributed")
         try:

@@ -66,27 +66,12 @@ def test_a_missing_url_is_refused_naming_it(served):
         lipvol.open_zarr(f"{base}/missing.zarr")
 
 
-@pytest.fixture(scope="module")
-def client():
-    distributed = pytest.importorskip("distributed")
-    import lipvol.dask as ldask
-
-    cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
-    c = distributed.Client(cluster)
-    yield c
-    ldask.release(client=c)
-    c.close()
-    cluster.close()
-
-
 @pytest.mark.parametrize("where", ["in-process", "cluster"])  # in-process first: before the cluster exists
 def test_dask_render_of_a_url_equals_the_local_render(served, request, where):
     pytest.importorskip("dask.array")
     import lipvol.dask as ldask
 
-    c = request.getfixturevalue("client") if where == "cluster" else None
+    c = request.getfixturevalue("dask_client") if where == "cluster" else None
     root, base, asked = served
     for kw in ({}, {"level": 1}):
         want_vol = lipvol.open_zarr(root / "ngff05.zarr", **kw)
