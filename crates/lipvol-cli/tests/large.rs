@@ -431,4 +431,11 @@ fn trace_max_memory_counts_the_rays() {
     let budgeted = std::fs::read(&out).unwrap();
     ok(trace_with(&[]));
     assert_eq!(budgeted, std::fs::read(&out).unwrap());
+    // Rays, distances and the hierarchy (about 111 KiB) fit 116 KiB; `distance`'s map of a
+    // byte per cell (6.2 KiB more), counted once prepared, does not.
+    ok(trace("116K"));
+    refused(
+        &trace_with(&["--mmap", "--max-memory", "116K", "--method", "distance"]),
+        &[s(&vol), "distance map", "--max-memory"],
+    );
 }
