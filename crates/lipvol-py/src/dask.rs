@@ -24,7 +24,7 @@ use crate::renderer::PyRenderResult;
 use crate::run::run_detached;
 use crate::volume::PyVolume;
 
-fn whole_grid(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> PyResult<Grid> {
+pub(crate) fn whole_grid(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> PyResult<Grid> {
     Grid::new(dims, spacing, origin).map_err(|e| core_err_in("lipvol.dask volume", e))
 }
 
@@ -194,7 +194,7 @@ fn triple_of(d: &Bound<'_, PyDict>, key: &str) -> PyResult<[f64; 3]> {
 }
 
 /// The camera and shading of a `_dask_view` dict.
-fn parse_view(view: &Bound<'_, PyDict>) -> PyResult<(lipvol::Camera, Shading)> {
+pub(crate) fn parse_view(view: &Bound<'_, PyDict>) -> PyResult<(lipvol::Camera, Shading)> {
     let projection = match view.get_item("fov")? {
         Some(fov) => Projection::Perspective {
             fov_deg: fov.extract()?,

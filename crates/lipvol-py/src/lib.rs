@@ -5,6 +5,7 @@
 //! - [`renderer`]: `Renderer` (the hierarchy, built once), `render`, `trace`, `RenderResult`.
 //! - [`camera`]: `Camera` (orbit / look-at, perspective / orthographic) and `Shading`.
 //! - [`dask`]: `lipvol.dask`'s blocks (`_Block`), views and merged results.
+//! - [`chunked`]: `lipvol.ChunkedRenderer`'s plans of a block before it is read.
 //! - [`view`]: `lipvol.view`'s server (the browser viewer) on a background thread.
 //! - [`run`]: running core work with the GIL released while Ctrl-C stays responsive.
 //! - [`errors`]: core and I/O errors as Python exceptions.
@@ -14,6 +15,7 @@
 
 mod args;
 mod camera;
+mod chunked;
 mod dask;
 mod errors;
 mod look;
@@ -40,6 +42,8 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dask::_dask_view, m)?)?;
     m.add_function(wrap_pyfunction!(dask::_camera_frames_surface, m)?)?;
     m.add_function(wrap_pyfunction!(dask::_render_result, m)?)?;
+    m.add_function(wrap_pyfunction!(chunked::_block_memory, m)?)?;
+    m.add_function(wrap_pyfunction!(chunked::_block_footprint, m)?)?;
     m.add_class::<view::PyViewer>()?;
     m.add_function(wrap_pyfunction!(view::_view, m)?)?;
     m.add("FileFormatError", errors::file_format_error(py)?)?;

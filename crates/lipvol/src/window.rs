@@ -196,53 +196,37 @@ impl Block {
         any.then_some((lo, hi))
     }
 
+    /// The owned cells `(lo, hi)`, whole-grid indices, half-open.
+    pub fn cells(&self) -> ([usize; 3], [usize; 3]) {
+        (self.lo, self.hi)
+    }
+
+    /// How many samples the block stores along each axis (cells, overlap and halo).
+    pub fn stored_dims(&self) -> [usize; 3] {
+        self.stored.grid().dims
+    }
+
     pub fn hierarchy(&self) -> &Hierarchy {
         &self.hierarchy
     }
 
-    /// Bytes held: the stored samples and the hierarchy.
+    /// Bytes held: the stored samples, the hierarchy and the partial node ranges (8 bytes
+    /// per finest node: an eighth of a byte per cell, as much as the hierarchy of a u8
+    /// volume, so a memory bound must count them; [`block_memory_bytes`] before a build).
     pub fn memory_bytes(&self) -> usize {
-        self.stored.byte_size() + self.hierarchy.memory_bytes()
+        self.stored.byte_size()
+            + self.hierarchy.memory_bytes()
+            + std::mem::size_of_val(self.node_ranges.as_slice())
     }
 
-    /// The pixels whose rays may meet the block's box: the bounding rectangle of its
-    /// corners' projections, one pixel wider each side (the whole image when a corner is
-    /// not in front of a perspective eye). `None` when it is off the image.
+    /// The pixels whose rays may meet the block's box ([`footprint`]).
     pub fn footprint(
         &self,
         camera: &Camera,
         width: usize,
         height: usize,
     ) -> Option<(usize, usize, usize, usize)> {
-        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for corner in 0..8 {
-            let pick = |a: usize| {
-                (if corner >> a & 1 == 1 {
-                    self.hi[a]
-                } else {
-                    self.lo[a]
-                }) as f64
-            };
-            let world = self.whole.index_to_world([pick(0), pick(1), pick(2)]);
-            let Some((fx, fy, _)) = camera.project(world, width, height) else {
-                return Some((0, 0, width, height));
-            };
-            (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(fx), x_hi.max(fx), y_lo.min(fy), y_hi.max(fy));
-        }
-        // Pixel p's ray passes through p + 0.5; keep every p within a pixel of the box.
-        let span = |lo: f64, hi: f64, n: usize| -> Option<(usize, usize)> {
-            let a = (lo - 1.5).floor().max(0.0);
-            let b = (hi + 0.5).ceil().min(n as f64);
-            (a.is_finite() && b.is_finite() && a < b).then_some((a as usize, b as usize))
-        };
-        let (x0, x1) = span(x_lo, x_hi, width)?;
-        let (y0, y1) = span(y_lo, y_hi, height)?;
-        Some((x0, y0, x1 - x0, y1 - y0))
+        footprint(&self.whole, self.lo, self.hi, camera, width, height)
     }
 
     /// Renders the block's footprint for threshold `iso` with the headlight `shading`.
@@ -530,6 +514,68 @@ impl Block {
         let hit = sinks.map(|s| s.hit.map_or(f64::INFINITY, |c| c.t));
         BlockRay { entry, hit }
     }
+}
+
+/// The pixels whose rays may meet the whole-grid cell box `lo..hi` (a block's
+/// [`Block::footprint`], known before its samples are read): the bounding rectangle of its
+/// corners' projections, one pixel wider each side (the whole image when a corner is
+/// not in front of a perspective eye). `None` when it is off the image.
+pub fn footprint(
+    whole: &Grid,
+    lo: [usize; 3],
+    hi: [usize; 3],
+    camera: &Camera,
+    width: usize,
+    height: usize,
+) -> Option<(usize, usize, usize, usize)> {
+    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for corner in 0..8 {
+        let pick = |a: usize| (if corner >> a & 1 == 1 { hi[a] } else { lo[a] }) as f64;
+        let world = whole.index_to_world([pick(0), pick(1), pick(2)]);
+        let Some((fx, fy, _)) = camera.project(world, width, height) else {
+            return Some((0, 0, width, height));
+        };
+        (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(fx), x_hi.max(fx), y_lo.min(fy), y_hi.max(fy));
+    }
+    // Pixel p's ray passes through p + 0.5; keep every p within a pixel of the box.
+    let span = |lo: f64, hi: f64, n: usize| -> Option<(usize, usize)> {
+        let a = (lo - 1.5).floor().max(0.0);
+        let b = (hi + 0.5).ceil().min(n as f64);
+        (a.is_finite() && b.is_finite() && a < b).then_some((a as usize, b as usize))
+    };
+    let (x0, x1) = span(x_lo, x_hi, width)?;
+    let (y0, y1) = span(y_lo, y_hi, height)?;
+    Some((x0, y0, x1 - x0, y1 - y0))
+}
+
+/// What a block owning cells `lo..hi` and storing `stored_dims` samples of `dtype` will
+/// hold, known before its samples are read (a cache bounded in bytes plans with it):
+/// `(held, peak)`, where `held` is [`Block::memory_bytes`] once built (the samples, the
+/// hierarchy's stored levels, 8 bytes per partial node range) and `peak` the most
+/// [`Block::new`] holds at once (the samples, the hierarchy build's peak, the ranges).
+pub fn block_memory_bytes(
+    stored_dims: [usize; 3],
+    dtype: crate::volume::DType,
+    lo: [usize; 3],
+    hi: [usize; 3],
+) -> (u64, u64) {
+    let samples = stored_dims.iter().map(|&n| n as u64).product::<u64>() * dtype.size() as u64;
+    let cells = stored_dims.map(|n| n.saturating_sub(1).max(1));
+    let planned = Hierarchy::planned_memory(cells, dtype);
+    let shift = DEFAULT_FIRST_SHIFT;
+    let nodes: u64 = (0..3)
+        .map(|a| (((hi[a].max(1) - 1) >> shift) + 1 - (lo[a] >> shift)) as u64)
+        .product();
+    let ranges = nodes * std::mem::size_of::<[f32; 2]>() as u64;
+    (
+        samples + planned.stored_bytes + ranges,
+        samples + planned.build_peak_bytes + ranges,
+    )
 }
 
 /// The whole volume's first hit from every block's answer for one ray: the side comes

@@ -477,3 +477,47 @@ fn blocks_frame_the_surface_box() {
         }
     }
 }
+
+/// What a block will hold, planned before its samples are read, is what it holds once
+/// built (a cache bounded in bytes evicts by the plan); the build's peak is not less; the
+/// footprint of a cell box, known without the block, is the block's.
+#[test]
+fn planned_block_memory_and_footprint_are_the_blocks() {
+    let mut rng = common::Rng(91);
+    for case in 0..6 {
+        let dims = [9 + rng.below(30), 9 + rng.below(30), 9 + rng.below(30)];
+        let cuts = random_cuts(dims, &mut rng);
+        let u8s = blobs(dims);
+        let f32s = waves(dims);
+        let blocks = [
+            blocks_of(&u8s, [&cuts[0], &cuts[1], &cuts[2]]),
+            blocks_of(&f32s, [&cuts[0], &cuts[1], &cuts[2]]),
+        ];
+        let dtypes = [lipvol::DType::U8, lipvol::DType::F32];
+        let camera = Camera::orbit(
+            u8s.grid(),
+            30.0 + 40.0 * case as f64,
+            20.0,
+            None,
+            Projection::Perspective { fov_deg: 30.0 },
+        )
+        .unwrap();
+        for (bs, dtype) in blocks.iter().zip(dtypes) {
+            for b in bs {
+                let (lo, hi) = b.cells();
+                let stored = b.stored_dims();
+                let (held, peak) = window::block_memory_bytes(stored, dtype, lo, hi);
+                assert_eq!(
+                    held,
+                    b.memory_bytes() as u64,
+                    "case {case} {dtype:?} {lo:?}..{hi:?}"
+                );
+                assert!(peak >= held, "case {case}: peak {peak} < held {held}");
+                assert_eq!(
+                    window::footprint(u8s.grid(), lo, hi, &camera, 64, 48),
+                    b.footprint(&camera, 64, 48)
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,59 @@
+//! The native half of `lipvol.ChunkedRenderer` (python/lipvol/_chunked.py): what a block
+//! will hold and which pixels it covers, known before its samples are read, so that the
+//! cache plans its evictions and skips blocks off the image without loading them. The
+//! blocks themselves are `lipvol.dask`'s (`_Block`, crates/lipvol-py/src/dask.rs).
+
+use lipvol::DType;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::dask::{parse_view, whole_grid};
+
+/// `(held, peak)` bytes of a block storing `stored_dims` samples (x, y, z) of `dtype` (a
+/// name in `DTYPES`) and owning cells `lo..hi`: what `_Block.memory_bytes` will be once it
+/// is built, and the most its build holds at once (`lipvol::window::block_memory_bytes`).
+#[pyfunction]
+pub fn _block_memory(
+    stored_dims: [usize; 3],
+    dtype: &str,
+    lo: [usize; 3],
+    hi: [usize; 3],
+) -> PyResult<(u64, u64)> {
+    let dtype = DType::parse(dtype)
+        .ok_or_else(|| PyValueError::new_err(format!("_block_memory: no dtype {dtype:?}")))?;
+    if (0..3).any(|a| stored_dims[a] < 2 || lo[a] >= hi[a]) {
+        return Err(PyValueError::new_err(format!(
+            "_block_memory: {stored_dims:?} samples owning cells {lo:?}..{hi:?}"
+        )));
+    }
+    Ok(lipvol::window::block_memory_bytes(
+        stored_dims,
+        dtype,
+        lo,
+        hi,
+    ))
+}
+
+/// `(x0, y0, w, h)`: the pixels of a `width x height` image with `view` (from
+/// `_dask_view`) whose rays may meet the whole-grid cell box `lo..hi` of a volume of `dims`
+/// samples (x, y, z) with `spacing` and `origin`: the footprint `_Block.render` covers.
+/// `None` when it is off the image.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn _block_footprint(
+    view: &Bound<'_, PyDict>,
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    lo: [usize; 3],
+    hi: [usize; 3],
+    width: usize,
+    height: usize,
+) -> PyResult<Option<(usize, usize, usize, usize)>> {
+    let grid = whole_grid(dims, spacing, origin)?;
+    let (camera, _) = parse_view(view)?;
+    Ok(lipvol::window::footprint(
+        &grid, lo, hi, &camera, width, height,
+    ))
+}
