@@ -35,12 +35,14 @@ from ._lipvol import (
     __version__,
     open,
 )
+from ._chunked import ChunkedRenderer
 from ._view import view
 from ._zarr import open_zarr
 
 __all__ = [
     "COLORMAPS",
     "Camera",
+    "ChunkedRenderer",
     "DEFAULT_AZIMUTH",
     "DEFAULT_ELEVATION",
     "DEFAULT_FOV",

@@ -114,10 +114,16 @@ def _surfaces(keys, iso):
 
 
 def _render_block(key, index, view, width, height, iso):
+    return _render_part(_held(key), index, view, width, height, iso)
+
+
+def _render_part(blk, index, view, width, height, iso):
+    """Block ``blk`` (number ``index``)'s partial image of a frame, as ``_fold`` merges it
+    (here and in ``lipvol.ChunkedRenderer``, python/lipvol/_chunked.py)."""
     cpu = time.process_time()
     # Depths and sides only: colours are computed after the merge, for the one hit each
     # pixel keeps (`_shade_blocks`), not for every block's hit on both sides.
-    part = _held(key).render(view, width, height, iso, shade=False)
+    part = blk.render(view, width, height, iso, shade=False)
     del part["rgba"]
     part["owner"] = np.full((2, part["h"], part["w"]), index, np.int32)
     # CPU seconds of this process (all its render threads): what the block cost,
@@ -192,6 +198,18 @@ def _merge(parts):
     for p in parts:
         _fold(acc, p)
     return acc
+
+
+def _kept_hits(merged):
+    """Per pixel of a merged partial image: whether it has a hit, the hit, the block that
+    found it and the side (0: the ray starts below ``iso``, 1: above), each (h, w). The
+    side is the one the block holding the ray's entry reported; no such block: a miss."""
+    entry = merged["entry"]
+    side = np.maximum(entry.astype(np.int64) - 1, 0)
+    hit = np.take_along_axis(merged["hit"], side[None], axis=0)[0]
+    owner = np.take_along_axis(merged["owner"], side[None], axis=0)[0]
+    found = (entry > 0) & np.isfinite(hit)
+    return found, hit, owner, side
 
 
 def _combine(a, b):
@@ -519,11 +537,7 @@ def render(
     x0, y0, w, h = merged["x0"], merged["y0"], merged["w"], merged["h"]
     shade_started = time.perf_counter()
     if w and h:
-        entry = merged["entry"]
-        side = np.maximum(entry.astype(np.int64) - 1, 0)
-        hit = np.take_along_axis(merged["hit"], side[None], axis=0)[0]
-        owner = np.take_along_axis(merged["owner"], side[None], axis=0)[0]
-        found = (entry > 0) & np.isfinite(hit)
+        found, hit, owner, _ = _kept_hits(merged)
         d = depth[y0 : y0 + h, x0 : x0 + w]
         d[found] = hit[found].astype(np.float32)
         work[y0 : y0 + h, x0 : x0 + w] = merged["work"]

@@ -1,0 +1,502 @@
+"""``lipvol.ChunkedRenderer``: a volume larger than memory, rendered in this process from
+its blocks, read on demand into a cache bounded in bytes.
+
+The blocks are ``lipvol.dask``'s (``lipvol::window::Block``: the cells between one chunk's
+first sample and the next one's, stored with the one-sample overlap and a two-sample halo,
+with a hierarchy of their own), and a frame merges them exactly as ``lipvol.dask.render``
+does, through the same functions (``dask._render_part``, ``dask._fold``,
+``dask._kept_hits``): per pixel the entry side comes from the block holding the ray's
+entry and the hit is the least over the blocks for that side, which is the whole volume's
+first hit (``lipvol::window`` proves it). The merge is order-independent, so the blocks are
+taken in the order that reads least: the ones already held first, then the others nearest
+first.
+
+**Colour without a second pass.** ``lipvol.dask`` colours each kept hit after the merge,
+by the block that found it (``owner``); here that block may have been evicted by then.
+So each block colours, right after its fold, the pixels it now owns (where it became the
+nearest hit; on the side the entry block reported, or both sides while no block has):
+``_fold`` takes a new owner only for a strictly nearer hit, so the colour last written for
+a pixel is the final owner's at the final hit, which is what ``lipvol.dask`` (and so the
+whole-volume render) gives.
+
+**Memory.** ``max_memory`` bounds the blocks held (samples, hierarchy, node ranges:
+``_Block.memory_bytes``), the block being built (its peak, planned before it is read:
+``lipvol::window::block_memory_bytes``) and the frame's buffers
+(``FRAME_BYTES_PER_PIXEL`` per pixel). Before a block is read, the least recently used
+blocks are dropped until all of that fits. Not counted: the process itself (Python,
+NumPy, zarr: ~100 MiB of RSS) and the source's own decode buffers (zarr decompresses a
+chunk at a time).
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import threading
+import time
+
+import numpy as np
+
+from . import _lipvol
+from . import dask as _dask
+from ._lipvol import DEFAULT_IMAGE_SIZE, DEFAULT_METHOD, DTYPES, EXACT_METHODS, Volume
+
+__all__ = ["ChunkedRenderer"]
+
+#: Bytes per pixel a frame holds besides the blocks: the merged partial image (entry 1,
+#: hits 16, owners 8, work 4), the colours of both sides (8), one block's partial image
+#: in Python and in Rust while it is made (2 x 29), the kept hits (21) and the result
+#: (image 4, depth 4, work 4): 127, rounded up.
+FRAME_BYTES_PER_PIXEL = 128
+
+#: Block side (cells) when the source has no chunks of its own.
+DEFAULT_BLOCK = 128
+
+_SUPPORTED = {"method", "background", "shading", "color"}
+
+
+def _mib(n):
+    return f"{n / 2**20:.1f} MiB"
+
+
+class _LevelSource:
+    """A level of a Zarr store (``lipvol._zarr._Level``) as an array ``[z, y, x]``: its
+    squeezed axes dropped and its axes put in z, y, x order, read a region at a time."""
+
+    def __init__(self, level):
+        self.level = level
+        self.shape = level.shape
+        self.dtype = np.dtype(level.array.dtype)
+        stored = list(level.array.chunks)
+        kept = [c for c, t in zip(stored, level.take) if isinstance(t, slice)]
+        self.chunks = tuple(int(kept[a]) for a in level.order)
+
+    def __getitem__(self, zyx):
+        # Spatial axis a of (z, y, x) is kept axis order[a]; squeezed axes take index 0.
+        kept = [None, None, None]
+        for a, sl in enumerate(zyx):
+            kept[self.level.order[a]] = sl
+        it = iter(kept)
+        index = tuple(next(it) if isinstance(t, slice) else t for t in self.level.take)
+        a = np.asarray(self.level.array[index])
+        return a if self.level.order == (0, 1, 2) else a.transpose(self.level.order)
+
+
+def _split(n, b):
+    """Chunk sizes (in samples) of ``n`` samples cut every ``b``."""
+    sizes = (b,) * (n // b)
+    return sizes + ((n % b,) if n % b else ())
+
+
+def _chunks_of(source, shape, block):
+    """Per axis (z, y, x), the chunk sizes whose starts cut the blocks."""
+    if block is None:
+        chunks = getattr(source, "chunks", None)
+        if (
+            isinstance(chunks, tuple)
+            and len(chunks) == 3
+            and all(isinstance(c, tuple) for c in chunks)
+            and all(sum(c) == n for c, n in zip(chunks, shape))
+        ):
+            return chunks  # a dask array's chunks, as they are
+        if (
+            isinstance(chunks, tuple)
+            and len(chunks) == 3
+            and all(isinstance(c, (int, np.integer)) and c >= 1 for c in chunks)
+        ):
+            block = tuple(int(c) for c in chunks)  # a zarr / h5py chunk shape
+        else:
+            block = DEFAULT_BLOCK
+    if isinstance(block, (int, np.integer)) and not isinstance(block, bool):
+        block = (int(block),) * 3
+    try:
+        block = tuple(block)
+    except TypeError:
+        raise TypeError(
+            f"lipvol.ChunkedRenderer: block must be a number of samples or (z, y, x), got {block!r}"
+        ) from None
+    if len(block) != 3 or any(
+        isinstance(b, bool) or not isinstance(b, (int, np.integer)) or b < 2 for b in block
+    ):
+        raise ValueError(
+            f"lipvol.ChunkedRenderer: block must be a whole number of samples >= 2 or three of "
+            f"them (z, y, x), got {block!r}"
+        )
+    return tuple(_split(n, int(b)) for n, b in zip(shape, block))
+
+
+def _f32_out(lo, hi):
+    """``[lo, hi]`` rounded outward to f32 (as ``lipvol::bounds::f32_down``/``f32_up``)."""
+    a, b = np.float32(lo), np.float32(hi)
+    if float(a) > lo:
+        a = np.nextafter(a, np.float32(-np.inf))
+    if float(b) < hi:
+        b = np.nextafter(b, np.float32(np.inf))
+    return float(a), float(b)
+
+
+class ChunkedRenderer:
+    """Renders an array ``[z, y, x]`` too large for memory, in this process, block by block
+    through a cache of at most ``max_memory`` bytes (``"512M"``, ``"4G"`` or a number).
+
+    ``source``: any array-like ``[z, y, x]`` with ``shape``, ``dtype`` and slicing — a
+    ``zarr.Array``, an ``h5py.Dataset``, a ``numpy.memmap``, a ``dask.array`` — or a Zarr /
+    OME-Zarr path (or zarr group or store), opened as ``lipvol.open_zarr`` opens it but
+    read a block at a time: its full-resolution level unless ``level=``, ``component=``
+    an image inside the store, spacing and origin from its metadata unless given.
+
+    ``block``: cells per block along each axis (a number or ``(z, y, x)``); by default the
+    source's chunks (a Zarr or HDF5 chunk shape, a dask array's chunks), else 128. Each
+    block reads its cells plus one sample of overlap and two of halo on every side.
+
+    ``render`` returns the ``RenderResult`` of ``Renderer(Volume.from_numpy(source[...],
+    spacing, origin)).render(iso, camera, width, height, **options)`` bit for bit (depth
+    and colour). One opaque surface with the headlight shading: ``options`` are
+    ``method`` (an exact method), ``shading``, ``color`` and ``background``; composites
+    (``surfaces=``), lights, shadows, AO, clipping and colour-by are refused. Blocks off
+    the image are not read. A later frame, camera or threshold reuses the blocks held;
+    nothing is read again while they all fit. The default camera frames the surface: at
+    a new ``iso`` that reads every block whose value range may hold it (once per iso).
+    ``cache_info()`` counts loads and evictions.
+    """
+
+    def __init__(
+        self,
+        source,
+        max_memory,
+        *,
+        block=None,
+        spacing=None,
+        origin=None,
+        level=None,
+        component=None,
+    ):
+        where = "lipvol.ChunkedRenderer"
+        if max_memory is None:
+            raise TypeError(f"{where}: max_memory is required (bytes, or a size such as '512M')")
+        self._limit = int(_lipvol._memory_size(max_memory, f"{where}: max_memory"))
+        if _dask._is_zarr_source(source):
+            from ._zarr import _resolve
+
+            lv, _, _ = _resolve(
+                source,
+                level=level,
+                component=component,
+                placed=spacing is not None and origin is not None,
+            )
+            meta_spacing, meta_origin = lv.spacing_origin()
+            spacing = meta_spacing if spacing is None else spacing
+            origin = meta_origin if origin is None else origin
+            source = _LevelSource(lv)
+        elif level is not None or component is not None:
+            raise TypeError(
+                f"{where}: level and component pick a level or image of a Zarr store (a path or "
+                f"zarr object), not of a {type(source).__name__}"
+            )
+        if isinstance(source, bytes):
+            raise TypeError(f"{where}: give a path as str or pathlib.Path, not bytes")
+        for attr in ("shape", "dtype", "__getitem__"):
+            if not hasattr(source, attr):
+                raise TypeError(
+                    f"{where} needs an array-like [z, y, x] with shape, dtype and slicing (zarr, "
+                    f"h5py, numpy.memmap, dask) or a Zarr path; {type(source).__name__} has no {attr}"
+                )
+        shape = tuple(int(n) for n in source.shape)
+        if len(shape) != 3:
+            raise ValueError(f"{where} needs a 3-D array indexed [z, y, x], got shape {shape}")
+        if min(shape) < 2:
+            raise ValueError(f"{where}: the array of shape {shape} [z, y, x] needs at least 2 samples along each axis")
+        dt = np.dtype(source.dtype)
+        name = "uint8" if dt.kind == "b" else dt.newbyteorder("=").name
+        if dt.fields is not None or dt.subdtype is not None or name not in DTYPES:
+            raise TypeError(
+                f"{where}: unsupported dtype {dt}; lipvol reads {', '.join(DTYPES)} (and bool) and "
+                "never converts silently"
+            )
+        self._source = source
+        self._shape = shape
+        self._dims = (shape[2], shape[1], shape[0])
+        self._spacing = _dask._triple(spacing, "spacing", (1.0, 1.0, 1.0))
+        self._origin = _dask._triple(origin, "origin", (0.0, 0.0, 0.0))
+        self._chunks = _chunks_of(source, shape, block)
+        self._boxes = _dask._blocks_of(shape, self._chunks)
+        self._plans = [
+            _lipvol._block_memory(tuple(h - l for l, h in zip(s_lo, s_hi)), name, lo, hi)
+            for s_lo, s_hi, lo, hi in self._boxes
+        ]
+        i = max(range(len(self._plans)), key=lambda i: self._plans[i][1])
+        if self._plans[i][1] > self._limit:
+            s_lo, s_hi = self._boxes[i][:2]
+            raise MemoryError(
+                f"{where}: one block of {tuple(h - l for l, h in zip(s_lo, s_hi))[::-1]} samples "
+                f"[z, y, x] needs about {_mib(self._plans[i][1])} while it is built (samples, "
+                f"hierarchy build, node ranges), more than max_memory {_mib(self._limit)}: give "
+                "a smaller block= or a larger max_memory"
+            )
+        self._held = collections.OrderedDict()  # block number -> _Block, least recent first
+        self._held_bytes = 0
+        self._ranges = {}  # block number -> owned samples' (min, max), rounded out to f32
+        self._surface = collections.OrderedDict()  # iso -> framed cell box (or None)
+        self._counts = {"loads": 0, "evictions": 0, "hits": 0, "load_seconds": 0.0}
+        self._peak = 0
+        self._lock = threading.RLock()
+
+    # -- the cache ------------------------------------------------------------------------
+
+    def _load(self, i, reserve):
+        """Block ``i``, from the cache or read now; ``reserve``: bytes the frame holds."""
+        blk = self._held.get(i)
+        if blk is not None:
+            self._held.move_to_end(i)
+            self._counts["hits"] += 1
+            return blk
+        peak = self._plans[i][1]
+        while self._held and self._held_bytes + peak + reserve > self._limit:
+            _, old = self._held.popitem(last=False)
+            self._held_bytes -= old.memory_bytes
+            self._counts["evictions"] += 1
+        self._peak = max(self._peak, self._held_bytes + peak + reserve)
+        started = time.perf_counter()
+        s_lo, s_hi, lo, hi = self._boxes[i]
+        samples = self._source[s_lo[2] : s_hi[2], s_lo[1] : s_hi[1], s_lo[0] : s_hi[0]]
+        samples = np.ascontiguousarray(np.asarray(samples))
+        if samples.dtype.kind == "b":
+            samples = samples.view(np.uint8)
+        if i not in self._ranges:
+            # The owned cells' samples (cells lo..hi have samples lo..hi inclusive): what
+            # the block's partial node ranges cover (`_Block.surface_cells`).
+            own = samples[
+                lo[2] - s_lo[2] : hi[2] + 1 - s_lo[2],
+                lo[1] - s_lo[1] : hi[1] + 1 - s_lo[1],
+                lo[0] - s_lo[0] : hi[0] + 1 - s_lo[0],
+            ]
+            self._ranges[i] = _f32_out(float(own.min()), float(own.max()))
+        try:
+            vol = Volume.from_numpy(samples, spacing=self._spacing)
+            blk = _lipvol._Block(vol, self._dims, self._spacing, self._origin, s_lo, lo, hi)
+        except (ValueError, TypeError) as e:
+            x0, y0, z0 = s_lo
+            raise type(e)(
+                f"lipvol.ChunkedRenderer: the block of samples from (x, y, z) = {tuple(s_lo)} "
+                f"(source[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
+            ) from e
+        del samples, vol
+        self._held[i] = blk
+        self._held_bytes += blk.memory_bytes
+        self._counts["loads"] += 1
+        self._counts["load_seconds"] += time.perf_counter() - started
+        return blk
+
+    def cache_info(self):
+        """Counts since this renderer was made: ``loads`` (blocks read and built),
+        ``evictions``, ``hits`` (blocks found held); ``held_blocks``, ``held_bytes`` now;
+        ``peak_bytes``, the most planned at once (held blocks, the block being built, the
+        frame's buffers), never above ``max_memory``; ``blocks`` in all; ``max_memory``."""
+        with self._lock:
+            return {
+                "loads": self._counts["loads"],
+                "evictions": self._counts["evictions"],
+                "hits": self._counts["hits"],
+                "load_seconds": self._counts["load_seconds"],
+                "held_blocks": len(self._held),
+                "held_bytes": self._held_bytes,
+                "peak_bytes": self._peak,
+                "blocks": len(self._boxes),
+                "max_memory": self._limit,
+            }
+
+    def release(self):
+        """Drops every block held (the next render reads them again)."""
+        with self._lock:
+            self._held.clear()
+            self._held_bytes = 0
+
+    @property
+    def shape(self):
+        """The source's shape ``(z, y, x)``."""
+        return self._shape
+
+    @property
+    def blocks(self):
+        """How many blocks the volume is cut into."""
+        return len(self._boxes)
+
+    def __repr__(self):
+        info = self.cache_info()
+        return (
+            f"lipvol.ChunkedRenderer(shape={self._shape}, blocks={info['blocks']}, "
+            f"held={info['held_blocks']} ({_mib(info['held_bytes'])}), "
+            f"max_memory={_mib(self._limit)})"
+        )
+
+    # -- a frame --------------------------------------------------------------------------
+
+    def _surface_box(self, iso, reserve):
+        """The cell box the default camera frames at ``iso``: the union of the blocks'
+        ``surface_cells`` (as ``lipvol.dask``), skipping blocks whose owned samples' range
+        (rounded out to f32, as the node ranges are) cannot hold ``iso``, and blocks held
+        first. Kept per iso."""
+        if iso in self._surface:
+            self._surface.move_to_end(iso)
+            return self._surface[iso]
+        order = list(self._held) + [i for i in range(len(self._boxes)) if i not in self._held]
+        boxes = []
+        for i in order:
+            r = self._ranges.get(i)
+            if r is not None and not (r[0] <= iso <= r[1]):
+                continue
+            b = self._load(i, reserve).surface_cells(iso)
+            if b is not None:
+                boxes.append(b)
+        box = None
+        if boxes:
+            box = (
+                tuple(min(b[0][a] for b in boxes) for a in range(3)),
+                tuple(max(b[1][a] for b in boxes) for a in range(3)),
+            )
+        self._surface[iso] = box
+        while len(self._surface) > 64:
+            self._surface.popitem(last=False)
+        return box
+
+    def render(self, iso, camera=None, width=None, height=None, **options):
+        """Renders the iso-surface ``f = iso``; see the class. ``stats`` adds ``blocks``,
+        ``blocks_rendered`` (those on the image), and this frame's ``loads``,
+        ``evictions`` and ``cache_hits``."""
+        where = "lipvol.ChunkedRenderer.render"
+        unknown = sorted(set(options) - _SUPPORTED)
+        if unknown:
+            raise TypeError(
+                f"{where} does not support {', '.join(unknown)}: it draws one opaque surface "
+                f"with the headlight shading (options: {', '.join(sorted(_SUPPORTED))}); "
+                "composites, lights and clipping need lipvol.Renderer on an in-memory volume"
+            )
+        if isinstance(iso, (bool, np.bool_)) or not isinstance(iso, (int, float, np.integer, np.floating)):
+            raise TypeError(
+                f"{where}: iso must be a number, got {iso!r} (percentiles and 'auto' need the "
+                "whole volume's histogram: compute it from the source and pass the value)"
+            )
+        iso = float(iso)
+        if not np.isfinite(iso):
+            raise ValueError(f"{where}: iso must be finite, got {iso}")
+        method = options.get("method") or DEFAULT_METHOD
+        if method not in EXACT_METHODS:
+            raise ValueError(f"{where}: method {method!r} is not an exact method; one of {', '.join(EXACT_METHODS)}")
+        width = DEFAULT_IMAGE_SIZE if width is None else width
+        height = DEFAULT_IMAGE_SIZE if height is None else height
+        for v, name in ((width, "width"), (height, "height")):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise TypeError(f"{where}: {name} must be an integer, got {v!r}")
+        width, height = int(width), int(height)
+        with self._lock:
+            return self._render(iso, camera, width, height, method, options)
+
+    def _render(self, iso, camera, width, height, method, options):
+        started = time.perf_counter()
+        before = dict(self._counts)
+        reserve = FRAME_BYTES_PER_PIXEL * width * height
+        largest = max(p[1] for p in self._plans)
+        if reserve + largest > self._limit:
+            raise MemoryError(
+                f"lipvol.ChunkedRenderer.render: a {width} x {height} frame's buffers "
+                f"({_mib(reserve)}) and one block while it is built ({_mib(largest)}) need "
+                f"{_mib(reserve + largest)}, more than max_memory {_mib(self._limit)}: give a "
+                "smaller image, a smaller block= or a larger max_memory"
+            )
+        # What was held for a larger frame may not fit beside this one's buffers.
+        while self._held and self._held_bytes + reserve > self._limit:
+            _, old = self._held.popitem(last=False)
+            self._held_bytes -= old.memory_bytes
+            self._counts["evictions"] += 1
+        surface = None
+        if _lipvol._camera_frames_surface(camera):
+            surface = self._surface_box(iso, reserve)
+        dims, spacing, origin = self._dims, self._spacing, self._origin
+        view = _lipvol._dask_view(
+            camera,
+            dims,
+            spacing,
+            origin,
+            width,
+            height,
+            shading=options.get("shading"),
+            color=options.get("color"),
+            background=options.get("background"),
+            surface=surface,
+            iso=iso,
+        )
+        visible = [
+            i
+            for i, (_, _, lo, hi) in enumerate(self._boxes)
+            if _lipvol._block_footprint(view, dims, spacing, origin, lo, hi, width, height) is not None
+        ]
+        # Held blocks first (no read), then the others nearest the eye first.
+        eye = np.array(view["eye"])
+
+        def distance(i):
+            lo, hi = self._boxes[i][2:]
+            centre = np.array(origin) + np.array(spacing) * (np.array(lo) + np.array(hi)) / 2
+            return float(np.linalg.norm(centre - eye))
+
+        on_image = set(visible)
+        held = [i for i in self._held if i in on_image]
+        order = held + sorted((i for i in visible if i not in self._held), key=distance)
+
+        acc = _dask._empty([{"x0": 0, "y0": 0, "w": width, "h": height}])
+        rgba = np.zeros((2, height * width, 4), np.uint8)
+        for i in order:
+            blk = self._load(i, reserve)
+            part = _dask._render_part(blk, i, view, width, height, iso)
+            _dask._fold(acc, part)
+            if part["w"] * part["h"] == 0:
+                continue
+            x0, y0, w, h = part["x0"], part["y0"], part["w"], part["h"]
+            entry = acc["entry"][y0 : y0 + h, x0 : x0 + w]
+            for s in range(2):
+                # The pixels this block now owns on side s, where s may be the kept side.
+                mine = (acc["owner"][s, y0 : y0 + h, x0 : x0 + w] == i) & ((entry == 0) | (entry == s + 1))
+                yy, xx = np.nonzero(mine)
+                if yy.size == 0:
+                    continue
+                pixels = ((yy + y0) * width + (xx + x0)).astype(np.int64)
+                ts = np.ascontiguousarray(acc["hit"][s, y0 : y0 + h, x0 : x0 + w][mine])
+                rgba[s, pixels] = blk.shade(view, width, height, pixels, ts)
+            del part
+
+        found, hit, _, side = _dask._kept_hits(acc)
+        bg = np.array(view["shading"][5], np.uint8)
+        image = np.empty((height, width, 4), np.uint8)
+        image[:] = bg
+        depth = np.full((height, width), np.inf, np.float32)
+        depth[found] = hit[found].astype(np.float32)
+        flat = image.reshape(-1, 4)
+        idx = np.flatnonzero(found)
+        flat[idx] = rgba[side.reshape(-1)[idx], idx]
+        work = acc["work"]
+        finished = time.perf_counter()
+        stats = {
+            "rays": width * height,
+            "hit_rays": int(found.sum()),
+            "samples": int(work.sum(dtype=np.uint64)),
+            "blocks": len(self._boxes),
+            "blocks_rendered": len(order),
+            "loads": self._counts["loads"] - before["loads"],
+            "evictions": self._counts["evictions"] - before["evictions"],
+            "cache_hits": self._counts["hits"] - before["hits"],
+            "load_ms": 1e3 * (self._counts["load_seconds"] - before["load_seconds"]),
+            "held_bytes": self._held_bytes,
+            "max_memory": self._limit,
+            "block_render_ms": [1e3 * s for s in acc["block_seconds"]],
+            "render_ms": 1e3 * (finished - started),
+        }
+        return _lipvol._render_result(
+            image,
+            depth,
+            np.ascontiguousarray(work, np.uint32),
+            stats,
+            iso,
+            method,
+            width,
+            height,
+            (started, finished),
+        )

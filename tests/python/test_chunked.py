@@ -1,0 +1,248 @@
+"""lipvol.ChunkedRenderer (a volume read block by block into a cache bounded in bytes)
+against the in-memory Renderer.render: the same depth and colour bit for bit, for several
+block sizes, rays lying in the blocks' shared faces, the default (surface-framed) camera,
+threshold changes, a cache smaller than the volume (evictions counted) and one that holds
+everything (a second frame reads nothing); a Zarr store read a block at a time; bad input."""
+
+import numpy as np
+import pytest
+
+import lipvol
+
+
+def blobs(shape, seed=3):
+    """A few Gaussian blobs, scaled to 0..255 (a u8 volume with real surfaces)."""
+    rng = np.random.default_rng(seed)
+    z, y, x = np.meshgrid(*[np.arange(n, dtype=np.float64) for n in shape], indexing="ij")
+    f = np.zeros(shape)
+    for _ in range(6):
+        c = rng.uniform(0, 1, 3) * np.array(shape)
+        r = rng.uniform(0.15, 0.3) * min(shape)
+        f += np.exp(-((z - c[0]) ** 2 + (y - c[1]) ** 2 + (x - c[2]) ** 2) / (2 * r * r))
+    return (255 * f / f.max()).astype(np.uint8)
+
+
+class Counting:
+    """An array-like over a NumPy array that counts its reads (the cache's loader calls)."""
+
+    def __init__(self, a, chunks=None):
+        self.a, self.shape, self.dtype, self.reads = a, a.shape, a.dtype, 0
+        if chunks is not None:
+            self.chunks = chunks
+
+    def __getitem__(self, index):
+        self.reads += 1
+        return self.a[index]
+
+
+def single(array, iso, camera, w, h, spacing=None, origin=None, **kw):
+    vol = lipvol.Volume.from_numpy(array, spacing=spacing, origin=origin)
+    return lipvol.Renderer(vol).render(iso, camera=camera, width=w, height=h, **kw)
+
+
+def assert_same(got, want, min_hits=20):
+    assert got.depth.dtype == np.float32 and got.depth.shape == want.depth.shape
+    hits = np.isfinite(want.depth).sum()
+    assert hits > want.depth.size // min_hits, f"only {hits} hits: the test would test nothing"
+    differ = (got.depth.view(np.uint32) != want.depth.view(np.uint32)).sum()
+    assert differ == 0, f"{differ} depths differ"
+    assert np.array_equal(got.image, want.image), "colours differ"
+
+
+VOL = blobs((30, 26, 34))
+CAM = lipvol.Camera.orbit(azimuth=-50, elevation=30, distance=90.0)
+BIG = "1G"
+
+
+@pytest.mark.parametrize("block", [34, 16, (7, 9, 11), (2, 25, 3), 5])
+def test_block_sizes_match_in_memory(block):
+    r = lipvol.ChunkedRenderer(VOL, BIG, block=block)
+    for iso in (60.0, 140.0):
+        got = r.render(iso, camera=CAM, width=80, height=64)
+        assert_same(got, single(VOL, iso, CAM, 80, 64))
+    assert got.stats["blocks"] == r.blocks > 0
+
+
+def test_shading_options_and_spacing_match():
+    sp, org = (0.7, 1.1, 1.3), (-3.0, 2.0, 5.5)
+    cam = lipvol.Camera.orbit(azimuth=30, elevation=-20, distance=110.0)
+    opts = dict(color=(200, 120, 40), background=(10, 20, 30, 255), shading={"specular": 0.5}, method="dda")
+    r = lipvol.ChunkedRenderer(VOL, BIG, block=(9, 8, 13), spacing=sp, origin=org)
+    got = r.render(100.0, camera=cam, width=72, height=60, **opts)
+    assert_same(got, single(VOL, 100.0, cam, 72, 60, spacing=sp, origin=org, **opts))
+
+
+def test_rays_in_shared_block_faces():
+    # Orthographic rays along each axis through integer sample coordinates: they lie in
+    # the sample planes where the blocks meet (block 4: x = 4, 8, 12).
+    n = 17
+    vol = blobs((n, n, n), seed=5)
+    r = lipvol.ChunkedRenderer(vol, BIG, block=4)
+    c = (n - 1) / 2
+    size = 2 * (n - 1)
+    q = c + 0.25
+    for eye, up in (
+        ((q, q, -20.0), (0.0, 1.0, 0.0)),
+        ((q, -20.0, q), (0.0, 0.0, 1.0)),
+        ((40.0, q, q), (0.0, 0.0, 1.0)),
+    ):
+        target = tuple(c if e in (-20.0, 40.0) else e for e in eye)
+        cam = lipvol.Camera.look_at_ortho(eye, target, up=up, height=float(n - 1))
+        for iso in (100.0, 128.0):
+            got = r.render(iso, camera=cam, width=size, height=size)
+            assert_same(got, single(vol, iso, cam, size, size))
+
+
+def test_default_camera_frames_the_surface_and_eye_inside():
+    vol = blobs((28, 24, 20), seed=9).astype(np.float32)
+    r = lipvol.ChunkedRenderer(vol, BIG, block=(10, 7, 6))
+    for iso in (90.0, 200.0):
+        assert_same(r.render(iso, width=64, height=48), single(vol, iso, None, 64, 48))
+    inside = lipvol.Camera.look_at((9.5, 11.0, 13.0), (0.0, 0.0, 0.0), fov=80)
+    got = r.render(30.0, camera=inside, width=64, height=48)
+    assert_same(got, single(vol, 30.0, inside, 64, 48))
+
+
+def test_small_cache_evicts_and_still_matches():
+    src = Counting(VOL)
+    # Room for the frame and a few of the 27 blocks of 10 x 9 x 12 cells.
+    probe = lipvol.ChunkedRenderer(src, BIG, block=(10, 9, 12))
+    one = max(lipvol._lipvol._block_memory(*_plan(probe, i)) [1] for i in range(probe.blocks))
+    frame = lipvol._chunked.FRAME_BYTES_PER_PIXEL * 80 * 64
+    limit = frame + 3 * one
+    r = lipvol.ChunkedRenderer(src, limit, block=(10, 9, 12))
+    cam2 = lipvol.Camera.look_at((-40.0, 70.0, 50.0), (15.0, 12.0, 14.0), fov=35)
+    for iso, cam in ((60.0, CAM), (140.0, CAM), (100.0, cam2)):
+        got = r.render(iso, camera=cam, width=80, height=64)
+        assert_same(got, single(VOL, iso, cam, 80, 64))
+        assert got.stats["evictions"] > 0, "the cache should have been too small to hold the frame's blocks"
+        assert got.stats["loads"] > 3
+    info = r.cache_info()
+    assert info["evictions"] > 0 and info["held_blocks"] < r.blocks == 27
+    assert info["peak_bytes"] <= limit
+    assert info["held_bytes"] + frame <= limit
+
+
+def _plan(r, i):
+    s_lo, s_hi, lo, hi = r._boxes[i]
+    return tuple(h - l for l, h in zip(s_lo, s_hi)), "uint8", lo, hi
+
+
+def test_cache_that_holds_everything_reads_nothing_again():
+    src = Counting(VOL)
+    r = lipvol.ChunkedRenderer(src, BIG, block=(11, 10, 12))
+    first = r.render(100.0, camera=CAM, width=64, height=64)
+    assert first.stats["loads"] == r.blocks == 27 and src.reads == 27
+    cam2 = lipvol.Camera.look_at((-40.0, 70.0, 50.0), (15.0, 12.0, 14.0), fov=35)
+    for iso, cam in ((40.0, CAM), (60.0, cam2), (100.0, cam2), (100.0, None)):
+        got = r.render(iso, camera=cam, width=64, height=64)
+        assert_same(got, single(VOL, iso, cam, 64, 64))
+        assert got.stats["loads"] == 0 and got.stats["evictions"] == 0
+    assert src.reads == 27, "a later frame read the source again"
+    assert r.cache_info()["loads"] == 27
+    r.release()
+    r.render(100.0, camera=CAM, width=64, height=64)
+    assert src.reads == 54
+
+
+def test_blocks_off_the_image_are_not_read():
+    src = Counting(VOL)
+    r = lipvol.ChunkedRenderer(src, BIG, block=8)
+    # A narrow perspective view along z of the brightest blob.
+    z, y, x = (float(c) for c in np.unravel_index(np.argmax(VOL), VOL.shape))
+    cam = lipvol.Camera.look_at((x, y, -15.0), (x, y, z), up=(0.0, 1.0, 0.0), fov=12)
+    got = r.render(200.0, camera=cam, width=48, height=48)
+    assert_same(got, single(VOL, 200.0, cam, 48, 48))
+    assert 0 < got.stats["blocks_rendered"] < r.blocks
+    assert src.reads == got.stats["loads"] == got.stats["blocks_rendered"]
+
+
+def test_default_block_is_the_sources_chunks():
+    assert lipvol.ChunkedRenderer(Counting(VOL, chunks=(10, 13, 17)), BIG).blocks == 3 * 2 * 2
+    assert lipvol.ChunkedRenderer(VOL, BIG).blocks == 1  # no chunks: 128 per block
+
+
+def test_bool_and_memmap_sources(tmp_path):
+    path = tmp_path / "v.npy"
+    np.save(path, VOL)
+    mm = np.load(path, mmap_mode="r")
+    r = lipvol.ChunkedRenderer(mm, BIG, block=12)
+    assert_same(r.render(140.0, camera=CAM, width=64, height=48), single(VOL, 140.0, CAM, 64, 48))
+    mask = VOL > 120
+    r = lipvol.ChunkedRenderer(mask, BIG, block=12)
+    assert_same(r.render(0.5, camera=CAM, width=64, height=48), single(mask, 0.5, CAM, 64, 48))
+
+
+def test_zarr_store_read_block_by_block(tmp_path):
+    zarr = pytest.importorskip("zarr")
+    path = str(tmp_path / "v.zarr")
+    z = zarr.create_array(store=path, shape=VOL.shape, chunks=(8, 13, 9), dtype=VOL.dtype)
+    z[...] = VOL
+    r = lipvol.ChunkedRenderer(path, BIG)
+    assert r.blocks == 4 * 2 * 4
+    assert_same(r.render(100.0, camera=CAM, width=64, height=48), single(VOL, 100.0, CAM, 64, 48))
+    # An open zarr.Array, with its placement given.
+    r = lipvol.ChunkedRenderer(zarr.open_array(path, mode="r"), BIG, block=16, spacing=(1, 2, 1), origin=(5, 0, 0))
+    got = r.render(100.0, camera=CAM, width=64, height=48)
+    assert_same(got, single(VOL, 100.0, CAM, 64, 48, spacing=(1, 2, 1), origin=(5, 0, 0)))
+
+
+def test_ome_zarr_uses_the_full_level_and_its_placement(tmp_path):
+    zarr = pytest.importorskip("zarr")
+    ome_writer = pytest.importorskip("ome_zarr.writer")
+    ome_format = pytest.importorskip("ome_zarr.format")
+    # A time and a channel axis of length 1 (squeezed), three levels; each Zarr chunk of
+    # the full level is one block.
+    path = str(tmp_path / "img.ome.zarr")
+    g = zarr.open_group(path, mode="w", zarr_format=3)
+    ome_writer.write_image(
+        VOL[None, None],
+        g,
+        scale_factors=(2, 4),
+        axes="tczyx",
+        fmt=ome_format.FormatV05(),
+        scale={"t": 1.0, "c": 1.0, "z": 2.0, "y": 1.0, "x": 0.5},
+        axes_units={a: "micrometer" for a in "zyx"},
+        storage_options={"chunks": (1, 1, 10, 13, 17)},
+    )
+    r = lipvol.ChunkedRenderer(path, BIG)
+    assert r.blocks == 3 * 2 * 2 and r.shape == VOL.shape
+    cam = lipvol.Camera.orbit(azimuth=-50, elevation=30, distance=120.0)
+    got = r.render(100.0, camera=cam, width=64, height=48)
+    assert_same(got, single(VOL, 100.0, cam, 64, 48, spacing=(0.5, 1.0, 2.0)))
+    # A coarser level, as asked.
+    r = lipvol.ChunkedRenderer(path, BIG, level=1, block=8)
+    small = lipvol.open_zarr(path, level=1)
+    want = lipvol.Renderer(small).render(100.0, camera=cam, width=64, height=48)
+    assert_same(r.render(100.0, camera=cam, width=64, height=48), want)
+
+
+def test_refusals():
+    with pytest.raises(MemoryError, match="one block of .* more than max_memory"):
+        lipvol.ChunkedRenderer(VOL, "16K", block=34)
+    r = lipvol.ChunkedRenderer(VOL, "2M", block=8)
+    with pytest.raises(MemoryError, match="frame's buffers"):
+        r.render(100.0, camera=CAM, width=512, height=512)
+    with pytest.raises(TypeError, match="surfaces"):
+        r.render(100.0, camera=CAM, surfaces=[100.0])
+    with pytest.raises(TypeError, match="iso must be a number"):
+        r.render("auto")
+    with pytest.raises(ValueError, match="not an exact method"):
+        r.render(100.0, method="sampled")
+    with pytest.raises(TypeError, match="max_memory is required"):
+        lipvol.ChunkedRenderer(VOL, None)
+    with pytest.raises(ValueError, match="3-D"):
+        lipvol.ChunkedRenderer(VOL[0], BIG)
+    with pytest.raises(TypeError, match="unsupported dtype"):
+        lipvol.ChunkedRenderer(VOL.astype(np.complex64), BIG)
+    with pytest.raises(ValueError, match="block must be"):
+        lipvol.ChunkedRenderer(VOL, BIG, block=1)
+    with pytest.raises(TypeError, match="has no shape"):
+        lipvol.ChunkedRenderer([[[1, 2]]], BIG)
+    with pytest.raises(TypeError, match="level and component"):
+        lipvol.ChunkedRenderer(VOL, BIG, level=1)
+    bad = VOL.astype(np.float32)
+    bad[20, 3, 30] = np.nan
+    r = lipvol.ChunkedRenderer(bad, BIG, block=8)
+    with pytest.raises(ValueError, match=r"block of samples from \(x, y, z\) = .*source\[\d+:, \d+:, \d+:\].*NaN or infinite"):
+        r.render(100.0, camera=CAM, width=32, height=32)
