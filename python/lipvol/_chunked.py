@@ -31,9 +31,9 @@ chunk at a time).
 from __future__ import annotations
 
 import collections
-import math
 import threading
 import time
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -162,15 +162,15 @@ class ChunkedRenderer:
 
     def __init__(
         self,
-        source,
-        max_memory,
+        source: Any,
+        max_memory: Union[int, str],
         *,
-        block=None,
-        spacing=None,
-        origin=None,
-        level=None,
-        component=None,
-    ):
+        block: Union[int, Sequence[int], None] = None,
+        spacing: Optional[Sequence[float]] = None,
+        origin: Optional[Sequence[float]] = None,
+        level: Optional[int] = None,
+        component: Optional[str] = None,
+    ) -> None:
         where = "lipvol.ChunkedRenderer"
         if max_memory is None:
             raise TypeError(f"{where}: max_memory is required (bytes, or a size such as '512M')")
@@ -287,7 +287,7 @@ class ChunkedRenderer:
         self._counts["load_seconds"] += time.perf_counter() - started
         return blk
 
-    def cache_info(self):
+    def cache_info(self) -> Dict[str, Any]:
         """Counts since this renderer was made: ``loads`` (blocks read and built),
         ``evictions``, ``hits`` (blocks found held); ``held_blocks``, ``held_bytes`` now;
         ``peak_bytes``, the most planned at once (held blocks, the block being built, the
@@ -305,19 +305,19 @@ class ChunkedRenderer:
                 "max_memory": self._limit,
             }
 
-    def release(self):
+    def release(self) -> None:
         """Drops every block held (the next render reads them again)."""
         with self._lock:
             self._held.clear()
             self._held_bytes = 0
 
     @property
-    def shape(self):
+    def shape(self) -> Tuple[int, int, int]:
         """The source's shape ``(z, y, x)``."""
         return self._shape
 
     @property
-    def blocks(self):
+    def blocks(self) -> int:
         """How many blocks the volume is cut into."""
         return len(self._boxes)
 
@@ -359,7 +359,14 @@ class ChunkedRenderer:
             self._surface.popitem(last=False)
         return box
 
-    def render(self, iso, camera=None, width=None, height=None, **options):
+    def render(
+        self,
+        iso: float,
+        camera: Optional["_lipvol.Camera"] = None,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        **options: Any,
+    ) -> "_lipvol.RenderResult":
         """Renders the iso-surface ``f = iso``; see the class. ``stats`` adds ``blocks``,
         ``blocks_rendered`` (those on the image), and this frame's ``loads``,
         ``evictions`` and ``cache_hits``."""

@@ -540,3 +540,23 @@ def _render_result(
     height: int,
     interval: Tuple[float, float],
 ) -> RenderResult: ...
+
+# lipvol.ChunkedRenderer's native half (private): a block's plan before its samples are read.
+def _block_memory(
+    stored_dims: Tuple[int, int, int], dtype: str, lo: Tuple[int, int, int], hi: Tuple[int, int, int]
+) -> Tuple[int, int]:
+    """``(held, peak)`` bytes of a block storing ``stored_dims`` samples (x, y, z) of
+    ``dtype`` and owning cells ``lo..hi``: ``_Block.memory_bytes`` once built, and the most
+    its build holds."""
+def _block_footprint(
+    view: Dict[str, Any],
+    dims: Tuple[int, int, int],
+    spacing: Tuple[float, float, float],
+    origin: Tuple[float, float, float],
+    lo: Tuple[int, int, int],
+    hi: Tuple[int, int, int],
+    width: int,
+    height: int,
+) -> Optional[Tuple[int, int, int, int]]:
+    """``(x0, y0, w, h)``: the pixels ``_Block.render`` covers for the cell box ``lo..hi``
+    (None: off the image)."""

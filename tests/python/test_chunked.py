@@ -246,3 +246,39 @@ def test_refusals():
     r = lipvol.ChunkedRenderer(bad, BIG, block=8)
     with pytest.raises(ValueError, match=r"block of samples from \(x, y, z\) = .*source\[\d+:, \d+:, \d+:\].*NaN or infinite"):
         r.render(100.0, camera=CAM, width=32, height=32)
+
+
+def test_readme_chunked_example_runs(tmp_path):
+    # The README's Zarr lines and the ChunkedRenderer lines after them, as written, in a
+    # fresh interpreter in a scratch directory; then what their comments say.
+    import pathlib
+    import subprocess
+    import sys
+    import textwrap
+
+    pytest.importorskip("zarr")
+    pytest.importorskip("ome_zarr")
+    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    start = readme.index("# Zarr v2/v3 and OME-Zarr")
+    mine = readme.index("# Bigger than memory, in one process")
+    example = readme[start : readme.index("\n\n", mine)]
+    code = textwrap.dedent(
+        """
+        import numpy as np, lipvol, lipvol.dask
+        z, y, x = np.mgrid[-1:1:96j, -1:1:96j, -1:1:96j]
+        blob = (np.sin(4 * x) + np.sin(5 * y) + np.sin(6 * z) + 3 * (x*x + y*y + z*z)).astype(np.float32)
+        """
+    ) + example + textwrap.dedent(
+        """
+        want = lipvol.Renderer(lipvol.Volume.from_numpy(blob)).render(2.0, width=256, height=256)
+        assert np.array_equal(res.depth.view(np.uint32), want.depth.view(np.uint32))
+        assert np.array_equal(res.image, want.image)
+        assert np.isfinite(want.depth).mean() > 0.2
+        info = cr.cache_info()
+        assert cr.blocks == 8 and info["loads"] > 8 and info["evictions"] > 0, info
+        assert info["peak_bytes"] <= 10 * 2**20
+        print("ok", info["loads"], info["evictions"])
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert out.returncode == 0 and out.stdout.startswith("ok"), out.stderr
