@@ -8,7 +8,7 @@ and whether the two images are equal bit for bit.
     .venv/bin/python scripts/chunked-memory.py                     # 512^3 float32, 128M
     .venv/bin/python scripts/chunked-memory.py --n 384 --compare
 
-Each measurement runs in a fresh interpreter (``ru_maxrss`` is a process's peak), after a
+Each measurement runs in a fresh interpreter (``VmHWM``: its peak RSS), after a
 baseline: the same interpreter with lipvol, NumPy and zarr imported and the store opened,
 so that "peak - baseline" is what the render added. The store is written slab by slab
 (never whole in memory) into --dir and kept for the next run.
@@ -35,12 +35,15 @@ def slab(n, z0, z1):
 """
 
 CHILD = r"""
-import json, resource, sys, time
+import json, sys, time
 import numpy as np, zarr, lipvol
 args = json.loads(sys.argv[1])
 arr = zarr.open_array(args["store"], mode="r")
 def rss_mib():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    # VmHWM: this process image's peak RSS (ru_maxrss would carry the parent's peak
+    # across fork and exec).
+    with open("/proc/self/status") as f:
+        return next(int(l.split()[1]) for l in f if l.startswith("VmHWM:")) / 1024.0
 out = {"baseline_rss_mib": rss_mib()}
 cam = lipvol.Camera.orbit(azimuth=-40, elevation=25)
 t0 = time.perf_counter()
@@ -54,6 +57,7 @@ if args["mode"] == "chunked":
         s = res.stats
         frames.append({"iso": iso, "seconds": time.perf_counter() - t, "loads": s["loads"],
                        "evictions": s["evictions"], "cache_hits": s["cache_hits"],
+                       "chunk_reads": s["chunk_reads"],
                        "load_ms": s["load_ms"], "blocks_rendered": s["blocks_rendered"]})
     out["frames"] = frames
     out["cache"] = r.cache_info()

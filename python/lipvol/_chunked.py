@@ -125,6 +125,19 @@ def _chunks_of(source, shape, block):
     return tuple(_split(n, int(b)) for n, b in zip(shape, block))
 
 
+def _regular_chunks(source):
+    """The source's chunk shape ``(z, y, x)`` when it has one (zarr, h5py, a Zarr level),
+    else None (NumPy, a memory map, a dask array: read a region directly)."""
+    chunks = getattr(source, "chunks", None)
+    if (
+        isinstance(chunks, tuple)
+        and len(chunks) == 3
+        and all(isinstance(c, (int, np.integer)) and not isinstance(c, bool) and c >= 1 for c in chunks)
+    ):
+        return tuple(int(c) for c in chunks)
+    return None
+
+
 def _f32_out(lo, hi):
     """``[lo, hi]`` rounded outward to f32 (as ``lipvol::bounds::f32_down``/``f32_up``)."""
     a, b = np.float32(lo), np.float32(hi)
@@ -224,42 +237,101 @@ class ChunkedRenderer:
             _lipvol._block_memory(tuple(h - l for l, h in zip(s_lo, s_hi)), name, lo, hi)
             for s_lo, s_hi, lo, hi in self._boxes
         ]
+        # Source chunks (a Zarr or HDF5 chunk shape): a block's stored samples overlap its
+        # neighbours' chunks (the halo, the shared face), so each block would decode up to
+        # 27 chunks for one chunk's worth; decoded chunks are kept in the same cache.
+        self._chunk = _regular_chunks(source)
+        self._itemsize = dt.itemsize
+        chunk_bytes = 0 if self._chunk is None else int(np.prod(self._chunk)) * dt.itemsize
+        self._chunk_bytes = chunk_bytes
         i = max(range(len(self._plans)), key=lambda i: self._plans[i][1])
-        if self._plans[i][1] > self._limit:
+        if self._plans[i][1] + chunk_bytes > self._limit:
             s_lo, s_hi = self._boxes[i][:2]
             raise MemoryError(
                 f"{where}: one block of {tuple(h - l for l, h in zip(s_lo, s_hi))[::-1]} samples "
                 f"[z, y, x] needs about {_mib(self._plans[i][1])} while it is built (samples, "
-                f"hierarchy build, node ranges), more than max_memory {_mib(self._limit)}: give "
-                "a smaller block= or a larger max_memory"
+                f"hierarchy build, node ranges)"
+                + (f" and one source chunk {_mib(chunk_bytes)} while it is read" if chunk_bytes else "")
+                + f", more than max_memory {_mib(self._limit)}: give a smaller block= or a larger max_memory"
             )
-        self._held = collections.OrderedDict()  # block number -> _Block, least recent first
-        self._held_bytes = 0
+        # ("block", i) -> _Block and ("chunk", (kz, ky, kx)) -> ndarray, with their bytes,
+        # least recently used first.
+        self._lru = collections.OrderedDict()
+        self._lru_bytes = 0
         self._ranges = {}  # block number -> owned samples' (min, max), rounded out to f32
         self._surface = collections.OrderedDict()  # iso -> framed cell box (or None)
-        self._counts = {"loads": 0, "evictions": 0, "hits": 0, "load_seconds": 0.0}
+        self._counts = {
+            "loads": 0,
+            "evictions": 0,
+            "hits": 0,
+            "load_seconds": 0.0,
+            "chunk_reads": 0,
+            "chunk_hits": 0,
+            "chunk_evictions": 0,
+        }
         self._peak = 0
         self._lock = threading.RLock()
 
     # -- the cache ------------------------------------------------------------------------
 
+    def _held_blocks(self):
+        """Block numbers held, least recently used first."""
+        return [k[1] for k in self._lru if k[0] == "block"]
+
+    def _make_room(self, need):
+        """Drops the least recently used entries until ``need`` more bytes fit."""
+        while self._lru and self._lru_bytes + need > self._limit:
+            (kind, _), (_, nbytes) = self._lru.popitem(last=False)
+            self._lru_bytes -= nbytes
+            self._counts["evictions" if kind == "block" else "chunk_evictions"] += 1
+        self._peak = max(self._peak, self._lru_bytes + need)
+
+    def _keep(self, key, obj, nbytes):
+        self._lru[key] = (obj, nbytes)
+        self._lru_bytes += nbytes
+
+    def _read(self, s_lo, s_hi, reserve):
+        """The source's samples ``s_lo..s_hi`` (x, y, z, half-open) as a C-ordered array
+        [z, y, x]; through the chunk cache when the source has regular chunks. ``reserve``:
+        bytes held beside the cache meanwhile (the frame, the block being made)."""
+        zyx = [(s_lo[2], s_hi[2]), (s_lo[1], s_hi[1]), (s_lo[0], s_hi[0])]
+        if self._chunk is None:
+            samples = self._source[tuple(slice(a, b) for a, b in zyx)]
+            return np.ascontiguousarray(np.asarray(samples))
+        c = self._chunk
+        out = np.empty(tuple(b - a for a, b in zyx), self._source.dtype)
+        ranges = [range(a // n, (b - 1) // n + 1) for (a, b), n in zip(zyx, c)]
+        for k in ((kz, ky, kx) for kz in ranges[0] for ky in ranges[1] for kx in ranges[2]):
+            box = [(k[a] * c[a], min((k[a] + 1) * c[a], self._shape[a])) for a in range(3)]
+            entry = self._lru.get(("chunk", k))
+            if entry is not None:
+                self._lru.move_to_end(("chunk", k))
+                self._counts["chunk_hits"] += 1
+                chunk = entry[0]
+            else:
+                nbytes = int(np.prod([b - a for a, b in box])) * self._itemsize
+                self._make_room(nbytes + reserve)
+                chunk = np.asarray(self._source[tuple(slice(a, b) for a, b in box)])
+                self._keep(("chunk", k), chunk, nbytes)
+                self._counts["chunk_reads"] += 1
+            # The part of the chunk inside the region, and where it goes.
+            src = tuple(slice(max(a, ca) - ca, min(b, cb) - ca) for (a, b), (ca, cb) in zip(zyx, box))
+            dst = tuple(slice(max(a, ca) - a, min(b, cb) - a) for (a, b), (ca, cb) in zip(zyx, box))
+            out[dst] = chunk[src]
+        return out
+
     def _load(self, i, reserve):
         """Block ``i``, from the cache or read now; ``reserve``: bytes the frame holds."""
-        blk = self._held.get(i)
-        if blk is not None:
-            self._held.move_to_end(i)
+        entry = self._lru.get(("block", i))
+        if entry is not None:
+            self._lru.move_to_end(("block", i))
             self._counts["hits"] += 1
-            return blk
+            return entry[0]
         peak = self._plans[i][1]
-        while self._held and self._held_bytes + peak + reserve > self._limit:
-            _, old = self._held.popitem(last=False)
-            self._held_bytes -= old.memory_bytes
-            self._counts["evictions"] += 1
-        self._peak = max(self._peak, self._held_bytes + peak + reserve)
+        self._make_room(peak + reserve)
         started = time.perf_counter()
         s_lo, s_hi, lo, hi = self._boxes[i]
-        samples = self._source[s_lo[2] : s_hi[2], s_lo[1] : s_hi[1], s_lo[0] : s_hi[0]]
-        samples = np.ascontiguousarray(np.asarray(samples))
+        samples = self._read(s_lo, s_hi, reserve + peak)
         if samples.dtype.kind == "b":
             samples = samples.view(np.uint8)
         if i not in self._ranges:
@@ -281,35 +353,35 @@ class ChunkedRenderer:
                 f"(source[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
             ) from e
         del samples, vol
-        self._held[i] = blk
-        self._held_bytes += blk.memory_bytes
+        self._keep(("block", i), blk, blk.memory_bytes)
         self._counts["loads"] += 1
         self._counts["load_seconds"] += time.perf_counter() - started
         return blk
 
     def cache_info(self) -> Dict[str, Any]:
         """Counts since this renderer was made: ``loads`` (blocks read and built),
-        ``evictions``, ``hits`` (blocks found held); ``held_blocks``, ``held_bytes`` now;
-        ``peak_bytes``, the most planned at once (held blocks, the block being built, the
-        frame's buffers), never above ``max_memory``; ``blocks`` in all; ``max_memory``."""
+        ``evictions`` (of blocks), ``hits`` (blocks found held); ``chunk_reads``,
+        ``chunk_hits`` and ``chunk_evictions`` of the source's decoded chunks (a Zarr or
+        HDF5 source); ``held_blocks``, ``held_chunks`` and ``held_bytes`` (both) now;
+        ``peak_bytes``, the most planned at once (held blocks and chunks, the block being
+        built, the frame's buffers), never above ``max_memory``; ``blocks`` in all."""
         with self._lock:
-            return {
-                "loads": self._counts["loads"],
-                "evictions": self._counts["evictions"],
-                "hits": self._counts["hits"],
-                "load_seconds": self._counts["load_seconds"],
-                "held_blocks": len(self._held),
-                "held_bytes": self._held_bytes,
-                "peak_bytes": self._peak,
-                "blocks": len(self._boxes),
-                "max_memory": self._limit,
-            }
+            info = dict(self._counts)
+            info.update(
+                held_blocks=sum(1 for k in self._lru if k[0] == "block"),
+                held_chunks=sum(1 for k in self._lru if k[0] == "chunk"),
+                held_bytes=self._lru_bytes,
+                peak_bytes=self._peak,
+                blocks=len(self._boxes),
+                max_memory=self._limit,
+            )
+            return info
 
     def release(self) -> None:
-        """Drops every block held (the next render reads them again)."""
+        """Drops every block and chunk held (the next render reads them again)."""
         with self._lock:
-            self._held.clear()
-            self._held_bytes = 0
+            self._lru.clear()
+            self._lru_bytes = 0
 
     @property
     def shape(self) -> Tuple[int, int, int]:
@@ -339,7 +411,8 @@ class ChunkedRenderer:
         if iso in self._surface:
             self._surface.move_to_end(iso)
             return self._surface[iso]
-        order = list(self._held) + [i for i in range(len(self._boxes)) if i not in self._held]
+        held = self._held_blocks()
+        order = held + sorted(set(range(len(self._boxes))) - set(held))
         boxes = []
         for i in order:
             r = self._ranges.get(i)
@@ -402,19 +475,16 @@ class ChunkedRenderer:
         started = time.perf_counter()
         before = dict(self._counts)
         reserve = FRAME_BYTES_PER_PIXEL * width * height
-        largest = max(p[1] for p in self._plans)
+        largest = max(p[1] for p in self._plans) + self._chunk_bytes
         if reserve + largest > self._limit:
             raise MemoryError(
                 f"lipvol.ChunkedRenderer.render: a {width} x {height} frame's buffers "
-                f"({_mib(reserve)}) and one block while it is built ({_mib(largest)}) need "
+                f"({_mib(reserve)}) and one block while it is built and read ({_mib(largest)}) need "
                 f"{_mib(reserve + largest)}, more than max_memory {_mib(self._limit)}: give a "
                 "smaller image, a smaller block= or a larger max_memory"
             )
         # What was held for a larger frame may not fit beside this one's buffers.
-        while self._held and self._held_bytes + reserve > self._limit:
-            _, old = self._held.popitem(last=False)
-            self._held_bytes -= old.memory_bytes
-            self._counts["evictions"] += 1
+        self._make_room(reserve)
         surface = None
         if _lipvol._camera_frames_surface(camera):
             surface = self._surface_box(iso, reserve)
@@ -446,8 +516,8 @@ class ChunkedRenderer:
             return float(np.linalg.norm(centre - eye))
 
         on_image = set(visible)
-        held = [i for i in self._held if i in on_image]
-        order = held + sorted((i for i in visible if i not in self._held), key=distance)
+        held = [i for i in self._held_blocks() if i in on_image]
+        order = held + sorted(on_image - set(held), key=distance)
 
         acc = _dask._empty([{"x0": 0, "y0": 0, "w": width, "h": height}])
         rgba = np.zeros((2, height * width, 4), np.uint8)
@@ -491,7 +561,8 @@ class ChunkedRenderer:
             "evictions": self._counts["evictions"] - before["evictions"],
             "cache_hits": self._counts["hits"] - before["hits"],
             "load_ms": 1e3 * (self._counts["load_seconds"] - before["load_seconds"]),
-            "held_bytes": self._held_bytes,
+            "chunk_reads": self._counts["chunk_reads"] - before["chunk_reads"],
+            "held_bytes": self._lru_bytes,
             "max_memory": self._limit,
             "block_render_ms": [1e3 * s for s in acc["block_seconds"]],
             "render_ms": 1e3 * (finished - started),

@@ -181,6 +181,17 @@ def test_zarr_store_read_block_by_block(tmp_path):
     r = lipvol.ChunkedRenderer(path, BIG)
     assert r.blocks == 4 * 2 * 4
     assert_same(r.render(100.0, camera=CAM, width=64, height=48), single(VOL, 100.0, CAM, 64, 48))
+    # Each block's halo reaches into its neighbours' chunks: kept, each chunk is decoded once.
+    info = r.cache_info()
+    assert info["chunk_reads"] == 32 and info["chunk_hits"] > 32 and info["chunk_evictions"] == 0
+    # A cache too small for the volume: blocks and chunks are dropped and read again.
+    frame = lipvol._chunked.FRAME_BYTES_PER_PIXEL * 64 * 48
+    small = lipvol.ChunkedRenderer(path, frame + 40_000)
+    for iso, cam in ((100.0, CAM), (60.0, CAM)):
+        assert_same(small.render(iso, camera=cam, width=64, height=48), single(VOL, iso, cam, 64, 48))
+    info = small.cache_info()
+    assert info["evictions"] > 0 and info["chunk_evictions"] > 0 and info["chunk_reads"] > 32
+    assert info["peak_bytes"] <= frame + 40_000
     # An open zarr.Array, with its placement given.
     r = lipvol.ChunkedRenderer(zarr.open_array(path, mode="r"), BIG, block=16, spacing=(1, 2, 1), origin=(5, 0, 0))
     got = r.render(100.0, camera=CAM, width=64, height=48)
