@@ -8,8 +8,8 @@ does, through the same functions (``dask._render_part``, ``dask._fold``,
 ``dask._kept_hits``): per pixel the entry side comes from the block holding the ray's
 entry and the hit is the least over the blocks for that side, which is the whole volume's
 first hit (``lipvol::window`` proves it). The merge is order-independent, so the blocks are
-taken in the order that reads least: the ones already held first, then the others nearest
-first.
+taken in the order that reads least: the ones already held first, then the others in
+storage order.
 
 **Colour without a second pass.** ``lipvol.dask`` colours each kept hit after the merge,
 by the block that found it (``owner``); here that block may have been evicted by then.
@@ -20,10 +20,13 @@ a pixel is the final owner's at the final hit, which is what ``lipvol.dask`` (an
 whole-volume render) gives.
 
 **Memory.** ``max_memory`` bounds the blocks held (samples, hierarchy, node ranges:
-``_Block.memory_bytes``), the block being built (its peak, planned before it is read:
-``lipvol::window::block_memory_bytes``) and the frame's buffers
-(``FRAME_BYTES_PER_PIXEL`` per pixel). Before a block is read, the least recently used
-blocks are dropped until all of that fits. Not counted: the process itself (Python,
+``_Block.memory_bytes``), the decoded source chunks held (a block's halo reaches into its
+neighbours' chunks), the block being built (its peak, planned before it is read:
+``lipvol::window::block_memory_bytes``), the frame's buffers (``FRAME_BYTES_PER_PIXEL``
+per pixel), and every block's node ranges, kept once it is read so that the default
+camera frames the surface at a new iso without reading blocks again (an eighth of a byte
+per cell, set aside from the start). Before a block or chunk is read, the least recently
+used blocks and chunks are dropped until all of that fits. Not counted: the process itself (Python,
 NumPy, zarr: ~100 MiB of RSS) and the source's own decode buffers (zarr decompresses a
 chunk at a time).
 """
@@ -138,16 +141,6 @@ def _regular_chunks(source):
     return None
 
 
-def _f32_out(lo, hi):
-    """``[lo, hi]`` rounded outward to f32 (as ``lipvol::bounds::f32_down``/``f32_up``)."""
-    a, b = np.float32(lo), np.float32(hi)
-    if float(a) > lo:
-        a = np.nextafter(a, np.float32(-np.inf))
-    if float(b) < hi:
-        b = np.nextafter(b, np.float32(np.inf))
-    return float(a), float(b)
-
-
 class ChunkedRenderer:
     """Renders an array ``[z, y, x]`` too large for memory, in this process, block by block
     through a cache of at most ``max_memory`` bytes (``"512M"``, ``"4G"`` or a number).
@@ -168,9 +161,10 @@ class ChunkedRenderer:
     ``method`` (an exact method), ``shading``, ``color`` and ``background``; composites
     (``surfaces=``), lights, shadows, AO, clipping and colour-by are refused. Blocks off
     the image are not read. A later frame, camera or threshold reuses the blocks held;
-    nothing is read again while they all fit. The default camera frames the surface: at
-    a new ``iso`` that reads every block whose value range may hold it (once per iso).
-    ``cache_info()`` counts loads and evictions.
+    nothing is read again while they all fit. The default camera frames the surface,
+    which needs every block's node ranges: the first such frame reads every block once
+    (the ranges are kept, so later thresholds read none for it). ``cache_info()`` counts
+    loads and evictions.
     """
 
     def __init__(
@@ -187,7 +181,8 @@ class ChunkedRenderer:
         where = "lipvol.ChunkedRenderer"
         if max_memory is None:
             raise TypeError(f"{where}: max_memory is required (bytes, or a size such as '512M')")
-        self._limit = int(_lipvol._memory_size(max_memory, f"{where}: max_memory"))
+        limit = int(_lipvol._memory_size(max_memory, f"{where}: max_memory"))
+        self._max_memory = limit
         if _dask._is_zarr_source(source):
             from ._zarr import _resolve
 
@@ -244,6 +239,10 @@ class ChunkedRenderer:
         self._itemsize = dt.itemsize
         chunk_bytes = 0 if self._chunk is None else int(np.prod(self._chunk)) * dt.itemsize
         self._chunk_bytes = chunk_bytes
+        # The blocks' node ranges, kept once read (an eighth of a byte per cell), are set
+        # aside from the start; the cache gets the rest.
+        self._summary_bytes = sum(p[2] for p in self._plans)
+        self._limit = limit - self._summary_bytes
         i = max(range(len(self._plans)), key=lambda i: self._plans[i][1])
         if self._plans[i][1] + chunk_bytes > self._limit:
             s_lo, s_hi = self._boxes[i][:2]
@@ -252,13 +251,16 @@ class ChunkedRenderer:
                 f"[z, y, x] needs about {_mib(self._plans[i][1])} while it is built (samples, "
                 f"hierarchy build, node ranges)"
                 + (f" and one source chunk {_mib(chunk_bytes)} while it is read" if chunk_bytes else "")
-                + f", more than max_memory {_mib(self._limit)}: give a smaller block= or a larger max_memory"
+                + f", more than max_memory {_mib(limit)} less the blocks' node ranges kept for "
+                f"framing ({_mib(self._summary_bytes)}): give a smaller block= or a larger max_memory"
             )
         # ("block", i) -> _Block and ("chunk", (kz, ky, kx)) -> ndarray, with their bytes,
         # least recently used first.
         self._lru = collections.OrderedDict()
         self._lru_bytes = 0
-        self._ranges = {}  # block number -> owned samples' (min, max), rounded out to f32
+        # Block number -> its partial node ranges (`_SurfaceRanges`), kept once read: they
+        # frame the surface at any iso without the block. Their bytes are set aside.
+        self._summaries = {}
         self._surface = collections.OrderedDict()  # iso -> framed cell box (or None)
         self._counts = {
             "loads": 0,
@@ -284,7 +286,7 @@ class ChunkedRenderer:
             (kind, _), (_, nbytes) = self._lru.popitem(last=False)
             self._lru_bytes -= nbytes
             self._counts["evictions" if kind == "block" else "chunk_evictions"] += 1
-        self._peak = max(self._peak, self._lru_bytes + need)
+        self._peak = max(self._peak, self._lru_bytes + need + self._summary_bytes)
 
     def _keep(self, key, obj, nbytes):
         self._lru[key] = (obj, nbytes)
@@ -334,15 +336,6 @@ class ChunkedRenderer:
         samples = self._read(s_lo, s_hi, reserve + peak)
         if samples.dtype.kind == "b":
             samples = samples.view(np.uint8)
-        if i not in self._ranges:
-            # The owned cells' samples (cells lo..hi have samples lo..hi inclusive): what
-            # the block's partial node ranges cover (`_Block.surface_cells`).
-            own = samples[
-                lo[2] - s_lo[2] : hi[2] + 1 - s_lo[2],
-                lo[1] - s_lo[1] : hi[1] + 1 - s_lo[1],
-                lo[0] - s_lo[0] : hi[0] + 1 - s_lo[0],
-            ]
-            self._ranges[i] = _f32_out(float(own.min()), float(own.max()))
         try:
             vol = Volume.from_numpy(samples, spacing=self._spacing)
             blk = _lipvol._Block(vol, self._dims, self._spacing, self._origin, s_lo, lo, hi)
@@ -353,6 +346,7 @@ class ChunkedRenderer:
                 f"(source[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
             ) from e
         del samples, vol
+        self._summaries.setdefault(i, blk.surface_ranges())
         self._keep(("block", i), blk, blk.memory_bytes)
         self._counts["loads"] += 1
         self._counts["load_seconds"] += time.perf_counter() - started
@@ -363,8 +357,10 @@ class ChunkedRenderer:
         ``evictions`` (of blocks), ``hits`` (blocks found held); ``chunk_reads``,
         ``chunk_hits`` and ``chunk_evictions`` of the source's decoded chunks (a Zarr or
         HDF5 source); ``held_blocks``, ``held_chunks`` and ``held_bytes`` (both) now;
-        ``peak_bytes``, the most planned at once (held blocks and chunks, the block being
-        built, the frame's buffers), never above ``max_memory``; ``blocks`` in all."""
+        ``ranges_bytes``, set aside for every block's node ranges (kept once a block is
+        read, to frame the surface at any iso); ``peak_bytes``, the most planned at once
+        (those, held blocks and chunks, the block being built, the frame's buffers), never
+        above ``max_memory``; ``blocks`` in all."""
         with self._lock:
             info = dict(self._counts)
             info.update(
@@ -373,7 +369,8 @@ class ChunkedRenderer:
                 held_bytes=self._lru_bytes,
                 peak_bytes=self._peak,
                 blocks=len(self._boxes),
-                max_memory=self._limit,
+                max_memory=self._max_memory,
+                ranges_bytes=self._summary_bytes,
             )
             return info
 
@@ -398,27 +395,25 @@ class ChunkedRenderer:
         return (
             f"lipvol.ChunkedRenderer(shape={self._shape}, blocks={info['blocks']}, "
             f"held={info['held_blocks']} ({_mib(info['held_bytes'])}), "
-            f"max_memory={_mib(self._limit)})"
+            f"max_memory={_mib(self._max_memory)})"
         )
 
     # -- a frame --------------------------------------------------------------------------
 
     def _surface_box(self, iso, reserve):
         """The cell box the default camera frames at ``iso``: the union of the blocks'
-        ``surface_cells`` (as ``lipvol.dask``), skipping blocks whose owned samples' range
-        (rounded out to f32, as the node ranges are) cannot hold ``iso``, and blocks held
-        first. Kept per iso."""
+        ``surface_cells`` (as ``lipvol.dask``), from their kept node ranges; only blocks
+        never read yet are read for it. Kept per iso."""
         if iso in self._surface:
             self._surface.move_to_end(iso)
             return self._surface[iso]
-        held = self._held_blocks()
-        order = held + sorted(set(range(len(self._boxes))) - set(held))
         boxes = []
-        for i in order:
-            r = self._ranges.get(i)
-            if r is not None and not (r[0] <= iso <= r[1]):
-                continue
-            b = self._load(i, reserve).surface_cells(iso)
+        for i in range(len(self._boxes)):
+            summary = self._summaries.get(i)
+            if summary is None:
+                self._load(i, reserve)
+                summary = self._summaries[i]
+            b = summary.surface_cells(iso)
             if b is not None:
                 boxes.append(b)
         box = None
@@ -480,7 +475,8 @@ class ChunkedRenderer:
             raise MemoryError(
                 f"lipvol.ChunkedRenderer.render: a {width} x {height} frame's buffers "
                 f"({_mib(reserve)}) and one block while it is built and read ({_mib(largest)}) need "
-                f"{_mib(reserve + largest)}, more than max_memory {_mib(self._limit)}: give a "
+                f"{_mib(reserve + largest)}, more than max_memory {_mib(self._max_memory)} less the "
+                f"blocks' node ranges kept for framing ({_mib(self._summary_bytes)}): give a "
                 "smaller image, a smaller block= or a larger max_memory"
             )
         # What was held for a larger frame may not fit beside this one's buffers.
@@ -507,17 +503,13 @@ class ChunkedRenderer:
             for i, (_, _, lo, hi) in enumerate(self._boxes)
             if _lipvol._block_footprint(view, dims, spacing, origin, lo, hi, width, height) is not None
         ]
-        # Held blocks first (no read), then the others nearest the eye first.
-        eye = np.array(view["eye"])
-
-        def distance(i):
-            lo, hi = self._boxes[i][2:]
-            centre = np.array(origin) + np.array(spacing) * (np.array(lo) + np.array(hi)) / 2
-            return float(np.linalg.norm(centre - eye))
-
+        # Held blocks first (no read), then the others in storage order (x fastest), so
+        # that a block's neighbours, whose halos reach into the same source chunks, are
+        # read while those chunks are still held. (Nearest first would only pay with a
+        # skip of pixels already hit, which this renderer does not do.)
         on_image = set(visible)
         held = [i for i in self._held_blocks() if i in on_image]
-        order = held + sorted(on_image - set(held), key=distance)
+        order = held + sorted(on_image - set(held))
 
         acc = _dask._empty([{"x0": 0, "y0": 0, "w": width, "h": height}])
         rgba = np.zeros((2, height * width, 4), np.uint8)
@@ -563,7 +555,7 @@ class ChunkedRenderer:
             "load_ms": 1e3 * (self._counts["load_seconds"] - before["load_seconds"]),
             "chunk_reads": self._counts["chunk_reads"] - before["chunk_reads"],
             "held_bytes": self._lru_bytes,
-            "max_memory": self._limit,
+            "max_memory": self._max_memory,
             "block_render_ms": [1e3 * s for s in acc["block_seconds"]],
             "render_ms": 1e3 * (finished - started),
         }

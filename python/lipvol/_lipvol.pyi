@@ -503,6 +503,7 @@ class _Block:
     @property
     def memory_bytes(self) -> int: ...
     def surface_cells(self, iso: float) -> Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]]: ...
+    def surface_ranges(self) -> "_SurfaceRanges": ...
     def render(
         self, view: Dict[str, Any], width: int, height: int, iso: float, shade: bool = True
     ) -> Dict[str, Any]: ...
@@ -544,10 +545,10 @@ def _render_result(
 # lipvol.ChunkedRenderer's native half (private): a block's plan before its samples are read.
 def _block_memory(
     stored_dims: Tuple[int, int, int], dtype: str, lo: Tuple[int, int, int], hi: Tuple[int, int, int]
-) -> Tuple[int, int]:
-    """``(held, peak)`` bytes of a block storing ``stored_dims`` samples (x, y, z) of
-    ``dtype`` and owning cells ``lo..hi``: ``_Block.memory_bytes`` once built, and the most
-    its build holds."""
+) -> Tuple[int, int, int]:
+    """``(held, peak, ranges)`` bytes of a block storing ``stored_dims`` samples (x, y, z)
+    of ``dtype`` and owning cells ``lo..hi``: ``_Block.memory_bytes`` once built, the most
+    its build holds, and its ``_SurfaceRanges``."""
 def _block_footprint(
     view: Dict[str, Any],
     dims: Tuple[int, int, int],
@@ -560,3 +561,10 @@ def _block_footprint(
 ) -> Optional[Tuple[int, int, int, int]]:
     """``(x0, y0, w, h)``: the pixels ``_Block.render`` covers for the cell box ``lo..hi``
     (None: off the image)."""
+
+class _SurfaceRanges:
+    """A block's partial node ranges (``_Block.surface_ranges()``), kept after the block."""
+
+    def surface_cells(self, iso: float) -> Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]]: ...
+    @property
+    def memory_bytes(self) -> int: ...

@@ -123,9 +123,29 @@ def test_small_cache_evicts_and_still_matches():
     assert info["held_bytes"] + frame <= limit
 
 
-def _plan(r, i):
+def test_framing_a_new_iso_reads_no_block_again():
+    # The default camera frames the surface from every block's node ranges: the first
+    # frame reads every block for that (and the cache, too small, drops them), later
+    # thresholds only read the blocks they render.
+    vol = blobs((28, 24, 20), seed=9).astype(np.float32)
+    src = Counting(vol)
+    probe = lipvol.ChunkedRenderer(src, BIG, block=(10, 7, 6))
+    one = max(lipvol._lipvol._block_memory(*_plan(probe, i, "float32"))[1] for i in range(probe.blocks))
+    limit = lipvol._chunked.FRAME_BYTES_PER_PIXEL * 64 * 48 + 3 * one + probe.cache_info()["ranges_bytes"]
+    r = lipvol.ChunkedRenderer(src, limit, block=(10, 7, 6))
+    first = r.render(90.0, width=64, height=48)
+    assert_same(first, single(vol, 90.0, None, 64, 48))
+    assert first.stats["loads"] > first.stats["blocks_rendered"] and first.stats["evictions"] > 0
+    for iso in (200.0, 60.0):
+        got = r.render(iso, width=64, height=48)
+        assert_same(got, single(vol, iso, None, 64, 48))
+        assert got.stats["loads"] <= got.stats["blocks_rendered"], "framing read blocks again"
+    assert r.cache_info()["peak_bytes"] <= limit
+
+
+def _plan(r, i, dtype="uint8"):
     s_lo, s_hi, lo, hi = r._boxes[i]
-    return tuple(h - l for l, h in zip(s_lo, s_hi)), "uint8", lo, hi
+    return tuple(h - l for l, h in zip(s_lo, s_hi)), dtype, lo, hi
 
 
 def test_cache_that_holds_everything_reads_nothing_again():

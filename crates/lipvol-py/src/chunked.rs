@@ -3,23 +3,27 @@
 //! cache plans its evictions and skips blocks off the image without loading them. The
 //! blocks themselves are `lipvol.dask`'s (`_Block`, crates/lipvol-py/src/dask.rs).
 
+use std::sync::Arc;
+
 use lipvol::DType;
+use lipvol::window::SurfaceRanges;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::dask::{parse_view, whole_grid};
 
-/// `(held, peak)` bytes of a block storing `stored_dims` samples (x, y, z) of `dtype` (a
-/// name in `DTYPES`) and owning cells `lo..hi`: what `_Block.memory_bytes` will be once it
-/// is built, and the most its build holds at once (`lipvol::window::block_memory_bytes`).
+/// `(held, peak, ranges)` bytes of a block storing `stored_dims` samples (x, y, z) of
+/// `dtype` (a name in `DTYPES`) and owning cells `lo..hi`: what `_Block.memory_bytes` will
+/// be once it is built, the most its build holds at once, and its `_SurfaceRanges`
+/// (`lipvol::window::block_memory_bytes`).
 #[pyfunction]
 pub fn _block_memory(
     stored_dims: [usize; 3],
     dtype: &str,
     lo: [usize; 3],
     hi: [usize; 3],
-) -> PyResult<(u64, u64)> {
+) -> PyResult<(u64, u64, u64)> {
     let dtype = DType::parse(dtype)
         .ok_or_else(|| PyValueError::new_err(format!("_block_memory: no dtype {dtype:?}")))?;
     if (0..3).any(|a| stored_dims[a] < 2 || lo[a] >= hi[a]) {
@@ -56,4 +60,25 @@ pub fn _block_footprint(
     Ok(lipvol::window::footprint(
         &grid, lo, hi, &camera, width, height,
     ))
+}
+
+/// A block's partial node ranges (`_Block.surface_ranges()`), kept after the block is
+/// dropped: they frame the surface at any threshold without the block's samples.
+#[pyclass(name = "_SurfaceRanges", module = "lipvol", frozen)]
+pub struct PySurfaceRanges {
+    pub(crate) ranges: Arc<SurfaceRanges>,
+}
+
+#[pymethods]
+impl PySurfaceRanges {
+    /// As `_Block.surface_cells`.
+    fn surface_cells(&self, iso: f64) -> Option<([usize; 3], [usize; 3])> {
+        self.ranges.surface_cells(iso)
+    }
+
+    /// Bytes held (8 per node).
+    #[getter]
+    fn memory_bytes(&self) -> usize {
+        self.ranges.memory_bytes()
+    }
 }

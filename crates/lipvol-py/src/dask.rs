@@ -95,6 +95,14 @@ impl PyBlock {
         self.block.surface_cells(iso)
     }
 
+    /// The block's partial node ranges, shared (`lipvol.ChunkedRenderer` keeps them after
+    /// dropping the block, to frame the surface without reading it again).
+    fn surface_ranges(&self) -> crate::chunked::PySurfaceRanges {
+        crate::chunked::PySurfaceRanges {
+            ranges: self.block.surface_ranges(),
+        }
+    }
+
     /// Renders the block's screen footprint of a `width x height` image for threshold
     /// `iso` with `view` (from `_dask_view`). Returns a dict: `x0, y0, w, h`; `entry`
     /// (h, w) uint8 (0: the ray's first cell is elsewhere; 1/2: here, starting below/above

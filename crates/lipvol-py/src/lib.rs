@@ -43,6 +43,7 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dask::_camera_frames_surface, m)?)?;
     m.add_function(wrap_pyfunction!(dask::_render_result, m)?)?;
     m.add_function(wrap_pyfunction!(chunked::_block_memory, m)?)?;
+    m.add_class::<chunked::PySurfaceRanges>()?;
     m.add_function(wrap_pyfunction!(chunked::_block_footprint, m)?)?;
     m.add_class::<view::PyViewer>()?;
     m.add_function(wrap_pyfunction!(view::_view, m)?)?;

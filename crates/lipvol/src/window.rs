@@ -47,6 +47,7 @@
 //! hit is the same in every block that finds it, and the same as the whole render's.
 
 use rayon::prelude::*;
+use std::sync::Arc;
 use std::time::Instant;
 
 use crate::bounds::{f32_down, f32_up};
@@ -78,14 +79,62 @@ pub struct Block {
     /// The owned cells `lo..hi`, whole-grid indices.
     lo: [usize; 3],
     hi: [usize; 3],
-    /// The whole grid's finest hierarchy nodes (shift [`DEFAULT_FIRST_SHIFT`]) that meet
-    /// the owned cells: the first one's index and how many per axis.
+    /// The partial node ranges that frame the surface ([`Block::surface_cells`]).
+    surface: Arc<SurfaceRanges>,
+}
+
+/// A block's part of the whole grid's finest hierarchy nodes (shift
+/// [`DEFAULT_FIRST_SHIFT`]): the ranges of their samples that belong to the block's owned
+/// cells. Enough to frame the surface ([`SurfaceRanges::surface_cells`]) without the
+/// block's samples, so a cache may keep it after dropping the block (an eighth of a byte
+/// per cell).
+#[derive(Clone, Debug)]
+pub struct SurfaceRanges {
+    /// The whole grid's cells per axis.
+    cells: [usize; 3],
+    /// The first node meeting the owned cells, and how many per axis.
     node_lo: [usize; 3],
     node_dims: [usize; 3],
     /// Per such node, the value range of its samples that belong to owned cells, rounded
-    /// outward to f32 as the hierarchy stores ranges (for the camera's surface framing,
-    /// [`Block::surface_cells`]).
-    node_ranges: Vec<[f32; 2]>,
+    /// outward to f32 as the hierarchy stores ranges.
+    ranges: Vec<[f32; 2]>,
+}
+
+impl SurfaceRanges {
+    /// The box of whole-grid cells `(lo, hi)` (half-open) covered by the whole grid's
+    /// finest hierarchy nodes that meet the block and whose range holds `iso`; `None`
+    /// when none does. The union over the blocks of a volume is the index box that
+    /// [`crate::view::surface_box`] frames: a node's range is the min/max of its samples,
+    /// which is the min/max of the blocks' partial ranges (each holds the node's samples
+    /// of one block's cells; the cells partition the node), and `f32_down`/`f32_up` are
+    /// monotone, so they commute with that min/max. The partial ranges of one node
+    /// overlap (neighbours share the samples of their common face), so `iso` lies in
+    /// their union exactly when it lies in one of them.
+    pub fn surface_cells(&self, iso: f64) -> Option<([usize; 3], [usize; 3])> {
+        let shift = DEFAULT_FIRST_SHIFT;
+        let [nx, ny, _] = self.node_dims;
+        let cells = self.cells;
+        let mut lo = [usize::MAX; 3];
+        let mut hi = [0usize; 3];
+        let mut any = false;
+        for (i, r) in self.ranges.iter().enumerate() {
+            if (r[0] as f64) <= iso && iso <= (r[1] as f64) {
+                any = true;
+                let n = [i % nx, (i / nx) % ny, i / (nx * ny)];
+                for a in 0..3 {
+                    let c = self.node_lo[a] + n[a];
+                    lo[a] = lo[a].min(c << shift);
+                    hi[a] = hi[a].max(((c + 1) << shift).min(cells[a]));
+                }
+            }
+        }
+        any.then_some((lo, hi))
+    }
+
+    /// Bytes held: 8 per node.
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.ranges.as_slice())
+    }
 }
 
 /// What one block found along one ray.
@@ -150,9 +199,15 @@ impl Block {
         let shift = DEFAULT_FIRST_SHIFT;
         let node_lo = lo.map(|c| c >> shift);
         let node_dims = [0, 1, 2].map(|a| ((hi[a] - 1) >> shift) + 1 - node_lo[a]);
-        let node_ranges = with_volume!(&stored, v => partial_node_ranges(
+        let ranges = with_volume!(&stored, v => partial_node_ranges(
             &Field::new(v), stored_lo, lo, hi, node_lo, node_dims, shift
         ));
+        let surface = Arc::new(SurfaceRanges {
+            cells: whole.cell_dims(),
+            node_lo,
+            node_dims,
+            ranges,
+        });
         Ok(Block {
             whole,
             stored_lo,
@@ -160,40 +215,19 @@ impl Block {
             hierarchy,
             lo,
             hi,
-            node_lo,
-            node_dims,
-            node_ranges,
+            surface,
         })
     }
 
-    /// The box of whole-grid cells `(lo, hi)` (half-open) covered by the whole grid's
-    /// finest hierarchy nodes that meet this block and whose range holds `iso`; `None`
-    /// when none does. The union over the blocks of a volume is the index box that
-    /// [`crate::view::surface_box`] frames: a node's range is the min/max of its samples,
-    /// which is the min/max of the blocks' partial ranges (each holds the node's samples
-    /// of one block's cells; the cells partition the node), and `f32_down`/`f32_up` are
-    /// monotone, so they commute with that min/max. The partial ranges of one node
-    /// overlap (neighbours share the samples of their common face), so `iso` lies in
-    /// their union exactly when it lies in one of them.
+    /// The box of whole-grid cells this block's nodes holding `iso` cover
+    /// ([`SurfaceRanges::surface_cells`]).
     pub fn surface_cells(&self, iso: f64) -> Option<([usize; 3], [usize; 3])> {
-        let shift = DEFAULT_FIRST_SHIFT;
-        let [nx, ny, _] = self.node_dims;
-        let cells = self.whole.cell_dims();
-        let mut lo = [usize::MAX; 3];
-        let mut hi = [0usize; 3];
-        let mut any = false;
-        for (i, r) in self.node_ranges.iter().enumerate() {
-            if (r[0] as f64) <= iso && iso <= (r[1] as f64) {
-                any = true;
-                let n = [i % nx, (i / nx) % ny, i / (nx * ny)];
-                for a in 0..3 {
-                    let c = self.node_lo[a] + n[a];
-                    lo[a] = lo[a].min(c << shift);
-                    hi[a] = hi[a].max(((c + 1) << shift).min(cells[a]));
-                }
-            }
-        }
-        any.then_some((lo, hi))
+        self.surface.surface_cells(iso)
+    }
+
+    /// The partial node ranges (shared: keeping them does not keep the samples).
+    pub fn surface_ranges(&self) -> Arc<SurfaceRanges> {
+        self.surface.clone()
     }
 
     /// The owned cells `(lo, hi)`, whole-grid indices, half-open.
@@ -214,9 +248,7 @@ impl Block {
     /// per finest node: an eighth of a byte per cell, as much as the hierarchy of a u8
     /// volume, so a memory bound must count them; [`block_memory_bytes`] before a build).
     pub fn memory_bytes(&self) -> usize {
-        self.stored.byte_size()
-            + self.hierarchy.memory_bytes()
-            + std::mem::size_of_val(self.node_ranges.as_slice())
+        self.stored.byte_size() + self.hierarchy.memory_bytes() + self.surface.memory_bytes()
     }
 
     /// The pixels whose rays may meet the block's box ([`footprint`]).
@@ -555,15 +587,16 @@ pub fn footprint(
 
 /// What a block owning cells `lo..hi` and storing `stored_dims` samples of `dtype` will
 /// hold, known before its samples are read (a cache bounded in bytes plans with it):
-/// `(held, peak)`, where `held` is [`Block::memory_bytes`] once built (the samples, the
-/// hierarchy's stored levels, 8 bytes per partial node range) and `peak` the most
-/// [`Block::new`] holds at once (the samples, the hierarchy build's peak, the ranges).
+/// `(held, peak, ranges)`, where `held` is [`Block::memory_bytes`] once built (the
+/// samples, the hierarchy's stored levels, 8 bytes per partial node range), `peak` the
+/// most [`Block::new`] holds at once (the samples, the hierarchy build's peak, the ranges)
+/// and `ranges` its [`SurfaceRanges::memory_bytes`].
 pub fn block_memory_bytes(
     stored_dims: [usize; 3],
     dtype: crate::volume::DType,
     lo: [usize; 3],
     hi: [usize; 3],
-) -> (u64, u64) {
+) -> (u64, u64, u64) {
     let samples = stored_dims.iter().map(|&n| n as u64).product::<u64>() * dtype.size() as u64;
     let cells = stored_dims.map(|n| n.saturating_sub(1).max(1));
     let planned = Hierarchy::planned_memory(cells, dtype);
@@ -575,6 +608,7 @@ pub fn block_memory_bytes(
     (
         samples + planned.stored_bytes + ranges,
         samples + planned.build_peak_bytes + ranges,
+        ranges,
     )
 }
 

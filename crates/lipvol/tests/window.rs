@@ -493,7 +493,10 @@ fn planned_block_memory_and_footprint_are_the_blocks() {
             blocks_of(&u8s, [&cuts[0], &cuts[1], &cuts[2]]),
             blocks_of(&f32s, [&cuts[0], &cuts[1], &cuts[2]]),
         ];
-        let dtypes = [lipvol::DType::U8, lipvol::DType::F32];
+        let kinds = [
+            (lipvol::DType::U8, *u8s.grid()),
+            (lipvol::DType::F32, *f32s.grid()),
+        ];
         let camera = Camera::orbit(
             u8s.grid(),
             30.0 + 40.0 * case as f64,
@@ -502,11 +505,12 @@ fn planned_block_memory_and_footprint_are_the_blocks() {
             Projection::Perspective { fov_deg: 30.0 },
         )
         .unwrap();
-        for (bs, dtype) in blocks.iter().zip(dtypes) {
+        for (bs, (dtype, grid)) in blocks.iter().zip(kinds) {
             for b in bs {
                 let (lo, hi) = b.cells();
                 let stored = b.stored_dims();
-                let (held, peak) = window::block_memory_bytes(stored, dtype, lo, hi);
+                let (held, peak, ranges) = window::block_memory_bytes(stored, dtype, lo, hi);
+                assert_eq!(ranges, b.surface_ranges().memory_bytes() as u64);
                 assert_eq!(
                     held,
                     b.memory_bytes() as u64,
@@ -514,7 +518,7 @@ fn planned_block_memory_and_footprint_are_the_blocks() {
                 );
                 assert!(peak >= held, "case {case}: peak {peak} < held {held}");
                 assert_eq!(
-                    window::footprint(u8s.grid(), lo, hi, &camera, 64, 48),
+                    window::footprint(&grid, lo, hi, &camera, 64, 48),
                     b.footprint(&camera, 64, 48)
                 );
             }
