@@ -41,15 +41,17 @@ def test_stubs_cover_the_module():
             n for n in dir(getattr(_lipvol, cls)) if not n.startswith("__")
         } - set(dir(OSError))
         assert methods == runtime, cls
-    # The package adds the pure-Python helpers (python/lipvol/_view.py, _zarr.py) to the module.
-    assert set(lipvol.__all__) == public | {"view", "open_zarr"}
+    # The package adds the pure-Python helpers (python/lipvol/_view.py, _zarr.py,
+    # _chunked.py) to the module.
+    assert set(lipvol.__all__) == public | {"view", "open_zarr", "ChunkedRenderer"}
     assert (PKG / "py.typed").is_file()
 
 
 def test_docstrings():
     for obj in (lipvol.Volume, lipvol.Renderer, lipvol.RenderResult, lipvol.Camera, lipvol.Shading,
                 lipvol.open, lipvol.Volume.from_numpy, lipvol.Renderer.render, lipvol.Renderer.trace,
-                lipvol.Camera.orbit, lipvol.Camera.look_at, lipvol.FileFormatError, lipvol.open_zarr):
+                lipvol.Camera.orbit, lipvol.Camera.look_at, lipvol.FileFormatError, lipvol.open_zarr,
+                lipvol.ChunkedRenderer, lipvol.ChunkedRenderer.render):
         assert obj.__doc__ and len(obj.__doc__) > 20, obj
     assert lipvol.FileFormatError.__module__ == "lipvol"
     assert issubclass(lipvol.FileFormatError, OSError) and issubclass(lipvol.FileFormatError, ValueError)
