@@ -313,3 +313,14 @@ def test_readme_chunked_example_runs(tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert out.returncode == 0 and out.stdout.startswith("ok"), out.stderr
+
+
+def test_dask_array_source_uses_its_chunks():
+    da = pytest.importorskip("dask.array")
+    arr = da.from_array(VOL, chunks=((1, 14, 15), (25, 1), (8, 2, 24)))
+    r = lipvol.ChunkedRenderer(arr, BIG)
+    # A one-sample last chunk owns no cell (y: one block), a one-sample first one owns one
+    # layer of cells (z: three blocks): as lipvol.dask cuts them.
+    assert r.blocks == 3 * 1 * 3
+    for iso in (60.0, 140.0):
+        assert_same(r.render(iso, camera=CAM, width=80, height=64), single(VOL, iso, CAM, 80, 64))
