@@ -26,9 +26,9 @@ neighbours' chunks), the block being built (its peak, planned before it is read:
 per pixel), and every block's node ranges, kept once it is read so that the default
 camera frames the surface at a new iso without reading blocks again (an eighth of a byte
 per cell, set aside from the start). Before a block or chunk is read, the least recently
-used blocks and chunks are dropped until all of that fits. Not counted: the process itself (Python,
-NumPy, zarr: ~100 MiB of RSS) and the source's own decode buffers (zarr decompresses a
-chunk at a time).
+used blocks and chunks are dropped until all of that fits. Not counted: the process
+itself (Python, NumPy, zarr: ~50 MiB of RSS), the source's own decode buffers, and what
+the allocator keeps of freed buffers (docs/PERFORMANCE.md measures both).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ import numpy as np
 
 from . import _lipvol
 from . import dask as _dask
-from ._lipvol import DEFAULT_IMAGE_SIZE, DEFAULT_METHOD, DTYPES, EXACT_METHODS, Volume
+from ._lipvol import DEFAULT_IMAGE_SIZE, DEFAULT_METHOD, DTYPES, EXACT_METHODS, MAX_IMAGE_SIDE, Volume
 
 __all__ = ["ChunkedRenderer"]
 
@@ -153,7 +153,9 @@ class ChunkedRenderer:
 
     ``block``: cells per block along each axis (a number or ``(z, y, x)``); by default the
     source's chunks (a Zarr or HDF5 chunk shape, a dask array's chunks), else 128. Each
-    block reads its cells plus one sample of overlap and two of halo on every side.
+    block reads its cells' samples, the next block's first sample (the shared face) and
+    a halo of two more on every side (for the shading gradient): blocks several times
+    a Zarr chunk's side decode fewer neighbouring chunks per block.
 
     ``render`` returns the ``RenderResult`` of ``Renderer(Volume.from_numpy(source[...],
     spacing, origin)).render(iso, camera, width, height, **options)`` bit for bit (depth
@@ -462,6 +464,8 @@ class ChunkedRenderer:
         for v, name in ((width, "width"), (height, "height")):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
                 raise TypeError(f"{where}: {name} must be an integer, got {v!r}")
+            if not 1 <= v <= MAX_IMAGE_SIDE:
+                raise ValueError(f"{where}: {name} must be 1 to {MAX_IMAGE_SIDE} pixels, got {v}")
         width, height = int(width), int(height)
         with self._lock:
             return self._render(iso, camera, width, height, method, options)

@@ -258,6 +258,10 @@ def test_refusals():
         r.render(100.0, camera=CAM, surfaces=[100.0])
     with pytest.raises(TypeError, match="iso must be a number"):
         r.render("auto")
+    with pytest.raises(ValueError, match="width must be 1 to"):
+        r.render(100.0, width=0)
+    with pytest.raises(TypeError, match="height must be an integer"):
+        r.render(100.0, height=2.5)
     with pytest.raises(ValueError, match="not an exact method"):
         r.render(100.0, method="sampled")
     with pytest.raises(TypeError, match="max_memory is required"):
