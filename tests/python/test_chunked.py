@@ -328,3 +328,42 @@ def test_dask_array_source_uses_its_chunks():
     assert r.blocks == 3 * 1 * 3
     for iso in (60.0, 140.0):
         assert_same(r.render(iso, camera=CAM, width=80, height=64), single(VOL, iso, CAM, 80, 64))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_volumes_blocks_cameras_and_caches(seed):
+    # Random shapes, sample types, block sizes (down to 2), cameras (perspective and
+    # orthographic, some eyes inside) and caches from "a few blocks" to "everything".
+    rng = np.random.default_rng(100 + seed)
+    shape = tuple(int(n) for n in rng.integers(9, 30, 3))
+    dtype = [np.uint8, np.int16, np.float32, np.float64][seed % 4]
+    vol = blobs(shape, seed=seed).astype(dtype)
+    if dtype == np.int16:
+        vol = (vol.astype(np.int16) - 100).astype(np.int16)
+    block = tuple(int(b) for b in rng.integers(2, 14, 3))
+    probe = lipvol.ChunkedRenderer(vol, BIG, block=block)
+    name = np.dtype(dtype).name
+    one = max(lipvol._lipvol._block_memory(*_plan(probe, i, name))[1] for i in range(probe.blocks))
+    w, h = 48, 40
+    frame = lipvol._chunked.FRAME_BYTES_PER_PIXEL * w * h
+    limit = frame + probe.cache_info()["ranges_bytes"] + int(rng.integers(1, 6)) * one
+    r = lipvol.ChunkedRenderer(vol, limit if seed % 3 else BIG, block=block)
+    c = np.array(shape[::-1], float) / 2
+    lo, hi = float(vol.min()), float(vol.max())
+    hits = 0
+    for k in range(3):
+        iso = float(lo + (hi - lo) * rng.uniform(0.25, 0.75))
+        if k == 0:
+            cam = None
+        elif k == 1:
+            cam = lipvol.Camera.orbit(azimuth=float(rng.uniform(-180, 180)), elevation=float(rng.uniform(-80, 80)))
+        else:
+            eye = tuple(c + rng.uniform(-0.4, 0.4, 3) * np.array(shape[::-1]))
+            cam = lipvol.Camera.look_at(eye, tuple(c + rng.uniform(-3, 3, 3) + 7), fov=70)
+        got = r.render(iso, camera=cam, width=w, height=h)
+        want = single(vol, iso, cam, w, h)
+        assert np.array_equal(got.depth.view(np.uint32), want.depth.view(np.uint32)), (seed, k)
+        assert np.array_equal(got.image, want.image), (seed, k)
+        hits += int(np.isfinite(want.depth).sum())
+    assert hits > w * h // 10, "too few hits: the test would test little"
+    assert r.cache_info()["peak_bytes"] <= r.cache_info()["max_memory"]
