@@ -24,7 +24,7 @@ use crate::renderer::PyRenderResult;
 use crate::run::run_detached;
 use crate::volume::PyVolume;
 
-fn whole_grid(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> PyResult<Grid> {
+pub(crate) fn whole_grid(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3]) -> PyResult<Grid> {
     Grid::new(dims, spacing, origin).map_err(|e| core_err_in("lipvol.dask volume", e))
 }
 
@@ -93,6 +93,14 @@ impl PyBlock {
     /// `None`.
     fn surface_cells(&self, iso: f64) -> Option<([usize; 3], [usize; 3])> {
         self.block.surface_cells(iso)
+    }
+
+    /// The block's partial node ranges, shared (`lipvol.ChunkedRenderer` keeps them after
+    /// dropping the block, to frame the surface without reading it again).
+    fn surface_ranges(&self) -> crate::chunked::PySurfaceRanges {
+        crate::chunked::PySurfaceRanges {
+            ranges: self.block.surface_ranges(),
+        }
     }
 
     /// Renders the block's screen footprint of a `width x height` image for threshold
@@ -194,7 +202,7 @@ fn triple_of(d: &Bound<'_, PyDict>, key: &str) -> PyResult<[f64; 3]> {
 }
 
 /// The camera and shading of a `_dask_view` dict.
-fn parse_view(view: &Bound<'_, PyDict>) -> PyResult<(lipvol::Camera, Shading)> {
+pub(crate) fn parse_view(view: &Bound<'_, PyDict>) -> PyResult<(lipvol::Camera, Shading)> {
     let projection = match view.get_item("fov")? {
         Some(fov) => Projection::Perspective {
             fov_deg: fov.extract()?,
