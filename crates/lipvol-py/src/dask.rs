@@ -178,6 +178,170 @@ impl PyBlock {
         Ok(PyArray1::from_vec(py, rgba).reshape([n, 4])?.into_any())
     }
 
+    /// `(x0, y0, w, h)`: the pixels of a `width x height` image whose rays may meet the
+    /// block's box (`render`'s footprint), `(0, 0, 0, 0)` when it is off the image.
+    fn footprint(
+        &self,
+        view: &Bound<'_, PyDict>,
+        width: usize,
+        height: usize,
+    ) -> PyResult<(usize, usize, usize, usize)> {
+        let (camera, _) = parse_view(view)?;
+        lipvol::render::check_image_size(width, height).map_err(core_err)?;
+        Ok(self
+            .block
+            .footprint(&camera, width, height)
+            .unwrap_or((0, 0, 0, 0)))
+    }
+
+    /// A composite's part in this block for the rays through `pixels` (int64 row-major
+    /// indices into the `width x height` image): the crossings of `isos` (ascending, each
+    /// with its `styles` entry `(opacity, (r, g, b))` linear 0..1), shaded with the view's
+    /// headlight, and the crossings query's state at the block's ends
+    /// (`lipvol::window::Block::trace_crossings`). `given`: `(known, above, t_last)`,
+    /// arrays `(n, K)` (bool, bool, float64), the entry state of each ray (default: the
+    /// start sample where the ray starts here, else a guess from the field at the
+    /// block's entry, which the merge checks).
+    ///
+    /// Returns a dict of `(n,)` arrays `on`, `holds_entry`, `stopped` (uint8), `t_in`,
+    /// `t_out` (float64), `counts` (uint32: crossings per ray), `work` (uint32); `(n, K)`
+    /// arrays `entry_known`, `entry_above`, `exit_known`, `exit_above` (uint8) and
+    /// `entry_t_last`, `exit_t_last` (float64); the crossings, ray by ray in order: `t`
+    /// (float64), `iso` (uint8), `rgb` (m, 3) float64; and `seconds`.
+    #[pyo3(signature = (view, width, height, pixels, isos, styles, given=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn crossings<'py>(
+        &self,
+        py: Python<'py>,
+        view: &Bound<'py, PyDict>,
+        width: usize,
+        height: usize,
+        pixels: numpy::PyReadonlyArray1<'py, i64>,
+        isos: Vec<f64>,
+        styles: Vec<(f64, [f64; 3])>,
+        given: Option<(
+            numpy::PyReadonlyArray2<'py, bool>,
+            numpy::PyReadonlyArray2<'py, bool>,
+            numpy::PyReadonlyArray2<'py, f64>,
+        )>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (camera, shading) = parse_view(view)?;
+        let isos = lipvol::IsoSet::new(&isos).map_err(|e| core_err_in("isos", e))?;
+        if isos.values().len() != styles.len() {
+            return Err(PyValueError::new_err(format!(
+                "crossings: {} styles for {} iso-values",
+                styles.len(),
+                isos.len()
+            )));
+        }
+        let pixels: Vec<u64> = pixels
+            .as_array()
+            .iter()
+            .map(|&p| {
+                u64::try_from(p)
+                    .map_err(|_| PyValueError::new_err(format!("crossings: pixel {p} < 0")))
+            })
+            .collect::<PyResult<_>>()?;
+        let n = pixels.len();
+        let k = isos.len();
+        let given: Option<Vec<Vec<lipvol::window::IsoSide>>> = match given {
+            None => None,
+            Some((known, above, t_last)) => {
+                let (known, above, t_last) = (known.as_array(), above.as_array(), t_last.as_array());
+                for (a, name) in [(known.shape(), "known"), (above.shape(), "above"), (t_last.shape(), "t_last")] {
+                    if a != [n, k] {
+                        return Err(PyValueError::new_err(format!(
+                            "crossings: given {name} must have shape ({n}, {k}), got {a:?}"
+                        )));
+                    }
+                }
+                Some(
+                    (0..n)
+                        .map(|i| {
+                            (0..k)
+                                .map(|j| (known[[i, j]].then_some(above[[i, j]]), t_last[[i, j]]))
+                                .collect()
+                        })
+                        .collect(),
+                )
+            }
+        };
+        let block = self.block.clone();
+        let start = Instant::now();
+        let found = run_detached(
+            py,
+            move || {
+                block.render_crossings(
+                    &camera,
+                    (width, height),
+                    &pixels,
+                    &isos,
+                    &styles,
+                    &shading,
+                    given.as_deref(),
+                )
+            },
+            core_err,
+        )?;
+        let seconds = start.elapsed().as_secs_f64();
+        let mut on = Vec::with_capacity(n);
+        let mut holds = Vec::with_capacity(n);
+        let mut stopped = Vec::with_capacity(n);
+        let mut t_in = Vec::with_capacity(n);
+        let mut t_out = Vec::with_capacity(n);
+        let mut counts = Vec::with_capacity(n);
+        let mut work = Vec::with_capacity(n);
+        let mut state = [(); 6].map(|_| Vec::with_capacity(n * k));
+        let (mut t, mut iso, mut rgb) = (Vec::new(), Vec::new(), Vec::new());
+        for (r, samples) in &found {
+            on.push(r.on as u8);
+            holds.push(r.holds_entry as u8);
+            stopped.push(r.stopped as u8);
+            t_in.push(r.t_in);
+            t_out.push(r.t_out);
+            counts.push(r.crossings.len() as u32);
+            work.push(*samples);
+            for j in 0..k {
+                for (which, side) in [(0, &r.entry), (3, &r.exit)] {
+                    let (above, last) = side.get(j).copied().unwrap_or((None, f64::NEG_INFINITY));
+                    state[which].push(above.is_some() as u8 as f64);
+                    state[which + 1].push(above.unwrap_or(false) as u8 as f64);
+                    state[which + 2].push(last);
+                }
+            }
+            for c in &r.crossings {
+                t.push(c.t);
+                iso.push(c.iso as u8);
+                rgb.extend_from_slice(&c.rgb);
+            }
+        }
+        let m = t.len();
+        let d = PyDict::new(py);
+        d.set_item("on", PyArray1::from_vec(py, on))?;
+        d.set_item("holds_entry", PyArray1::from_vec(py, holds))?;
+        d.set_item("stopped", PyArray1::from_vec(py, stopped))?;
+        d.set_item("t_in", PyArray1::from_vec(py, t_in))?;
+        d.set_item("t_out", PyArray1::from_vec(py, t_out))?;
+        d.set_item("counts", PyArray1::from_vec(py, counts))?;
+        d.set_item("work", PyArray1::from_vec(py, work))?;
+        let [ek, ea, el, xk, xa, xl] = state;
+        let flags = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
+            let v: Vec<u8> = v.into_iter().map(|x| x as u8).collect();
+            Ok(PyArray1::from_vec(py, v).reshape([n, k])?.into_any())
+        };
+        d.set_item("entry_known", flags(ek)?)?;
+        d.set_item("entry_above", flags(ea)?)?;
+        d.set_item("entry_t_last", PyArray1::from_vec(py, el).reshape([n, k])?)?;
+        d.set_item("exit_known", flags(xk)?)?;
+        d.set_item("exit_above", flags(xa)?)?;
+        d.set_item("exit_t_last", PyArray1::from_vec(py, xl).reshape([n, k])?)?;
+        d.set_item("t", PyArray1::from_vec(py, t))?;
+        d.set_item("iso", PyArray1::from_vec(py, iso))?;
+        d.set_item("rgb", PyArray1::from_vec(py, rgb).reshape([m, 3])?)?;
+        d.set_item("seconds", seconds)?;
+        Ok(d)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "lipvol._Block(build_seconds={:.3}, memory_bytes={})",
@@ -305,6 +469,71 @@ pub fn _dask_view<'py>(
         ),
     )?;
     Ok(d)
+}
+
+/// The composite of each ray's crossings, given in the whole walk's order: `counts`
+/// (n,) uint32 crossings per ray, then per crossing `iso` (m,) uint8 (index into
+/// `opacities`) and `rgb` (m, 3) float64 linear colour, `t` (m,) float64. Returns
+/// `(rgba (n, 4) uint8, depth (n,) float32)`: each ray's colour composited front to back
+/// over `background` (RGBA 0-255) with exactly `Renderer.render`'s arithmetic
+/// (`lipvol::integrator::composite_over`, stopping at its opacity limit) and the first
+/// crossing's `t` (inf and the background where a ray has none).
+#[pyfunction]
+pub fn _composite<'py>(
+    py: Python<'py>,
+    counts: numpy::PyReadonlyArray1<'py, u32>,
+    iso: numpy::PyReadonlyArray1<'py, u8>,
+    rgb: numpy::PyReadonlyArray2<'py, f64>,
+    t: numpy::PyReadonlyArray1<'py, f64>,
+    opacities: Vec<f64>,
+    background: [u8; 4],
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    use lipvol::crossing::Flow;
+    use lipvol::integrator::{composite_finish, composite_over};
+    let (counts, iso, rgb, t) = (counts.as_array(), iso.as_array(), rgb.as_array(), t.as_array());
+    let m = iso.len();
+    let total: u64 = counts.iter().map(|&c| c as u64).sum();
+    if total != m as u64 || t.len() != m || rgb.shape() != [m, 3] {
+        return Err(PyValueError::new_err(format!(
+            "_composite: counts sum to {total}; iso, t and rgb must have that many rows ({m}, {}, {:?})",
+            t.len(),
+            rgb.shape()
+        )));
+    }
+    if let Some(&i) = iso.iter().find(|&&i| i as usize >= opacities.len()) {
+        return Err(PyValueError::new_err(format!(
+            "_composite: iso index {i} with {} opacities",
+            opacities.len()
+        )));
+    }
+    let bg = background.map(|c| c as f64 / 255.0);
+    let n = counts.len();
+    let mut out = Vec::with_capacity(4 * n);
+    let mut depth = Vec::with_capacity(n);
+    let mut at = 0usize;
+    for &c in counts.iter() {
+        let (mut color, mut alpha) = ([0.0; 3], 0.0);
+        let end = at + c as usize;
+        for j in at..end {
+            let px = [rgb[[j, 0]], rgb[[j, 1]], rgb[[j, 2]]];
+            if composite_over(&mut color, &mut alpha, opacities[iso[j] as usize], px) == Flow::Stop {
+                break;
+            }
+        }
+        if c == 0 {
+            out.extend(bg.map(lipvol::shading::quantize));
+            depth.push(f32::INFINITY);
+        } else {
+            let rgba = composite_finish(color, alpha, bg);
+            out.extend(rgba.map(lipvol::shading::quantize));
+            depth.push(t[at] as f32);
+        }
+        at = end;
+    }
+    Ok((
+        PyArray1::from_vec(py, out).reshape([n, 4])?.into_any(),
+        PyArray1::from_vec(py, depth).into_any(),
+    ))
 }
 
 /// A `RenderResult` from merged arrays: `image` (h, w, 4) uint8, `depth` (h, w) float32,

@@ -411,15 +411,11 @@ impl Look {
             stats.add(&log, true, comp.first.is_some(), iray.cells_per_t);
             secondary = comp.secondary;
             match (answered, comp.first) {
-                (Ok(()), Some(t)) => {
-                    let a = comp.alpha;
-                    let rgb: [f64; 3] = std::array::from_fn(|k| comp.color[k] + (1.0 - a) * bg[k]);
-                    Sample {
-                        rgba: [rgb[0], rgb[1], rgb[2], a + (1.0 - a) * bg[3]],
-                        depth: t as f32,
-                        work: 0,
-                    }
-                }
+                (Ok(()), Some(t)) => Sample {
+                    rgba: composite_finish(comp.color, comp.alpha, bg),
+                    depth: t as f32,
+                    work: 0,
+                },
                 _ => background,
             }
         };
@@ -652,17 +648,35 @@ impl Sink for Compositor<'_> {
             &mut self.secondary,
         );
         self.first.get_or_insert(c.t);
-        let w = (1.0 - self.alpha) * a;
-        for k in 0..3 {
-            self.color[k] += w * rgb[k];
-        }
-        self.alpha += w;
-        if self.alpha >= OPAQUE {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
+        composite_over(&mut self.color, &mut self.alpha, a, rgb)
     }
+}
+
+/// One front-to-back step of a composite: a crossing of opacity `a` and colour `rgb`
+/// under the `color` and `alpha` gathered so far, `C += (1 - A) a c`, `A += (1 - A) a`;
+/// `Stop` once `A >= OPAQUE`. The one place this arithmetic is written, so that a
+/// composite assembled elsewhere from the same crossings in the same order
+/// (`lipvol.dask`, [`crate::window`]) is this integrator's bit for bit.
+#[inline]
+pub fn composite_over(color: &mut [f64; 3], alpha: &mut f64, a: f64, rgb: [f64; 3]) -> Flow {
+    let w = (1.0 - *alpha) * a;
+    for k in 0..3 {
+        color[k] += w * rgb[k];
+    }
+    *alpha += w;
+    if *alpha >= OPAQUE {
+        Flow::Stop
+    } else {
+        Flow::Continue
+    }
+}
+
+/// A composite's pixel (linear RGBA): `color` and `alpha` over the background `bg`
+/// (0..1), which shows through `1 - alpha`.
+#[inline]
+pub fn composite_finish(color: [f64; 3], alpha: f64, bg: [f64; 4]) -> [f64; 4] {
+    let rgb: [f64; 3] = std::array::from_fn(|k| color[k] + (1.0 - alpha) * bg[k]);
+    [rgb[0], rgb[1], rgb[2], alpha + (1.0 - alpha) * bg[3]]
 }
 
 /// The light let through by the surfaces a shadow ray crosses.

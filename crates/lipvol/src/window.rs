@@ -51,9 +51,9 @@ use std::time::Instant;
 
 use crate::bounds::{f32_down, f32_up};
 use crate::camera::Camera;
-use crate::crossing::{FirstHit, Flow, IsoSet};
+use crate::crossing::{Crossing, FirstHit, Flow, IsoSet, Sink};
 use crate::error::{Error, Result};
-use crate::field::{Field, smooth_gradient_of, trilinear};
+use crate::field::{Field, smooth_gradient_of, trilinear, trilinear_gradient};
 use crate::hierarchy::{DEFAULT_FIRST_SHIFT, Hierarchy};
 use crate::ray::IndexRay;
 use crate::shading::Shading;
@@ -529,6 +529,342 @@ impl Block {
         log.exit(t_out);
         let hit = sinks.map(|s| s.hit.map_or(f64::INFINITY, |c| c.t));
         BlockRay { entry, hit }
+    }
+}
+
+/// The crossings query's state for one iso-value at a point of a ray, as
+/// [`Tracker::states`] hands it on: the side (`Some(true)` above; `None` until known after
+/// an on-surface start) and the last crossing (crossings are reported only after it).
+pub type IsoSide = (Option<bool>, f64);
+
+/// The local opacity at which a block stops gathering a composite's crossings. Every
+/// crossing the whole walk composites lies before the point where *its* opacity reaches
+/// [`crate::integrator::OPAQUE`]; along one ray it has composited at least this block's
+/// crossings so far, on top of an opacity `A_in >= 0`, so in exact arithmetic its
+/// `1 - A = (1 - A_in) prod (1 - a_k) <= 1 - A_local`. The margin (0.995 against 0.99)
+/// dwarfs the rounding of a few dozen steps (relative 1e-16 each), so once the block's
+/// own opacity is past it the whole walk has stopped at or before this crossing: the
+/// crossings after it are never read.
+pub const STOP_LOCAL: f64 = 0.995;
+
+/// One crossing of a composite, shaded: its parameter, iso index and linear colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadedCrossing {
+    pub t: f64,
+    pub iso: usize,
+    pub rgb: [f64; 3],
+}
+
+/// What one block found along one ray for a composite ([`Block::trace_crossings`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockCrossings {
+    /// Whether the whole walk passes through this block's cells; when false nothing else
+    /// is meaningful (the ray misses the box, or lies in a plane the whole walk walks in
+    /// another block: see the module notes).
+    pub on: bool,
+    /// Whether the ray's first cell in the volume is here (the entry state is then the
+    /// whole walk's, read from the start sample).
+    pub holds_entry: bool,
+    /// The ray's parameter interval in the block's closed box. The blocks' cells
+    /// partition the volume's and a ray's cells come in ray order, so the segments of
+    /// the blocks on a ray are disjoint intervals, met in the order of `(t_in, t_out)`.
+    pub t_in: f64,
+    pub t_out: f64,
+    /// The state the walk started with: the start sample's (`holds_entry`), the one given,
+    /// or (neither) a guess from the field at the block's entry point, to be checked
+    /// against the previous block's `exit`.
+    pub entry: Vec<IsoSide>,
+    /// The state where the walk left the block (meaningless when `stopped`).
+    pub exit: Vec<IsoSide>,
+    /// The walk stopped inside the block (the local opacity reached [`STOP_LOCAL`], or
+    /// the ray ended): no later block's crossings count on this ray.
+    pub stopped: bool,
+    /// The crossings, in the whole walk's order, each shaded as the whole render shades it.
+    pub crossings: Vec<ShadedCrossing>,
+}
+
+/// A composite's per-surface style, by iso index of the set: opacity and linear colour.
+pub type Style = (f64, [f64; 3]);
+
+/// Gathers a block's crossings, shaded, and its local opacity.
+struct Gather<'a, 'f, T: Voxel> {
+    block: &'a Block,
+    field: &'a Field<'f, T>,
+    ray: &'a IndexRay,
+    dir: [f64; 3],
+    styles: &'a [Style],
+    shading: &'a Shading,
+    alpha: f64,
+    stopped: bool,
+    out: Vec<ShadedCrossing>,
+}
+
+impl<T: Voxel> Sink for Gather<'_, '_, T> {
+    fn crossing(&mut self, c: Crossing) -> Flow {
+        let (a, base) = self.styles[c.iso];
+        // What `Look::shade` gives a headlight composite: the whole grid's gradient at
+        // the crossing, Blinn-Phong with the surface's colour.
+        let grad = self.block.gradient(self.field, self.ray.at(c.t));
+        let rgb = self.shading.shade_linear(grad, self.dir, base);
+        self.out.push(ShadedCrossing {
+            t: c.t,
+            iso: c.iso,
+            rgb,
+        });
+        self.alpha += (1.0 - self.alpha) * a;
+        if self.alpha >= STOP_LOCAL {
+            self.stopped = true;
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
+impl Block {
+    /// Samples a block walked for a composite, per ray of `pixels` (row-major indices
+    /// into the `width x height` image): its crossings of `isos`, shaded with `styles`
+    /// (by iso index) under the headlight `shading`, and the state at its ends
+    /// ([`Block::trace_crossings`]); `given[i]` is the entry state of ray `i` when known.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_crossings(
+        &self,
+        camera: &Camera,
+        (width, height): (usize, usize),
+        pixels: &[u64],
+        isos: &IsoSet,
+        styles: &[Style],
+        shading: &Shading,
+        given: Option<&[Vec<IsoSide>]>,
+    ) -> Result<Vec<(BlockCrossings, u32)>> {
+        crate::render::check_image_size(width, height)?;
+        shading.check()?;
+        let n = (width * height) as u64;
+        if styles.len() != isos.len()
+            || pixels.iter().any(|&p| p >= n)
+            || given.is_some_and(|g| {
+                g.len() != pixels.len() || g.iter().any(|s| s.len() != isos.len())
+            })
+        {
+            return Err(Error::Invalid(format!(
+                "render_crossings: {} pixels (each below {n}), a style per iso-value ({} for {}), and an entry state per pixel and iso-value",
+                pixels.len(),
+                styles.len(),
+                isos.len()
+            )));
+        }
+        Ok(with_volume!(&self.stored, v => {
+            let field = Field::new(v);
+            pixels
+                .par_iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    let (px, py) = ((p % width as u64) as usize, (p / width as u64) as usize);
+                    let ray = camera.ray(px, py, width, height);
+                    let mut log = RayLog::new();
+                    let found = match IndexRay::new(&self.whole, &ray) {
+                        Some(iray) => self.trace_crossings_with(
+                            &field,
+                            &iray,
+                            ray.dir,
+                            isos,
+                            styles,
+                            shading,
+                            given.map(|g| &g[i][..]),
+                            &mut log,
+                        ),
+                        None => BlockCrossings::off(),
+                    };
+                    (found, log.samples)
+                })
+                .collect()
+        }))
+    }
+
+    /// This block's part of a composite along one ray of the whole grid (world direction
+    /// `dir`): see [`Block::render_crossings`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn trace_crossings(
+        &self,
+        ray: &IndexRay,
+        dir: [f64; 3],
+        isos: &IsoSet,
+        styles: &[Style],
+        shading: &Shading,
+        given: Option<&[IsoSide]>,
+    ) -> BlockCrossings {
+        with_volume!(&self.stored, v => self.trace_crossings_with(
+            &Field::new(v), ray, dir, isos, styles, shading, given, &mut RayLog::new()
+        ))
+    }
+
+    /// The composite walk (see the module notes, *Composites*).
+    #[allow(clippy::too_many_arguments)]
+    fn trace_crossings_with<T: Voxel>(
+        &self,
+        field: &Field<'_, T>,
+        ray: &IndexRay,
+        dir: [f64; 3],
+        isos: &IsoSet,
+        styles: &[Style],
+        shading: &Shading,
+        given: Option<&[IsoSide]>,
+        log: &mut RayLog,
+    ) -> BlockCrossings {
+        let cells = self.whole.cell_dims();
+        let lo = self.lo.map(|v| v as i64);
+        let hi = self.hi.map(|v| v as i64);
+        let inside = |c: [i64; 3]| (0..3).all(|a| lo[a] <= c[a] && c[a] < hi[a]);
+        let first = ray.cell_at(ray.t_min, cells);
+        if (0..3).any(|a| ray.d[a] == 0.0 && !(lo[a] <= first[a] && first[a] < hi[a])) {
+            return BlockCrossings::off();
+        }
+        let holds_entry = inside(first);
+        let (t_in, t_out) = ray.box_interval(lo, hi);
+        if !holds_entry && t_in > t_out {
+            return BlockCrossings::off();
+        }
+        let mut sink = Gather {
+            block: self,
+            field,
+            ray,
+            dir,
+            styles,
+            shading,
+            alpha: 0.0,
+            stopped: false,
+            out: Vec::new(),
+        };
+        let values = isos.values();
+        let mut w = Walker::start_in(ray, t_in, lo, hi, cells);
+        // The entry state. In the block holding the ray's first cell it is
+        // `Tracker::begin`'s: the start sample fixes each side, and a value met exactly
+        // there is a crossing at `t_min` in the direction the field moves.
+        let entry: Vec<IsoSide> = if holds_entry {
+            let corners = self.corners(field, first);
+            let p = ray.at(ray.t_min);
+            let local = [0, 1, 2].map(|a| p[a] - first[a] as f64);
+            let value = trilinear(&corners, local);
+            log.sample(ray.t_min);
+            let mut entry = Vec::with_capacity(values.len());
+            for (i, &iso) in values.iter().enumerate() {
+                if value != iso {
+                    entry.push((Some(value > iso), f64::NEG_INFINITY));
+                } else {
+                    entry.push((None, ray.t_min));
+                    if sink.stopped {
+                        continue;
+                    }
+                    let g = trilinear_gradient(&corners, local);
+                    let slope = g[0] * ray.d[0] + g[1] * ray.d[1] + g[2] * ray.d[2];
+                    let c = Crossing {
+                        t: ray.t_min,
+                        iso: i,
+                        rising: slope >= 0.0,
+                    };
+                    sink.crossing(c);
+                }
+            }
+            entry
+        } else if let Some(g) = given {
+            g.to_vec()
+        } else {
+            // A guess, checked by the merge against the previous block's exit: the side
+            // of the field at the block's entry point (read in the block's first cell).
+            let c = w.cell();
+            let corners = self.corners(field, c);
+            let p = ray.at(w.t());
+            let local = [0, 1, 2].map(|a| p[a] - c[a] as f64);
+            let value = trilinear(&corners, local);
+            values
+                .iter()
+                .map(|&iso| (Some(value > iso), f64::NEG_INFINITY))
+                .collect()
+        };
+        let mut result = BlockCrossings {
+            on: true,
+            holds_entry,
+            t_in,
+            t_out,
+            entry: entry.clone(),
+            exit: entry.clone(),
+            stopped: sink.stopped,
+            crossings: Vec::new(),
+        };
+        if sink.stopped || (holds_entry && t_in > t_out) {
+            result.stopped = sink.stopped;
+            result.crossings = sink.out;
+            return result;
+        }
+        let mut ended = false;
+        let exit = {
+            let mut tracker = Tracker::with_states(isos, &entry, ray.t_min, ray.t_max, &mut sink);
+            let levels = &self.hierarchy.levels;
+            let s = self.stored_lo.map(|v| v as i64);
+            let stored_cells = self.stored.grid().cell_dims().map(|v| v as i64);
+            loop {
+                let c = w.cell();
+                let local = [0, 1, 2].map(|a| (c[a] - s[a]) as usize);
+                let empty_level = (0..levels.len())
+                    .take_while(|&k| {
+                        let (a, b) = levels[k].range(levels[k].index_of_cell(local));
+                        !isos.any_in(a, b)
+                    })
+                    .last();
+                let moved = match empty_level {
+                    None => {
+                        let corners = self.corners(field, c);
+                        log.sample(w.t());
+                        if tracker.solve_cell(ray, c, &corners) == Flow::Stop {
+                            ended = true;
+                            break;
+                        }
+                        w.leave_box(ray, c, [c[0] + 1, c[1] + 1, c[2] + 1])
+                    }
+                    Some(k) => {
+                        let shift = levels[k].shift;
+                        let mut nlo = [0; 3];
+                        let mut nhi = [0; 3];
+                        for a in 0..3 {
+                            let l = ((local[a] as i64) >> shift) << shift;
+                            nlo[a] = s[a] + l;
+                            nhi[a] = s[a] + (l + (1 << shift)).min(stored_cells[a]);
+                        }
+                        w.leave_box(ray, nlo, nhi)
+                    }
+                };
+                if !moved {
+                    ended = true;
+                    break;
+                }
+                if !inside(w.cell()) {
+                    break;
+                }
+            }
+            tracker.states()
+        };
+        log.exit(t_out);
+        result.exit = exit;
+        // The sink stopped, the segment ended in a cell, or the ray left the volume: no
+        // later block has anything for this ray.
+        result.stopped = sink.stopped || ended;
+        result.crossings = sink.out;
+        result
+    }
+}
+
+impl BlockCrossings {
+    fn off() -> BlockCrossings {
+        BlockCrossings {
+            on: false,
+            holds_entry: false,
+            t_in: f64::INFINITY,
+            t_out: f64::INFINITY,
+            entry: Vec::new(),
+            exit: Vec::new(),
+            stopped: false,
+            crossings: Vec::new(),
+        }
     }
 }
 

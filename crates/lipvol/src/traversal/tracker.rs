@@ -134,6 +134,44 @@ impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
         }
     }
 
+    /// A tracker that starts with the given per-value state over `[t0, t1]`: `states[i]`
+    /// is iso-value `i`'s `(side, t_last)` (`side` `None` until known after an on-surface
+    /// start; crossings reported only after `t_last`), exactly as another walk left it
+    /// ([`Tracker::states`]). A block of a larger volume ([`crate::window`]) continues the
+    /// whole walk's state this way, at the cell where the previous block's walk stopped.
+    #[inline(always)]
+    pub fn with_states(
+        isos: &'q IsoSet,
+        states: &[(Option<bool>, f64)],
+        t0: f64,
+        t1: f64,
+        sink: &'q mut S,
+    ) -> Tracker<'q, S> {
+        let mut state = [IsoState {
+            above: None,
+            t_last: f64::NEG_INFINITY,
+        }; MAX_ISOS];
+        for (st, &(above, t_last)) in state.iter_mut().zip(states) {
+            *st = IsoState { above, t_last };
+        }
+        Tracker {
+            isos,
+            state,
+            t0,
+            t1,
+            sink,
+        }
+    }
+
+    /// Per iso-value of the set, `(side, t_last)`: the whole per-ray state, to hand on to
+    /// [`Tracker::with_states`].
+    pub fn states(&self) -> Vec<(Option<bool>, f64)> {
+        self.state[..self.isos.len()]
+            .iter()
+            .map(|s| (s.above, s.t_last))
+            .collect()
+    }
+
     /// `min_i |value - T_i|`, for Lipschitz steps.
     #[inline(always)]
     pub fn gap(&self, value: f64) -> f64 {
