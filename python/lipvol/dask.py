@@ -47,7 +47,7 @@ __all__ = ["render", "release", "builds"]
 #: Samples stored past a block's cells on each side (the shading gradient's reach).
 HALO = 2
 
-_SUPPORTED = {"method", "background", "shading", "color"}
+_SUPPORTED = {"method", "background", "shading", "color", "surfaces"}
 
 #: What picks the level of a Zarr store given as a path (``lipvol.open_zarr``'s options),
 #: and ``chunks``: its blocks, when not the store's chunks.
@@ -355,7 +355,7 @@ def release(array=None, client=None):
 
 def render(
     array,
-    iso,
+    iso=None,
     camera=None,
     width=None,
     height=None,
@@ -433,9 +433,26 @@ def render(
     unknown = sorted(set(options) - _SUPPORTED)
     if unknown:
         raise TypeError(
-            f"lipvol.dask.render does not support {', '.join(unknown)}: it draws one opaque "
-            f"surface with the headlight shading (options: {', '.join(sorted(_SUPPORTED))})"
+            f"lipvol.dask.render does not support {', '.join(unknown)}: it draws opaque or "
+            f"composited surfaces with the headlight shading (options: {', '.join(sorted(_SUPPORTED))})"
         )
+    surfaces = options.get("surfaces")
+    styles = None
+    if surfaces is not None:
+        if iso is not None:
+            raise ValueError("lipvol.dask.render: give iso for one surface or surfaces for each, not both")
+        composite, styles = _lipvol._dask_styles(surfaces, options.get("shading"), options.get("color"))
+        # The first surface frames the default view and names the result, as in
+        # Renderer.render; one opaque surface is the plain first-hit image in its colour.
+        iso = float(_lipvol._dask_styles(list(surfaces)[:1])[1][0][0])
+        if not composite:
+            plain = _lipvol._dask_styles([iso], options.get("shading"), options.get("color"))[1][0][2]
+            if tuple(styles[0][2]) != tuple(plain):
+                # The surface's own colour (read as 0-255, so this is it exactly).
+                options = dict(options, color=tuple(int(round(255 * c)) for c in styles[0][2]))
+            styles = None
+    elif iso is None:
+        raise TypeError("lipvol.dask.render: iso must be a number for one surface, got None; or give surfaces=[...] for several")
     if isinstance(iso, (bool, np.bool_)) or not isinstance(iso, (int, float, np.integer, np.floating)):
         raise TypeError(
             f"lipvol.dask.render: iso must be a number, got {iso!r} (percentiles and 'auto' "
@@ -501,6 +518,24 @@ def render(
         surface=surface,
         iso=iso,
     )
+    if styles is not None:
+        image, depth, work, extra = _render_composite(
+            keys, home, by_worker, view, width, height, styles, submit, client
+        )
+        finished = time.perf_counter()
+        stats = {
+            "rays": width * height,
+            "hit_rays": int(np.isfinite(depth).sum()),
+            "samples": int(work.sum(dtype=np.uint64)),
+            "blocks": len(keys),
+            "workers": len({b["worker"] for b in built}),
+            "build_once_ms": 1e3 * sum(b["build_seconds"] for b in built),
+            **extra,
+            "render_ms": 1e3 * (finished - started),
+        }
+        return _lipvol._render_result(
+            image, depth, work, stats, iso, method, width, height, (started, finished)
+        )
     index = {k: i for i, k in enumerate(keys)}
     parts = [
         submit(_render_blocks, [(k, index[k]) for k in ks], view, width, height, iso, at=w)
@@ -568,3 +603,260 @@ def render(
         height,
         (started, finished),
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Composites (``surfaces=``: several iso-values, or one not opaque).
+#
+# Why not one premultiplied (colour, alpha) per block, merged by "over": it cannot equal
+# ``Renderer.render``. (1) The whole walk stops at the first crossing where *its* opacity
+# reaches 0.99; a block does not know the opacity in front of it, so its own composite
+# holds crossings the whole walk never adds (up to 1% of the pixel, 2-3 levels of 255).
+# (2) "over" re-associates the float sums. (3) A block that does not hold a ray's entry
+# does not know which side of each iso-value the ray is on where it enters the block, nor
+# whether the previous block already reported a crossing on their shared face (the
+# tracker's ``t_last``): guessing wrong adds or drops a crossing on the face, the double
+# count ``lipvol::window`` warns about. So a block returns its crossings themselves, each
+# shaded (``t``, iso index, linear RGB) and the crossings query's state where its walk
+# starts and ends; partial results concatenate in the tree reduction; the client orders
+# each pixel's segments by entry and checks each block's entry state against the exit of
+# the block before it on that ray, re-walks the (few) that started from a wrong guess
+# with the state they should have had, and composites each pixel's crossings front to
+# back with the integrator's own arithmetic (``lipvol._composite``).
+#
+# Why the order by entry is the ray order: blocks own disjoint boxes of cells, a ray's
+# walk visits its cells in ray order, and each block's walk visits exactly the whole
+# walk's cells in its box (``lipvol::window``), so along one ray the blocks' segments
+# ``[t_in, t_out]`` are disjoint intervals (touching at most at an end), and sorting them
+# by ``(t_in, t_out)`` (the block holding the entry first) lists them in the order the
+# whole walk meets them. Concatenation is associative, so the tree may group the
+# partials in any way; the order is restored per pixel by that key, never by grouping.
+#
+# Why each crossing is counted once: the whole walk's state (per iso-value: side and last
+# crossing) changes only in the cells it solves, so the state at a block's first cell is
+# the state where the previous block's walk left it. A block walked from exactly that
+# state solves its cells as the whole walk does (same cubic, same ``Tracker``), so it
+# reports a crossing on the shared face iff the whole walk reports it in this block's
+# cell (the cell after the face), and suppresses it (``t <= t_last``) iff the whole walk
+# reported it in the previous block's cell: the crossing belongs to the block of the cell
+# the whole walk reports it in. The check is by induction along the ray: the block
+# holding the entry reads the start sample as the whole walk does; if every block before
+# ``B`` on the ray started from its true state, their exits are true, and ``B``'s entry is
+# compared with the true one. A ``t_last`` before ``B``'s box entry acts as none (every
+# cell of ``B`` starts at or after it), so states are compared with such ``t_last`` as
+# ``-inf``. Each round makes at least the first wrong block of every ray right, so the
+# rounds end; with the field's side at the block's entry as the guess, a ray needs a
+# second round only where a surface meets a shared face.
+# ---------------------------------------------------------------------------------------
+
+_REC_FIELDS = (
+    "block", "pixel", "on", "holds_entry", "stopped", "t_in", "t_out", "counts", "work",
+    "entry_known", "entry_above", "entry_t_last", "exit_known", "exit_above", "exit_t_last",
+)
+_CROSS_FIELDS = ("t", "iso", "rgb")
+
+
+def _cross_block(key, index, view, width, height, isos, styles, pixels=None, given=None):
+    """Worker: block ``key``'s part of a composite for ``pixels`` (default: its footprint),
+    the rays it is not on dropped. Records, one per (block, pixel), and their crossings."""
+    blk = _held(key)
+    if pixels is None:
+        x0, y0, w, h = blk.footprint(view, width, height)
+        yy, xx = np.mgrid[y0 : y0 + h, x0 : x0 + w]
+        pixels = (yy * width + xx).ravel().astype(np.int64)
+    cpu = time.process_time()
+    part = blk.crossings(view, width, height, pixels, list(isos), list(styles), given)
+    cpu = time.process_time() - cpu
+    keep = part["on"] == 1
+    crossing_keep = np.repeat(keep, part["counts"].astype(np.int64))
+    rec = {f: part[f][keep] for f in _REC_FIELDS if f in part}
+    rec["pixel"] = pixels[keep]
+    rec["block"] = np.full(int(keep.sum()), index, np.int32)
+    for f in _CROSS_FIELDS:
+        rec[f] = part[f][crossing_keep]
+    rec["block_seconds"] = [part["seconds"]]
+    rec["block_cpu_seconds"] = [cpu]
+    rec["block_pixels"] = [int(len(pixels))]
+    rec["blocks"] = 1
+    return rec
+
+
+def _cross_blocks(items, view, width, height, isos, styles):
+    """Worker: its blocks' parts of a composite, concatenated (one task per worker)."""
+    return _concat_records([_cross_block(k, i, view, width, height, isos, styles) for k, i in items])
+
+
+def _recross_blocks(items, view, width, height, isos, styles):
+    """Worker: re-walks of its blocks for the given pixels from the given entry states."""
+    return _concat_records(
+        [_cross_block(k, i, view, width, height, isos, styles, px, given) for k, i, px, given in items]
+    )
+
+
+def _concat_records(parts):
+    """Concatenates composite records (associative: the tree may group them any way)."""
+    parts = [p for p in parts if p is not None]
+    out = {}
+    for f in _REC_FIELDS + _CROSS_FIELDS:
+        out[f] = np.concatenate([p[f] for p in parts])
+    for f in ("block_seconds", "block_cpu_seconds", "block_pixels"):
+        out[f] = [x for p in parts for x in p[f]]
+    out["blocks"] = sum(p["blocks"] for p in parts)
+    return out
+
+
+def _concat_pair(a, b):
+    return _concat_records([a, b])
+
+
+def _record_order(rec):
+    """Records sorted by pixel, then in ray order: the entry block first, then by
+    ``(t_in, t_out)`` (see the notes above)."""
+    return np.lexsort((rec["t_out"], rec["t_in"], 1 - rec["holds_entry"].astype(np.int8), rec["pixel"]))
+
+
+def _states_differ(known_a, above_a, last_a, known_b, above_b, last_b, t_in):
+    """Per record, whether two crossings-query states act differently in a block whose box
+    the ray enters at ``t_in``: sides differ (where known), or the last crossings do once
+    those before ``t_in`` count as none."""
+    cut = t_in[:, None]
+    la = np.where(last_a < cut, -np.inf, last_a)
+    lb = np.where(last_b < cut, -np.inf, last_b)
+    side = (known_a != known_b) | ((known_a == 1) & (above_a != above_b))
+    return (side | (la != lb)).any(axis=1)
+
+
+def _check_records(rec):
+    """The ray order of the records, which ones count (no block before them on the ray
+    stopped), and the records whose entry state is not the exit of the one before:
+    ``(order, live, wrong, expected)`` with ``expected`` the (known, above, t_last) each
+    wrong record should have started from."""
+    order = _record_order(rec)
+    pix = rec["pixel"][order]
+    first = np.ones(len(order), bool)
+    first[1:] = pix[1:] != pix[:-1]
+    holds = rec["holds_entry"][order] == 1
+    if np.any(first & ~holds):
+        bad = int(pix[first & ~holds][0])
+        raise RuntimeError(
+            f"lipvol.dask: pixel {bad}: no block reported the ray's first cell (a bug: please report it)"
+        )
+    stopped = rec["stopped"][order].astype(np.int64)
+    # Stopped records before each one on its ray: a group-wise exclusive cumulative sum.
+    cum = np.cumsum(stopped)
+    starts = np.flatnonzero(first)
+    group = np.cumsum(first) - 1
+    before = cum - stopped - (cum[starts] - stopped[starts])[group]
+    live = before == 0
+    prev = np.arange(len(order)) - 1
+    cand = np.flatnonzero(live & ~first)
+    r, p = order[cand], order[prev[cand]]
+    differ = _states_differ(
+        rec["entry_known"][r], rec["entry_above"][r], rec["entry_t_last"][r],
+        rec["exit_known"][p], rec["exit_above"][p], rec["exit_t_last"][p],
+        rec["t_in"][r],
+    )
+    wrong = r[differ]
+    src = p[differ]
+    expected = (
+        rec["exit_known"][src].astype(bool),
+        rec["exit_above"][src].astype(bool),
+        np.ascontiguousarray(rec["exit_t_last"][src]),
+    )
+    return order, live, wrong, expected
+
+
+def _drop_records(rec, drop):
+    keep = np.ones(len(rec["pixel"]), bool)
+    keep[drop] = False
+    ckeep = np.repeat(keep, rec["counts"].astype(np.int64))
+    out = dict(rec)
+    for f in _REC_FIELDS:
+        out[f] = rec[f][keep]
+    for f in _CROSS_FIELDS:
+        out[f] = rec[f][ckeep]
+    return out
+
+
+def _composite_records(rec, order, live, width, height, background, opacities):
+    """The image, depth and work of resolved records: each pixel's crossings in ray order,
+    composited front to back (``lipvol._composite``)."""
+    n = width * height
+    counts = rec["counts"].astype(np.int64)
+    offsets = np.cumsum(counts) - counts
+    sel = order[live]
+    c = counts[sel]
+    total = int(c.sum())
+    # The crossings of the selected records, record after record: offsets[r] + 0..c[r].
+    starts = np.repeat(offsets[sel], c)
+    within = np.arange(total) - np.repeat(np.cumsum(c) - c, c)
+    idx = starts + within
+    per_pixel = np.bincount(rec["pixel"][sel], weights=c, minlength=n).astype(np.uint32)
+    rgba, depth = _lipvol._composite(
+        per_pixel,
+        np.ascontiguousarray(rec["iso"][idx]),
+        np.ascontiguousarray(rec["rgb"][idx]),
+        np.ascontiguousarray(rec["t"][idx]),
+        list(opacities),
+        tuple(int(v) for v in background),
+    )
+    work = np.bincount(rec["pixel"], weights=rec["work"], minlength=n).astype(np.uint32)
+    return (
+        rgba.reshape(height, width, 4),
+        depth.reshape(height, width),
+        work.reshape(height, width),
+        total,
+    )
+
+
+def _render_composite(keys, home, by_worker, view, width, height, styles, submit, client):
+    """The composite path of ``render``: records from every block, re-walks until every
+    block on every ray started from the whole walk's state, then the front-to-back
+    composite. Returns ``(image, depth, work, stats)``."""
+    isos = tuple(s[0] for s in styles)
+    block_styles = tuple((s[1], tuple(s[2])) for s in styles)
+    index = {k: i for i, k in enumerate(keys)}
+    parts = [
+        submit(_cross_blocks, [(k, index[k]) for k in ks], view, width, height, isos, block_styles, at=w)
+        for w, ks in by_worker.items()
+    ]
+    if client is None:
+        rec = _tree(parts, _concat_pair)
+    else:
+        rec = _tree(parts, lambda a, b: client.submit(_concat_pair, a, b, pure=False)).result()
+    first_walk = {f: list(rec[f]) for f in ("block_seconds", "block_cpu_seconds", "block_pixels")}
+    rounds = rewalked = 0
+    while True:
+        order, live, wrong, expected = _check_records(rec)
+        if len(wrong) == 0:
+            break
+        rounds += 1
+        if rounds > len(keys) + 1:  # pragma: no cover - the rounds end (notes above)
+            raise RuntimeError("lipvol.dask: the composite's entry states did not settle (a bug: please report it)")
+        rewalked += len(wrong)
+        jobs: dict = {}
+        blocks = rec["block"][wrong]
+        for b in np.unique(blocks):
+            mine = blocks == b
+            given = tuple(np.ascontiguousarray(e[mine]) for e in expected)
+            px = np.ascontiguousarray(rec["pixel"][wrong][mine])
+            jobs.setdefault(home[int(b)], []).append((keys[int(b)], int(b), px, given))
+        fresh = [submit(_recross_blocks, items, view, width, height, isos, block_styles, at=w) for w, items in jobs.items()]
+        if client is not None:
+            fresh = client.gather(fresh)
+        rec = _concat_records([_drop_records(rec, wrong)] + fresh)
+    bg = view["shading"][5]
+    image, depth, work, composited = _composite_records(
+        rec, order, live, width, height, bg, [s[1] for s in styles]
+    )
+    stats = {
+        "block_render_ms": [1e3 * s for s in first_walk["block_seconds"]],
+        "block_pixels": first_walk["block_pixels"],
+        "block_cpu_ms": [1e3 * s for s in first_walk["block_cpu_seconds"]],
+        "segments": int(len(rec["pixel"])),
+        "crossings": int(len(rec["t"])),
+        "composited_crossings": composited,
+        "entry_rounds": rounds,
+        "rewalked_segments": rewalked,
+    }
+    return image, depth, work, stats

@@ -471,6 +471,47 @@ pub fn _dask_view<'py>(
     Ok(d)
 }
 
+/// `surfaces=` of `lipvol.dask.render`, as `Renderer.render` reads it (each item an
+/// iso-value, `(iso, color, opacity)` or a dict; numbers only: percentiles need the whole
+/// histogram): `(composite, styles)` with `styles` one `(iso, opacity, (r, g, b))` per
+/// surface, ascending by iso-value, the colour linear 0..1 (default: the shading's base
+/// after `color`), and `composite` whether they are composited (several surfaces, or one
+/// not opaque: `lipvol::integrator::Look`'s rule).
+#[pyfunction]
+#[pyo3(signature = (surfaces, shading=None, color=None))]
+pub fn _dask_styles(
+    surfaces: &Bound<'_, PyAny>,
+    shading: Option<&Bound<'_, PyAny>>,
+    color: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(bool, Vec<(f64, f64, [f64; 3])>)> {
+    let mut base = shading_arg(shading)?.base;
+    if let Some(c) = color.filter(|c| !c.is_none()) {
+        base = lipvol::color::unit_rgb(args::color(c, "color")?);
+    }
+    let items = crate::look::surface_items(surfaces)?;
+    let mut styles = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let iso: f64 = item.iso.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "lipvol.dask.render: surfaces[{i}] iso must be a number, got {} (percentiles and 'auto' need the whole volume's histogram: compute it with dask and pass the value)",
+                args::repr(&item.iso)
+            ))
+        })?;
+        if !(item.opacity > 0.0 && item.opacity <= 1.0) {
+            return Err(PyValueError::new_err(format!(
+                "surfaces[{i}]: opacity {} must be in (0, 1]",
+                item.opacity
+            )));
+        }
+        styles.push((iso, item.opacity, item.color.unwrap_or(base)));
+    }
+    let values: Vec<f64> = styles.iter().map(|s| s.0).collect();
+    lipvol::IsoSet::new(&values).map_err(|e| core_err_in("surfaces", e))?;
+    let composite = styles.len() > 1 || styles.iter().any(|s| s.1 < 1.0);
+    styles.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok((composite, styles))
+}
+
 /// The composite of each ray's crossings, given in the whole walk's order: `counts`
 /// (n,) uint32 crossings per ray, then per crossing `iso` (m,) uint8 (index into
 /// `opacities`) and `rgb` (m, 3) float64 linear colour, `t` (m,) float64. Returns

@@ -41,6 +41,7 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dask::_camera_frames_surface, m)?)?;
     m.add_function(wrap_pyfunction!(dask::_render_result, m)?)?;
     m.add_function(wrap_pyfunction!(dask::_composite, m)?)?;
+    m.add_function(wrap_pyfunction!(dask::_dask_styles, m)?)?;
     m.add_class::<view::PyViewer>()?;
     m.add_function(wrap_pyfunction!(view::_view, m)?)?;
     m.add("FileFormatError", errors::file_format_error(py)?)?;
