@@ -247,8 +247,13 @@ impl PyBlock {
         let given: Option<Vec<Vec<lipvol::window::IsoSide>>> = match given {
             None => None,
             Some((known, above, t_last)) => {
-                let (known, above, t_last) = (known.as_array(), above.as_array(), t_last.as_array());
-                for (a, name) in [(known.shape(), "known"), (above.shape(), "above"), (t_last.shape(), "t_last")] {
+                let (known, above, t_last) =
+                    (known.as_array(), above.as_array(), t_last.as_array());
+                for (a, name) in [
+                    (known.shape(), "known"),
+                    (above.shape(), "above"),
+                    (t_last.shape(), "t_last"),
+                ] {
                     if a != [n, k] {
                         return Err(PyValueError::new_err(format!(
                             "crossings: given {name} must have shape ({n}, {k}), got {a:?}"
@@ -531,7 +536,12 @@ pub fn _composite<'py>(
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     use lipvol::crossing::Flow;
     use lipvol::integrator::{composite_finish, composite_over};
-    let (counts, iso, rgb, t) = (counts.as_array(), iso.as_array(), rgb.as_array(), t.as_array());
+    let (counts, iso, rgb, t) = (
+        counts.as_array(),
+        iso.as_array(),
+        rgb.as_array(),
+        t.as_array(),
+    );
     let m = iso.len();
     let total: u64 = counts.iter().map(|&c| c as u64).sum();
     if total != m as u64 || t.len() != m || rgb.shape() != [m, 3] {
@@ -557,7 +567,8 @@ pub fn _composite<'py>(
         let end = at + c as usize;
         for j in at..end {
             let px = [rgb[[j, 0]], rgb[[j, 1]], rgb[[j, 2]]];
-            if composite_over(&mut color, &mut alpha, opacities[iso[j] as usize], px) == Flow::Stop {
+            if composite_over(&mut color, &mut alpha, opacities[iso[j] as usize], px) == Flow::Stop
+            {
                 break;
             }
         }

@@ -642,9 +642,8 @@ impl Block {
         let n = (width * height) as u64;
         if styles.len() != isos.len()
             || pixels.iter().any(|&p| p >= n)
-            || given.is_some_and(|g| {
-                g.len() != pixels.len() || g.iter().any(|s| s.len() != isos.len())
-            })
+            || given
+                .is_some_and(|g| g.len() != pixels.len() || g.iter().any(|s| s.len() != isos.len()))
         {
             return Err(Error::Invalid(format!(
                 "render_crossings: {} pixels (each below {n}), a style per iso-value ({} for {}), and an entry state per pixel and iso-value",
@@ -721,7 +720,13 @@ impl Block {
         }
         let holds_entry = inside(first);
         let (t_in, t_out) = ray.box_interval(lo, hi);
-        if !holds_entry && t_in > t_out {
+        // A block the ray only touches (`t_in == t_out`: through an edge or corner of its
+        // box, or at the ray's end) holds none of the whole walk's cells: where two axes'
+        // faces are met at one `t`, [`Walker::leave_box`] steps both at once (its exit
+        // and this box's entry are the same formula, `(k - o) / d`), so the cell between
+        // is never solved. Walking it here would solve a cell the whole walk skips and
+        // could report a crossing twice.
+        if !holds_entry && t_in >= t_out {
             return BlockCrossings::off();
         }
         let mut sink = Gather {

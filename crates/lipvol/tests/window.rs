@@ -292,6 +292,55 @@ fn random_cuts(n: [usize; 3], rng: &mut common::Rng) -> [Vec<usize>; 3] {
     })
 }
 
+/// The rays every block test traces on grid `g` cut at `cuts`: random rays, rays along
+/// lattice faces and edges, rays starting inside, axis-parallel rays in the blocks' shared
+/// faces and along their shared edges, and rays aimed at shared edges and corners.
+fn test_rays(g: &Grid, cuts: &[Vec<usize>; 3], rng: &mut common::Rng) -> Vec<Ray> {
+    let dims = g.dims;
+    let mut rays: Vec<Ray> = (0..300).map(|_| common::random_ray(g, rng)).collect();
+    rays.extend(common::face_and_edge_rays(g));
+    rays.extend(common::inside_rays(g, rng, 100));
+    // Axis-parallel rays in the blocks' shared faces and along their shared edges.
+    for a in 0..3 {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for &u in cuts[b].iter().chain([&0]) {
+            for &w in cuts[c].iter().chain([&(dims[c] - 1)]) {
+                for off in [0.0, 0.5] {
+                    let mut p = [0.0; 3];
+                    p[a] = -1.0;
+                    p[b] = u as f64;
+                    p[c] = w as f64 + off;
+                    let mut d = [0.0; 3];
+                    d[a] = 1.0;
+                    let o = g.index_to_world(p);
+                    rays.push(Ray::new(o, d).unwrap());
+                    let mut q = p;
+                    q[a] = dims[a] as f64;
+                    rays.push(Ray::new(g.index_to_world(q), [-d[0], -d[1], -d[2]]).unwrap());
+                }
+            }
+        }
+    }
+    // Rays aimed at the blocks' shared edges and corners (two or three coordinates on
+    // cut planes), from outside and from inside.
+    for _ in 0..120 {
+        let pick = |a: usize, rng: &mut common::Rng| -> f64 {
+            if !cuts[a].is_empty() && rng.unit() < 0.8 {
+                cuts[a][rng.below(cuts[a].len())] as f64
+            } else {
+                rng.range(0.0, (dims[a] - 1) as f64)
+            }
+        };
+        let target = [pick(0, rng), pick(1, rng), pick(2, rng)];
+        let from = common::random_ray(g, rng).origin;
+        let t = g.index_to_world(target);
+        if let Some(r) = Ray::new(from, [t[0] - from[0], t[1] - from[1], t[2] - from[2]]) {
+            rays.push(r);
+        }
+    }
+    rays
+}
+
 /// Every ray's first hit from the blocks' answers ([`window::first_hit`]) against the
 /// whole volume's `dda` and default method, bit for bit, on random volumes (u8 noise,
 /// masks with faces exactly at the threshold, smooth f32 with odd spacing), random block
@@ -325,47 +374,7 @@ fn random_rays_through_random_splits_match() {
             lipvol::with_volume!(&volume, v => blocks_of(v, [&cuts[0], &cuts[1], &cuts[2]]));
         let scene = Scene::new(volume).unwrap();
         let g = *scene.grid();
-        let mut rays: Vec<Ray> = (0..300).map(|_| common::random_ray(&g, &mut rng)).collect();
-        rays.extend(common::face_and_edge_rays(&g));
-        rays.extend(common::inside_rays(&g, &mut rng, 100));
-        // Axis-parallel rays in the blocks' shared faces and along their shared edges.
-        for a in 0..3 {
-            let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-            for &u in cuts[b].iter().chain([&0]) {
-                for &w in cuts[c].iter().chain([&(dims[c] - 1)]) {
-                    for off in [0.0, 0.5] {
-                        let mut p = [0.0; 3];
-                        p[a] = -1.0;
-                        p[b] = u as f64;
-                        p[c] = w as f64 + off;
-                        let mut d = [0.0; 3];
-                        d[a] = 1.0;
-                        let o = g.index_to_world(p);
-                        rays.push(Ray::new(o, d).unwrap());
-                        let mut q = p;
-                        q[a] = dims[a] as f64;
-                        rays.push(Ray::new(g.index_to_world(q), [-d[0], -d[1], -d[2]]).unwrap());
-                    }
-                }
-            }
-        }
-        // Rays aimed at the blocks' shared edges and corners (two or three coordinates on
-        // cut planes), from outside and from inside.
-        for _ in 0..120 {
-            let pick = |a: usize, rng: &mut common::Rng| -> f64 {
-                if !cuts[a].is_empty() && rng.unit() < 0.8 {
-                    cuts[a][rng.below(cuts[a].len())] as f64
-                } else {
-                    rng.range(0.0, (dims[a] - 1) as f64)
-                }
-            };
-            let target = [pick(0, &mut rng), pick(1, &mut rng), pick(2, &mut rng)];
-            let from = common::random_ray(&g, &mut rng).origin;
-            let t = g.index_to_world(target);
-            if let Some(r) = Ray::new(from, [t[0] - from[0], t[1] - from[1], t[2] - from[2]]) {
-                rays.push(r);
-            }
-        }
+        let rays = test_rays(&g, &cuts, &mut rng);
         for &iso in &isos {
             let methods = [Method::Dda, Method::DEFAULT];
             let prepared: Vec<_> = methods
@@ -476,4 +485,143 @@ fn blocks_frame_the_surface_box() {
             );
         }
     }
+}
+
+/// The whole walk's crossings of a composite, from the blocks' parts chained in ray
+/// order: each block after the first walked from the exact state the one before it left
+/// (`lipvol.dask`'s check settles on exactly this). Every ray's crossings (parameter and
+/// iso-value, in order) equal the whole volume's crossings query bit for bit, for `dda`
+/// and the default method, on the random volumes, splits and rays of the first-hit test
+/// (masks whose values 0 and 255 are iso-values meet the surfaces exactly on whole
+/// faces, shared ones among them). And where a block's own guess of its entry state acts
+/// like the true one, its part is the same as when walked from the true one.
+#[test]
+fn composite_crossings_chained_through_blocks_match() {
+    use lipvol::crossing::{AllCrossings, Segment};
+    use lipvol::method::MethodOptions;
+    let mut rng = common::Rng(0x00c0_4b05);
+    let shading = Shading::default();
+    let (mut crossings, mut face, mut guessed_wrong) = (0usize, 0usize, 0usize);
+    for case in 0..12 {
+        let dims = [6 + rng.below(12), 6 + rng.below(12), 6 + rng.below(12)];
+        let (volume, isos): (AnyVolume, Vec<f64>) = match case % 3 {
+            0 => (common::noise_u8(dims, &mut rng), vec![100.0, 128.0, 200.0]),
+            1 => (
+                common::mask_u8(dims, &mut rng, 0.3),
+                vec![0.0, 127.5, 255.0],
+            ),
+            _ => {
+                let g = Grid::new(dims, [0.7, 1.3, 0.9], [-3.1, 2.2, 0.4]).unwrap();
+                let v = AnyVolume::from_fn_f32(g, |i, j, k| {
+                    let (x, y, z) = (i as f32 * 0.43, j as f32 * 0.31, k as f32 * 0.27);
+                    x.sin() * y.cos() + (z * 0.8).sin()
+                });
+                (v, vec![-0.4, 0.2, 0.9])
+            }
+        };
+        let cuts = random_cuts(dims, &mut rng);
+        let blocks =
+            lipvol::with_volume!(&volume, v => blocks_of(v, [&cuts[0], &cuts[1], &cuts[2]]));
+        let scene = Scene::new(volume).unwrap();
+        let g = *scene.grid();
+        let set = lipvol::IsoSet::new(&isos).unwrap();
+        // Opacities too small to stop any walk: every crossing of the ray is compared.
+        let styles: Vec<window::Style> = isos.iter().map(|_| (1e-9, [0.5; 3])).collect();
+        let prepared: Vec<_> = [Method::Dda, Method::DEFAULT]
+            .iter()
+            .map(|&m| {
+                scene
+                    .prepare_set(m, &isos, &MethodOptions::default())
+                    .unwrap()
+            })
+            .collect();
+        for (r, ray) in test_rays(&g, &cuts, &mut rng).iter().enumerate() {
+            let Some(iray) = IndexRay::new(&g, ray) else {
+                continue;
+            };
+            let walk = |b: &Block, given: Option<&[window::IsoSide]>| {
+                b.trace_crossings(&iray, ray.dir, &set, &styles, &shading, given)
+            };
+            let mut parts: Vec<(usize, window::BlockCrossings)> = blocks
+                .iter()
+                .enumerate()
+                .map(|(i, b)| (i, walk(b, None)))
+                .filter(|(_, p)| p.on)
+                .collect();
+            assert_eq!(
+                parts.iter().filter(|(_, p)| p.holds_entry).count(),
+                1,
+                "case {case} ray {r}: one block holds the entry"
+            );
+            parts.sort_by(|a, b| {
+                (!a.1.holds_entry, a.1.t_in, a.1.t_out)
+                    .partial_cmp(&(!b.1.holds_entry, b.1.t_in, b.1.t_out))
+                    .unwrap()
+            });
+            let mut got: Vec<(u64, usize)> = Vec::new();
+            let mut state: Option<Vec<window::IsoSide>> = None;
+            for (i, guess) in parts {
+                let part = match &state {
+                    None => guess,
+                    Some(s) => {
+                        let exact = walk(&blocks[i], Some(s));
+                        let acts = |x: &[window::IsoSide]| -> Vec<(Option<bool>, f64)> {
+                            x.iter()
+                                .map(|&(side, last)| {
+                                    (
+                                        side,
+                                        if last < exact.t_in {
+                                            f64::NEG_INFINITY
+                                        } else {
+                                            last
+                                        },
+                                    )
+                                })
+                                .collect()
+                        };
+                        if acts(&guess.entry) == acts(s) {
+                            assert_eq!(guess.crossings, exact.crossings, "case {case} ray {r}");
+                            // A last crossing before this block acts as none after it too.
+                            assert_eq!(acts(&guess.exit), acts(&exact.exit), "case {case} ray {r}");
+                        } else {
+                            guessed_wrong += 1;
+                        }
+                        exact
+                    }
+                };
+                face += part
+                    .crossings
+                    .iter()
+                    .filter(|c| c.t == part.t_in && !part.holds_entry)
+                    .count();
+                got.extend(part.crossings.iter().map(|c| (c.t.to_bits(), c.iso)));
+                if part.stopped {
+                    break;
+                }
+                state = Some(part.exit);
+            }
+            for p in &prepared {
+                let mut all = AllCrossings::default();
+                p.crossings(&iray, &Segment::WHOLE, &mut all, &mut RayLog::new())
+                    .unwrap();
+                let want: Vec<(u64, usize)> = all
+                    .crossings
+                    .iter()
+                    .map(|c| (c.t.to_bits(), c.iso))
+                    .collect();
+                assert_eq!(
+                    got, want,
+                    "case {case} dims {dims:?} cuts {cuts:?} ray {r} {ray:?} ({})",
+                    p.method
+                );
+            }
+            crossings += got.len();
+        }
+    }
+    assert!(crossings > 10_000, "only {crossings} crossings compared");
+    assert!(face > 0, "no crossing met exactly on a shared face");
+    assert!(
+        guessed_wrong > 0,
+        "no block guessed its entry state wrong: the chain went untested"
+    );
 }
