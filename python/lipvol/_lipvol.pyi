@@ -514,6 +514,19 @@ class _Block:
         pixels: npt.NDArray[np.int64],
         ts: npt.NDArray[np.float64],
     ) -> npt.NDArray[np.uint8]: ...
+    def footprint(self, view: Dict[str, Any], width: int, height: int) -> Tuple[int, int, int, int]: ...
+    def crossings(
+        self,
+        view: Dict[str, Any],
+        width: int,
+        height: int,
+        pixels: npt.NDArray[np.int64],
+        isos: Sequence[float],
+        styles: Sequence[Tuple[float, Tuple[float, float, float]]],
+        given: Optional[
+            Tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_], npt.NDArray[np.float64]]
+        ] = None,
+    ) -> Dict[str, Any]: ...
 
 def _camera_frames_surface(camera: Optional[Camera] = None) -> bool: ...
 def _dask_view(
@@ -529,6 +542,17 @@ def _dask_view(
     surface: Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]] = None,
     iso: float = 0.0,
 ) -> Dict[str, Any]: ...
+def _dask_styles(
+    surfaces: Any, shading: Any = None, color: Any = None
+) -> Tuple[bool, List[Tuple[float, float, Tuple[float, float, float]]]]: ...
+def _composite(
+    counts: npt.NDArray[np.uint32],
+    iso: npt.NDArray[np.uint8],
+    rgb: npt.NDArray[np.float64],
+    t: npt.NDArray[np.float64],
+    opacities: Sequence[float],
+    background: Tuple[int, int, int, int],
+) -> Tuple[npt.NDArray[np.uint8], npt.NDArray[np.float32]]: ...
 def _render_result(
     image: npt.NDArray[np.uint8],
     depth: npt.NDArray[np.float32],

@@ -23,12 +23,17 @@ samples at an integer offset, so the merged depth is the single-volume render's 
 >>> # level's spacing and origin; each Zarr chunk is one block.
 >>> res = lipvol.dask.render("scan.ome.zarr", 0.5, width=1024)     # doctest: +SKIP
 
-What is supported: one opaque surface (``iso`` a number) with the headlight shading
-(``shading``, ``color``, ``background``), any exact ``method`` (they all give this
-image; the blocks walk their own hierarchy). Composites (``surfaces=``), lights, shadows,
-ambient occlusion, clip planes and colour-by are refused with a message: they need rays
-that leave a block and come back, or an order between blocks, which this merge does not
-have yet.
+What is supported: one opaque surface (``iso`` a number) or several composited front to
+back (``surfaces=`` as ``Renderer.render`` takes it, iso-values as numbers), with the
+headlight shading (``shading``, ``color``, ``background``), any exact ``method`` (they all
+give this image; the blocks walk their own hierarchy). For a composite each block returns
+its crossings, shaded, and the crossings query's state where its walk starts and ends;
+the client puts each pixel's segments in ray order, re-walks the blocks that guessed
+their entry state wrong, and composites with the integrator's own arithmetic, so the
+image and depth are ``Renderer.render``'s bit for bit (the notes above
+``_render_composite`` give the argument). Lights, shadows, ambient occlusion, clip planes
+and colour-by are refused with a message: they need rays that leave a block and come
+back.
 """
 
 from __future__ import annotations
@@ -368,15 +373,21 @@ def render(
     store: see below) on a Dask cluster; returns a ``RenderResult`` whose ``depth`` and ``image`` are exactly those of
     ``Renderer(Volume.from_numpy(array, spacing, origin)).render(iso, camera, width,
     height, **options)`` (``work`` is the samples the blocks took, summed over them;
-    ``stats`` has the blocks' build and render times).
+    ``stats`` has the blocks' build and render times). ``surfaces=[...]`` instead of
+    ``iso`` (items an iso-value, ``(iso, color, opacity)`` or a dict, as in
+    ``Renderer.render``) composites several surfaces front to back, with the same image
+    and depth as ``Renderer.render(surfaces=...)`` bit for bit (one opaque surface is the
+    plain image in its colour); its ``stats`` add ``segments`` (block-ray pairs),
+    ``crossings``, ``composited_crossings``, ``entry_rounds`` and ``rewalked_segments``
+    (the blocks walked again from the state the block before them left).
 
     ``client``: a ``distributed.Client`` (default: the current one; without any, the
     blocks are built and rendered in this process). Each chunk of ``array`` is one block,
     built once on a worker and kept there: later calls with the same array (same
     ``array.name``), spacing and origin, whatever the camera or ``iso``, build nothing
     (``builds()`` counts). ``release()`` drops them. ``options``: ``method`` (an exact
-    method; all give this image), ``shading``, ``color``, ``background`` as in
-    ``Renderer.render``.
+    method; all give this image), ``shading``, ``color``, ``background``, ``surfaces`` as
+    in ``Renderer.render``.
 
     ``array`` may instead be a Zarr array or OME-Zarr image: a path (or a zarr-python
     array, group or store), opened as ``lipvol.open_zarr`` opens it but lazily

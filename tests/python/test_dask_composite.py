@@ -86,6 +86,17 @@ def test_composite_without_cluster():
         ldask.release(arr)
 
 
+def test_readme_example():
+    z, y, x = np.mgrid[-1:1:96j, -1:1:96j, -1:1:96j]
+    blob = (np.sin(4 * x) + np.sin(5 * y) + np.sin(6 * z) + 3 * (x * x + y * y + z * z)).astype(np.float32)
+    glass = [(1.0, "#3060ff", 0.4), (2.0, "#ff8000", 0.8)]
+    arr = da.from_array(blob, chunks=48)
+    res = ldask.render(arr, surfaces=glass, width=96, height=96, client=None)
+    want = lipvol.Renderer(lipvol.Volume.from_numpy(blob)).render(surfaces=glass, width=96, height=96)
+    assert_same(res, want)
+    ldask.release(arr)
+
+
 def test_face_crossings_without_cluster():
     vol = face_volume()
     arr = da.from_array(vol, chunks=FACE_CHUNKS)

@@ -40,6 +40,31 @@
 //! (its exit) or after it (its entry), whichever the whole walk reports it in, and both
 //! blocks hold those cells; both may report it, and then with the same `t`.
 //!
+//! **Composites** ([`Block::trace_crossings`]). A composite needs every crossing of every
+//! iso-value in order, each exactly once, and the crossings query's per-ray state is more
+//! than a side: per iso-value the side *and* the last crossing `t_last` (a crossing at
+//! `t <= t_last` is suppressed; a cell holding `t_last` is searched from the end of its
+//! piece, without the entry test). That state changes only in solved cells, so at a
+//! block's first cell it is exactly where the previous block's walk left it
+//! ([`BlockCrossings::exit`]). A block walked from that state (`Tracker::with_states`)
+//! solves each of its cells with the whole walk's cubic and the whole walk's state, so it
+//! reports what the whole walk reports in its cells and nothing else. In particular a
+//! crossing exactly on a shared face is counted once, by the block of the cell the whole
+//! walk reports it in: in the cell before the face (its last piece end, `F = 0` there or a
+//! sign change at `s_n`) it is that block's, and the next block, given `t_last = t` with
+//! `t >= t_in` of its first cell, takes the branch that skips its entry test, as the whole
+//! walk does; otherwise it is the entry test of the cell after the face, in the next block,
+//! which sees the side the previous block left. The block holding the ray's first cell reads
+//! the start sample (a value met exactly there is a crossing at `t_min`, as in
+//! `Tracker::begin`). The others do not know their state until the block before them has
+//! run: each first guesses it from the field at its entry point (right unless a surface
+//! meets the face), and `lipvol.dask` chains the blocks in ray order and re-walks each whose
+//! guess does not act like the previous block's exit (a `t_last` before the block's box
+//! entry acts as none: every cell of the block starts at or after it). Blocks the ray only
+//! touches (`t_in == t_out`) hold none of the whole walk's cells (see the code) and are off
+//! the ray. `tests/window.rs` chains random splits and compares every ray's crossings with
+//! the whole volume's query, bit for bit.
+//!
 //! **Colour.** The shading gradient at the hit (central differences at the 8 corners of
 //! the cell holding it) reads samples up to two beyond the cell, so a block stores a halo
 //! of two samples past its cells (clipped to the volume) and shades in whole-grid
@@ -533,7 +558,7 @@ impl Block {
 }
 
 /// The crossings query's state for one iso-value at a point of a ray, as
-/// [`Tracker::states`] hands it on: the side (`Some(true)` above; `None` until known after
+/// `Tracker::states` hands it on: the side (`Some(true)` above; `None` until known after
 /// an on-surface start) and the last crossing (crossings are reported only after it).
 pub type IsoSide = (Option<bool>, f64);
 
