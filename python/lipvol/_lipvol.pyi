@@ -544,7 +544,7 @@ def _dask_view(
 ) -> Dict[str, Any]: ...
 def _dask_styles(
     surfaces: Any, shading: Any = None, color: Any = None
-) -> Tuple[bool, List[Tuple[float, float, Tuple[float, float, float]]]]: ...
+) -> Tuple[bool, List[Tuple[float, float, Tuple[float, float, float]]], List[float]]: ...
 def _composite(
     counts: npt.NDArray[np.uint32],
     iso: npt.NDArray[np.uint8],
@@ -563,4 +563,5 @@ def _render_result(
     width: int,
     height: int,
     interval: Tuple[float, float],
+    isos: Optional[Sequence[float]] = None,
 ) -> RenderResult: ...

@@ -452,10 +452,10 @@ def render(
     if surfaces is not None:
         if iso is not None:
             raise ValueError("lipvol.dask.render: give iso for one surface or surfaces for each, not both")
-        composite, styles = _lipvol._dask_styles(surfaces, options.get("shading"), options.get("color"))
+        composite, styles, isos = _lipvol._dask_styles(surfaces, options.get("shading"), options.get("color"))
         # The first surface frames the default view and names the result, as in
         # Renderer.render; one opaque surface is the plain first-hit image in its colour.
-        iso = float(_lipvol._dask_styles(list(surfaces)[:1])[1][0][0])
+        iso = isos[0]
         if not composite:
             plain = _lipvol._dask_styles([iso], options.get("shading"), options.get("color"))[1][0][2]
             if tuple(styles[0][2]) != tuple(plain):
@@ -545,7 +545,7 @@ def render(
             "render_ms": 1e3 * (finished - started),
         }
         return _lipvol._render_result(
-            image, depth, work, stats, iso, method, width, height, (started, finished)
+            image, depth, work, stats, iso, method, width, height, (started, finished), isos
         )
     index = {k: i for i, k in enumerate(keys)}
     parts = [

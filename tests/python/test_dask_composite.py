@@ -35,6 +35,7 @@ def single(array, camera, w, h, **kw):
 
 def assert_same(got, want, min_hits=20):
     assert got.depth.dtype == np.float32 and got.depth.shape == want.depth.shape
+    assert got.isos == want.isos and got.iso == want.iso
     hits = np.isfinite(want.depth).sum()
     assert hits > want.depth.size // min_hits, f"only {hits} hits: the test would test nothing"
     assert np.array_equal(np.isfinite(got.depth), np.isfinite(want.depth)), "hit masks differ"

@@ -296,7 +296,9 @@ impl PyBlock {
         let mut t_out = Vec::with_capacity(n);
         let mut counts = Vec::with_capacity(n);
         let mut work = Vec::with_capacity(n);
-        let mut state = [(); 6].map(|_| Vec::with_capacity(n * k));
+        // Per end (entry, exit): known and above flags, and t_last, (n, k) each.
+        let mut flags = [(); 4].map(|_| Vec::<u8>::with_capacity(n * k));
+        let mut lasts = [(); 2].map(|_| Vec::<f64>::with_capacity(n * k));
         let (mut t, mut iso, mut rgb) = (Vec::new(), Vec::new(), Vec::new());
         for (r, samples) in &found {
             on.push(r.on as u8);
@@ -307,11 +309,12 @@ impl PyBlock {
             counts.push(r.crossings.len() as u32);
             work.push(*samples);
             for j in 0..k {
-                for (which, side) in [(0, &r.entry), (3, &r.exit)] {
+                for (end, side) in [&r.entry, &r.exit].into_iter().enumerate() {
+                    // A block off the ray reports no state: unknown, no last crossing.
                     let (above, last) = side.get(j).copied().unwrap_or((None, f64::NEG_INFINITY));
-                    state[which].push(above.is_some() as u8 as f64);
-                    state[which + 1].push(above.unwrap_or(false) as u8 as f64);
-                    state[which + 2].push(last);
+                    flags[2 * end].push(above.is_some() as u8);
+                    flags[2 * end + 1].push(above.unwrap_or(false) as u8);
+                    lasts[end].push(last);
                 }
             }
             for c in &r.crossings {
@@ -329,16 +332,13 @@ impl PyBlock {
         d.set_item("t_out", PyArray1::from_vec(py, t_out))?;
         d.set_item("counts", PyArray1::from_vec(py, counts))?;
         d.set_item("work", PyArray1::from_vec(py, work))?;
-        let [ek, ea, el, xk, xa, xl] = state;
-        let flags = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
-            let v: Vec<u8> = v.into_iter().map(|x| x as u8).collect();
-            Ok(PyArray1::from_vec(py, v).reshape([n, k])?.into_any())
-        };
-        d.set_item("entry_known", flags(ek)?)?;
-        d.set_item("entry_above", flags(ea)?)?;
+        let [ek, ea, xk, xa] = flags;
+        let [el, xl] = lasts;
+        d.set_item("entry_known", PyArray1::from_vec(py, ek).reshape([n, k])?)?;
+        d.set_item("entry_above", PyArray1::from_vec(py, ea).reshape([n, k])?)?;
         d.set_item("entry_t_last", PyArray1::from_vec(py, el).reshape([n, k])?)?;
-        d.set_item("exit_known", flags(xk)?)?;
-        d.set_item("exit_above", flags(xa)?)?;
+        d.set_item("exit_known", PyArray1::from_vec(py, xk).reshape([n, k])?)?;
+        d.set_item("exit_above", PyArray1::from_vec(py, xa).reshape([n, k])?)?;
         d.set_item("exit_t_last", PyArray1::from_vec(py, xl).reshape([n, k])?)?;
         d.set_item("t", PyArray1::from_vec(py, t))?;
         d.set_item("iso", PyArray1::from_vec(py, iso))?;
@@ -478,17 +478,18 @@ pub fn _dask_view<'py>(
 
 /// `surfaces=` of `lipvol.dask.render`, as `Renderer.render` reads it (each item an
 /// iso-value, `(iso, color, opacity)` or a dict; numbers only: percentiles need the whole
-/// histogram): `(composite, styles)` with `styles` one `(iso, opacity, (r, g, b))` per
+/// histogram): `(composite, styles, isos)` with `styles` one `(iso, opacity, (r, g, b))` per
 /// surface, ascending by iso-value, the colour linear 0..1 (default: the shading's base
-/// after `color`), and `composite` whether they are composited (several surfaces, or one
-/// not opaque: `lipvol::integrator::Look`'s rule).
+/// after `color`), `composite` whether they are composited (several surfaces, or one
+/// not opaque: `lipvol::integrator::Look`'s rule), and `isos` the iso-values in the order
+/// given (the first frames the default view, as in `Renderer.render`).
 #[pyfunction]
 #[pyo3(signature = (surfaces, shading=None, color=None))]
 pub fn _dask_styles(
     surfaces: &Bound<'_, PyAny>,
     shading: Option<&Bound<'_, PyAny>>,
     color: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(bool, Vec<(f64, f64, [f64; 3])>)> {
+) -> PyResult<(bool, Vec<(f64, f64, [f64; 3])>, Vec<f64>)> {
     let mut base = shading_arg(shading)?.base;
     if let Some(c) = color.filter(|c| !c.is_none()) {
         base = lipvol::color::unit_rgb(args::color(c, "color")?);
@@ -514,7 +515,7 @@ pub fn _dask_styles(
     lipvol::IsoSet::new(&values).map_err(|e| core_err_in("surfaces", e))?;
     let composite = styles.len() > 1 || styles.iter().any(|s| s.1 < 1.0);
     styles.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok((composite, styles))
+    Ok((composite, styles, values))
 }
 
 /// The composite of each ray's crossings, given in the whole walk's order: `counts`
@@ -589,8 +590,10 @@ pub fn _composite<'py>(
 }
 
 /// A `RenderResult` from merged arrays: `image` (h, w, 4) uint8, `depth` (h, w) float32,
-/// `work` (h, w) uint32, `stats` a dict.
+/// `work` (h, w) uint32, `stats` a dict; `isos` every surface's iso-value in the order
+/// given (default `[iso]`).
 #[pyfunction]
+#[pyo3(signature = (image, depth, work, stats, iso, method, width, height, interval, isos=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _render_result(
     py: Python<'_>,
@@ -603,6 +606,7 @@ pub fn _render_result(
     width: usize,
     height: usize,
     interval: (f64, f64),
+    isos: Option<Vec<f64>>,
 ) -> PyResult<PyRenderResult> {
     let method = args::method(Some(method))?;
     let check = |a: &Py<PyAny>, shape: &[usize], dtype: &str, name: &str| -> PyResult<()> {
@@ -619,7 +623,7 @@ pub fn _render_result(
     check(&image, &[height, width, 4], "uint8", "image")?;
     check(&depth, &[height, width], "float32", "depth")?;
     check(&work, &[height, width], "uint32", "work")?;
-    Ok(PyRenderResult::from_parts(
+    let mut result = PyRenderResult::from_parts(
         image,
         depth,
         work,
@@ -628,5 +632,9 @@ pub fn _render_result(
         method.name(),
         (width, height),
         interval,
-    ))
+    );
+    if let Some(isos) = isos {
+        result.isos = isos;
+    }
+    Ok(result)
 }

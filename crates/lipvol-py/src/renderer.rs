@@ -735,7 +735,7 @@ pub struct PyRenderResult {
     work: Py<PyAny>,
     stats: Py<PyDict>,
     iso: f64,
-    isos: Vec<f64>,
+    pub(crate) isos: Vec<f64>,
     method: &'static str,
     width: usize,
     height: usize,
