@@ -476,6 +476,9 @@ pub fn _dask_view<'py>(
     Ok(d)
 }
 
+/// One surface of `_dask_styles`: iso-value, opacity, linear colour.
+type SurfaceStyle = (f64, f64, [f64; 3]);
+
 /// `surfaces=` of `lipvol.dask.render`, as `Renderer.render` reads it (each item an
 /// iso-value, `(iso, color, opacity)` or a dict; numbers only: percentiles need the whole
 /// histogram): `(composite, styles, isos)` with `styles` one `(iso, opacity, (r, g, b))` per
@@ -489,7 +492,7 @@ pub fn _dask_styles(
     surfaces: &Bound<'_, PyAny>,
     shading: Option<&Bound<'_, PyAny>>,
     color: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(bool, Vec<(f64, f64, [f64; 3])>, Vec<f64>)> {
+) -> PyResult<(bool, Vec<SurfaceStyle>, Vec<f64>)> {
     let mut base = shading_arg(shading)?.base;
     if let Some(c) = color.filter(|c| !c.is_none()) {
         base = lipvol::color::unit_rgb(args::color(c, "color")?);
