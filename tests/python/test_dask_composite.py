@@ -87,6 +87,23 @@ def test_composite_without_cluster():
         ldask.release(arr)
 
 
+def test_spacing_origin_methods_background_and_u16_without_cluster():
+    cam = lipvol.Camera.orbit(azimuth=30, elevation=-20, distance=80.0)
+    vol16 = VOL.astype(np.uint16) * 200
+    for vol, surfaces, spacing, origin, method in (
+        (VOL, NESTED, (0.8, 1.3, 1.1), (-5.0, 2.0, 7.5), "dda"),
+        (vol16, [(12000, None, 0.4), (30000, "#00ffff", 0.7)], (1.0, 1.0, 2.0), None, "minmax"),
+    ):
+        arr = da.from_array(vol, chunks=(9, 14, 11))
+        kw = dict(surfaces=surfaces, method=method, background=(10, 20, 30, 255))
+        got = ldask.render(arr, camera=cam, width=56, height=48, client=None, spacing=spacing, origin=origin, **kw)
+        want = lipvol.Renderer(lipvol.Volume.from_numpy(vol, spacing=spacing, origin=origin)).render(
+            camera=cam, width=56, height=48, **kw
+        )
+        assert_same(got, want)
+        ldask.release(arr)
+
+
 def test_readme_example():
     z, y, x = np.mgrid[-1:1:96j, -1:1:96j, -1:1:96j]
     blob = (np.sin(4 * x) + np.sin(5 * y) + np.sin(6 * z) + 3 * (x * x + y * y + z * z)).astype(np.float32)
