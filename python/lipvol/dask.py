@@ -737,12 +737,14 @@ def _states_differ(known_a, above_a, last_a, known_b, above_b, last_b, t_in):
     return (side | (la != lb)).any(axis=1)
 
 
-def _check_records(rec):
+def _check_records(rec, order=None):
     """The ray order of the records, which ones count (no block before them on the ray
     stopped), and the records whose entry state is not the exit of the one before:
     ``(order, live, wrong, expected)`` with ``expected`` the (known, above, t_last) each
-    wrong record should have started from."""
-    order = _record_order(rec)
+    wrong record should have started from. ``order``: the ray order when known (a
+    re-walk keeps every record's place, ``_replace_records``)."""
+    if order is None:
+        order = _record_order(rec)
     pix = rec["pixel"][order]
     first = np.ones(len(order), bool)
     first[1:] = pix[1:] != pix[:-1]
@@ -777,15 +779,31 @@ def _check_records(rec):
     return order, live, wrong, expected
 
 
-def _drop_records(rec, drop):
-    keep = np.ones(len(rec["pixel"]), bool)
-    keep[drop] = False
-    ckeep = np.repeat(keep, rec["counts"].astype(np.int64))
+def _replace_records(rec, rows, fresh):
+    """``rec`` with records ``rows`` replaced by ``fresh`` (their re-walks: the same
+    blocks and pixels, so each keeps its place in the ray order; only its state and
+    crossings change)."""
+    mine = np.lexsort((rec["pixel"][rows], rec["block"][rows]))
+    theirs = np.lexsort((fresh["pixel"], fresh["block"]))
+    dst, src = rows[mine], theirs
+    if not (
+        np.array_equal(rec["block"][dst], fresh["block"][src])
+        and np.array_equal(rec["pixel"][dst], fresh["pixel"][src])
+    ):  # pragma: no cover - a re-walk answers for the rays it was given
+        raise RuntimeError("lipvol.dask: a re-walk did not answer for its rays (a bug: please report it)")
     out = dict(rec)
+    old_counts = rec["counts"].astype(np.int64)
+    fresh_counts = fresh["counts"].astype(np.int64)
+    # Where each record's crossings start in [rec's crossings, fresh's crossings].
+    starts = np.cumsum(old_counts) - old_counts
+    starts[dst] = len(rec["t"]) + (np.cumsum(fresh_counts) - fresh_counts)[src]
     for f in _REC_FIELDS:
-        out[f] = rec[f][keep]
+        out[f] = rec[f].copy()
+        out[f][dst] = fresh[f][src]
+    counts = out["counts"].astype(np.int64)
+    idx = np.repeat(starts, counts) + (np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts))
     for f in _CROSS_FIELDS:
-        out[f] = rec[f][ckeep]
+        out[f] = np.concatenate([rec[f], fresh[f]])[idx]
     return out
 
 
@@ -837,8 +855,9 @@ def _render_composite(keys, home, by_worker, view, width, height, styles, submit
         rec = _tree(parts, lambda a, b: client.submit(_concat_pair, a, b, pure=False)).result()
     first_walk = {f: list(rec[f]) for f in ("block_seconds", "block_cpu_seconds", "block_pixels")}
     rounds = rewalked = 0
+    order = None
     while True:
-        order, live, wrong, expected = _check_records(rec)
+        order, live, wrong, expected = _check_records(rec, order)
         if len(wrong) == 0:
             break
         rounds += 1
@@ -855,7 +874,7 @@ def _render_composite(keys, home, by_worker, view, width, height, styles, submit
         fresh = [submit(_recross_blocks, items, view, width, height, isos, block_styles, at=w) for w, items in jobs.items()]
         if client is not None:
             fresh = client.gather(fresh)
-        rec = _concat_records([_drop_records(rec, wrong)] + fresh)
+        rec = _replace_records(rec, wrong, _concat_records(fresh))
     bg = view["shading"][5]
     image, depth, work, composited = _composite_records(
         rec, order, live, width, height, bg, [s[1] for s in styles]

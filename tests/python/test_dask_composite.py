@@ -137,8 +137,8 @@ def test_without_the_entry_check_face_crossings_count_twice(monkeypatch):
     want = single(vol, cam, 48, 40, surfaces=FACE_SURFACES)
     real = ldask._check_records
 
-    def trusting(rec):
-        order, live, wrong, expected = real(rec)
+    def trusting(rec, order=None):
+        order, live, wrong, expected = real(rec, order)
         return order, live, wrong[:0], tuple(e[:0] for e in expected)
 
     monkeypatch.setattr(ldask, "_check_records", trusting)
