@@ -254,13 +254,16 @@ impl Look {
         self.surfaces.len() > 1 || self.surfaces.iter().any(|s| s.opacity < 1.0)
     }
 
-    /// The original renderer's look: one opaque surface, headlight, one sample.
+    /// The original renderer's look: one opaque surface in the shading's base colour,
+    /// headlight, one sample. (A surface given its own colour is drawn by the general
+    /// path, which reads the surface's style.)
     pub fn is_plain(&self) -> bool {
         self.light == Light::Headlight
             && self.spp == 1
             && !self.needs_crossings()
             && self.clip.is_empty()
             && self.color.is_none()
+            && self.surfaces.iter().all(|s| s.color == self.shading.base)
     }
 
     fn needs_crossings(&self) -> bool {

@@ -31,6 +31,65 @@ fn headlight(s: &Shading, base: [f64; 3], c: f64) -> [f64; 3] {
     })
 }
 
+/// One opaque surface given its own colour is drawn in that colour, exactly as the plain
+/// look draws a shading of that base colour (it was once drawn in the shading's base).
+#[test]
+fn one_opaque_surface_is_drawn_in_its_own_colour() {
+    let (vol, _) = distance_sphere(33);
+    let scene = Scene::new(vol).unwrap();
+    let cam = Camera::orbit(
+        scene.grid(),
+        30.0,
+        20.0,
+        None,
+        Projection::Perspective { fov_deg: 30.0 },
+    )
+    .unwrap();
+    let red = [0.9, 0.1, 0.05];
+    let styled = Look::styled(
+        Shading::default(),
+        &[(10.0, Some(red), 1.0)],
+        Light::Headlight,
+        false,
+        None,
+        1,
+    );
+    let plain_red = Look {
+        surfaces: vec![SurfaceStyle {
+            iso: 10.0,
+            color: red,
+            opacity: 1.0,
+        }],
+        ..Look::headlight(Shading {
+            base: red,
+            ..Shading::default()
+        })
+    };
+    let default_base = Look::styled(
+        Shading::default(),
+        &[(10.0, None, 1.0)],
+        Light::Headlight,
+        false,
+        None,
+        1,
+    );
+    assert!(!styled.is_plain() && plain_red.is_plain() && default_base.is_plain());
+    for m in [Method::Dda, Method::LipschitzPlus] {
+        let got = draw(&scene, m, &styled, &cam, 48, 40);
+        assert_eq!(
+            got.rgba,
+            draw(&scene, m, &plain_red, &cam, 48, 40).rgba,
+            "{m:?}"
+        );
+        assert_ne!(
+            got.rgba,
+            draw(&scene, m, &default_base, &cam, 48, 40).rgba,
+            "{m:?}"
+        );
+        assert!(got.depth.iter().any(|d| d.is_finite()));
+    }
+}
+
 #[test]
 fn nested_spheres_composite_front_to_back() {
     let (vol, c) = distance_sphere(41);
