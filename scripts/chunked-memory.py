@@ -49,6 +49,7 @@ cam = lipvol.Camera.orbit(azimuth=-40, elevation=25)
 t0 = time.perf_counter()
 if args["mode"] == "chunked":
     r = lipvol.ChunkedRenderer(arr, args["max_memory"], block=args["block"])
+    r._skip_hit_pixels = args.get("skip", True)
     out["blocks"] = r.blocks
     frames = []
     for iso in args["isos"]:
@@ -58,7 +59,9 @@ if args["mode"] == "chunked":
         frames.append({"iso": iso, "seconds": time.perf_counter() - t, "loads": s["loads"],
                        "evictions": s["evictions"], "cache_hits": s["cache_hits"],
                        "chunk_reads": s["chunk_reads"],
-                       "load_ms": s["load_ms"], "blocks_rendered": s["blocks_rendered"]})
+                       "load_ms": s["load_ms"], "blocks_rendered": s["blocks_rendered"],
+                       "blocks_skipped": s["blocks_skipped"], "pixels_traced": s["pixels_traced"],
+                       "pixels_skipped": s["pixels_skipped"], "samples": s["samples"]})
     out["frames"] = frames
     out["cache"] = r.cache_info()
 elif args["mode"] == "memory":
@@ -90,6 +93,8 @@ def main():
     ap.add_argument("--iso", type=float, nargs="+", default=[1.5, 2.5])
     ap.add_argument("--dir", default="/tmp/lipvol-chunked-bench")
     ap.add_argument("--compare", action="store_true", help="also render in memory and compare")
+    ap.add_argument("--no-skip-too", action="store_true",
+                    help="also run ChunkedRenderer with every block tracing its whole footprint (no skip of pixels already hit)")
     a = ap.parse_args()
 
     import zarr
@@ -119,6 +124,8 @@ def main():
     report = {"store": store, "samples_mib": nbytes / 2**20, "max_memory": a.max_memory, "image": a.size,
               "chunk": a.chunk, "block": a.block, "cpus": os.cpu_count()}
     report["chunked"] = run("chunked", save=os.path.join(a.dir, "chunked.npz") if a.compare else None)
+    if a.no_skip_too:
+        report["chunked_no_skip"] = run("chunked", skip=False)
     if a.compare:
         import numpy as np
 

@@ -7,9 +7,11 @@ with a hierarchy of their own), and a frame merges them exactly as ``lipvol.dask
 does, through the same functions (``dask._render_part``, ``dask._fold``,
 ``dask._kept_hits``): per pixel the entry side comes from the block holding the ray's
 entry and the hit is the least over the blocks for that side, which is the whole volume's
-first hit (``lipvol::window`` proves it). The merge is order-independent, so the blocks are
-taken in the order that reads least: the ones already held first, then the others in
-storage order.
+first hit (``lipvol::window`` proves it). The merge is order-independent; the blocks are
+taken nearest the camera first, and each traces only the pixels whose merged hit on the
+known entry side is still beyond its box's entry (``lipvol::window::entry_bounds`` proves
+that skipping the others changes no depth, owner or colour); a block left with no pixel
+to trace is not read at all.
 
 **Colour without a second pass.** ``lipvol.dask`` colours each kept hit after the merge,
 by the block that found it (``owner``); here that block may have been evicted by then.
@@ -275,6 +277,9 @@ class ChunkedRenderer:
         }
         self._peak = 0
         self._lock = threading.RLock()
+        # Trace only the pixels a nearer block has not already hit in front of this one
+        # (`_render`); False: every block traces its whole footprint (the tests compare).
+        self._skip_hit_pixels = True
 
     # -- the cache ------------------------------------------------------------------------
 
@@ -507,19 +512,52 @@ class ChunkedRenderer:
             for i, (_, _, lo, hi) in enumerate(self._boxes)
             if _lipvol._block_footprint(view, dims, spacing, origin, lo, hi, width, height) is not None
         ]
-        # Held blocks first (no read), then the others in storage order (x fastest), so
-        # that a block's neighbours, whose halos reach into the same source chunks, are
-        # read while those chunks are still held. (Nearest first would only pay with a
-        # skip of pixels already hit, which this renderer does not do.)
-        on_image = set(visible)
-        held = [i for i in self._held_blocks() if i in on_image]
-        order = held + sorted(on_image - set(held))
+        if self._skip_hit_pixels:
+            # Nearest first (`lipvol::window::near_key`), so that the pixels a block would
+            # only hit behind what nearer blocks already hit are skipped (below).
+            near = {i: _lipvol._block_near(view, dims, spacing, origin, *self._boxes[i][2:]) for i in visible}
+            order = sorted(visible, key=lambda i: (near[i], i))
+        else:
+            # Held blocks first (no read), then the others in storage order (x fastest),
+            # so that a block's neighbours, whose halos reach into the same source
+            # chunks, are read while those chunks are still held.
+            on_image = set(visible)
+            held = [i for i in self._held_blocks() if i in on_image]
+            order = held + sorted(on_image - set(held))
 
         acc = _dask._empty([{"x0": 0, "y0": 0, "w": width, "h": height}])
         rgba = np.zeros((2, height * width, 4), np.uint8)
+        traced, skipped, unread = [], [], 0
         for i in order:
+            skip = None
+            if self._skip_hit_pixels:
+                # Skip a pixel where the entry side is known and its merged hit t* is
+                # already <= the block box's entry t_in: this block's hits there are all
+                # >= t_in (it is not the entry block: that one reported the side), and
+                # `_fold` keeps the hit and owner on ties, so the merged entry, hit and
+                # owner (hence colour) are those without skipping
+                # (`lipvol::window::entry_bounds` states the proof).
+                _, _, lo, hi = self._boxes[i]
+                x0, y0, w, h, bound = _lipvol._block_entry_bounds(view, dims, spacing, origin, lo, hi, width, height)
+                entry = acc["entry"][y0 : y0 + h, x0 : x0 + w]
+                side = np.maximum(entry.astype(np.intp) - 1, 0)
+                best = np.take_along_axis(acc["hit"][:, y0 : y0 + h, x0 : x0 + w], side[None], axis=0)[0]
+                skip = (entry > 0) & (best <= bound)
+                n_skip = int(skip.sum())
+                if n_skip == w * h:
+                    # Nothing left to trace: the block is neither read nor rendered.
+                    skipped.append(n_skip)
+                    traced.append(0)
+                    unread += 1
+                    continue
             blk = self._load(i, reserve)
-            part = _dask._render_part(blk, i, view, width, height, iso)
+            part = _dask._render_part(blk, i, view, width, height, iso, skip=skip)
+            if skip is not None:
+                skipped.append(n_skip)
+                traced.append(part["w"] * part["h"] - n_skip)
+            else:
+                skipped.append(0)
+                traced.append(part["w"] * part["h"])
             _dask._fold(acc, part)
             if part["w"] * part["h"] == 0:
                 continue
@@ -552,7 +590,12 @@ class ChunkedRenderer:
             "hit_rays": int(found.sum()),
             "samples": int(work.sum(dtype=np.uint64)),
             "blocks": len(self._boxes),
-            "blocks_rendered": len(order),
+            "blocks_rendered": len(order) - unread,
+            "blocks_skipped": unread,
+            "block_pixels_traced": traced,
+            "block_pixels_skipped": skipped,
+            "pixels_traced": sum(traced),
+            "pixels_skipped": sum(skipped),
             "loads": self._counts["loads"] - before["loads"],
             "evictions": self._counts["evictions"] - before["evictions"],
             "cache_hits": self._counts["hits"] - before["hits"],

@@ -505,7 +505,13 @@ class _Block:
     def surface_cells(self, iso: float) -> Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]]: ...
     def surface_ranges(self) -> "_SurfaceRanges": ...
     def render(
-        self, view: Dict[str, Any], width: int, height: int, iso: float, shade: bool = True
+        self,
+        view: Dict[str, Any],
+        width: int,
+        height: int,
+        iso: float,
+        shade: bool = True,
+        skip: Optional[npt.NDArray[np.bool_]] = None,
     ) -> Dict[str, Any]: ...
     def shade(
         self,
@@ -549,6 +555,24 @@ def _block_memory(
     """``(held, peak, ranges)`` bytes of a block storing ``stored_dims`` samples (x, y, z)
     of ``dtype`` and owning cells ``lo..hi``: ``_Block.memory_bytes`` once built, the most
     its build holds, and its ``_SurfaceRanges``."""
+def _block_entry_bounds(
+    view: Dict[str, Any],
+    dims: Tuple[int, int, int],
+    spacing: Tuple[float, float, float],
+    origin: Tuple[float, float, float],
+    lo: Tuple[int, int, int],
+    hi: Tuple[int, int, int],
+    width: int,
+    height: int,
+) -> Optional[Tuple[int, int, int, int, npt.NDArray[np.float64]]]: ...
+def _block_near(
+    view: Dict[str, Any],
+    dims: Tuple[int, int, int],
+    spacing: Tuple[float, float, float],
+    origin: Tuple[float, float, float],
+    lo: Tuple[int, int, int],
+    hi: Tuple[int, int, int],
+) -> float: ...
 def _block_footprint(
     view: Dict[str, Any],
     dims: Tuple[int, int, int],

@@ -117,13 +117,19 @@ def _render_block(key, index, view, width, height, iso):
     return _render_part(_held(key), index, view, width, height, iso)
 
 
-def _render_part(blk, index, view, width, height, iso):
+def _render_part(blk, index, view, width, height, iso, skip=None):
     """Block ``blk`` (number ``index``)'s partial image of a frame, as ``_fold`` merges it
-    (here and in ``lipvol.ChunkedRenderer``, python/lipvol/_chunked.py)."""
+    (here and in ``lipvol.ChunkedRenderer``, python/lipvol/_chunked.py). ``skip`` (bool,
+    the footprint's (h, w)): pixels not traced, reported as misses (``_chunked.py`` skips
+    those a nearer block already hit: ``lipvol::window::entry_bounds`` says why that is
+    exact)."""
     cpu = time.process_time()
     # Depths and sides only: colours are computed after the merge, for the one hit each
     # pixel keeps (`_shade_blocks`), not for every block's hit on both sides.
-    part = blk.render(view, width, height, iso, shade=False)
+    if skip is None:
+        part = blk.render(view, width, height, iso, shade=False)
+    else:
+        part = blk.render(view, width, height, iso, shade=False, skip=skip)
     del part["rgba"]
     part["owner"] = np.full((2, part["h"], part["w"]), index, np.int32)
     # CPU seconds of this process (all its render threads): what the block cost,

@@ -367,3 +367,76 @@ def test_random_volumes_blocks_cameras_and_caches(seed):
         hits += int(np.isfinite(want.depth).sum())
     assert hits > w * h // 10, "too few hits: the test would test little"
     assert r.cache_info()["peak_bytes"] <= r.cache_info()["max_memory"]
+
+
+def _both(vol, block, iso, cam, w, h, **kw):
+    """The frame with the skip of pixels a nearer block already hit, and without it."""
+    on = lipvol.ChunkedRenderer(vol, BIG, block=block, **kw)
+    off = lipvol.ChunkedRenderer(vol, BIG, block=block, **kw)
+    off._skip_hit_pixels = False
+    return on.render(iso, camera=cam, width=w, height=h), off.render(iso, camera=cam, width=w, height=h)
+
+
+def assert_bits(got, want, what):
+    assert np.array_equal(got.depth.view(np.uint32), want.depth.view(np.uint32)), f"{what}: depths differ"
+    assert np.array_equal(got.image, want.image), f"{what}: colours differ"
+
+
+def test_pixels_hit_by_nearer_blocks_are_skipped():
+    # A solid ball filling most of the volume, seen from outside: the near blocks hit
+    # the surface, so the blocks behind it trace (almost) nothing, and the ones wholly
+    # behind are not read at all.
+    n = 40
+    z, y, x = np.meshgrid(*[np.arange(n, dtype=np.float64)] * 3, indexing="ij")
+    ball = (255 * np.clip(1.2 - np.sqrt((x - 19.5) ** 2 + (y - 20) ** 2 + (z - 19) ** 2) / 18, 0, 1)).astype(np.uint8)
+    cam = lipvol.Camera.orbit(azimuth=-50, elevation=30, distance=120.0)
+    src = Counting(ball)
+    on = lipvol.ChunkedRenderer(src, BIG, block=8)
+    got = on.render(80.0, camera=cam, width=96, height=80)
+    off = lipvol.ChunkedRenderer(ball, BIG, block=8)
+    off._skip_hit_pixels = False
+    ref = off.render(80.0, camera=cam, width=96, height=80)
+    assert_same(got, single(ball, 80.0, cam, 96, 80))
+    assert_bits(got, ref, "skip vs no skip")
+    s = got.stats
+    assert s["pixels_skipped"] > s["pixels_traced"] // 4, s["pixels_skipped"]
+    assert sum(1 for k in s["block_pixels_skipped"] if k > 0) > on.blocks // 4
+    assert s["pixels_traced"] + s["pixels_skipped"] == ref.stats["pixels_traced"]
+    assert ref.stats["pixels_skipped"] == 0 and ref.stats["blocks_skipped"] == 0
+    assert s["blocks_skipped"] > 0 and s["blocks_rendered"] + s["blocks_skipped"] == ref.stats["blocks_rendered"]
+    assert src.reads == s["loads"] == s["blocks_rendered"], "a block with nothing to trace was read"
+    # Fewer cells sampled, the same image.
+    assert s["samples"] < ref.stats["samples"]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_skipping_equals_no_skip_on_random_scenes(seed):
+    # Random volumes, blocks (down to 2), perspective views from outside and with the eye
+    # inside, orthographic views (some along an axis through sample planes, where rays
+    # lie in shared block faces): skipping changes no depth bit and no colour.
+    rng = np.random.default_rng(700 + seed)
+    shape = tuple(int(v) for v in rng.integers(10, 26, 3))
+    vol = blobs(shape, seed=seed + 40).astype([np.uint8, np.float32][seed % 2])
+    block = tuple(int(b) for b in rng.integers(2, 10, 3)) if seed % 3 else 4
+    c = np.array(shape[::-1], float) / 2
+    lo, hi = float(vol.min()), float(vol.max())
+    w, h = 40, 36
+    cams = [
+        lipvol.Camera.orbit(azimuth=float(rng.uniform(-180, 180)), elevation=float(rng.uniform(-80, 80))),
+        lipvol.Camera.look_at(tuple(c + rng.uniform(-0.3, 0.3, 3) * np.array(shape[::-1])), tuple(c + 5.0), fov=75),
+        lipvol.Camera.look_at_ortho(
+            tuple(c + np.array([0.25, 0.25, -40.0])), tuple(c + np.array([0.25, 0.25, 0.0])),
+            up=(0.0, 1.0, 0.0), height=float(max(shape)),
+        ),
+        lipvol.Camera.look_at_ortho(
+            tuple(c + rng.uniform(-30, 30, 3)), tuple(c), up=(0.0, 0.0, 1.0), height=float(max(shape)) * 1.3,
+        ),
+    ]
+    skipped = 0
+    for k, cam in enumerate(cams):
+        iso = float(lo + (hi - lo) * rng.uniform(0.2, 0.7))
+        got, ref = _both(vol, block, iso, cam, w, h)
+        assert_bits(got, ref, f"seed {seed} camera {k}")
+        assert_bits(got, single(vol, iso, cam, w, h), f"seed {seed} camera {k} vs in memory")
+        skipped += got.stats["pixels_skipped"]
+    assert skipped > 0, "no pixel was skipped: the test would not test the skip"

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use lipvol::DType;
 use lipvol::window::SurfaceRanges;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -60,6 +61,50 @@ pub fn _block_footprint(
     Ok(lipvol::window::footprint(
         &grid, lo, hi, &camera, width, height,
     ))
+}
+
+/// `(x0, y0, w, h, bounds)`: the box `lo..hi`'s footprint (as `_block_footprint`) and,
+/// per pixel of it (float64 `(h, w)`), a lower bound on the hits a block owning those
+/// cells reports unless it holds the ray's entry (`lipvol::window::entry_bounds`, which
+/// proves it); `None` off the image.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn _block_entry_bounds<'py>(
+    py: Python<'py>,
+    view: &Bound<'py, PyDict>,
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    lo: [usize; 3],
+    hi: [usize; 3],
+    width: usize,
+    height: usize,
+) -> PyResult<Option<(usize, usize, usize, usize, Bound<'py, PyArray2<f64>>)>> {
+    let grid = whole_grid(dims, spacing, origin)?;
+    let (camera, _) = parse_view(view)?;
+    let found = py.detach(|| lipvol::window::entry_bounds(&grid, lo, hi, &camera, width, height));
+    match found {
+        None => Ok(None),
+        Some(((x0, y0, w, h), bounds)) => {
+            let a = PyArray1::from_vec(py, bounds).reshape([h, w])?;
+            Ok(Some((x0, y0, w, h, a)))
+        }
+    }
+}
+
+/// A key ordering blocks nearest the camera first (`lipvol::window::near_key`).
+#[pyfunction]
+pub fn _block_near(
+    view: &Bound<'_, PyDict>,
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    lo: [usize; 3],
+    hi: [usize; 3],
+) -> PyResult<f64> {
+    let grid = whole_grid(dims, spacing, origin)?;
+    let (camera, _) = parse_view(view)?;
+    Ok(lipvol::window::near_key(&grid, lo, hi, &camera))
 }
 
 /// A block's partial node ranges (`_Block.surface_ranges()`), kept after the block is

@@ -110,7 +110,10 @@ impl PyBlock {
     /// per side; `work` (h, w) uint32; `seconds`.
     /// With `shade=False`, `rgba` is None: colour only the hits kept after the merge,
     /// with `shade`.
-    #[pyo3(signature = (view, width, height, iso, shade=true))]
+    /// With `skip` (bool, the footprint's `(h, w)`, needs `shade=False`), the pixels
+    /// where it is true are not traced and report nothing (`Block::render_depths_skipping`).
+    #[pyo3(signature = (view, width, height, iso, shade=true, skip=None))]
+    #[allow(clippy::too_many_arguments)]
     fn render<'py>(
         &self,
         py: Python<'py>,
@@ -119,13 +122,22 @@ impl PyBlock {
         height: usize,
         iso: f64,
         shade: bool,
+        skip: Option<numpy::PyReadonlyArray2<'py, bool>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (camera, shading) = parse_view(view)?;
+        if shade && skip.is_some() {
+            return Err(PyValueError::new_err(
+                "_Block.render: skip= needs shade=False (skipped pixels have no colour)",
+            ));
+        }
+        let skip: Option<Vec<bool>> = skip.map(|s| s.as_array().iter().copied().collect());
         let block = self.block.clone();
         let f = run_detached(
             py,
             move || {
-                if shade {
+                if let Some(skip) = &skip {
+                    block.render_depths_skipping(&camera, width, height, iso, skip)
+                } else if shade {
                     block.render(&camera, width, height, iso, &shading)
                 } else {
                     block.render_depths(&camera, width, height, iso)

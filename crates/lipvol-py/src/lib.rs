@@ -45,6 +45,8 @@ fn _lipvol(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(chunked::_block_memory, m)?)?;
     m.add_class::<chunked::PySurfaceRanges>()?;
     m.add_function(wrap_pyfunction!(chunked::_block_footprint, m)?)?;
+    m.add_function(wrap_pyfunction!(chunked::_block_entry_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(chunked::_block_near, m)?)?;
     m.add_class::<view::PyViewer>()?;
     m.add_function(wrap_pyfunction!(view::_view, m)?)?;
     m.add("FileFormatError", errors::file_format_error(py)?)?;

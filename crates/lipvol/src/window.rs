@@ -271,7 +271,7 @@ impl Block {
         shading: &Shading,
     ) -> Result<BlockFrame> {
         shading.check()?;
-        self.render_with(camera, width, height, iso, Some(shading))
+        self.render_with(camera, width, height, iso, Some(shading), None)
     }
 
     /// [`Block::render`] without colours (`rgba` left empty): the depths and sides alone,
@@ -283,7 +283,32 @@ impl Block {
         height: usize,
         iso: f64,
     ) -> Result<BlockFrame> {
-        self.render_with(camera, width, height, iso, None)
+        self.render_with(camera, width, height, iso, None, None)
+    }
+
+    /// [`Block::render_depths`] tracing only the footprint pixels where `skip` (row-major
+    /// over the footprint, `w * h`) is false; a skipped pixel reports what a block missing
+    /// the ray does (entry 0, no hit on either side, no work). A merge may skip a pixel
+    /// whose merged hit on the entry side is already `<=` [`entry_bounds`] (see there for
+    /// why that leaves the merged first hit and its owner unchanged).
+    pub fn render_depths_skipping(
+        &self,
+        camera: &Camera,
+        width: usize,
+        height: usize,
+        iso: f64,
+        skip: &[bool],
+    ) -> Result<BlockFrame> {
+        let (_, _, w, h) = self
+            .footprint(camera, width, height)
+            .unwrap_or((0, 0, 0, 0));
+        if skip.len() != w * h {
+            return Err(Error::Invalid(format!(
+                "render_depths_skipping: {} skip flags for a {w} x {h} footprint",
+                skip.len()
+            )));
+        }
+        self.render_with(camera, width, height, iso, None, Some(skip))
     }
 
     /// The colours of hits at parameters `ts` of the rays through pixels `pixels`
@@ -336,6 +361,7 @@ impl Block {
         height: usize,
         iso: f64,
         shading: Option<&Shading>,
+        skip: Option<&[bool]>,
     ) -> Result<BlockFrame> {
         crate::render::check_image_size(width, height)?;
         let isos = IsoSet::single(iso)?;
@@ -345,7 +371,7 @@ impl Block {
             .unwrap_or((0, 0, 0, 0));
         let rows: Vec<_> = (y0..y0 + h)
             .into_par_iter()
-            .map(|py| with_volume!(&self.stored, v => self.render_row(&Field::new(v), camera, (width, height), py, (x0, w), &isos, shading)))
+            .map(|py| with_volume!(&self.stored, v => self.render_row(&Field::new(v), camera, (width, height), py, (x0, w), &isos, shading, skip.map(|s| &s[(py - y0) * w..(py - y0 + 1) * w]))))
             .collect();
         let mut frame = BlockFrame {
             x0,
@@ -382,9 +408,20 @@ impl Block {
         (x0, w): (usize, usize),
         isos: &IsoSet,
         shading: Option<&Shading>,
+        skip: Option<&[bool]>,
     ) -> Row {
         let mut row = Row::default();
         for px in x0..x0 + w {
+            if skip.is_some_and(|s| s[px - x0]) {
+                // What a block the ray misses reports (`trace`'s `none`); shading is
+                // never asked with `skip` (`render_depths_skipping`).
+                row.entry.push(0);
+                for s in 0..2 {
+                    row.hit[s].push(f64::INFINITY);
+                }
+                row.work.push(0);
+                continue;
+            }
             let ray = camera.ray(px, py, width, height);
             let mut log = RayLog::new();
             let found = IndexRay::new(&self.whole, &ray)
@@ -583,6 +620,98 @@ pub fn footprint(
     let (x0, x1) = span(x_lo, x_hi, width)?;
     let (y0, y1) = span(y_lo, y_hi, height)?;
     Some((x0, y0, x1 - x0, y1 - y0))
+}
+
+/// Per pixel of the block box `lo..hi`'s [`footprint`] (row-major, `w * h`, with the
+/// footprint itself): a lower bound on every hit a block owning those cells reports for
+/// that pixel's ray *unless it holds the ray's entry* — the closed box's entry `t_in`
+/// (`IndexRay::box_interval`), `+inf` where the block reports nothing (the whole grid's
+/// ray misses the volume, or the ray misses the box). Known before the block is read.
+///
+/// **Why it bounds the hits.** A block not holding the walker's first cell reports only
+/// crossings found by [`Block::trace`]'s walk, and every one lies in a cell `c` inside
+/// the box, at `t_in(c) + s` with `s >= 0` (`solve_iso`: the cell's entry, the segment
+/// start `t0 >= t_in(c)`, or `t_in(c)` plus a refined offset in the cell's pieces). The
+/// cell's entry is `max(t_min, near_a(c))` over the moving axes and the box's is
+/// `max(t_min, near_a(box))`; `near_a = (k - o_a) / d_a` for the face `k` of the slab
+/// nearer the eye, and the rounded `(k - o) * (1/d)` is monotone in `k`, so the cell's
+/// slab lies in the box's and `near_a(c) >= near_a(box)` after rounding too. Hence every
+/// reported `t >= t_in(c) >= t_in(box)`. The block holding the first cell may also
+/// report the start sample's hit at `t_min`, below `t_in(box)`: so the bound holds only
+/// for the other blocks, and a merge uses it only at pixels whose entry side is known
+/// (then the entry block, the only one reporting it, has been merged already).
+///
+/// **Why a merge may skip those pixels.** Let `t*` be the merged hit on the entry side
+/// `s` after some blocks, and `t* <= t_in(box)`. This block's `hit(s) >= t_in(box) >= t*`,
+/// and the merge (`lipvol.dask._fold`) replaces the hit and its owner only for a strictly
+/// nearer one, so merging this block changes neither — ties `hit(s) == t*` included: the
+/// first block to reach `t*` stays the owner, in either path. Its `entry` is 0, so the
+/// entry side is unchanged too. By induction over the merge order the entry, the entry
+/// side's hit and its owner (hence the colour the owner gives) are those of the merge
+/// without skipping, in any order; only the other side's hit, which nothing reads, and
+/// the work counts differ.
+pub fn entry_bounds(
+    whole: &Grid,
+    lo: [usize; 3],
+    hi: [usize; 3],
+    camera: &Camera,
+    width: usize,
+    height: usize,
+) -> Option<((usize, usize, usize, usize), Vec<f64>)> {
+    let (x0, y0, w, h) = footprint(whole, lo, hi, camera, width, height)?;
+    let blo = lo.map(|v| v as i64);
+    let bhi = hi.map(|v| v as i64);
+    let bounds: Vec<f64> = (y0..y0 + h)
+        .into_par_iter()
+        .flat_map_iter(|py| {
+            (x0..x0 + w).map(move |px| {
+                let ray = camera.ray(px, py, width, height);
+                match IndexRay::new(whole, &ray) {
+                    Some(iray) => {
+                        let (t_in, t_out) = iray.box_interval(blo, bhi);
+                        if t_in > t_out { f64::INFINITY } else { t_in }
+                    }
+                    None => f64::INFINITY,
+                }
+            })
+        })
+        .collect();
+    Some(((x0, y0, w, h), bounds))
+}
+
+/// A key ordering blocks nearest first for `camera`: for a perspective eye the distance
+/// from the eye to the box `lo..hi`'s world corners' bounding box (0 inside it), for an
+/// orthographic one the least depth of its corners along the view direction. Only the
+/// order of a merge depends on it, never its result (see [`entry_bounds`]).
+pub fn near_key(whole: &Grid, lo: [usize; 3], hi: [usize; 3], camera: &Camera) -> f64 {
+    let mut bmin = [f64::INFINITY; 3];
+    let mut bmax = [f64::NEG_INFINITY; 3];
+    let mut depth = f64::INFINITY;
+    for corner in 0..8 {
+        let pick = |a: usize| (if corner >> a & 1 == 1 { hi[a] } else { lo[a] }) as f64;
+        let p = whole.index_to_world([pick(0), pick(1), pick(2)]);
+        for a in 0..3 {
+            bmin[a] = bmin[a].min(p[a]);
+            bmax[a] = bmax[a].max(p[a]);
+        }
+        depth = depth.min(
+            (0..3)
+                .map(|a| (p[a] - camera.eye[a]) * camera.forward[a])
+                .sum(),
+        );
+    }
+    match camera.projection {
+        crate::camera::Projection::Orthographic { .. } => depth,
+        _ => (0..3)
+            .map(|a| {
+                let d = (bmin[a] - camera.eye[a])
+                    .max(camera.eye[a] - bmax[a])
+                    .max(0.0);
+                d * d
+            })
+            .sum::<f64>()
+            .sqrt(),
+    }
 }
 
 /// What a block owning cells `lo..hi` and storing `stored_dims` samples of `dtype` will

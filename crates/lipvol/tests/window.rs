@@ -525,3 +525,109 @@ fn planned_block_memory_and_footprint_are_the_blocks() {
         }
     }
 }
+
+/// `window::entry_bounds` bounds every hit a block reports where it does not hold the
+/// ray's entry (the premise of `ChunkedRenderer`'s skip), and `render_depths_skipping`
+/// traces exactly the pixels not skipped, as `render_depths` does, reporting nothing at
+/// the others: random cuts, perspective views from outside and inside, orthographic
+/// views through the sample planes (rays in shared faces), both sample types.
+#[test]
+fn entry_bounds_bound_the_hits_of_non_entry_blocks_and_skipping_traces_the_rest() {
+    let mut rng = common::Rng(1414);
+    let mut bounded = 0usize;
+    for case in 0..6 {
+        let dims = [9 + rng.below(22), 9 + rng.below(22), 9 + rng.below(22)];
+        let cuts = random_cuts(dims, &mut rng);
+        let (u8s, f32s) = (blobs(dims), waves(dims));
+        let sets = [
+            (
+                blocks_of(&u8s, [&cuts[0], &cuts[1], &cuts[2]]),
+                *u8s.grid(),
+                127.0,
+            ),
+            (
+                blocks_of(&f32s, [&cuts[0], &cuts[1], &cuts[2]]),
+                *f32s.grid(),
+                0.3,
+            ),
+        ];
+        for (blocks, grid, iso) in &sets {
+            let c =
+                [0, 1, 2].map(|a| grid.origin[a] + grid.spacing[a] * (dims[a] - 1) as f64 / 2.0);
+            let cams = [
+                Camera::orbit(
+                    grid,
+                    40.0 * case as f64 - 70.0,
+                    25.0,
+                    None,
+                    Projection::Perspective { fov_deg: 35.0 },
+                )
+                .unwrap(),
+                Camera::look_at(
+                    [c[0] + 0.3, c[1] - 0.2, c[2] + 0.1],
+                    [c[0] + 5.0, c[1] + 3.0, c[2] - 2.0],
+                    [0.0, 0.0, 1.0],
+                    Projection::Perspective { fov_deg: 80.0 },
+                )
+                .unwrap(),
+                Camera::look_at(
+                    [c[0], c[1], c[2] - 60.0],
+                    c,
+                    [0.0, 1.0, 0.0],
+                    Projection::Orthographic {
+                        height: grid.spacing[1] * (dims[1] - 1) as f64,
+                    },
+                )
+                .unwrap(),
+            ];
+            for cam in &cams {
+                let (w, h) = (40, 34);
+                for b in blocks {
+                    let (lo, hi) = b.cells();
+                    let frame = b.render_depths(cam, w, h, *iso).unwrap();
+                    let Some((fp, bounds)) = window::entry_bounds(grid, lo, hi, cam, w, h) else {
+                        assert_eq!(frame.w * frame.h, 0);
+                        continue;
+                    };
+                    assert_eq!(fp, (frame.x0, frame.y0, frame.w, frame.h));
+                    for (k, &bound) in bounds.iter().enumerate() {
+                        if frame.entry[k] != 0 {
+                            continue;
+                        }
+                        for s in 0..2 {
+                            let t = frame.hit[s][k];
+                            assert!(
+                                t >= bound,
+                                "case {case} block {lo:?}..{hi:?} pixel {k} side {s}: hit {t} < bound {bound}"
+                            );
+                            bounded += t.is_finite() as usize;
+                        }
+                    }
+                    let skip: Vec<bool> = (0..bounds.len()).map(|_| rng.below(3) == 0).collect();
+                    let part = b.render_depths_skipping(cam, w, h, *iso, &skip).unwrap();
+                    for (k, &sk) in skip.iter().enumerate() {
+                        if sk {
+                            assert_eq!((part.entry[k], part.work[k]), (0, 0));
+                            assert!(part.hit[0][k].is_infinite() && part.hit[1][k].is_infinite());
+                        } else {
+                            assert_eq!(part.entry[k], frame.entry[k]);
+                            assert_eq!(part.work[k], frame.work[k]);
+                            for s in 0..2 {
+                                assert_eq!(part.hit[s][k].to_bits(), frame.hit[s][k].to_bits());
+                            }
+                        }
+                    }
+                    assert!(
+                        b.render_depths_skipping(cam, w, h, *iso, &skip[1..])
+                            .is_err()
+                            || skip.is_empty()
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        bounded > 1000,
+        "only {bounded} hits of non-entry blocks checked"
+    );
+}
