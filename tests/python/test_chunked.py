@@ -152,17 +152,29 @@ def test_cache_that_holds_everything_reads_nothing_again():
     src = Counting(VOL)
     r = lipvol.ChunkedRenderer(src, BIG, block=(11, 10, 12))
     first = r.render(100.0, camera=CAM, width=64, height=64)
-    assert first.stats["loads"] == r.blocks == 27 and src.reads == 27
+    # Blocks left with no pixel to trace (behind nearer hits) are not read at all.
+    assert first.stats["blocks_rendered"] + first.stats["blocks_skipped"] == r.blocks == 27
+    assert first.stats["loads"] == first.stats["blocks_rendered"] == src.reads > 0
+    again = r.render(100.0, camera=CAM, width=64, height=64)
+    assert again.stats["loads"] == 0 and src.reads == first.stats["loads"]
     cam2 = lipvol.Camera.look_at((-40.0, 70.0, 50.0), (15.0, 12.0, 14.0), fov=35)
     for iso, cam in ((40.0, CAM), (60.0, cam2), (100.0, cam2), (100.0, None)):
+        held = r.cache_info()["held_blocks"]
         got = r.render(iso, camera=cam, width=64, height=64)
         assert_same(got, single(VOL, iso, cam, 64, 64))
-        assert got.stats["loads"] == 0 and got.stats["evictions"] == 0
-    assert src.reads == 27, "a later frame read the source again"
-    assert r.cache_info()["loads"] == 27
+        # Only blocks never read before are read (each once); nothing is dropped.
+        assert got.stats["evictions"] == 0
+        assert r.cache_info()["held_blocks"] == held + got.stats["loads"] == src.reads
+        assert got.stats["loads"] <= got.stats["blocks_rendered"]
+    assert r.cache_info()["loads"] == src.reads <= 27, "a later frame read a held block again"
+    # Every frame again: nothing read.
+    before = src.reads
+    for iso, cam in ((40.0, CAM), (60.0, cam2), (100.0, cam2), (100.0, None)):
+        assert r.render(iso, camera=cam, width=64, height=64).stats["loads"] == 0
+    assert src.reads == before
     r.release()
     r.render(100.0, camera=CAM, width=64, height=64)
-    assert src.reads == 54
+    assert src.reads == before + first.stats["loads"]
 
 
 def test_blocks_off_the_image_are_not_read():
