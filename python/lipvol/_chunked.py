@@ -280,6 +280,7 @@ class ChunkedRenderer:
         # Trace only the pixels a nearer block has not already hit in front of this one
         # (`_render`); False: every block traces its whole footprint (the tests compare).
         self._skip_hit_pixels = True
+        self._order = None
 
     # -- the cache ------------------------------------------------------------------------
 
@@ -517,6 +518,10 @@ class ChunkedRenderer:
             # only hit behind what nearer blocks already hit are skipped (below).
             near = {i: _lipvol._block_near(view, dims, spacing, origin, *self._boxes[i][2:]) for i in visible}
             order = sorted(visible, key=lambda i: (near[i], i))
+            if self._order is not None:
+                # Tests only (a seed): the skip is exact in any order, and a shuffled one
+                # exercises it where later blocks still beat what is merged.
+                np.random.default_rng(self._order).shuffle(order)
         else:
             # Held blocks first (no read), then the others in storage order (x fastest),
             # so that a block's neighbours, whose halos reach into the same source

@@ -452,3 +452,34 @@ def test_skipping_equals_no_skip_on_random_scenes(seed):
         assert_bits(got, single(vol, iso, cam, w, h), f"seed {seed} camera {k} vs in memory")
         skipped += got.stats["pixels_skipped"]
     assert skipped > 0, "no pixel was skipped: the test would not test the skip"
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_skipping_is_exact_in_any_block_order_on_noise(seed):
+    # Random noise: surfaces in nearly every cell, so most blocks hit close to where a ray
+    # enters them; with blocks 2-3 cells wide and the blocks shuffled, blocks visited later
+    # keep beating what is merged, just past their entry: a skip test that is off by a
+    # little would drop those hits and change depths.
+    rng = np.random.default_rng(900 + seed)
+    shape = tuple(int(v) for v in rng.integers(8, 14, 3))
+    vol = rng.integers(0, 256, shape).astype(np.uint8)
+    block = tuple(int(b) for b in rng.integers(2, 4, 3))
+    c = np.array(shape[::-1], float) / 2
+    w, h = 40, 36
+    cams = [
+        lipvol.Camera.orbit(azimuth=float(rng.uniform(-180, 180)), elevation=float(rng.uniform(-70, 70))),
+        lipvol.Camera.look_at(tuple(c + 0.3), tuple(c + rng.uniform(-5, 5, 3)), fov=80),
+        lipvol.Camera.look_at_ortho(
+            tuple(c + rng.uniform(-30, 30, 3)), tuple(c), up=(0.0, 0.0, 1.0), height=float(max(shape)) * 1.2,
+        ),
+    ]
+    skipped = 0
+    for k, cam in enumerate(cams):
+        want = single(vol, 128.0, cam, w, h)
+        for order in (None, 1, 2, 3):
+            r = lipvol.ChunkedRenderer(vol, BIG, block=block)
+            r._order = order
+            got = r.render(128.0, camera=cam, width=w, height=h)
+            assert_bits(got, want, f"seed {seed} camera {k} order {order}")
+            skipped += got.stats["pixels_skipped"]
+    assert skipped > 0
