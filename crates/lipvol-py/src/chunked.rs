@@ -63,6 +63,9 @@ pub fn _block_footprint(
     ))
 }
 
+/// `(x0, y0, w, h, bounds)` of `_block_entry_bounds`.
+type EntryBounds<'py> = (usize, usize, usize, usize, Bound<'py, PyArray2<f64>>);
+
 /// `(x0, y0, w, h, bounds)`: the box `lo..hi`'s footprint (as `_block_footprint`) and,
 /// per pixel of it (float64 `(h, w)`), a lower bound on the hits a block owning those
 /// cells reports unless it holds the ray's entry (`lipvol::window::entry_bounds`, which
@@ -79,7 +82,7 @@ pub fn _block_entry_bounds<'py>(
     hi: [usize; 3],
     width: usize,
     height: usize,
-) -> PyResult<Option<(usize, usize, usize, usize, Bound<'py, PyArray2<f64>>)>> {
+) -> PyResult<Option<EntryBounds<'py>>> {
     let grid = whole_grid(dims, spacing, origin)?;
     let (camera, _) = parse_view(view)?;
     let found = py.detach(|| lipvol::window::entry_bounds(&grid, lo, hi, &camera, width, height));

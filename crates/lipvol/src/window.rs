@@ -622,6 +622,9 @@ pub fn footprint(
     Some((x0, y0, x1 - x0, y1 - y0))
 }
 
+/// Pixels `(x0, y0, w, h)` of an image: a block's footprint.
+pub type PixelRect = (usize, usize, usize, usize);
+
 /// Per pixel of the block box `lo..hi`'s [`footprint`] (row-major, `w * h`, with the
 /// footprint itself): a lower bound on every hit a block owning those cells reports for
 /// that pixel's ray *unless it holds the ray's entry* — the closed box's entry `t_in`
@@ -657,7 +660,7 @@ pub fn entry_bounds(
     camera: &Camera,
     width: usize,
     height: usize,
-) -> Option<((usize, usize, usize, usize), Vec<f64>)> {
+) -> Option<(PixelRect, Vec<f64>)> {
     let (x0, y0, w, h) = footprint(whole, lo, hi, camera, width, height)?;
     let blo = lo.map(|v| v as i64);
     let bhi = hi.map(|v| v as i64);
