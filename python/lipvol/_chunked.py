@@ -281,7 +281,6 @@ class ChunkedRenderer:
         # (`_render`); False: every block traces its whole footprint (the tests compare).
         self._skip_hit_pixels = True
         self._order = None
-        self._evicting = None  # during a frame: colours a block's pixels before it is dropped
 
     # -- the cache ------------------------------------------------------------------------
 
@@ -292,11 +291,7 @@ class ChunkedRenderer:
     def _make_room(self, need):
         """Drops the least recently used entries until ``need`` more bytes fit."""
         while self._lru and self._lru_bytes + need > self._limit:
-            (kind, key), (obj, nbytes) = self._lru.popitem(last=False)
-            if kind == "block" and self._evicting is not None:
-                # A frame in progress colours what the block owns before it goes.
-                self._evicting(key, obj)
-            del obj
+            (kind, _), (_, nbytes) = self._lru.popitem(last=False)
             self._lru_bytes -= nbytes
             self._counts["evictions" if kind == "block" else "chunk_evictions"] += 1
         self._peak = max(self._peak, self._lru_bytes + need + self._summary_bytes)
@@ -479,10 +474,7 @@ class ChunkedRenderer:
                 raise ValueError(f"{where}: {name} must be 1 to {MAX_IMAGE_SIDE} pixels, got {v}")
         width, height = int(width), int(height)
         with self._lock:
-            try:
-                return self._render(iso, camera, width, height, method, options)
-            finally:
-                self._evicting = None
+            return self._render(iso, camera, width, height, method, options)
 
     def _render(self, iso, camera, width, height, method, options):
         started = time.perf_counter()
@@ -541,36 +533,6 @@ class ChunkedRenderer:
         acc = _dask._empty([{"x0": 0, "y0": 0, "w": width, "h": height}])
         rgba = np.zeros((2, height * width, 4), np.uint8)
         traced, skipped, unread = [], [], 0
-        # Colour, by block: the pixels it owns when it is dropped from the cache, or at the
-        # end of the frame if it is still held (one `shade` per owner block then, as in
-        # `lipvol.dask`). A block dropped mid-frame may lose pixels to a later block
-        # afterwards; that block colours them later, when it is dropped or at the end.
-        # `_fold` changes an owner only for a strictly nearer hit, and a block never
-        # regains a pixel (it is folded once), so the last colour written for a pixel is
-        # its final owner's at its final hit.
-        uncoloured = {}  # block -> its footprint, folded and not yet coloured
-
-        def colour(i, blk):
-            x0, y0, w, h = uncoloured.pop(i)
-            entry = acc["entry"][y0 : y0 + h, x0 : x0 + w]
-            for s in range(2):
-                # The pixels this block owns on side s, where s may be the kept side.
-                mine = (acc["owner"][s, y0 : y0 + h, x0 : x0 + w] == i) & ((entry == 0) | (entry == s + 1))
-                yy, xx = np.nonzero(mine)
-                if yy.size == 0:
-                    continue
-                pixels = ((yy + y0) * width + (xx + x0)).astype(np.int64)
-                ts = np.ascontiguousarray(acc["hit"][s, y0 : y0 + h, x0 : x0 + w][mine])
-                rgba[s, pixels] = blk.shade(view, width, height, pixels, ts)
-
-        early = []  # blocks coloured as they were dropped
-
-        def on_evict(i, blk):
-            if i in uncoloured:
-                early.append(i)
-                colour(i, blk)
-
-        self._evicting = on_evict
         for i in order:
             skip = None
             if self._skip_hit_pixels:
@@ -602,14 +564,20 @@ class ChunkedRenderer:
                 skipped.append(0)
                 traced.append(part["w"] * part["h"])
             _dask._fold(acc, part)
-            if part["w"] * part["h"] > 0:
-                uncoloured[i] = (part["x0"], part["y0"], part["w"], part["h"])
+            if part["w"] * part["h"] == 0:
+                continue
+            x0, y0, w, h = part["x0"], part["y0"], part["w"], part["h"]
+            entry = acc["entry"][y0 : y0 + h, x0 : x0 + w]
+            for s in range(2):
+                # The pixels this block now owns on side s, where s may be the kept side.
+                mine = (acc["owner"][s, y0 : y0 + h, x0 : x0 + w] == i) & ((entry == 0) | (entry == s + 1))
+                yy, xx = np.nonzero(mine)
+                if yy.size == 0:
+                    continue
+                pixels = ((yy + y0) * width + (xx + x0)).astype(np.int64)
+                ts = np.ascontiguousarray(acc["hit"][s, y0 : y0 + h, x0 : x0 + w][mine])
+                rgba[s, pixels] = blk.shade(view, width, height, pixels, ts)
             del part
-
-        # The blocks still held colour what they own now, at the end (each pixel once).
-        self._evicting = None
-        for i in list(uncoloured):
-            colour(i, self._lru[("block", i)][0])
 
         found, hit, _, side = _dask._kept_hits(acc)
         bg = np.array(view["shading"][5], np.uint8)
@@ -629,7 +597,6 @@ class ChunkedRenderer:
             "blocks": len(self._boxes),
             "blocks_rendered": len(order) - unread,
             "blocks_skipped": unread,
-            "blocks_coloured_when_dropped": len(early),
             "block_pixels_traced": traced,
             "block_pixels_skipped": skipped,
             "pixels_traced": sum(traced),

@@ -116,8 +116,6 @@ def test_small_cache_evicts_and_still_matches():
         got = r.render(iso, camera=cam, width=80, height=64)
         assert_same(got, single(VOL, iso, cam, 80, 64))
         assert got.stats["evictions"] > 0, "the cache should have been too small to hold the frame's blocks"
-        # Blocks dropped mid-frame coloured their pixels first (the others at the end).
-        assert got.stats["blocks_coloured_when_dropped"] > 0
         assert got.stats["loads"] > 3
     info = r.cache_info()
     assert info["evictions"] > 0 and info["held_blocks"] < r.blocks == 27
