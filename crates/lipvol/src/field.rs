@@ -132,7 +132,51 @@ impl<'a, T: Voxel> Field<'a, T> {
     /// holding `p`, trilinearly interpolated, per index axis as in [`Field::sample_gradient`]. Smooth across faces, unlike
     /// [`Field::analytic_gradient`].
     pub fn smooth_gradient(&self, p: [f64; 3]) -> [f64; 3] {
-        smooth_gradient_of(|i, j, k| self.at(i, j, k), self.dims, self.axis_spacing, p)
+        let c = cell_holding(p, self.cells);
+        let d = self.dims;
+        if (0..3).all(|a| c[a] >= 1 && c[a] + 3 <= d[a]) {
+            self.smooth_gradient_inside(p, c)
+        } else {
+            smooth_gradient_of(|i, j, k| self.at(i, j, k), self.dims, self.axis_spacing, p)
+        }
+    }
+
+    /// [`smooth_gradient_of`] for a cell `c` whose corners all have both neighbours along
+    /// every axis (`1 <= c` and `c + 2 <= n - 1`; every primary hit of a surface inside
+    /// the volume, not on its outer cells): the same numbers, bit for bit, from direct
+    /// offsets into one slice instead of 48 clamped look-ups through a closure.
+    ///
+    /// Why bit for bit: there the one-sided clamps of [`sample_gradient_of`] never bite, so
+    /// each corner's difference is `V[i + e_k] - V[i - e_k]` over `(2 as f64) * s_k` — the
+    /// same operands and operations — and the corner weights and the sum over the eight
+    /// corners are formed in the same order (Rust contracts nothing into fused
+    /// multiply-adds). Tested against the general path on every cell, outer ones included.
+    #[inline]
+    fn smooth_gradient_inside(&self, p: [f64; 3], c: [usize; 3]) -> [f64; 3] {
+        let [u, v, w] = local_coords(p, c);
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        let base = c[0] + sy * c[1] + sz * c[2];
+        // The 4 x 4 x 4 block of samples around the cell, from corner `c - 1`.
+        let s = &self.samples[base - 1 - sy - sz..=base + 2 + 2 * sy + 2 * sz];
+        let strides = [1, sy, sz];
+        let den = [
+            2.0 * self.axis_spacing[0],
+            2.0 * self.axis_spacing[1],
+            2.0 * self.axis_spacing[2],
+        ];
+        let mut g = [0.0; 3];
+        for corner in 0..8 {
+            let (a, b, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+            let wt = (if a == 1 { u } else { 1.0 - u })
+                * (if b == 1 { v } else { 1.0 - v })
+                * (if cc == 1 { w } else { 1.0 - w });
+            let i = (1 + a) + sy * (1 + b) + sz * (1 + cc);
+            for k in 0..3 {
+                let gs = (s[i + strides[k]].to_f64() - s[i - strides[k]].to_f64()) / den[k];
+                g[k] += wt * gs;
+            }
+        }
+        g
     }
 }
 
@@ -227,4 +271,57 @@ pub fn trilinear_gradient(v: &[f64; 8], [u, vv, w]: [f64; 3]) -> [f64; 3] {
     let dz = [v[4] - v[0], v[5] - v[1], v[6] - v[2], v[7] - v[3]];
     let dw = lerp(lerp(dz[0], dz[1], u), lerp(dz[2], dz[3], u), vv);
     [du, dv, dw]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::Volume;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The interior shortcut of `smooth_gradient` equals the general clamped path bit
+        /// for bit, on points all over the volume (outer cells, faces and corners
+        /// included), for anisotropic spacing.
+        #[test]
+        fn smooth_gradient_inside_equals_the_general_path(
+            dims in (4usize..9, 4usize..9, 4usize..9),
+            seed in any::<u64>(),
+            spacing in (0.3f64..3.0, 0.3f64..3.0, 0.3f64..3.0),
+            points in proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), 40),
+        ) {
+            let dims = [dims.0, dims.1, dims.2];
+            let n = dims[0] * dims[1] * dims[2];
+            let mut x = seed | 1;
+            let samples: Vec<u16> = (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x % 1000) as u16
+                })
+                .collect();
+            let grid = Grid::new(dims, [spacing.0, spacing.1, spacing.2], [0.0; 3]).unwrap();
+            let vol = Volume::new(grid, samples).unwrap();
+            let f = Field::new(&vol);
+            let mut pts: Vec<[f64; 3]> = points
+                .iter()
+                .map(|&(a, b, c)| {
+                    let s = |t: f64, k: usize| t * (dims[k] - 1) as f64;
+                    [s(a, 0), s(b, 1), s(c, 2)]
+                })
+                .collect();
+            // Integer points: samples, faces between the inner and the outer cells.
+            pts.push([1.0, 1.0, 1.0]);
+            pts.push([(dims[0] - 2) as f64, (dims[1] - 2) as f64, (dims[2] - 2) as f64]);
+            pts.push([(dims[0] - 3) as f64, 2.0, 1.5]);
+            for p in pts {
+                let fast = f.smooth_gradient(p);
+                let general = smooth_gradient_of(|i, j, k| f.at(i, j, k), f.dims, f.axis_spacing, p);
+                for k in 0..3 {
+                    prop_assert_eq!(fast[k].to_bits(), general[k].to_bits(), "p = {:?}", p);
+                }
+            }
+        }
+    }
 }

@@ -61,8 +61,30 @@ impl<'a, T: Voxel> LipschitzPlus<'a, T> {
 
 /// Bit of cell `c` in its 4^3-cell node's mask ([`LeapMap::cell_mask`]).
 #[inline(always)]
-fn cell_bit(c: [usize; 3]) -> usize {
-    (c[0] & 3) | (c[1] & 3) << 2 | (c[2] & 3) << 4
+fn cell_bit(c: [i64; 3]) -> usize {
+    ((c[0] & 3) | (c[1] & 3) << 2 | (c[2] & 3) << 4) as usize
+}
+
+/// The active node a walk is in, and what it has read of it.
+///
+/// Caching is exact: the mask of a node is fixed once computed (every thread computes the
+/// same bits), and the bound and the node's exit parameter depend on the node and the ray
+/// alone — the same numbers the walk computed afresh at every cell before.
+struct ActiveNode {
+    /// The node, as cell coordinates `>> shift`; `[-1; 3]` for none.
+    node: [i64; 3],
+    mask: u64,
+    /// `min(directional, isotropic)` bound of the node along the ray, and the ray's
+    /// parameter where it leaves the node (or the volume): from the node's first probe.
+    step: Option<(f64, f64)>,
+}
+
+impl ActiveNode {
+    const NONE: ActiveNode = ActiveNode {
+        node: [-1; 3],
+        mask: 0,
+        step: None,
+    };
 }
 
 impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
@@ -84,30 +106,54 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
         };
         // The start sample read the start cell's corners: reused until the walker moves.
         let mut probe = Some(first);
+        // What the walk knows about the active node it is in, kept while the walker stays
+        // in it (a ray crosses several cells of a node; each would otherwise repeat the
+        // map look-up and the mask's rank look-up): the node (cell >> shift), its mask,
+        // and, from the node's first probe, its directional bound and the ray's exit.
+        let mut here = ActiveNode::NONE;
         loop {
-            let c = w.cell_usize();
-            let k = map.get(c);
-            let moved = if k > 0 {
-                let (lo, hi) = map.empty_box(w.cell(), k);
-                w.leave_box(ray, lo, hi)
-            } else if map.cell_mask(&self.field, c) >> cell_bit(c) & 1 == 0 {
+            let cell = w.cell();
+            let node = [cell[0] >> shift, cell[1] >> shift, cell[2] >> shift];
+            if node != here.node {
+                let c = w.cell_usize();
+                let k = map.get(c);
+                if k > 0 {
+                    let (lo, hi) = map.empty_box(cell, k);
+                    if !w.leave_box(ray, lo, hi) || q.past_end(w.t()) {
+                        log.exit(q.end());
+                        return;
+                    }
+                    probe = None;
+                    continue;
+                }
+                here = ActiveNode {
+                    node,
+                    mask: map.cell_mask(&self.field, c),
+                    step: None,
+                };
+            }
+            let moved = if here.mask >> cell_bit(cell) & 1 == 0 {
                 // A cell of an active node whose corner range holds no value of the set.
-                w.leave_node(ray, 0)
+                w.leave_cell(ray)
             } else {
                 let p = match probe {
                     Some(p) => p,
                     None => Probe::take(&self.field, ray, &w, log),
                 };
-                let i = self.level.index_of_cell(c);
-                let bound = directional_bound(self.level.axis(i), ray.abs_d).min(self.level.iso(i));
+                let (bound, exit) = *here.step.get_or_insert_with(|| {
+                    let i = self.level.index_of_cell(w.cell_usize());
+                    let bound =
+                        directional_bound(self.level.axis(i), ray.abs_d).min(self.level.iso(i));
+                    (bound, w.node_exit(ray, shift))
+                });
                 let step = safe_step(q.gap(p.value), bound);
-                if w.t() + step > w.node_exit(ray, shift) {
+                if w.t() + step > exit {
                     w.leave_node(ray, shift)
                 } else {
-                    if q.solve_cell(ray, w.cell(), &p.corners) == Flow::Stop {
+                    if q.solve_cell(ray, cell, &p.corners) == Flow::Stop {
                         return;
                     }
-                    w.leave_node(ray, 0)
+                    w.leave_cell(ray)
                 }
             };
             if !moved || q.past_end(w.t()) {

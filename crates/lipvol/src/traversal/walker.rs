@@ -164,6 +164,51 @@ impl Walker {
         self.leave_box(ray, lo, hi)
     }
 
+    /// Moves to where the ray leaves the current cell: exactly [`Walker::leave_node`] with
+    /// shift 0 (`leave_box` of the box `c..c + 1`), written for the one-cell box so that the
+    /// hot cell steps of `lipschitz+` are inlined and branch-light.
+    ///
+    /// Why it is the same move, bit for bit: for the box `c..c + 1` (inside the grid, so
+    /// `node_box(0)`'s clip to the grid does not bite), `leave_box` computes each axis's
+    /// far face with [`IndexRay::far_face`] (`(c + 1 - o) / d` or `(c - o) / d` through
+    /// `inv_d`, the same expression here), takes the same minimum in the same order, and
+    /// moves only the exit axes (every box axis is one cell wide, so its "follow the
+    /// point" branch never runs); an exit axis leaving the grid refuses the move in both.
+    /// Tested against `leave_node(ray, 0)` on random rays and cells, faces included.
+    #[inline(always)]
+    pub fn leave_cell(&mut self, ray: &IndexRay) -> bool {
+        let c = self.cell;
+        let axis_t = [
+            ray.far_face(0, c[0], c[0] + 1),
+            ray.far_face(1, c[1], c[1] + 1),
+            ray.far_face(2, c[2], c[2] + 1),
+        ];
+        let t_exit = axis_t[0].min(axis_t[1]).min(axis_t[2]);
+        if t_exit >= ray.t_max {
+            return false;
+        }
+        let mut cell = c;
+        let mut inside = true;
+        for a in 0..3 {
+            // Branch-free over the axes: which axes exit is data-dependent (unpredictable),
+            // the ray's direction signs are not.
+            let step = (axis_t[a] == t_exit) as i64;
+            let next = if ray.d[a] > 0.0 {
+                c[a] + step
+            } else {
+                c[a] - step
+            };
+            inside &= next >= 0 && next < self.cell_dims[a];
+            cell[a] = next;
+        }
+        if !inside {
+            return false;
+        }
+        self.cell = cell;
+        self.t = self.t.max(t_exit);
+        true
+    }
+
     /// Moves to where the ray leaves the box of cells `lo..hi`, which holds the current
     /// cell: the axes whose face is hit step past the box, the others follow the point
     /// (inside the box's extent, never backwards; an axis one cell wide stays). Returns
@@ -206,5 +251,71 @@ fn monotone(d: f64, old: i64, new: i64) -> i64 {
         old.min(new)
     } else {
         old
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ray::Ray;
+    use crate::volume::Grid;
+    use proptest::prelude::*;
+
+    /// A direction component: often exactly 0 or +-1 (axis-parallel and diagonal rays,
+    /// whose exits tie on several axes), otherwise any value.
+    fn component() -> impl Strategy<Value = f64> {
+        prop_oneof![Just(0.0), Just(1.0), Just(-1.0), Just(0.5), -1.0f64..1.0,]
+    }
+
+    /// An origin coordinate: often on a cell face (an integer); often a tenth written two
+    /// ways (`0.1 * k` and `k / 10`, an ulp apart for some `k`), so that diagonal rays from
+    /// such origins reach two faces at parameters an ulp apart (near-ties, where a step
+    /// that took "about equal" for equal would move two axes); else anywhere around the
+    /// volume.
+    fn coordinate() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            (-3i32..12).prop_map(f64::from),
+            (-3i32..12, 1u32..10).prop_map(|(i, k)| f64::from(i) + 0.1 * f64::from(k)),
+            (-3i32..12, 1u32..10).prop_map(|(i, k)| f64::from(i) + f64::from(k) / 10.0),
+            -3.0f64..12.0,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        /// `leave_cell` is `leave_node(ray, 0)`: the same cell, the same `t` bits, the same
+        /// refusal at the volume's exit, at every step of whole walks.
+        #[test]
+        fn leave_cell_is_leave_node_zero(
+            dims in (2usize..10, 2usize..10, 2usize..10),
+            o in (coordinate(), coordinate(), coordinate()),
+            d in (component(), component(), component()),
+            spacing in prop_oneof![Just([1.0, 1.0, 1.0]), Just([0.7, 1.3, 2.0])],
+            start in 0.0f64..1.0,
+        ) {
+            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
+            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
+                return Ok(());
+            };
+            let Some(iray) = IndexRay::new(&grid, &ray) else {
+                return Ok(());
+            };
+            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
+            let t = iray.t_min + start * (iray.t_max - iray.t_min);
+            let mut w = Walker::start_at(&iray, t, cells);
+            for _ in 0..64 {
+                let mut a = w;
+                let mut b = w;
+                let ma = a.leave_cell(&iray);
+                let mb = b.leave_node(&iray, 0);
+                prop_assert_eq!(ma, mb);
+                prop_assert_eq!(a.cell(), b.cell());
+                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
+                if !ma {
+                    break;
+                }
+                w = a;
+            }
+        }
     }
 }
