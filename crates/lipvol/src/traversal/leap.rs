@@ -244,7 +244,86 @@ impl LeapMap {
         m
     }
 
+    /// The mask of the node whose first cell is `lo`: bit `x + 4 y + 16 z` set where the
+    /// corner range of that cell holds a value of the set.
+    ///
+    /// The corner ranges of the node's (up to) 4^3 cells are formed separably from its
+    /// (up to) 5^3 samples: the min and max of each pair along x, then of those pairs along
+    /// y, then along z — 125 reads and about 250 min/max pairs in place of 64 x 8 reads and
+    /// 64 x 7 pairs. It is exact: a min or max of a set of numbers (never NaN here) is one
+    /// of its elements whatever the grouping (only which of +0 and -0 is kept can depend on
+    /// the order, and the range test compares, where they are equal), so every cell's
+    /// `(lo, hi)` is that of [`corner_range`] and so is its bit (tested against
+    /// [`LeapMap::compute_mask_direct`], the cell-by-cell form).
     fn compute_mask<T: Voxel>(&self, field: &Field<'_, T>, lo: [usize; 3]) -> u64 {
+        let cd = self.cell_dims;
+        // Cells of this node per axis (the grid may end inside it).
+        let n = [0, 1, 2].map(|a| (cd[a] as usize - lo[a]).min(4));
+        // Samples x + 5 y + 25 z of the node's lattice block.
+        let mut v = [0.0f64; 125];
+        for z in 0..=n[2] {
+            for y in 0..=n[1] {
+                let row = &field.row(lo[1] + y, lo[2] + z)[lo[0]..=lo[0] + n[0]];
+                for (x, s) in row.iter().enumerate() {
+                    v[x + 5 * y + 25 * z] = s.to_f64();
+                }
+            }
+        }
+        // As `corner_range` compares (one `minsd`/`maxsd` each; no NaN to care for).
+        let min2 = |a: f64, b: f64| if b < a { b } else { a };
+        let max2 = |a: f64, b: f64| if b > a { b } else { a };
+        let (mut mn, mut mx) = ([0.0f64; 125], [0.0f64; 125]);
+        // Along x: pairs (x, x + 1), stored at x.
+        for z in 0..=n[2] {
+            for y in 0..=n[1] {
+                for x in 0..n[0] {
+                    let i = x + 5 * y + 25 * z;
+                    mn[i] = min2(v[i], v[i + 1]);
+                    mx[i] = max2(v[i], v[i + 1]);
+                }
+            }
+        }
+        // Along y, in place: entry (x, y, z) then covers the cells' 4 corners at that z.
+        for z in 0..=n[2] {
+            for y in 0..n[1] {
+                for x in 0..n[0] {
+                    let i = x + 5 * y + 25 * z;
+                    mn[i] = min2(mn[i], mn[i + 5]);
+                    mx[i] = max2(mx[i], mx[i + 5]);
+                }
+            }
+        }
+        // Along z, in place: entry (x, y, z) then covers cell (x, y, z)'s 8 corners.
+        for z in 0..n[2] {
+            for y in 0..n[1] {
+                for x in 0..n[0] {
+                    let i = x + 5 * y + 25 * z;
+                    mn[i] = min2(mn[i], mn[i + 25]);
+                    mx[i] = max2(mx[i], mx[i + 25]);
+                }
+            }
+        }
+        let mut m = 0u64;
+        for z in 0..n[2] {
+            for y in 0..n[1] {
+                for x in 0..n[0] {
+                    let i = x + 5 * y + 25 * z;
+                    if self.isos.any_in(mn[i], mx[i]) {
+                        m |= 1 << (x + 4 * y + 16 * z);
+                    }
+                }
+            }
+        }
+        // An active node whose outward-rounded range holds a value no cell's corner range
+        // holds has no bit set; that mask is stored as "cell 0 may hold it" (the exact
+        // solve then rejects it), keeping 0 free to mean "not computed yet".
+        if m == UNKNOWN { 1 } else { m }
+    }
+
+    /// [`LeapMap::compute_mask`] cell by cell, through [`corner_range`] (the oracle it is
+    /// tested against).
+    #[cfg(test)]
+    fn compute_mask_direct<T: Voxel>(&self, field: &Field<'_, T>, lo: [usize; 3]) -> u64 {
         let cd = self.cell_dims;
         let mut m = 0u64;
         for z in lo[2]..(lo[2] + 4).min(cd[2] as usize) {
@@ -257,9 +336,6 @@ impl LeapMap {
                 }
             }
         }
-        // An active node whose outward-rounded range holds a value no cell's corner range
-        // holds has no bit set; that mask is stored as "cell 0 may hold it" (the exact
-        // solve then rejects it), keeping 0 free to mean "not computed yet".
         if m == UNKNOWN { 1 } else { m }
     }
 
@@ -1040,6 +1116,56 @@ mod tests {
                 }
             }
             assert!(checked > 0, "no active cell for {isos:?}");
+        }
+    }
+
+    proptest! {
+        /// The separable mask build equals the cell-by-cell one on random volumes of every
+        /// size class (grids ending inside a node), signed zeros and ties included, for one
+        /// and for several iso-values.
+        #[test]
+        fn separable_masks_equal_the_direct_ones(
+            dims in (2usize..12, 2usize..12, 2usize..12),
+            seed in any::<u64>(),
+            isos in prop_oneof![
+                (0i32..8).prop_map(|a| vec![f64::from(a) * 0.5]),
+                (0i32..4, 4i32..8).prop_map(|(a, b)| vec![f64::from(a) * 0.5, f64::from(b) * 0.5]),
+                Just(vec![0.0]),
+            ],
+        ) {
+            let dims = [dims.0, dims.1, dims.2];
+            let n = dims[0] * dims[1] * dims[2];
+            let mut x = seed | 1;
+            // Half-integers 0..4 and both zeros, so corner values tie with each other and
+            // with the iso-values.
+            let data: Vec<f32> = (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    match x % 10 {
+                        0 => -0.0,
+                        k => (k % 8) as f32 * 0.5,
+                    }
+                })
+                .collect();
+            let v = Volume::new(Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap(), data).unwrap();
+            let field = Field::new(&v);
+            let h = Hierarchy::build(&field);
+            let map = LeapMap::build(&h, IsoSet::new(&isos).unwrap());
+            let cd = field.cell_dims();
+            for z in (0..cd[2]).step_by(4) {
+                for y in (0..cd[1]).step_by(4) {
+                    for x in (0..cd[0]).step_by(4) {
+                        let lo = [x, y, z];
+                        prop_assert_eq!(
+                            map.compute_mask(&field, lo),
+                            map.compute_mask_direct(&field, lo),
+                            "node at {:?}", lo
+                        );
+                    }
+                }
+            }
         }
     }
 

@@ -71,8 +71,8 @@ fn cell_bit(c: [i64; 3]) -> usize {
 /// same bits), and the bound and the node's exit parameter depend on the node and the ray
 /// alone — the same numbers the walk computed afresh at every cell before.
 struct ActiveNode {
-    /// The node, as cell coordinates `>> shift`; `[-1; 3]` for none.
-    node: [i64; 3],
+    /// A cell of the node (the first the walk met in it); `[-1; 3]` for none.
+    cell: [i64; 3],
     mask: u64,
     /// `min(directional, isotropic)` bound of the node along the ray, and the ray's
     /// parameter where it leaves the node (or the volume): from the node's first probe.
@@ -81,7 +81,7 @@ struct ActiveNode {
 
 impl ActiveNode {
     const NONE: ActiveNode = ActiveNode {
-        node: [-1; 3],
+        cell: [-1; 3],
         mask: 0,
         step: None,
     };
@@ -113,8 +113,10 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
         let mut here = ActiveNode::NONE;
         loop {
             let cell = w.cell();
-            let node = [cell[0] >> shift, cell[1] >> shift, cell[2] >> shift];
-            if node != here.node {
+            // Same node as `here.cell` exactly when no coordinate differs above the low
+            // `shift` bits (cells are >= 0; `here.cell` is -1, all bits set, for none).
+            let h = here.cell;
+            if ((cell[0] ^ h[0]) | (cell[1] ^ h[1]) | (cell[2] ^ h[2])) >> shift != 0 {
                 let c = w.cell_usize();
                 let k = map.get(c);
                 if k > 0 {
@@ -127,7 +129,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     continue;
                 }
                 here = ActiveNode {
-                    node,
+                    cell,
                     mask: map.cell_mask(&self.field, c),
                     step: None,
                 };
