@@ -2,9 +2,11 @@
 //! `--suite interactive` orbit of one volume (36 frames, the threshold changing every frame,
 //! `lipschitz+`, 512^2) and records, through the render's progress hook (called on the
 //! worker thread as each 32 x 32 tile finishes), when each thread finished its last tile.
-//! Per frame: `idle = sum over threads of (frame end - that thread's last tile end)`, as a
-//! share of `threads x frame wall time`; also the share of the frame the most expensive
-//! tile is, as far as completion gaps show it.
+//! Per frame: the *imbalance*, `sum over threads of (last tile end - that thread's last
+//! tile end)` as a share of `threads x frame wall time` (a core idle while the other
+//! finishes tiles), and the *serial tail*, `frame end - last tile end` as a share of the
+//! wall time (the frame assembled from its tiles on the calling thread; both cores wait).
+//! On a loaded machine a thread the system deschedules also shows as imbalance.
 //!
 //! ```text
 //! cargo run --release -p lipvol-cli --example tile_balance -- VOLUME FROM TO [THREADS]
@@ -31,7 +33,7 @@ fn main() {
         .volume;
     let scene = Scene::new(volume).expect("scene");
     let grid = *scene.grid();
-    let (mut idle_shares, mut wall_ms) = (Vec::new(), Vec::new());
+    let (mut idle_shares, mut tail_shares, mut wall_ms) = (Vec::new(), Vec::new(), Vec::new());
     for frame in 0..36 {
         let iso = from + (to - from) * frame as f64 / 35.0;
         let az = DEFAULT_AZIMUTH + 10.0 * frame as f64;
@@ -60,11 +62,12 @@ fn main() {
             .expect("render");
         let end = Instant::now();
         let wall = (end - start).as_secs_f64();
-        let idle: f64 = last.lock().unwrap()[..threads]
-            .iter()
-            .map(|t| t.map_or(wall, |t| (end - t).as_secs_f64()))
-            .sum();
+        let last = last.lock().unwrap();
+        let ends: Vec<Instant> = last[..threads].iter().map(|t| t.unwrap_or(start)).collect();
+        let last_end = *ends.iter().max().expect("threads");
+        let idle: f64 = ends.iter().map(|&t| (last_end - t).as_secs_f64()).sum();
         idle_shares.push(idle / (threads as f64 * wall));
+        tail_shares.push((end - last_end).as_secs_f64() / wall);
         wall_ms.push(1e3 * wall);
     }
     let p50 = |v: &mut Vec<f64>| {
@@ -73,9 +76,10 @@ fn main() {
     };
     let max = idle_shares.iter().cloned().fold(0.0, f64::max);
     println!(
-        "{name}: {threads} threads, render p50 {:.1} ms; idle at the frame's end (share of threads x wall): p50 {:.1}%, max {:.1}%",
+        "{name}: {threads} threads, render p50 {:.1} ms; imbalance (share of threads x wall): p50 {:.1}%, max {:.1}%; serial tail p50 {:.1}%",
         p50(&mut wall_ms),
         100.0 * p50(&mut idle_shares),
-        100.0 * max
+        100.0 * max,
+        100.0 * p50(&mut tail_shares)
     );
 }

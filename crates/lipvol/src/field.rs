@@ -143,8 +143,9 @@ impl<'a, T: Voxel> Field<'a, T> {
 
     /// [`smooth_gradient_of`] for a cell `c` whose corners all have both neighbours along
     /// every axis (`1 <= c` and `c + 2 <= n - 1`; every primary hit of a surface inside
-    /// the volume, not on its outer cells): the same numbers, bit for bit, from direct
-    /// offsets into one slice instead of 48 clamped look-ups through a closure.
+    /// the volume, not on its outer cells): the same numbers, bit for bit, from the cell's
+    /// 4 x 4 x 4 block of samples read as 16 rows of 4, instead of 48 clamped look-ups
+    /// through a closure.
     ///
     /// Why bit for bit: there the one-sided clamps of [`sample_gradient_of`] never bite, so
     /// each corner's difference is `V[i + e_k] - V[i - e_k]` over `(2 as f64) * s_k` — the
@@ -155,10 +156,19 @@ impl<'a, T: Voxel> Field<'a, T> {
     fn smooth_gradient_inside(&self, p: [f64; 3], c: [usize; 3]) -> [f64; 3] {
         let [u, v, w] = local_coords(p, c);
         let (sy, sz) = (self.stride_y, self.stride_z);
-        let base = c[0] + sy * c[1] + sz * c[2];
-        // The 4 x 4 x 4 block of samples around the cell, from corner `c - 1`.
-        let s = &self.samples[base - 1 - sy - sz..=base + 2 + 2 * sy + 2 * sz];
-        let strides = [1, sy, sz];
+        // The 4 x 4 x 4 block of samples around the cell, from sample `c - 1`, as 16 rows
+        // of 4 (one bounds check a row), `b[x + 4 y + 16 z]`.
+        let mut b = [0.0f64; 64];
+        for z in 0..4 {
+            for y in 0..4 {
+                let start = (c[0] - 1) + sy * (c[1] + y - 1) + sz * (c[2] + z - 1);
+                let row = &self.samples[start..start + 4];
+                for x in 0..4 {
+                    b[x + 4 * y + 16 * z] = row[x].to_f64();
+                }
+            }
+        }
+        let strides = [1, 4, 16];
         let den = [
             2.0 * self.axis_spacing[0],
             2.0 * self.axis_spacing[1],
@@ -166,13 +176,13 @@ impl<'a, T: Voxel> Field<'a, T> {
         ];
         let mut g = [0.0; 3];
         for corner in 0..8 {
-            let (a, b, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+            let (a, bb, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
             let wt = (if a == 1 { u } else { 1.0 - u })
-                * (if b == 1 { v } else { 1.0 - v })
+                * (if bb == 1 { v } else { 1.0 - v })
                 * (if cc == 1 { w } else { 1.0 - w });
-            let i = (1 + a) + sy * (1 + b) + sz * (1 + cc);
+            let i = (1 + a) + 4 * (1 + bb) + 16 * (1 + cc);
             for k in 0..3 {
-                let gs = (s[i + strides[k]].to_f64() - s[i - strides[k]].to_f64()) / den[k];
+                let gs = (b[i + strides[k]] - b[i - strides[k]]) / den[k];
                 g[k] += wt * gs;
             }
         }

@@ -36,6 +36,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::distance::{CAP, chessboard_transform};
+#[cfg(test)]
 use crate::cell::corner_range;
 use crate::crossing::{IsoSet, Segment};
 use crate::field::Field;
