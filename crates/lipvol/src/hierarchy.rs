@@ -145,14 +145,10 @@ impl<R: Code, B: Code, I: Code> Coded<R, B, I> {
     }
 }
 
-/// [`Level::holds_any`] over integer codes `0..=max`.
-fn holds_coded<R: Code + Into<u32>>(
-    ranges: &[[R; 2]],
-    isos: &IsoSet,
-    offset: f64,
-    max: u32,
-    out: &mut [bool],
-) {
+/// For integer codes `0..=max` decoded as `c + offset`, the pairs `(n_le, c_ge)` of the
+/// iso-values that some code range can hold: `f(lo) <= t` exactly for `lo < n_le`, and
+/// `t <= f(hi)` exactly for `hi >= c_ge` (so `1 <= n_le <= max + 1` and `c_ge <= max`).
+fn code_bounds(isos: &IsoSet, offset: f64, max: u32) -> Vec<(u32, u32)> {
     let f = |c: u32| c as f64 + offset;
     // How many codes `0..=max` satisfy `pred`, true on a prefix of them.
     let count = |pred: &dyn Fn(u32) -> bool| {
@@ -163,17 +159,25 @@ fn holds_coded<R: Code + Into<u32>>(
         }
         lo
     };
-    out.fill(false);
-    for &t in isos.values() {
-        // `f(lo) <= t` for `lo < n_le`; `t <= f(hi)` for `hi >= c_ge`.
-        let n_le = count(&|c| f(c) <= t);
-        let c_ge = count(&|c| f(c) < t);
-        if n_le == 0 || c_ge > max {
-            continue;
-        }
+    isos.values()
+        .iter()
+        .map(|&t| (count(&|c| f(c) <= t), count(&|c| f(c) < t)))
+        .filter(|&(n_le, c_ge)| n_le > 0 && c_ge <= max)
+        .collect()
+}
+
+/// `out[j] = 0` where `holds(&ranges[j])` for some test of `tests`, `0xff` elsewhere;
+/// every byte written. One pass per test, each a loop the compiler vectorises.
+#[inline(always)]
+fn mark_held<R, F: Fn(&[R; 2]) -> bool>(
+    ranges: &[[R; 2]],
+    tests: impl Iterator<Item = F>,
+    out: &mut [u8],
+) {
+    out.fill(0xff);
+    for held in tests {
         for (o, r) in out.iter_mut().zip(ranges) {
-            let (lo, hi): (u32, u32) = (r[0].into(), r[1].into());
-            *o |= (lo < n_le) & (hi >= c_ge);
+            *o &= if held(r) { 0 } else { 0xff };
         }
     }
 }
@@ -428,25 +432,57 @@ impl Level {
         with_store!(&self.store, c => c.range(i, off))
     }
 
-    /// `out[j]` = whether the range of node `start + j` holds a value of `isos`: exactly
-    /// `isos.any_in(self.range(start + j))`, for a run of nodes at once (the leap map's
-    /// per-threshold pass).
+    /// `out[j] = 0` where the range of node `start + j` holds a value of `isos`, `0xff`
+    /// (the distance transforms' cap) where not: exactly `isos.any_in(self.range(start +
+    /// j))`, for a run of nodes at once, in the form the leap map's transform starts from.
     ///
     /// For integer codes the decoded bound `f(c) = c + offset` (in f64, as
     /// [`Level::range`] computes it) does not decrease with the code `c`, so `f(lo) <= T`
     /// holds exactly for the codes below some `n_le(T)`, and `T <= f(hi)` exactly from some
-    /// `c_ge(T)` on; both are found once per iso-value by bisection over the codes, and the
-    /// test per node becomes two integer comparisons per iso-value (no decode, and a loop
-    /// the compiler vectorises).
-    pub fn holds_any(&self, isos: &IsoSet, start: usize, out: &mut [bool]) {
+    /// `c_ge(T)` on; both are found once per iso-value by bisection over the codes
+    /// ([`code_bounds`]), and the test per node becomes two integer comparisons per
+    /// iso-value, no decode. The two codes of a range are read as one little-endian word
+    /// `w = lo + hi * 2^b` (`b` the code's bits), so that the loop is over whole words the
+    /// compiler vectorises without taking pairs apart: `lo < n_le` is `w mod 2^b < n_le`
+    /// and `hi >= c_ge` is `w >= c_ge * 2^b` (the low part is below `2^b`).
+    pub fn holds_any(&self, isos: &IsoSet, start: usize, out: &mut [u8]) {
         let off = self.encoding.offset;
         let end = start + out.len();
         match &self.store {
-            Store::Byte(c) => holds_coded(&c.range[start..end], isos, off, u8::MAX as u32, out),
-            Store::Short(c) => holds_coded(&c.range[start..end], isos, off, u16::MAX as u32, out),
+            Store::Byte(c) => {
+                let tests =
+                    code_bounds(isos, off, u8::MAX as u32)
+                        .into_iter()
+                        .map(|(n_le, c_ge)| {
+                            // n_le <= 256 and c_ge * 256 <= 65280: both fit a u16.
+                            let (n_le, c_ge) = (n_le as u16, (c_ge as u16) << 8);
+                            move |r: &[u8; 2]| {
+                                let w = u16::from_le_bytes(*r);
+                                ((w & 0xff) < n_le) & (w >= c_ge)
+                            }
+                        });
+                mark_held(&c.range[start..end], tests, out)
+            }
+            Store::Short(c) => {
+                let tests =
+                    code_bounds(isos, off, u16::MAX as u32)
+                        .into_iter()
+                        .map(|(n_le, c_ge)| {
+                            let c_ge = c_ge << 16;
+                            move |r: &[u16; 2]| {
+                                let w = u32::from(r[0]) | u32::from(r[1]) << 16;
+                                ((w & 0xffff) < n_le) & (w >= c_ge)
+                            }
+                        });
+                mark_held(&c.range[start..end], tests, out)
+            }
             Store::Float(c) => {
                 for (o, r) in out.iter_mut().zip(&c.range[start..end]) {
-                    *o = isos.any_in(r[0] as f64 + off, r[1] as f64 + off);
+                    *o = if isos.any_in(r[0] as f64 + off, r[1] as f64 + off) {
+                        0
+                    } else {
+                        0xff
+                    };
                 }
             }
         }

@@ -24,10 +24,10 @@
 //! proven empty or visited.
 //!
 //! Cost and memory: one byte per node (1/64 byte per cell, 1.6% of a `u8` volume); the build
-//! is one parallel pass over the planes of node ranges (the range test and the exact 2-D
-//! distance inside each plane) and one sweep each way over the planes, each step of it a
-//! vectorisable pass over a whole plane (the transform is separable: [`plane_transform`],
-//! [`sweep_planes`]).
+//! is the separable transform of [`super::chessboard`] (shared with `distance`): one
+//! parallel pass over the planes of node ranges (the range test, in integer codes, and the
+//! exact 2-D distance inside each plane) and one sweep each way over the planes, each step
+//! of it a vectorisable pass over a whole plane.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -35,6 +35,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::chessboard::{self, ActiveBox};
 use super::distance::{CAP, chessboard_transform};
 use crate::cell::corner_range;
 use crate::crossing::{IsoSet, Segment};
@@ -66,12 +67,13 @@ pub struct LeapMap {
 impl LeapMap {
     /// Builds the map for `isos` from the finest stored level of `hierarchy`.
     ///
-    /// One parallel pass per plane of nodes finds the active nodes (their range test), the
-    /// plane's box of them, and the plane's exact 2-D chessboard distance
-    /// ([`plane_transform`]); one sequential sweep each way over the planes, each step a
-    /// vectorisable pass over a whole plane, makes it 3-D ([`sweep_planes`]); the active
-    /// bits of the cell masks come from the finished map (`D = 0` exactly at the active
-    /// nodes) in parallel. The result equals [`LeapMap::build_reference`]'s bit for bit.
+    /// [`chessboard::transform`] with the range test of [`Level::holds_any`] as its
+    /// occupancy: one parallel pass per plane of nodes finds the active nodes, the plane's
+    /// box of them, and the plane's exact 2-D chessboard distance; one sequential sweep each
+    /// way over the planes makes it 3-D. The active bits of the cell masks come from the
+    /// finished map (`D = 0` exactly at the active nodes) in parallel.
+    ///
+    /// [`Level::holds_any`]: crate::hierarchy::Level::holds_any The result equals [`LeapMap::build_reference`]'s bit for bit.
     pub fn build(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
         let start = Instant::now();
         let level = &hierarchy.levels[0];
@@ -80,21 +82,17 @@ impl LeapMap {
             level.shift, 2,
             "the leap map needs a hierarchy of 4^3-cell nodes"
         );
-        let dims = level.dims;
-        let plane = dims[0] * dims[1];
-        let mut dist = vec![CAP; level.len()];
+        // Every byte is written by the transform: a zeroed allocation (no fill pass; its
+        // pages are first touched by the threads that write them).
+        let mut dist = vec![0u8; level.len()];
         let parallel = level.len() >= PARALLEL_NODES;
-        let boxes = planes_pass(
+        let nodes = chessboard::transform(
             &mut dist,
-            dims,
-            |start, out| level.holds_any(&isos, start, out),
+            level.dims,
+            |z, out| level.holds_any(&isos, z * out.len(), out),
             parallel,
         );
-        let nodes = boxes.into_iter().flatten().reduce(NodeBox::hull);
-        let active_box = nodes.map(|b| b.padded_cells(level.shift, hierarchy.cell_dims));
-        if plane > 0 {
-            sweep_planes(&mut dist, dims);
-        }
+        let active_box = nodes.map(|b| padded_cells(b, level.shift, hierarchy.cell_dims));
         let masks = CellMasks::from_zeros(&dist, parallel);
         LeapMap::assemble(hierarchy, isos, dist, active_box, masks, start)
     }
@@ -273,16 +271,27 @@ impl LeapMap {
 /// all 0 (no carry leaves the byte), so `!(that | b | 0x7f)` keeps exactly the high bits
 /// of the zero bytes; the multiply moves bit `8 j + 7` (shifted down to `8 j`) to bit
 /// `56 + j` (the magic has bits `56 - 7 j`; no two products share a bit, so no carries).
+/// Whole words of eight bytes are read as they lie (no copy), a shorter tail padded with
+/// nonzero bytes.
 #[inline]
 fn zero_bits(c: &[u8]) -> u64 {
     const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
-    let mut m = 0u64;
-    for (k, w) in c.chunks(8).enumerate() {
-        let mut b = [0xffu8; 8];
-        b[..w.len()].copy_from_slice(w);
-        let x = u64::from_le_bytes(b);
+    let bits = |x: u64| {
         let y = !(((x & LOW7).wrapping_add(LOW7)) | x | LOW7);
-        m |= ((y >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k);
+        (y >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56
+    };
+    let words = c.chunks_exact(8);
+    let tail = words.remainder();
+    let mut m = 0u64;
+    let mut k = 0;
+    for w in words {
+        m |= bits(u64::from_le_bytes(w.try_into().unwrap_or([0xff; 8]))) << (8 * k);
+        k += 1;
+    }
+    if !tail.is_empty() {
+        let mut b = [0xffu8; 8];
+        b[..tail.len()].copy_from_slice(tail);
+        m |= bits(u64::from_le_bytes(b)) << (8 * k);
     }
     m
 }
@@ -414,257 +423,21 @@ fn padded_active_box(
     })
 }
 
-/// Nodes `[lo, hi)` per axis holding the active nodes of a part of the grid.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct NodeBox {
-    lo: [usize; 3],
-    hi: [usize; 3],
-}
-
-impl NodeBox {
-    fn hull(self, o: NodeBox) -> NodeBox {
-        NodeBox {
-            lo: std::array::from_fn(|a| self.lo[a].min(o.lo[a])),
-            hi: std::array::from_fn(|a| self.hi[a].max(o.hi[a])),
-        }
-    }
-
-    /// The cells of the nodes grown by one cell on every side, clipped to the grid (what
-    /// [`LeapMap::clip`] needs; see there).
-    fn padded_cells(self, shift: u32, cell_dims: [usize; 3]) -> ([i64; 3], [i64; 3]) {
-        let mut l = [0i64; 3];
-        let mut h = [0i64; 3];
-        for a in 0..3 {
-            l[a] = ((self.lo[a] << shift) as i64 - 1).max(0);
-            h[a] = (((self.hi[a] << shift) + 1).min(cell_dims[a])) as i64;
-        }
-        (l, h)
-    }
-}
-
-/// The parallel pass over the planes of nodes: every plane of `d` (`dims` nodes, x
-/// fastest) becomes the capped 2-D chessboard distance, inside the plane, to its active
-/// nodes (`active(start, out)` sets `out[j]` for node `start + j`, a plane at a time);
-/// returns each plane's box of active nodes.
-fn planes_pass(
-    d: &mut [u8],
-    dims: [usize; 3],
-    active: impl Fn(usize, &mut [bool]) + Sync,
-    parallel: bool,
-) -> Vec<Option<NodeBox>> {
-    let plane = dims[0] * dims[1];
-    if plane == 0 {
-        return Vec::new();
-    }
-    let one = |occ: &mut Vec<bool>, (z, p): (usize, &mut [u8])| {
-        active(z * plane, occ);
-        plane_transform(p, [dims[0], dims[1]], z, occ)
-    };
-    if !parallel {
-        let mut occ = vec![false; plane];
-        return d
-            .chunks_mut(plane)
-            .enumerate()
-            .map(|zp| one(&mut occ, zp))
-            .collect();
-    }
-    d.par_chunks_mut(plane)
-        .enumerate()
-        .map_init(|| vec![false; plane], one)
-        .collect()
-}
-
-/// Below this many nodes the build runs on the calling thread (`parallel` false): its whole work is then
-/// well under a millisecond (the lobster's 85 k nodes: 0.2 ms), less than waking the
-/// pool's threads for a parallel pass can cost on a busy machine.
+/// Below this many nodes the build runs on the calling thread (`parallel` false): its
+/// whole work is then well under a millisecond (the lobster's 85 k nodes: 0.2 ms), less
+/// than waking the pool's threads for a parallel pass can cost on a busy machine.
 const PARALLEL_NODES: usize = 1 << 18;
 
-/// One plane of [`planes_pass`] (`z` its index, `occ` its active nodes).
-///
-/// **Rows.** In a row, the distance to the nearest active node is the exact 1-D
-/// transform `D1(x) = min over active x' of |x - x'|` ([`row_transform`]).
-///
-/// **Rows to the plane.** Let `D2(x, y)` be the distance to the plane's active nodes,
-/// `max(|x - x'|, |y - y'|)` minimised over them, and `F(x, y)` the same over the active
-/// nodes of rows `y' <= y` only. A node of a row `y' < y` is at distance
-/// `max(|x - x'|, y - y')` from `(x, y)`, and over the three neighbours `x + e`, `|e| <= 1`,
-/// of `(x, y - 1)`
-///
-/// ```text
-/// min_e max(|x + e - x'|, y - 1 - y') + 1 = max(max(|x - x'| - 1, 0), y - 1 - y') + 1
-///                                        = max(|x - x'|, y - y')      (as y - y' >= 1)
-/// ```
-///
-/// so `F(x, y) = min(D1(x, y), min_e F(x + e, y - 1) + 1)`, exactly. The backward sweep,
-/// `B(y) = min(F(y), min_e B(x + e, y + 1) + 1)` run over `F` in place, ends as `D2`: it
-/// is at most `F` and at most the same sweep over `D1` alone (which gives the distance to
-/// the rows `y' >= y`, as above), so at most `D2`; and never below it, since `F >= D2` and
-/// `D2` changes by at most 1 between neighbours. Every `+ 1` saturates at
-/// [`CAP`], and `min(a, CAP)` commutes with `min` and with a saturating `+ 1`, so every
-/// value is the distance capped at `CAP`. Every step is a pass over a whole row
-/// (vectorised); rows without an active node are skipped until the sweep over rows.
-fn plane_transform(p: &mut [u8], [nx, ny]: [usize; 2], z: usize, occ: &[bool]) -> Option<NodeBox> {
-    let mut bx: Option<NodeBox> = None;
-    let tmp = &mut vec![0u8; nx][..];
-    for (y, (row, occ)) in p.chunks_mut(nx).zip(occ.chunks(nx)).enumerate() {
-        if !occ.contains(&true) {
-            // Nothing active in the row: it stays CAP until the sweep over rows.
-            continue;
-        }
-        let first = occ.iter().position(|&o| o).unwrap_or(0);
-        let last = occ.iter().rposition(|&o| o).unwrap_or(0);
-        row_transform(row, occ, tmp);
-        let b = NodeBox {
-            lo: [first, y, z],
-            hi: [last + 1, y + 1, z + 1],
-        };
-        bx = Some(bx.map_or(b, |o| o.hull(b)));
+/// The cells of the nodes `b` grown by one cell on every side, clipped to the grid (what
+/// [`LeapMap::clip`] needs; see there).
+fn padded_cells(b: ActiveBox, shift: u32, cell_dims: [usize; 3]) -> ([i64; 3], [i64; 3]) {
+    let mut l = [0i64; 3];
+    let mut h = [0i64; 3];
+    for a in 0..3 {
+        l[a] = ((b.lo[a] << shift) as i64 - 1).max(0);
+        h[a] = (((b.hi[a] << shift) + 1).min(cell_dims[a])) as i64;
     }
-    // Nothing active in the plane: it stays CAP (no 2-D sweep can lower it).
-    let bx = bx?;
-    for y in 1..ny {
-        let (done, rest) = p.split_at_mut(y * nx);
-        relax_row(&done[(y - 1) * nx..], &mut rest[..nx]);
-    }
-    for y in (0..ny.saturating_sub(1)).rev() {
-        let (head, tail) = p.split_at_mut((y + 1) * nx);
-        relax_row(&tail[..nx], &mut head[y * nx..]);
-    }
-    Some(bx)
-}
-
-/// The row's 1-D distance `D1(x) = min over active x' of |x - x'|` (capped), by doubling
-/// steps over whole rows (vectorised) instead of a sweep per node: after the steps with
-/// shifts `1, 2, ..., k`, `v[x] = min(v[x], v[x - k] + k, v[x + k] + k)` each, `v[x]` is the
-/// least `|d|` with `x + d` active over `|d| <= 2k - 1`, because every such `d` is a sum
-/// of distinct shifts of one sign (its binary digits), reached through nodes between `x`
-/// and `x + d`, while a path of mixed signs costs more than its offset. So once every
-/// value is at most the radius `2k - 1` reached (or the radius spans the row), all are
-/// final. `tmp` is a buffer of the row's length.
-fn row_transform(row: &mut [u8], occ: &[bool], tmp: &mut [u8]) {
-    let n = row.len();
-    for (v, &o) in row.iter_mut().zip(occ) {
-        *v = if o { 0 } else { CAP };
-    }
-    let (mut k, mut radius) = (1usize, 0usize);
-    while radius + 1 < n && row.iter().copied().max().unwrap_or(0) as usize > radius {
-        tmp.copy_from_slice(row);
-        // A shift of 255 or more saturates whatever it adds to.
-        let add = k.min(CAP as usize) as u8;
-        for (v, &t) in row[k..].iter_mut().zip(&tmp[..n - k]) {
-            *v = (*v).min(t.saturating_add(add));
-        }
-        for (v, &t) in row[..n - k].iter_mut().zip(&tmp[k..]) {
-            *v = (*v).min(t.saturating_add(add));
-        }
-        radius += k;
-        k *= 2;
-    }
-}
-
-/// `cur[x] = min(cur[x], min(src[x - 1], src[x], src[x + 1]) + 1)` over the indices that
-/// exist, the `+ 1` saturating.
-#[inline]
-fn relax_row(src: &[u8], cur: &mut [u8]) {
-    let n = src.len();
-    debug_assert_eq!(cur.len(), n);
-    if n == 1 {
-        cur[0] = cur[0].min(src[0].saturating_add(1));
-        return;
-    }
-    cur[0] = cur[0].min(src[0].min(src[1]).saturating_add(1));
-    cur[n - 1] = cur[n - 1].min(src[n - 2].min(src[n - 1]).saturating_add(1));
-    relax3(&mut cur[1..n - 1], &src[..n - 2], &src[1..n - 1], &src[2..]);
-}
-
-/// `c[i] = min(c[i], min(a[i], b[i], e[i]) + 1)`, saturating: indexed over slices of one
-/// length, the form the compiler vectorises (`pminub`, `paddusb`).
-#[inline(always)]
-fn relax3(c: &mut [u8], a: &[u8], b: &[u8], e: &[u8]) {
-    let n = c.len();
-    let (a, b, e) = (&a[..n], &b[..n], &e[..n]);
-    for i in 0..n {
-        c[i] = c[i].min(a[i].min(b[i]).min(e[i]).saturating_add(1));
-    }
-}
-
-/// `out[x] = min(src[x - 1], src[x], src[x + 1])` over the indices that exist.
-#[inline]
-fn min3_row(src: &[u8], out: &mut [u8]) {
-    let n = src.len();
-    if n == 1 {
-        out[0] = src[0];
-        return;
-    }
-    out[0] = src[0].min(src[1]);
-    out[n - 1] = src[n - 2].min(src[n - 1]);
-    let o = &mut out[1..n - 1];
-    let m = o.len();
-    let (a, b, e) = (&src[..m], &src[1..m + 1], &src[2..m + 2]);
-    for i in 0..m {
-        o[i] = a[i].min(b[i]).min(e[i]);
-    }
-}
-
-/// Planes to the volume: `d` holds every plane's 2-D distance `D2` ([`plane_transform`])
-/// and ends as the capped 3-D chessboard distance to the active nodes.
-///
-/// The argument of [`plane_transform`] one dimension up: over the nine neighbours
-/// `(x + e, y + f)`, `|e|, |f| <= 1`, of a node of plane `z - 1`, a node `(x', y', z')`
-/// with `z' < z` is at `min max(|x + e - x'|, |y + f - y'|, z - 1 - z') + 1 =
-/// max(|x - x'|, |y - y'|, z - z')`, so with `F` the distance to the nodes of planes
-/// `z' <= z`, `F(z) = min(D2(z), min3x3(F(z - 1)) + 1)`; the backward sweep over `F` adds
-/// the planes `z' > z`. Each step is a 3 x 3 min-filter of the previous plane (rows
-/// first, then across rows) and a min: passes over whole rows.
-fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
-    let [nx, ny, nz] = dims;
-    let plane = nx * ny;
-    let mut rows = vec![CAP; plane];
-    // One step: `cur = min(cur, min3x3(src) + 1)`, each part as long runs over the plane.
-    let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
-        // The 3-min along x of the whole plane as one run; its ends of every row mixed in
-        // the neighbouring row's end, so they are redone.
-        if nx == 1 {
-            rows.copy_from_slice(src);
-        } else {
-            min3_row(src, rows);
-            for y in 0..ny {
-                let (a, b) = (y * nx, y * nx + nx - 1);
-                rows[a] = src[a].min(src[a + 1]);
-                rows[b] = src[b - 1].min(src[b]);
-            }
-        }
-        // Across rows: the inner rows as one run, the first and last (whose missing
-        // neighbour row is replaced by their own) apart.
-        if ny == 1 {
-            relax3(cur, rows, rows, rows);
-            return;
-        }
-        let last = plane - nx;
-        relax3(&mut cur[..nx], &rows[..nx], &rows[..nx], &rows[nx..2 * nx]);
-        relax3(
-            &mut cur[last..],
-            &rows[last - nx..last],
-            &rows[last..],
-            &rows[last..],
-        );
-        if ny > 2 {
-            relax3(
-                &mut cur[nx..last],
-                &rows[..last - nx],
-                &rows[nx..last],
-                &rows[2 * nx..],
-            );
-        }
-    };
-    for z in 1..nz {
-        let (done, rest) = d.split_at_mut(z * plane);
-        step(&done[(z - 1) * plane..], &mut rest[..plane], &mut rows);
-    }
-    for z in (0..nz.saturating_sub(1)).rev() {
-        let (head, tail) = d.split_at_mut((z + 1) * plane);
-        step(&tail[..plane], &mut head[z * plane..], &mut rows);
-    }
+    (l, h)
 }
 
 /// The leap maps of the iso-sets used last, kept by a scene so that returning to a
@@ -731,47 +504,6 @@ mod tests {
 
     use proptest::prelude::*;
 
-    /// The capped chessboard distance by its definition.
-    fn brute_force(occ: &[bool], dims: [usize; 3]) -> Vec<u8> {
-        let at = |i: usize| {
-            [
-                i % dims[0],
-                (i / dims[0]) % dims[1],
-                i / (dims[0] * dims[1]),
-            ]
-        };
-        let active: Vec<[usize; 3]> = (0..occ.len()).filter(|&i| occ[i]).map(at).collect();
-        (0..occ.len())
-            .map(|i| {
-                let c = at(i);
-                active
-                    .iter()
-                    .map(|q| (0..3).map(|a| c[a].abs_diff(q[a])).max().unwrap())
-                    .min()
-                    .unwrap_or(255)
-                    .min(255) as u8
-            })
-            .collect()
-    }
-
-    /// The new build's transform of an occupancy grid, and its box of active nodes.
-    fn separable(occ: &[bool], dims: [usize; 3], parallel: bool) -> (Vec<u8>, Option<NodeBox>) {
-        let mut d = vec![CAP; occ.len()];
-        let b = planes_pass(
-            &mut d,
-            dims,
-            |start, out| out.copy_from_slice(&occ[start..start + out.len()]),
-            parallel,
-        )
-        .into_iter()
-        .flatten()
-        .reduce(NodeBox::hull);
-        if dims[0] * dims[1] > 0 {
-            sweep_planes(&mut d, dims);
-        }
-        (d, b)
-    }
-
     /// The old build's input: 0 at the active nodes, CAP elsewhere.
     fn old_input(occ: &[bool]) -> Vec<u8> {
         occ.iter().map(|&o| if o { 0 } else { CAP }).collect()
@@ -800,28 +532,15 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(300))]
 
-        /// The separable transform is the chessboard distance, capped, on any grid
-        /// (empty and full ones included), and its box is the active nodes' box.
+        /// The active bits from the finished map, on one thread and in parallel, are the
+        /// active nodes' (any grid, empty and full ones included).
         #[test]
-        fn separable_transform_is_the_chessboard_distance((dims, occ) in occupancy()) {
-            let (d, b) = separable(&occ, dims, false);
-            prop_assert_eq!(&d, &brute_force(&occ, dims));
-            // The parallel pass and the parallel active bits give the same.
-            let (dp, bp) = separable(&occ, dims, true);
-            prop_assert_eq!(&dp, &d);
-            prop_assert_eq!(bp, b);
-            prop_assert_eq!(&CellMasks::from_zeros(&d, true).active, &CellMasks::new(&old_input(&occ)).active);
-            prop_assert_eq!(&CellMasks::from_zeros(&d, false).active, &CellMasks::new(&old_input(&occ)).active);
-            // The same as the old transform, too.
-            let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
-            chessboard_transform(&mut old, dims);
-            prop_assert_eq!(&d, &old);
-            let want = (0..occ.len()).filter(|&i| occ[i]).fold(None, |b: Option<NodeBox>, i| {
-                let n = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
-                let nb = NodeBox { lo: n, hi: n.map(|v| v + 1) };
-                Some(b.map_or(nb, |o| o.hull(nb)))
-            });
-            prop_assert_eq!(b, want);
+        fn active_bits_come_from_the_finished_map((dims, occ) in occupancy()) {
+            let mut d = old_input(&occ);
+            chessboard_transform(&mut d, dims);
+            let want = CellMasks::new(&old_input(&occ)).active;
+            prop_assert_eq!(&CellMasks::from_zeros(&d, true).active, &want);
+            prop_assert_eq!(&CellMasks::from_zeros(&d, false).active, &want);
         }
 
         /// The build equals the reference build bit for bit: distances, the padded active
@@ -865,11 +584,13 @@ mod tests {
                 let v = Volume::new(grid, data).unwrap();
                 let h = Hierarchy::build(&Field::new(&v));
                 for level in &h.levels {
-                    let mut got = vec![false; level.len()];
+                    // Garbage first: every byte must be written.
+                    let mut got = vec![7u8; level.len()];
                     level.holds_any(set, 0, &mut got);
                     for (i, &g) in got.iter().enumerate() {
                         let (lo, hi) = level.range(i);
-                        prop_assert_eq!(g, set.any_in(lo, hi), "node {} range {:?}", i, (lo, hi));
+                        let want = if set.any_in(lo, hi) { 0 } else { CAP };
+                        prop_assert_eq!(g, want, "node {} range {:?}", i, (lo, hi));
                     }
                 }
                 let a = LeapMap::build(&h, set.clone());
@@ -901,39 +622,6 @@ mod tests {
             let want = c.iter().enumerate().fold(0u64, |m, (i, &v)| m | ((v == 0) as u64) << i);
             prop_assert_eq!(zero_bits(&c), want);
         }
-    }
-
-    /// Distances past the cap, along each axis and across planes.
-    #[test]
-    fn separable_transform_saturates_at_the_cap() {
-        for dims in [[600usize, 1, 1], [1, 600, 1], [1, 1, 600], [300, 2, 300]] {
-            let n = dims[0] * dims[1] * dims[2];
-            let mut occ = vec![false; n];
-            occ[0] = true;
-            let (d, _) = separable(&occ, dims, true);
-            for (i, &v) in d.iter().enumerate() {
-                let c = [
-                    i % dims[0],
-                    (i / dims[0]) % dims[1],
-                    i / (dims[0] * dims[1]),
-                ];
-                assert_eq!(
-                    v as usize,
-                    c[0].max(c[1]).max(c[2]).min(255),
-                    "{dims:?} {c:?}"
-                );
-            }
-        }
-        let dims = [270usize, 5, 265];
-        let mut occ = vec![false; dims[0] * dims[1] * dims[2]];
-        for c in [[3usize, 1, 2], [269, 4, 140]] {
-            occ[c[0] + dims[0] * (c[1] + dims[1] * c[2])] = true;
-        }
-        let (d, _) = separable(&occ, dims, true);
-        let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
-        chessboard_transform(&mut old, dims);
-        assert_eq!(d, old);
-        assert!(d.contains(&255) && d.iter().any(|&v| v > 200 && v < 255));
     }
 
     /// The map against its definition, recomputed by brute force from the node ranges.

@@ -31,6 +31,7 @@
 //! | [`distance`] | leaps of a per-cell Chebyshev distance to the nearest occupied cell (Zuiderveld et al. 1992; paper section 2.1.3) | the distance map | yes |
 //! | [`macrocell`] | value ranges of 8^3-cell blocks, one level; samples every `step` cells plus bisection inside active blocks (Open VKL, OpenVDB) | none (the block grid is built once per scene) | no |
 
+pub(crate) mod chessboard;
 pub mod dda;
 pub mod distance;
 pub mod global;

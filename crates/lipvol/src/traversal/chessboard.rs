@@ -1,0 +1,423 @@
+//! The capped chessboard (Chebyshev) distance transform, separable and parallel: the one
+//! transform behind both per-threshold maps, the leap map's over nodes
+//! ([`super::leap::LeapMap::build`]) and `distance`'s over cells
+//! ([`super::distance::DistanceMap::build`]).
+//!
+//! For a grid of `dims` points (x fastest) and a set of *active* points, it computes
+//!
+//! ```text
+//! D(p) = min over active a of max(|p_x - a_x|, |p_y - a_y|, |p_z - a_z|)     (capped at CAP)
+//! ```
+//!
+//! in three separable steps, each exact (proofs at [`plane_transform`], [`row_transform`]
+//! and [`sweep_planes`]): the 1-D distance along every row, two sweeps over the rows of
+//! every plane (2-D), two sweeps over the planes (3-D). The first two are independent per
+//! plane and run in parallel, fused with the caller's occupancy test of that plane
+//! ([`transform`]); the last is sequential over the planes but every step of it is a
+//! vectorised pass over a whole plane. The result equals the sequential two-pass chamfer
+//! [`super::distance::chessboard_transform`] bit for bit (tested here against the
+//! definition and against it).
+
+use rayon::prelude::*;
+
+use super::distance::CAP;
+
+/// Points `[lo, hi)` per axis holding the active points of a part of the grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ActiveBox {
+    pub lo: [usize; 3],
+    pub hi: [usize; 3],
+}
+
+impl ActiveBox {
+    pub fn hull(self, o: ActiveBox) -> ActiveBox {
+        ActiveBox {
+            lo: std::array::from_fn(|a| self.lo[a].min(o.lo[a])),
+            hi: std::array::from_fn(|a| self.hi[a].max(o.hi[a])),
+        }
+    }
+}
+
+/// Fills `d` (`dims` points, x fastest, every byte written: it may hold anything) with the
+/// capped chessboard distance to the active points, and returns their bounding box
+/// (`None` when none is active).
+///
+/// `occupancy(z, plane)` writes plane `z`: 0 at its active points, [`CAP`] at every other
+/// one. It is called once per plane, from the pool's threads when `parallel` (each plane's
+/// occupancy and 2-D transform then run on one thread, while the plane is in its cache).
+pub(crate) fn transform(
+    d: &mut [u8],
+    dims: [usize; 3],
+    occupancy: impl Fn(usize, &mut [u8]) + Sync,
+    parallel: bool,
+) -> Option<ActiveBox> {
+    let plane = dims[0] * dims[1];
+    debug_assert_eq!(d.len(), plane * dims[2]);
+    if d.is_empty() {
+        return None;
+    }
+    let one = |s: &mut Scratch, (z, p): (usize, &mut [u8])| {
+        occupancy(z, p);
+        plane_transform(p, [dims[0], dims[1]], z, s)
+    };
+    let boxes: Vec<Option<ActiveBox>> = if parallel {
+        d.par_chunks_mut(plane)
+            .enumerate()
+            .map_init(|| Scratch::new(dims[0]), one)
+            .collect()
+    } else {
+        let mut s = Scratch::new(dims[0]);
+        d.chunks_mut(plane)
+            .enumerate()
+            .map(|zp| one(&mut s, zp))
+            .collect()
+    };
+    sweep_planes(d, dims);
+    boxes.into_iter().flatten().reduce(ActiveBox::hull)
+}
+
+/// One thread's buffers of [`plane_transform`], a row long each.
+struct Scratch {
+    tmp: Vec<u8>,
+    cols: Vec<u8>,
+}
+
+impl Scratch {
+    fn new(nx: usize) -> Scratch {
+        Scratch {
+            tmp: vec![0; nx],
+            cols: vec![CAP; nx],
+        }
+    }
+}
+
+/// One plane of [`transform`] (`z` its index): `p` holds the occupancy (0 active, [`CAP`]
+/// not) and ends as the exact 2-D distance inside the plane; returns the plane's box of
+/// active points.
+///
+/// **Rows.** In a row, the distance to the nearest active point is the exact 1-D
+/// transform `D1(x) = min over active x' of |x - x'|` ([`row_transform`]).
+///
+/// **Rows to the plane.** Let `D2(x, y)` be the distance to the plane's active points,
+/// `max(|x - x'|, |y - y'|)` minimised over them, and `F(x, y)` the same over the active
+/// points of rows `y' <= y` only. A point of a row `y' < y` is at distance
+/// `max(|x - x'|, y - y')` from `(x, y)`, and over the three neighbours `x + e`, `|e| <= 1`,
+/// of `(x, y - 1)`
+///
+/// ```text
+/// min_e max(|x + e - x'|, y - 1 - y') + 1 = max(max(|x - x'| - 1, 0), y - 1 - y') + 1
+///                                        = max(|x - x'|, y - y')      (as y - y' >= 1)
+/// ```
+///
+/// so `F(x, y) = min(D1(x, y), min_e F(x + e, y - 1) + 1)`, exactly. The backward sweep,
+/// `B(y) = min(F(y), min_e B(x + e, y + 1) + 1)` run over `F` in place, ends as `D2`: it
+/// is at most `F` and at most the same sweep over `D1` alone (which gives the distance to
+/// the rows `y' >= y`, as above), so at most `D2`; and never below it, since `F >= D2` and
+/// `D2` changes by at most 1 between neighbours. Every `+ 1` saturates at
+/// [`CAP`], and `min(a, CAP)` commutes with `min` and with a saturating `+ 1`, so every
+/// value is the distance capped at `CAP`. Every step is a pass over a whole row
+/// (vectorised). A row without an active point is all `CAP` already, its `D1`; it is
+/// found by its minimum (a vectorised reduction), and the box's x extent comes from the
+/// minimum over the active rows, one scan per plane.
+fn plane_transform(
+    p: &mut [u8],
+    [nx, ny]: [usize; 2],
+    z: usize,
+    s: &mut Scratch,
+) -> Option<ActiveBox> {
+    let cols = &mut s.cols[..];
+    cols.fill(CAP);
+    let mut rows: Option<(usize, usize)> = None;
+    for (y, row) in p.chunks_mut(nx).enumerate() {
+        if row.iter().fold(CAP, |m, &v| m.min(v)) != 0 {
+            continue;
+        }
+        rows = Some(rows.map_or((y, y), |(a, _)| (a, y)));
+        for (c, &v) in cols.iter_mut().zip(row.iter()) {
+            *c = (*c).min(v);
+        }
+        row_transform(row, &mut s.tmp);
+    }
+    // Nothing active in the plane: it stays CAP (no 2-D sweep can lower it).
+    let (y0, y1) = rows?;
+    let x0 = cols.iter().position(|&c| c == 0).unwrap_or(0);
+    let x1 = cols.iter().rposition(|&c| c == 0).unwrap_or(0);
+    for y in 1..ny {
+        let (done, rest) = p.split_at_mut(y * nx);
+        relax_row(&done[(y - 1) * nx..], &mut rest[..nx]);
+    }
+    for y in (0..ny.saturating_sub(1)).rev() {
+        let (head, tail) = p.split_at_mut((y + 1) * nx);
+        relax_row(&tail[..nx], &mut head[y * nx..]);
+    }
+    Some(ActiveBox {
+        lo: [x0, y0, z],
+        hi: [x1 + 1, y1 + 1, z + 1],
+    })
+}
+
+/// The row's 1-D distance `D1(x) = min over active x' of |x - x'|` (capped), in place
+/// from the occupancy (0 active, [`CAP`] not), by doubling steps over whole rows
+/// (vectorised) instead of a sweep per point: after the steps with shifts `1, 2, ..., k`,
+/// `v[x] = min(v[x], v[x - k] + k, v[x + k] + k)` each, `v[x]` is the least `|d|` with
+/// `x + d` active over `|d| <= 2k - 1`, because every such `d` is a sum of distinct shifts
+/// of one sign (its binary digits), reached through points between `x` and `x + d`, while
+/// a path of mixed signs costs more than its offset. So once every value is at most the
+/// radius `2k - 1` reached (or the radius spans the row), all are final. `tmp` is a buffer
+/// of the row's length.
+fn row_transform(row: &mut [u8], tmp: &mut [u8]) {
+    let n = row.len();
+    let (mut k, mut radius) = (1usize, 0usize);
+    while radius + 1 < n && row.iter().fold(0, |m, &v| m.max(v)) as usize > radius {
+        tmp.copy_from_slice(row);
+        // A shift of 255 or more saturates whatever it adds to.
+        let add = k.min(CAP as usize) as u8;
+        for (v, &t) in row[k..].iter_mut().zip(&tmp[..n - k]) {
+            *v = (*v).min(t.saturating_add(add));
+        }
+        for (v, &t) in row[..n - k].iter_mut().zip(&tmp[k..]) {
+            *v = (*v).min(t.saturating_add(add));
+        }
+        radius += k;
+        k *= 2;
+    }
+}
+
+/// `cur[x] = min(cur[x], min(src[x - 1], src[x], src[x + 1]) + 1)` over the indices that
+/// exist, the `+ 1` saturating.
+#[inline]
+fn relax_row(src: &[u8], cur: &mut [u8]) {
+    let n = src.len();
+    debug_assert_eq!(cur.len(), n);
+    if n == 1 {
+        cur[0] = cur[0].min(src[0].saturating_add(1));
+        return;
+    }
+    cur[0] = cur[0].min(src[0].min(src[1]).saturating_add(1));
+    cur[n - 1] = cur[n - 1].min(src[n - 2].min(src[n - 1]).saturating_add(1));
+    relax3(&mut cur[1..n - 1], &src[..n - 2], &src[1..n - 1], &src[2..]);
+}
+
+/// `c[i] = min(c[i], min(a[i], b[i], e[i]) + 1)`, saturating: indexed over slices of one
+/// length, the form the compiler vectorises (`pminub`, `paddusb`).
+#[inline(always)]
+fn relax3(c: &mut [u8], a: &[u8], b: &[u8], e: &[u8]) {
+    let n = c.len();
+    let (a, b, e) = (&a[..n], &b[..n], &e[..n]);
+    for i in 0..n {
+        c[i] = c[i].min(a[i].min(b[i]).min(e[i]).saturating_add(1));
+    }
+}
+
+/// `out[x] = min(src[x - 1], src[x], src[x + 1])` over the indices that exist.
+#[inline]
+fn min3_row(src: &[u8], out: &mut [u8]) {
+    let n = src.len();
+    if n == 1 {
+        out[0] = src[0];
+        return;
+    }
+    out[0] = src[0].min(src[1]);
+    out[n - 1] = src[n - 2].min(src[n - 1]);
+    let o = &mut out[1..n - 1];
+    let m = o.len();
+    let (a, b, e) = (&src[..m], &src[1..m + 1], &src[2..m + 2]);
+    for i in 0..m {
+        o[i] = a[i].min(b[i]).min(e[i]);
+    }
+}
+
+/// Planes to the volume: `d` holds every plane's 2-D distance `D2` ([`plane_transform`])
+/// and ends as the capped 3-D chessboard distance to the active points.
+///
+/// The argument of [`plane_transform`] one dimension up: over the nine neighbours
+/// `(x + e, y + f)`, `|e|, |f| <= 1`, of a point of plane `z - 1`, a point `(x', y', z')`
+/// with `z' < z` is at `min max(|x + e - x'|, |y + f - y'|, z - 1 - z') + 1 =
+/// max(|x - x'|, |y - y'|, z - z')`, so with `F` the distance to the points of planes
+/// `z' <= z`, `F(z) = min(D2(z), min3x3(F(z - 1)) + 1)`; the backward sweep over `F` adds
+/// the planes `z' > z`. Each step is a 3 x 3 min-filter of the previous plane (rows
+/// first, then across rows) and a min: passes over whole rows.
+fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
+    let [nx, ny, nz] = dims;
+    let plane = nx * ny;
+    if plane == 0 {
+        return;
+    }
+    let mut rows = vec![CAP; plane];
+    // One step: `cur = min(cur, min3x3(src) + 1)`, each part as long runs over the plane.
+    let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
+        // The 3-min along x of the whole plane as one run; its ends of every row mixed in
+        // the neighbouring row's end, so they are redone.
+        if nx == 1 {
+            rows.copy_from_slice(src);
+        } else {
+            min3_row(src, rows);
+            for y in 0..ny {
+                let (a, b) = (y * nx, y * nx + nx - 1);
+                rows[a] = src[a].min(src[a + 1]);
+                rows[b] = src[b - 1].min(src[b]);
+            }
+        }
+        // Across rows: the inner rows as one run, the first and last (whose missing
+        // neighbour row is replaced by their own) apart.
+        if ny == 1 {
+            relax3(cur, rows, rows, rows);
+            return;
+        }
+        let last = plane - nx;
+        relax3(&mut cur[..nx], &rows[..nx], &rows[..nx], &rows[nx..2 * nx]);
+        relax3(
+            &mut cur[last..],
+            &rows[last - nx..last],
+            &rows[last..],
+            &rows[last..],
+        );
+        if ny > 2 {
+            relax3(
+                &mut cur[nx..last],
+                &rows[..last - nx],
+                &rows[nx..last],
+                &rows[2 * nx..],
+            );
+        }
+    };
+    for z in 1..nz {
+        let (done, rest) = d.split_at_mut(z * plane);
+        step(&done[(z - 1) * plane..], &mut rest[..plane], &mut rows);
+    }
+    for z in (0..nz.saturating_sub(1)).rev() {
+        let (head, tail) = d.split_at_mut((z + 1) * plane);
+        step(&tail[..plane], &mut head[z * plane..], &mut rows);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::distance::chessboard_transform;
+    use super::*;
+
+    use proptest::prelude::*;
+
+    /// The capped chessboard distance by its definition.
+    fn brute_force(occ: &[bool], dims: [usize; 3]) -> Vec<u8> {
+        let at = |i: usize| {
+            [
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            ]
+        };
+        let active: Vec<[usize; 3]> = (0..occ.len()).filter(|&i| occ[i]).map(at).collect();
+        (0..occ.len())
+            .map(|i| {
+                let c = at(i);
+                active
+                    .iter()
+                    .map(|q| (0..3).map(|a| c[a].abs_diff(q[a])).max().unwrap())
+                    .min()
+                    .unwrap_or(255)
+                    .min(255) as u8
+            })
+            .collect()
+    }
+
+    /// The transform of an occupancy grid, starting from a buffer of garbage (every byte
+    /// must be written), and its box.
+    pub(crate) fn separable(
+        occ: &[bool],
+        dims: [usize; 3],
+        parallel: bool,
+    ) -> (Vec<u8>, Option<ActiveBox>) {
+        let plane = dims[0] * dims[1];
+        let mut d = vec![7u8; occ.len()];
+        let b = transform(
+            &mut d,
+            dims,
+            |z, out| {
+                for (o, &a) in out.iter_mut().zip(&occ[z * plane..]) {
+                    *o = if a { 0 } else { CAP };
+                }
+            },
+            parallel,
+        );
+        (d, b)
+    }
+
+    fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
+        (
+            [1usize..=20, 1usize..=20, 1usize..=20],
+            prop_oneof![Just(0u32), Just(100), 1u32..5, 0u32..=100],
+            any::<u64>(),
+        )
+            .prop_map(|(dims, percent, seed)| {
+                let mut r = seed | 1;
+                let occ = (0..dims[0] * dims[1] * dims[2])
+                    .map(|_| {
+                        r ^= r << 13;
+                        r ^= r >> 7;
+                        r ^= r << 17;
+                        (r % 100) < percent as u64
+                    })
+                    .collect();
+                (dims, occ)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// The separable transform is the chessboard distance, capped, on any grid
+        /// (empty and full ones included), on one thread and in parallel, the same as the
+        /// sequential chamfer, and its box is the active points' box.
+        #[test]
+        fn separable_transform_is_the_chessboard_distance((dims, occ) in occupancy()) {
+            let (d, b) = separable(&occ, dims, false);
+            prop_assert_eq!(&d, &brute_force(&occ, dims));
+            let (dp, bp) = separable(&occ, dims, true);
+            prop_assert_eq!(&dp, &d);
+            prop_assert_eq!(bp, b);
+            let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+            chessboard_transform(&mut old, dims);
+            prop_assert_eq!(&d, &old);
+            let want = (0..occ.len()).filter(|&i| occ[i]).fold(None, |b: Option<ActiveBox>, i| {
+                let n = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+                let nb = ActiveBox { lo: n, hi: n.map(|v| v + 1) };
+                Some(b.map_or(nb, |o| o.hull(nb)))
+            });
+            prop_assert_eq!(b, want);
+        }
+    }
+
+    /// Distances past the cap, along each axis and across planes.
+    #[test]
+    fn separable_transform_saturates_at_the_cap() {
+        for dims in [[600usize, 1, 1], [1, 600, 1], [1, 1, 600], [300, 2, 300]] {
+            let n = dims[0] * dims[1] * dims[2];
+            let mut occ = vec![false; n];
+            occ[0] = true;
+            let (d, _) = separable(&occ, dims, true);
+            for (i, &v) in d.iter().enumerate() {
+                let c = [
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                ];
+                assert_eq!(
+                    v as usize,
+                    c[0].max(c[1]).max(c[2]).min(255),
+                    "{dims:?} {c:?}"
+                );
+            }
+        }
+        let dims = [270usize, 5, 265];
+        let mut occ = vec![false; dims[0] * dims[1] * dims[2]];
+        for c in [[3usize, 1, 2], [269, 4, 140]] {
+            occ[c[0] + dims[0] * (c[1] + dims[1] * c[2])] = true;
+        }
+        let (d, _) = separable(&occ, dims, true);
+        let mut old: Vec<u8> = occ.iter().map(|&o| if o { 0 } else { CAP }).collect();
+        chessboard_transform(&mut old, dims);
+        assert_eq!(d, old);
+        assert!(d.contains(&255) && d.iter().any(|&v| v > 200 && v < 255));
+    }
+}
