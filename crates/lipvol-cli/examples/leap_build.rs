@@ -9,6 +9,10 @@
 //!
 //! VOLUME is a file `lipvol` reads, or `blobsN` for the generated field of side N (the
 //! default, `blobs512` from 120 to 200, is the suite's 512^3 volume).
+//!
+//! Besides wall-clock times it prints each build's CPU time summed over the process's
+//! threads (Linux: `/proc/self/task/*/schedstat`), which a loaded machine inflates far
+//! less than the wall clock: on a busy machine it is the number to compare across runs.
 use std::time::Instant;
 
 use lipvol::cull::ActiveBoxes;
@@ -17,7 +21,32 @@ use lipvol::hierarchy::Hierarchy;
 use lipvol::traversal::leap::LeapMap;
 use lipvol::{IsoSet, Method, generate, with_volume};
 
+/// CPU nanoseconds run so far by all of the process's threads, where Linux tells.
+fn cpu_ns() -> Option<u64> {
+    let mut sum = 0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        sum += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(sum)
+}
+
+/// Wall-clock and CPU milliseconds of `f`.
+fn timed<R>(wall: &mut Vec<f64>, cpu: &mut Vec<f64>, f: impl FnOnce() -> R) -> R {
+    let c = cpu_ns();
+    let t = Instant::now();
+    let r = f();
+    wall.push(1e3 * t.elapsed().as_secs_f64());
+    if let (Some(a), Some(b)) = (c, cpu_ns()) {
+        cpu.push((b - a) as f64 / 1e6);
+    }
+    r
+}
+
 fn p50(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -57,15 +86,16 @@ fn main() {
         .map(|i| from + (to - from) * i as f64 / (count - 1) as f64)
         .collect();
     let (mut new_ms, mut ref_ms, mut box_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut new_cpu, mut ref_cpu) = (Vec::new(), Vec::new());
     for &iso in &isos {
         let set = IsoSet::one(iso);
         // The old build and the new one alternate, so that both see the same load.
-        let t = Instant::now();
-        let old = LeapMap::build_reference(&hierarchy, set.clone());
-        ref_ms.push(1e3 * t.elapsed().as_secs_f64());
-        let t = Instant::now();
-        let map = LeapMap::build(&hierarchy, set.clone());
-        new_ms.push(1e3 * t.elapsed().as_secs_f64());
+        let old = timed(&mut ref_ms, &mut ref_cpu, || {
+            LeapMap::build_reference(&hierarchy, set.clone())
+        });
+        let map = timed(&mut new_ms, &mut new_cpu, || {
+            LeapMap::build(&hierarchy, set.clone())
+        });
         assert_eq!(map.memory_bytes(), old.memory_bytes());
         std::hint::black_box((&map, &old));
         let t = Instant::now();
@@ -80,6 +110,7 @@ fn main() {
         prep_ms.push(1e3 * p.build_seconds);
     }
     let (r, n) = (p50(&mut ref_ms), p50(&mut new_ms));
+    let (rc, nc) = (p50(&mut ref_cpu), p50(&mut new_cpu));
     println!(
         "p50 (min) ms over {count} thresholds {from}..{to}: build_reference {r:.2} ({:.2}), build {n:.2} ({:.2}), ratio {:.2}; ActiveBoxes::build {:.2}; prepare (build_per_iso_ms) {:.2} ({:.2})",
         ref_ms[0],
@@ -88,5 +119,11 @@ fn main() {
         p50(&mut box_ms),
         p50(&mut prep_ms),
         prep_ms[0],
+    );
+    println!(
+        "CPU ms (all threads) p50 (min): build_reference {rc:.2} ({:.2}), build {nc:.2} ({:.2}), ratio {:.2}",
+        ref_cpu.first().copied().unwrap_or(f64::NAN),
+        new_cpu.first().copied().unwrap_or(f64::NAN),
+        nc / rc,
     );
 }
