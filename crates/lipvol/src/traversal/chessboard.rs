@@ -22,6 +22,12 @@ use rayon::prelude::*;
 
 use super::distance::CAP;
 
+/// Below this many points a map is built on the calling thread (`parallel` false): the
+/// whole build is then well under a millisecond (the lobster's 85 k leap-map nodes:
+/// 0.2 ms), less than waking the pool's threads for a parallel pass can cost on a busy
+/// machine.
+pub(crate) const PARALLEL_POINTS: usize = 1 << 18;
+
 /// Points `[lo, hi)` per axis holding the active points of a part of the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct ActiveBox {

@@ -45,6 +45,12 @@
 //! 3-wide min of that row (both vectorisable), leaving a sequential scan along x for the
 //! last neighbour. The passes run on one thread: every plane depends on the previous one.
 //!
+//! **The build uses the separable form of the same distance** ([`super::chessboard`], the
+//! leap map's transform): the occupancy and the exact 2-D distance of every plane in
+//! parallel, then one sweep each way over the planes. It gives the chamfer's map bit for
+//! bit (tested against [`DistanceMap::build_reference`], which keeps the chamfer above);
+//! the chamfer stays as that oracle.
+//!
 //! **Traversal.** At a cell with distance `k > 0` every cell within Chebyshev distance
 //! `k - 1` is empty, so the cube of side `2k - 1` cells centred on the current cell (clipped
 //! to the grid) holds no surface. The ray is still inside that cube (it holds the current
@@ -63,6 +69,7 @@
 
 use rayon::prelude::*;
 
+use super::chessboard;
 use super::levoy::RowOccupancy;
 use super::tracker::Tracker;
 use super::{Walk, Walker};
@@ -86,8 +93,33 @@ pub struct DistanceMap {
 
 impl DistanceMap {
     /// Builds the map of distances to the cells whose corner range contains a value of
-    /// `isos`.
+    /// `isos`: the separable transform of [`super::chessboard`] (the leap map's), with the
+    /// cells' occupancy, a plane at a time, as its input. Equal bit for bit to
+    /// [`DistanceMap::build_reference`].
     pub fn build<T: Voxel>(field: &Field<'_, T>, isos: IsoSet) -> DistanceMap {
+        let dims = field.cell_dims();
+        // Every byte is written by the transform, so no fill pass.
+        let mut dist = vec![0u8; dims[0] * dims[1] * dims[2]];
+        let occupancy = |z: usize, p: &mut [u8]| {
+            let mut occ = RowOccupancy::new(field.dims());
+            for (y, row) in p.chunks_mut(dims[0]).enumerate() {
+                occ.row(field, &isos, y, z);
+                for (d, &o) in row.iter_mut().zip(&occ.occupied) {
+                    *d = if o { 0 } else { CAP };
+                }
+            }
+        };
+        let parallel = dist.len() >= chessboard::PARALLEL_POINTS;
+        chessboard::transform(&mut dist, dims, occupancy, parallel);
+        DistanceMap { isos, dims, dist }
+    }
+
+    /// The build before the separable transform: the occupancy in parallel, then the
+    /// sequential two-pass chamfer [`chessboard_transform`]. Kept as the oracle
+    /// [`DistanceMap::build`] is tested against and for timing the two in one run
+    /// (`examples/leap_build.rs`).
+    #[doc(hidden)]
+    pub fn build_reference<T: Voxel>(field: &Field<'_, T>, isos: IsoSet) -> DistanceMap {
         let dims = field.cell_dims();
         let plane = dims[0] * dims[1];
         let mut dist = vec![CAP; plane * dims[2]];
@@ -121,7 +153,9 @@ impl DistanceMap {
 }
 
 /// Turns `d` (0 at occupied cells, [`CAP`] elsewhere; x fastest, `dims` cells) into the
-/// capped Chebyshev distance to the nearest 0, in place (the two-pass chamfer above).
+/// capped Chebyshev distance to the nearest 0, in place (the two-pass chamfer above): the
+/// sequential oracle of the separable transform [`super::chessboard::transform`], which
+/// both maps are built with.
 pub fn chessboard_transform(d: &mut [u8], dims: [usize; 3]) {
     debug_assert_eq!(d.len(), dims[0] * dims[1] * dims[2]);
     if d.is_empty() {
@@ -288,6 +322,61 @@ impl<T: Voxel> Walk for Distance<'_, T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::volume::{Grid, Volume};
+
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// The separable build equals the chamfer's bit for bit, on volumes rising in z
+        /// with noise (so that thresholds leave whole regions unoccupied), for sets of one
+        /// to three thresholds at sample values and between them, on integer and float
+        /// samples; grids past 2^18 cells take the parallel path.
+        #[test]
+        fn build_equals_the_reference(
+            dims in [2usize..=30, 2usize..=30, 2usize..=30],
+            big in prop::bool::weighted(0.05),
+            seed in any::<u64>(),
+            float in any::<bool>(),
+            picks in prop::collection::vec((any::<prop::sample::Index>(), -1.0f64..1.0), 1..4),
+        ) {
+            let dims = if big { [70, 64, 60] } else { dims };
+            let mut r = seed | 1;
+            let n = dims[0] * dims[1] * dims[2];
+            let vals: Vec<f64> = (0..n)
+                .map(|i| {
+                    r ^= r << 13;
+                    r ^= r >> 7;
+                    r ^= r << 17;
+                    ((i / (dims[0] * dims[1])) * 3 + (r % 8) as usize) as f64
+                })
+                .collect();
+            let mut isos: Vec<f64> = picks
+                .iter()
+                .map(|(ix, frac)| {
+                    let v = vals[ix.index(n)];
+                    if *frac > 0.3 { v } else { v + frac }
+                })
+                .collect();
+            isos.sort_by(f64::total_cmp);
+            isos.dedup();
+            let set = IsoSet::new(&isos).unwrap();
+            let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
+            let (a, b) = if float {
+                let v = Volume::new(grid, vals.iter().map(|&x| x as f32 * 0.37).collect()).unwrap();
+                let set = IsoSet::new(&isos.iter().map(|t| t * 0.37).collect::<Vec<_>>()).unwrap();
+                let f = Field::new(&v);
+                (DistanceMap::build(&f, set.clone()), DistanceMap::build_reference(&f, set))
+            } else {
+                let v = Volume::new(grid, vals.iter().map(|&x| x as u16).collect()).unwrap();
+                let f = Field::new(&v);
+                (DistanceMap::build(&f, set.clone()), DistanceMap::build_reference(&f, set))
+            };
+            prop_assert_eq!(a.dims, b.dims);
+            prop_assert!(a.dist == b.dist, "maps differ");
+        }
+    }
 
     struct Rng(u64);
     impl Rng {

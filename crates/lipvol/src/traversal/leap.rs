@@ -85,7 +85,7 @@ impl LeapMap {
         // Every byte is written by the transform: a zeroed allocation (no fill pass; its
         // pages are first touched by the threads that write them).
         let mut dist = vec![0u8; level.len()];
-        let parallel = level.len() >= PARALLEL_NODES;
+        let parallel = level.len() >= chessboard::PARALLEL_POINTS;
         let nodes = chessboard::transform(
             &mut dist,
             level.dims,
@@ -422,11 +422,6 @@ fn padded_active_box(
         (l, h)
     })
 }
-
-/// Below this many nodes the build runs on the calling thread (`parallel` false): its
-/// whole work is then well under a millisecond (the lobster's 85 k nodes: 0.2 ms), less
-/// than waking the pool's threads for a parallel pass can cost on a busy machine.
-const PARALLEL_NODES: usize = 1 << 18;
 
 /// The cells of the nodes `b` grown by one cell on every side, clipped to the grid (what
 /// [`LeapMap::clip`] needs; see there).
