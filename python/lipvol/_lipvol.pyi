@@ -394,6 +394,7 @@ class Renderer:
         colorbar: bool = False,
         step: Optional[float] = None,
         step_histogram: bool = False,
+        culling: bool = True,
         threads: Optional[int] = None,
     ) -> RenderResult:
         """Renders the iso-surface ``f(x) = iso``, or several ``surfaces``.
@@ -415,6 +416,8 @@ class Renderer:
         ``"r,g,b"`` or a CSS colour name (``"white"``).
         ``step`` is the sampling step of ``march``/``macrocell`` in cells (default
         ``DEFAULT_STEP``); ``step_histogram=True`` also collects ``result.step_histogram``.
+        ``culling=False`` traces every primary ray over its whole interval (no frame
+        culling; the CLI's ``--culling off``): the same image, only the work differs.
         ``threads=N`` renders on a pool of N workers built for the call (default: all
         cores).
         """
@@ -431,6 +434,7 @@ class Renderer:
         all_crossings: Literal[False] = False,
         clip_planes: Optional[Sequence[Sequence[float]]] = None,
         clip_box: Optional[Sequence[float]] = None,
+        culling: bool = True,
         threads: Optional[int] = None,
     ) -> npt.NDArray[np.float64]: ...
     @overload
@@ -446,6 +450,7 @@ class Renderer:
         all_crossings: Literal[False] = False,
         clip_planes: Optional[Sequence[Sequence[float]]] = None,
         clip_box: Optional[Sequence[float]] = None,
+        culling: bool = True,
         threads: Optional[int] = None,
     ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
     @overload
@@ -461,6 +466,7 @@ class Renderer:
         all_crossings: Literal[True],
         clip_planes: Optional[Sequence[Sequence[float]]] = None,
         clip_box: Optional[Sequence[float]] = None,
+        culling: bool = True,
         threads: Optional[int] = None,
     ) -> Any:
         """Every crossing of the iso-values (one, or a sequence) along the rays, with an
@@ -468,7 +474,9 @@ class Renderer:
         (int64 ray index, float64 distance, int64 index into the iso-values sorted
         ascending, float64 +1 rising above the value / -1 falling below); with
         ``return_stats=True``, that tuple and the statistics. Without ``all_crossings``
-        the first hit of any of the values, as for one."""
+        the first hit of any of the values, as for one. ``culling=False`` traces every
+        ray over its whole interval (the CLI's ``--culling off``): the same results, only
+        the work differs."""
 
 class Viewer:
     """A running browser viewer (see ``lipvol.view``)."""

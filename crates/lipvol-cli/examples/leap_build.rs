@@ -10,6 +10,10 @@
 //! VOLUME is a file `lipvol` reads, or `blobsN` for the generated field of side N (the
 //! default, `blobs512` from 120 to 200, is the suite's 512^3 volume).
 //!
+//! Then `distance`'s per-cell map over the same thresholds (at most 12 of them, spread over
+//! the drag): `DistanceMap::build` (the separable transform the leap map uses) against the
+//! chamfer build it replaced, `DistanceMap::build_reference`, alternating.
+//!
 //! Besides wall-clock times it prints each build's CPU time summed over the process's
 //! threads (Linux: `/proc/self/task/*/schedstat`), which a loaded machine inflates far
 //! less than the wall clock: on a busy machine it is the number to compare across runs.
@@ -18,6 +22,7 @@ use std::time::Instant;
 use lipvol::cull::ActiveBoxes;
 use lipvol::field::Field;
 use lipvol::hierarchy::Hierarchy;
+use lipvol::traversal::distance::DistanceMap;
 use lipvol::traversal::leap::LeapMap;
 use lipvol::{IsoSet, Method, generate, with_volume};
 
@@ -103,6 +108,19 @@ fn main() {
         box_ms.push(1e3 * t.elapsed().as_secs_f64());
         std::hint::black_box(&boxes);
     }
+    let (mut dnew, mut dref, mut dnew_cpu, mut dref_cpu) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let step = isos.len().div_ceil(12);
+    with_volume!(&volume, v => {
+        let field = Field::new(v);
+        for &iso in isos.iter().step_by(step) {
+            let set = IsoSet::one(iso);
+            let old = timed(&mut dref, &mut dref_cpu, || DistanceMap::build_reference(&field, set.clone()));
+            let new = timed(&mut dnew, &mut dnew_cpu, || DistanceMap::build(&field, set.clone()));
+            assert_eq!(new.memory_bytes(), old.memory_bytes());
+            std::hint::black_box((&new, &old));
+        }
+    });
     let scene = lipvol::Scene::with_hierarchy(volume, hierarchy).expect("scene");
     let mut prep_ms = Vec::new();
     for &iso in &isos {
@@ -124,6 +142,18 @@ fn main() {
         "CPU ms (all threads) p50 (min): build_reference {rc:.2} ({:.2}), build {nc:.2} ({:.2}), ratio {:.2}",
         ref_cpu.first().copied().unwrap_or(f64::NAN),
         new_cpu.first().copied().unwrap_or(f64::NAN),
+        nc / rc,
+    );
+    let (r, n, rc, nc) = (
+        p50(&mut dref),
+        p50(&mut dnew),
+        p50(&mut dref_cpu),
+        p50(&mut dnew_cpu),
+    );
+    println!(
+        "distance map, p50 over {} thresholds: build_reference {r:.2} ms ({rc:.2} CPU), build {n:.2} ms ({nc:.2} CPU), ratio {:.2} ({:.2} CPU)",
+        dnew.len(),
+        n / r,
         nc / rc,
     );
 }

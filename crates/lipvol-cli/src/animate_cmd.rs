@@ -234,6 +234,7 @@ pub fn run(a: AnimateArgs) -> Result<(), CliError> {
             &look_k,
             &Control {
                 cancel: Some(&cancel),
+                no_culling: a.surface.no_culling(),
                 ..Control::default()
             },
         )

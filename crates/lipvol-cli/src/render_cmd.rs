@@ -255,6 +255,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
             progress: Some(&report),
             cancel: Some(&cancel),
             step_histogram: a.step_histogram.is_some(),
+            no_culling: a.surface.no_culling(),
             ..Control::default()
         },
     )

@@ -1,8 +1,9 @@
 //! The options that pick a surface and a way to find it, shared by `render` and `trace`:
-//! the iso-value(s), the method, and the sampling step of the sampling methods.
+//! the iso-value(s), the method, the sampling step of the sampling methods, and whether
+//! the exact methods' primary rays are culled.
 
-use clap::Args;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Args, ValueEnum};
 use lipvol::iso::IsoSpec;
 use lipvol::method::MethodOptions;
 use lipvol::{AnyVolume, Method, Prepared, RenderStats, Scene};
@@ -22,6 +23,18 @@ pub struct SurfaceArgs {
     /// Sampling step of `march` and `macrocell`, in cells along the ray.
     #[arg(long, default_value_t = MethodOptions::DEFAULT_STEP)]
     pub step: f64,
+    /// Culling of the exact methods' rays (`lipvol::cull`; the same switch as `bench
+    /// --culling`): `on`, or `off` to trace every ray over its whole interval. The image
+    /// or the distances are the same either way; only the work differs.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub culling: OnOff,
+}
+
+/// A switch given as `on` or `off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
 }
 
 /// The method names as clap choices, so that `--help` lists them.
@@ -31,6 +44,11 @@ pub fn method_parser() -> impl TypedValueParser<Value = Method> {
 }
 
 impl SurfaceArgs {
+    /// What [`lipvol::render::Control::no_culling`] takes from `--culling`.
+    pub fn no_culling(&self) -> bool {
+        self.culling == OnOff::Off
+    }
+
     /// Refuses a command line without any iso-value: `surfaces` are the iso-values of
     /// `render --surface` (empty elsewhere); --iso and --surface are not given together.
     pub fn check_given(&self, surfaces: &[f64]) -> Result<(), CliError> {

@@ -105,7 +105,10 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     loaded.budget_with(&scene, &[("rays", ray_bytes), ("distances", result_bytes)])?;
     let prepared = a.surface.prepare(&scene, &isos)?;
     let start = std::time::Instant::now();
-    let control = Control::default();
+    let control = Control {
+        no_culling: a.surface.no_culling(),
+        ..Control::default()
+    };
     let core = |e| CliError::core(&loaded.name, e);
     let (values, shape, stats) = if a.all_crossings {
         let (found, stats) =

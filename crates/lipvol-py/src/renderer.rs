@@ -72,6 +72,8 @@ struct RenderJob {
     method: lipvol::Method,
     options: MethodOptions,
     step_histogram: bool,
+    /// `culling=False`: [`Control::no_culling`].
+    no_culling: bool,
     camera: lipvol::Camera,
     width: usize,
     height: usize,
@@ -203,7 +205,9 @@ impl PyRenderer {
     ///
     /// Runs on all cores (``threads=N``: on a pool of N workers built for the call) with
     /// the GIL released; Ctrl-C stops it within a tile and raises ``KeyboardInterrupt``.
-    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, clip_planes=None, clip_box=None, caps=None, color_by=None, colormap=None, color_range=None, colorbar=false, step=None, step_histogram=false, threads=None))]
+    /// ``culling=False`` traces every primary ray over its whole interval (no frame
+    /// culling, the CLI's ``--culling off``): the same image, only the work differs.
+    #[pyo3(signature = (iso=None, camera=None, width=None, height=None, method=None, background=None, shading=None, color=None, *, surfaces=None, light=None, shadows=false, ao=None, spp=None, clip_planes=None, clip_box=None, caps=None, color_by=None, colormap=None, color_range=None, colorbar=false, step=None, step_histogram=false, culling=true, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -230,6 +234,7 @@ impl PyRenderer {
         colorbar: bool,
         step: Option<&Bound<'_, PyAny>>,
         step_histogram: bool,
+        culling: bool,
         threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyRenderResult> {
         let threads = args::threads(threads)?;
@@ -325,6 +330,7 @@ impl PyRenderer {
             method,
             options,
             step_histogram,
+            no_culling: !culling,
             camera,
             width,
             height,
@@ -345,6 +351,7 @@ impl PyRenderer {
                         &Control {
                             cancel: Some(cancel),
                             step_histogram: job.step_histogram,
+                            no_culling: job.no_culling,
                             ..Control::default()
                         },
                     )?;
@@ -411,7 +418,9 @@ impl PyRenderer {
     /// and ``clip_box`` (as for ``render``) cut each ray to the kept region first, as a
     /// render cuts its rays: the first hits of a camera's pixel rays are the depth of a
     /// render with the same clip.
-    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, clip_planes=None, clip_box=None, threads=None))]
+    /// ``culling=False`` traces every ray over its whole interval (the CLI's ``--culling
+    /// off``; culled or not, the distances are the same).
+    #[pyo3(signature = (origins, directions, iso, method=None, *, step=None, return_stats=false, all_crossings=false, clip_planes=None, clip_box=None, culling=true, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn trace<'py>(
         &self,
@@ -425,6 +434,7 @@ impl PyRenderer {
         all_crossings: bool,
         clip_planes: Option<&Bound<'py, PyAny>>,
         clip_box: Option<&Bound<'py, PyAny>>,
+        culling: bool,
         threads: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let threads = args::threads(threads)?;
@@ -480,6 +490,7 @@ impl PyRenderer {
                     let prepared = scene.prepare_set(method, &isos, &options)?;
                     let control = Control {
                         cancel: Some(cancel),
+                        no_culling: !culling,
                         ..Control::default()
                     };
                     let start = Instant::now();
