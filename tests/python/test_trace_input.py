@@ -171,3 +171,21 @@ def test_a_views_rays_are_culled_like_its_render(renderer, method):
         same_bits(renderer.trace(origins[0], dirs[perm], 60.0, method=method), t[perm])
     else:
         assert stats["culled_rays"] == 0
+
+
+@pytest.mark.parametrize("method", ["lipschitz+", "dda"])
+def test_culling_false_traces_every_ray_with_the_same_results(renderer, method):
+    # The bundle of the test above, culled and not: the same bits (distances, image,
+    # depth), and no ray culled with culling=False (the CLI's --culling off).
+    w, h = 160, 128
+    cam = lipvol.Camera.orbit(30, 20)
+    origins, dirs = cam.rays(renderer.volume, w, h, iso=60.0)
+    t, s = renderer.trace(origins, dirs, 60.0, method=method, return_stats=True)
+    t_off, s_off = renderer.trace(origins, dirs, 60.0, method=method, return_stats=True, culling=False)
+    same_bits(t_off, t)
+    assert s["culled_rays"] > 0 and s_off["culled_rays"] == 0
+    on = renderer.render(60.0, camera=cam, width=w, height=h, method=method)
+    off = renderer.render(60.0, camera=cam, width=w, height=h, method=method, culling=False)
+    np.testing.assert_array_equal(on.image, off.image)
+    np.testing.assert_array_equal(on.depth, off.depth)
+    assert on.stats["culled_rays"] > 0 and off.stats["culled_rays"] == 0

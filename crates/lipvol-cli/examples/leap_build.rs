@@ -4,14 +4,14 @@
 //! drag of COUNT thresholds FROM -> TO, as `lipvol bench --suite interactive` does.
 //!
 //! ```text
-//! cargo run --release -p lipvol-cli --example leap_build -- [VOLUME [FROM TO [COUNT]]]
+//! cargo run --release -p lipvol-cli --example leap_build -- [VOLUME [FROM TO [COUNT [DCOUNT]]]]
 //! ```
 //!
 //! VOLUME is a file `lipvol` reads, or `blobsN` for the generated field of side N (the
 //! default, `blobs512` from 120 to 200, is the suite's 512^3 volume).
 //!
-//! Then `distance`'s per-cell map over the same thresholds (at most 12 of them, spread over
-//! the drag): `DistanceMap::build` (the separable transform the leap map uses) against the
+//! Then `distance`'s per-cell map over DCOUNT of the same thresholds (default 12, spread
+//! over the drag; 0 skips it): `DistanceMap::build` (the separable transform the leap map uses) against the
 //! chamfer build it replaced, `DistanceMap::build_reference`, alternating.
 //!
 //! Besides wall-clock times it prints each build's CPU time summed over the process's
@@ -110,10 +110,11 @@ fn main() {
     }
     let (mut dnew, mut dref, mut dnew_cpu, mut dref_cpu) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let step = isos.len().div_ceil(12);
+    let dcount = num(4, 12.0) as usize;
+    let step = isos.len().div_ceil(dcount.max(1));
     with_volume!(&volume, v => {
         let field = Field::new(v);
-        for &iso in isos.iter().step_by(step) {
+        for &iso in isos.iter().step_by(step).take(dcount) {
             let set = IsoSet::one(iso);
             let old = timed(&mut dref, &mut dref_cpu, || DistanceMap::build_reference(&field, set.clone()));
             let new = timed(&mut dnew, &mut dnew_cpu, || DistanceMap::build(&field, set.clone()));
