@@ -82,16 +82,16 @@ pub(crate) fn transform(
     boxes.into_iter().flatten().reduce(ActiveBox::hull)
 }
 
-/// One thread's buffers of [`plane_transform`], a row long each.
+/// One thread's buffers of [`plane_transform`].
 struct Scratch {
-    tmp: Vec<u8>,
+    rows: RowBuffers,
     cols: Vec<u8>,
 }
 
 impl Scratch {
     fn new(nx: usize) -> Scratch {
         Scratch {
-            tmp: vec![0; nx],
+            rows: RowBuffers::new(nx),
             cols: vec![CAP; nx],
         }
     }
@@ -142,7 +142,7 @@ fn plane_transform(
         for (c, &v) in cols.iter_mut().zip(row.iter()) {
             *c = (*c).min(v);
         }
-        row_transform(row, &mut s.tmp);
+        row_transform(row, &mut s.rows);
     }
     // Nothing active in the plane: it stays CAP (no 2-D sweep can lower it).
     let (y0, y1) = rows?;
@@ -169,69 +169,54 @@ fn plane_transform(
 /// `x + d` active over `|d| <= 2k - 1`, because every such `d` is a sum of distinct shifts
 /// of one sign (its binary digits), reached through points between `x` and `x + d`, while
 /// a path of mixed signs costs more than its offset. So once every value is at most the
-/// radius `2k - 1` reached (or the radius spans the row), all are final. Each step reads
-/// the previous step's values and writes the next ones into the other of two buffers
-/// (`row` and `tmp`, a buffer of the row's length), its maximum found in the same pass.
-fn row_transform(row: &mut [u8], tmp: &mut [u8]) {
+/// radius `2k - 1` reached (or the radius spans the row), all are final.
+///
+/// Each step reads the previous step's values and writes the next ones into the other of
+/// two buffers ([`RowBuffers`]), each the row between two pads of `n` bytes of [`CAP`]:
+/// a neighbour past the row's end reads `CAP`, which a saturating `+ k` keeps at `CAP`,
+/// so it never lowers a value, and every step is one loop over the whole row, without
+/// branches or parts, with its maximum found in the same pass (vectorised).
+fn row_transform(row: &mut [u8], bufs: &mut RowBuffers) {
     let n = row.len();
     let (mut k, mut radius) = (1usize, 0usize);
     let mut top = row.iter().fold(0, |m, &v| m.max(v));
-    // Whether the latest values are in `tmp`.
-    let mut in_tmp = false;
+    if radius + 1 >= n || top == 0 {
+        return;
+    }
+    let RowBuffers { a, b } = bufs;
+    a[n..2 * n].copy_from_slice(row);
     while radius + 1 < n && top as usize > radius {
-        top = if in_tmp {
-            shift_step(tmp, row, k)
-        } else {
-            shift_step(row, tmp, k)
-        };
-        in_tmp = !in_tmp;
-        radius += k;
-        k *= 2;
-    }
-    if in_tmp {
-        row.copy_from_slice(tmp);
-    }
-}
-
-/// One doubling step of [`row_transform`]: `dst[x] = min(src[x], src[x - k] + k, src[x +
-/// k] + k)` over the neighbours that exist (`0 < k < n`, the `+ k` saturating); returns
-/// the maximum of `dst`. The row is split where each neighbour starts and stops existing,
-/// so that every part is one loop without branches, which the compiler vectorises.
-#[inline]
-fn shift_step(src: &[u8], dst: &mut [u8], k: usize) -> u8 {
-    let n = src.len();
-    debug_assert!(0 < k && k < n && dst.len() == n);
-    let add = k.min(CAP as usize) as u8;
-    let mut top = 0u8;
-    // x < k and x + k < n: the right neighbour only.
-    let a = k.min(n - k);
-    for ((d, &s), &r) in dst[..a].iter_mut().zip(&src[..a]).zip(&src[k..k + a]) {
-        let v = s.min(r.saturating_add(add));
-        *d = v;
-        top = top.max(v);
-    }
-    if k < n - k {
-        // k <= x < n - k: both.
-        let (l, r) = (&src[..n - 2 * k], &src[2 * k..]);
-        let (d, s) = (&mut dst[k..n - k], &src[k..n - k]);
-        for i in 0..d.len() {
-            let v = s[i].min(l[i].min(r[i]).saturating_add(add));
+        // A shift of 255 or more saturates whatever it adds to.
+        let add = k.min(CAP as usize) as u8;
+        let (c, l, r) = (&a[n..2 * n], &a[n - k..2 * n - k], &a[n + k..2 * n + k]);
+        let d = &mut b[n..2 * n];
+        top = 0;
+        for i in 0..n {
+            let v = c[i].min(l[i].min(r[i]).saturating_add(add));
             d[i] = v;
             top = top.max(v);
         }
-    } else {
-        // n - k <= x < k: neither.
-        dst[n - k..k].copy_from_slice(&src[n - k..k]);
-        top = dst[n - k..k].iter().fold(top, |m, &v| m.max(v));
+        std::mem::swap(a, b);
+        radius += k;
+        k *= 2;
     }
-    // x >= k and x + k >= n: the left neighbour only.
-    let c = k.max(n - k);
-    for ((d, &s), &l) in dst[c..].iter_mut().zip(&src[c..]).zip(&src[c - k..n - k]) {
-        let v = s.min(l.saturating_add(add));
-        *d = v;
-        top = top.max(v);
+    row.copy_from_slice(&a[n..2 * n]);
+}
+
+/// The two buffers of [`row_transform`]: `3 n` bytes each, the outer thirds [`CAP`]
+/// (never written).
+struct RowBuffers {
+    a: Vec<u8>,
+    b: Vec<u8>,
+}
+
+impl RowBuffers {
+    fn new(n: usize) -> RowBuffers {
+        RowBuffers {
+            a: vec![CAP; 3 * n],
+            b: vec![CAP; 3 * n],
+        }
     }
-    top
 }
 
 /// `cur[x] = min(cur[x], min(src[x - 1], src[x], src[x + 1]) + 1)` over the indices that
