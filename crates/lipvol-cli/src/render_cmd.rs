@@ -256,7 +256,6 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
             cancel: Some(&cancel),
             step_histogram: a.step_histogram.is_some(),
             no_culling: a.surface.no_culling(),
-            ..Control::default()
         },
     )
     .map_err(|e| CliError::core(&loaded.name, e))?;
