@@ -256,7 +256,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
             progress: Some(&report),
             cancel: Some(&cancel),
             step_histogram: a.step_histogram.is_some(),
-            ..Control::default()
+            no_culling: a.surface.no_culling(),
         },
     )
     .map_err(|e| CliError::core(&loaded.name, e))?;

@@ -107,7 +107,10 @@ pub fn run(a: TraceArgs) -> Result<(), CliError> {
     let prepared = a.surface.prepare(&scene, &isos)?;
     loaded.budget_prepared(&scene, &held, &prepared)?;
     let start = std::time::Instant::now();
-    let control = Control::default();
+    let control = Control {
+        no_culling: a.surface.no_culling(),
+        ..Control::default()
+    };
     let core = |e| CliError::core(&loaded.name, e);
     let (values, shape, stats) = if a.all_crossings {
         let (found, stats) =
