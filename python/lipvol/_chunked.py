@@ -44,7 +44,7 @@ import numpy as np
 
 from . import _lipvol
 from . import dask as _dask
-from ._lipvol import DEFAULT_IMAGE_SIZE, DEFAULT_METHOD, DTYPES, EXACT_METHODS, MAX_IMAGE_SIDE, Volume
+from ._lipvol import DTYPES, MAX_IMAGE_SIDE, Volume
 
 __all__ = ["ChunkedRenderer"]
 
@@ -454,25 +454,10 @@ class ChunkedRenderer:
                 f"with the headlight shading (options: {', '.join(sorted(_SUPPORTED))}); "
                 "composites, lights and clipping need lipvol.Renderer on an in-memory volume"
             )
-        if isinstance(iso, (bool, np.bool_)) or not isinstance(iso, (int, float, np.integer, np.floating)):
-            raise TypeError(
-                f"{where}: iso must be a number, got {iso!r} (percentiles and 'auto' need the "
-                "whole volume's histogram: compute it from the source and pass the value)"
-            )
-        iso = float(iso)
-        if not np.isfinite(iso):
-            raise ValueError(f"{where}: iso must be finite, got {iso}")
-        method = options.get("method") or DEFAULT_METHOD
-        if method not in EXACT_METHODS:
-            raise ValueError(f"{where}: method {method!r} is not an exact method; one of {', '.join(EXACT_METHODS)}")
-        width = DEFAULT_IMAGE_SIZE if width is None else width
-        height = DEFAULT_IMAGE_SIZE if height is None else height
+        iso, method, width, height = _dask._frame_args(where, "the source", iso, options, width, height)
         for v, name in ((width, "width"), (height, "height")):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                raise TypeError(f"{where}: {name} must be an integer, got {v!r}")
             if not 1 <= v <= MAX_IMAGE_SIDE:
                 raise ValueError(f"{where}: {name} must be 1 to {MAX_IMAGE_SIDE} pixels, got {v}")
-        width, height = int(width), int(height)
         with self._lock:
             return self._render(iso, camera, width, height, method, options)
 

@@ -382,6 +382,29 @@ def release(array=None, client=None):
             client.run(_forget, prefixes)
 
 
+def _frame_args(where, compute_with, iso, options, width, height):
+    """The threshold, method and image size of a block-wise render, checked: ``(iso,
+    method, width, height)``. ``compute_with`` names what computes a percentile for
+    the message (a block-wise render sees no whole-volume histogram)."""
+    if isinstance(iso, (bool, np.bool_)) or not isinstance(iso, (int, float, np.integer, np.floating)):
+        raise TypeError(
+            f"{where}: iso must be a number, got {iso!r} (percentiles and 'auto' need the "
+            f"whole volume's histogram: compute it with {compute_with} and pass the value)"
+        )
+    iso = float(iso)
+    if not np.isfinite(iso):
+        raise ValueError(f"{where}: iso must be finite, got {iso}")
+    method = options.get("method") or DEFAULT_METHOD
+    if method not in EXACT_METHODS:
+        raise ValueError(f"{where}: method {method!r} is not an exact method; one of {', '.join(EXACT_METHODS)}")
+    width = DEFAULT_IMAGE_SIZE if width is None else width
+    height = DEFAULT_IMAGE_SIZE if height is None else height
+    for v, name in ((width, "width"), (height, "height")):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{where}: {name} must be an integer, got {v!r}")
+    return iso, method, int(width), int(height)
+
+
 def render(
     array,
     iso=None,
@@ -488,25 +511,7 @@ def render(
             styles = None
     elif iso is None:
         raise TypeError("lipvol.dask.render: iso must be a number for one surface, got None; or give surfaces=[...] for several")
-    if isinstance(iso, (bool, np.bool_)) or not isinstance(iso, (int, float, np.integer, np.floating)):
-        raise TypeError(
-            f"lipvol.dask.render: iso must be a number, got {iso!r} (percentiles and 'auto' "
-            "need the whole volume's histogram: compute it with dask and pass the value)"
-        )
-    iso = float(iso)
-    if not np.isfinite(iso):
-        raise ValueError(f"lipvol.dask.render: iso must be finite, got {iso}")
-    method = options.get("method") or DEFAULT_METHOD
-    if method not in EXACT_METHODS:
-        raise ValueError(
-            f"lipvol.dask.render: method {method!r} is not an exact method; one of {', '.join(EXACT_METHODS)}"
-        )
-    width = DEFAULT_IMAGE_SIZE if width is None else width
-    height = DEFAULT_IMAGE_SIZE if height is None else height
-    for v, name in ((width, "width"), (height, "height")):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"lipvol.dask.render: {name} must be an integer, got {v!r}")
-    width, height = int(width), int(height)
+    iso, method, width, height = _frame_args("lipvol.dask.render", "dask", iso, options, width, height)
     spacing = _triple(spacing, "spacing", (1.0, 1.0, 1.0))
     origin = _triple(origin, "origin", (0.0, 0.0, 0.0))
 

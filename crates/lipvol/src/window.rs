@@ -478,6 +478,21 @@ impl Block {
         row
     }
 
+    /// The whole-grid cell box of the level-`k` node holding stored cell `local` (clipped
+    /// to the stored cells): what a walk leaves in one move when that node holds no crossing.
+    fn node_box(&self, local: [usize; 3], k: usize) -> ([i64; 3], [i64; 3]) {
+        let shift = self.hierarchy.levels[k].shift;
+        let stored_cells = self.stored.grid().cell_dims();
+        let (mut lo, mut hi) = ([0; 3], [0; 3]);
+        for a in 0..3 {
+            let s = self.stored_lo[a] as i64;
+            let l = ((local[a] as i64) >> shift) << shift;
+            lo[a] = s + l;
+            hi[a] = s + (l + (1 << shift)).min(stored_cells[a] as i64);
+        }
+        (lo, hi)
+    }
+
     /// The 8 corners of whole-grid cell `c` (inside the stored samples).
     #[inline(always)]
     fn corners<T: Voxel>(&self, field: &Field<'_, T>, c: [i64; 3]) -> [f64; 8] {
@@ -565,7 +580,6 @@ impl Block {
         };
         let levels = &self.hierarchy.levels;
         let s = self.stored_lo.map(|v| v as i64);
-        let stored_cells = self.stored.grid().cell_dims().map(|v| v as i64);
         let iso = isos.values()[0];
         loop {
             let c = w.cell();
@@ -588,15 +602,8 @@ impl Block {
                     w.leave_box(ray, c, [c[0] + 1, c[1] + 1, c[2] + 1])
                 }
                 Some(k) => {
-                    // The largest node around `c` that holds no crossing, in whole-grid cells.
-                    let shift = levels[k].shift;
-                    let mut nlo = [0; 3];
-                    let mut nhi = [0; 3];
-                    for a in 0..3 {
-                        let l = ((local[a] as i64) >> shift) << shift;
-                        nlo[a] = s[a] + l;
-                        nhi[a] = s[a] + (l + (1 << shift)).min(stored_cells[a]);
-                    }
+                    // The largest node around `c` that holds no crossing.
+                    let (nlo, nhi) = self.node_box(local, k);
                     w.leave_box(ray, nlo, nhi)
                 }
             };
@@ -1043,7 +1050,6 @@ impl Block {
             let mut tracker = Tracker::with_states(isos, &entry, ray.t_min, ray.t_max, &mut sink);
             let levels = &self.hierarchy.levels;
             let s = self.stored_lo.map(|v| v as i64);
-            let stored_cells = self.stored.grid().cell_dims().map(|v| v as i64);
             loop {
                 let c = w.cell();
                 let local = [0, 1, 2].map(|a| (c[a] - s[a]) as usize);
@@ -1064,14 +1070,7 @@ impl Block {
                         w.leave_box(ray, c, [c[0] + 1, c[1] + 1, c[2] + 1])
                     }
                     Some(k) => {
-                        let shift = levels[k].shift;
-                        let mut nlo = [0; 3];
-                        let mut nhi = [0; 3];
-                        for a in 0..3 {
-                            let l = ((local[a] as i64) >> shift) << shift;
-                            nlo[a] = s[a] + l;
-                            nhi[a] = s[a] + (l + (1 << shift)).min(stored_cells[a]);
-                        }
+                        let (nlo, nhi) = self.node_box(local, k);
                         w.leave_box(ray, nlo, nhi)
                     }
                 };

@@ -328,7 +328,7 @@ fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::distance::chessboard_transform;
     use super::*;
 
@@ -379,7 +379,8 @@ mod tests {
         (d, b)
     }
 
-    fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
+    /// Random grids of 1-20 nodes per axis, empty, full, sparse or any share active.
+    pub(crate) fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
         (
             [1usize..=20, 1usize..=20, 1usize..=20],
             prop_oneof![Just(0u32), Just(100), 1u32..5, 0u32..=100],

@@ -570,6 +570,7 @@ impl LeapCache {
 
 #[cfg(test)]
 mod tests {
+    use super::super::chessboard::tests::occupancy;
     use super::*;
     use crate::field::Field;
     use crate::volume::{Grid, Volume, Voxel};
@@ -579,26 +580,6 @@ mod tests {
     /// The old build's input: 0 at the active nodes, CAP elsewhere.
     fn old_input(occ: &[bool]) -> Vec<u8> {
         occ.iter().map(|&o| if o { 0 } else { CAP }).collect()
-    }
-
-    fn occupancy() -> impl Strategy<Value = ([usize; 3], Vec<bool>)> {
-        (
-            [1usize..=20, 1usize..=20, 1usize..=20],
-            prop_oneof![Just(0u32), Just(100), 1u32..5, 0u32..=100],
-            any::<u64>(),
-        )
-            .prop_map(|(dims, percent, seed)| {
-                let mut r = seed | 1;
-                let occ = (0..dims[0] * dims[1] * dims[2])
-                    .map(|_| {
-                        r ^= r << 13;
-                        r ^= r >> 7;
-                        r ^= r << 17;
-                        (r % 100) < percent as u64
-                    })
-                    .collect();
-                (dims, occ)
-            })
     }
 
     proptest! {
