@@ -480,19 +480,7 @@ class ChunkedRenderer:
         if _lipvol._camera_frames_surface(camera):
             surface = self._surface_box(iso, reserve)
         dims, spacing, origin = self._dims, self._spacing, self._origin
-        view = _lipvol._dask_view(
-            camera,
-            dims,
-            spacing,
-            origin,
-            width,
-            height,
-            shading=options.get("shading"),
-            color=options.get("color"),
-            background=options.get("background"),
-            surface=surface,
-            iso=iso,
-        )
+        view = _dask._view(camera, dims, spacing, origin, width, height, options, surface, iso)
         visible = [
             i
             for i, (_, _, lo, hi) in enumerate(self._boxes)

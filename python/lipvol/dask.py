@@ -382,6 +382,24 @@ def release(array=None, client=None):
             client.run(_forget, prefixes)
 
 
+def _view(camera, dims, spacing, origin, width, height, options, surface, iso):
+    """The view every block of a frame is sent (``_dask_view``): the camera resolved once
+    on the client, with the frame's shading options, as plain numbers."""
+    return _lipvol._dask_view(
+        camera,
+        dims,
+        spacing,
+        origin,
+        width,
+        height,
+        shading=options.get("shading"),
+        color=options.get("color"),
+        background=options.get("background"),
+        surface=surface,
+        iso=iso,
+    )
+
+
 def _frame_args(where, compute_with, iso, options, width, height):
     """The threshold, method and image size of a block-wise render, checked: ``(iso,
     method, width, height)``. ``compute_with`` names what computes a percentile for
@@ -545,19 +563,7 @@ def render(
                 tuple(min(b[0][a] for b in boxes) for a in range(3)),
                 tuple(max(b[1][a] for b in boxes) for a in range(3)),
             )
-    view = _lipvol._dask_view(
-        camera,
-        plan["dims"],
-        spacing,
-        origin,
-        width,
-        height,
-        shading=options.get("shading"),
-        color=options.get("color"),
-        background=options.get("background"),
-        surface=surface,
-        iso=iso,
-    )
+    view = _view(camera, plan["dims"], spacing, origin, width, height, options, surface, iso)
     if styles is not None:
         image, depth, work, extra = _render_composite(
             keys, home, by_worker, view, width, height, styles, submit, client
