@@ -44,7 +44,7 @@ import numpy as np
 
 from . import _lipvol
 from . import dask as _dask
-from ._lipvol import DTYPES, MAX_IMAGE_SIDE, Volume
+from ._lipvol import DTYPES, MAX_IMAGE_SIDE
 
 __all__ = ["ChunkedRenderer"]
 
@@ -344,16 +344,10 @@ class ChunkedRenderer:
         samples = self._read(s_lo, s_hi, reserve + peak)
         if samples.dtype.kind == "b":
             samples = samples.view(np.uint8)
-        try:
-            vol = Volume.from_numpy(samples, spacing=self._spacing)
-            blk = _lipvol._Block(vol, self._dims, self._spacing, self._origin, s_lo, lo, hi)
-        except (ValueError, TypeError) as e:
-            x0, y0, z0 = s_lo
-            raise type(e)(
-                f"lipvol.ChunkedRenderer: the block of samples from (x, y, z) = {tuple(s_lo)} "
-                f"(source[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
-            ) from e
-        del samples, vol
+        blk = _dask._new_block(
+            "lipvol.ChunkedRenderer", "source", samples, self._dims, self._spacing, self._origin, s_lo, lo, hi
+        )
+        del samples
         self._summaries.setdefault(i, blk.surface_ranges())
         self._keep(("block", i), blk, blk.memory_bytes)
         self._counts["loads"] += 1

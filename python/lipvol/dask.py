@@ -67,22 +67,28 @@ _LOCK = threading.Lock()
 _PLANS: dict = {}
 
 
+def _new_block(where, source_name, samples, dims, spacing, origin, stored_lo, lo, hi):
+    """A ``_Block`` over ``samples`` (its stored samples, ``[z, y, x]``) of the whole grid of
+    ``dims``; a refusal of the samples names where the block lies in ``source_name``."""
+    try:
+        vol = Volume.from_numpy(np.ascontiguousarray(samples), spacing=spacing)
+        return _lipvol._Block(vol, dims, spacing, origin, stored_lo, lo, hi)
+    except (ValueError, TypeError) as e:
+        # The block's own message counts samples from its first one: say where it is.
+        x0, y0, z0 = stored_lo
+        raise type(e)(
+            f"{where}: the block of samples from (x, y, z) = {tuple(stored_lo)} "
+            f"({source_name}[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
+        ) from e
+
+
 def _build(key, samples, dims, spacing, origin, stored_lo, lo, hi):
     """Worker: builds block ``key`` from its samples (a NumPy array [z, y, x]) and keeps
     it. Returns where it lives and what it cost."""
     with _LOCK:
         blk = _BLOCKS.get(key)
     if blk is None:
-        try:
-            vol = Volume.from_numpy(np.ascontiguousarray(samples), spacing=spacing)
-            blk = _lipvol._Block(vol, dims, spacing, origin, stored_lo, lo, hi)
-        except (ValueError, TypeError) as e:
-            # The block's own message counts samples from its first one: say where it is.
-            x0, y0, z0 = stored_lo
-            raise type(e)(
-                f"lipvol.dask: the block of samples from (x, y, z) = {tuple(stored_lo)} "
-                f"(array[{z0}:, {y0}:, {x0}:], positions below are relative to it): {e}"
-            ) from e
+        blk = _new_block("lipvol.dask", "array", samples, dims, spacing, origin, stored_lo, lo, hi)
         with _LOCK:
             _BLOCKS[key] = blk
             _BUILT[0] += 1
