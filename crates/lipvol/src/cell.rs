@@ -141,8 +141,61 @@ impl SegmentCubic {
         (out, n)
     }
 
+    /// Whether every value this solver computes for `F` on `[0, len]` lies strictly on
+    /// `side`: then the segment holds no crossing, and [`SegmentCubic::first_crossing`]
+    /// (or the tracker's solve) would find none and change nothing. A cheap, exact reject
+    /// before the critical points and the evaluations at the piece ends.
+    ///
+    /// With `s = len x`, `a_i = c_i len^i`, the cubic on `x` in `[0, 1]` has the Bernstein
+    /// coefficients
+    ///
+    /// ```text
+    /// b0 = a0,  b1 = a0 + a1/3,  b2 = a0 + (2 a1 + a2)/3,  b3 = a0 + a1 + a2 + a3
+    /// ```
+    ///
+    /// and `F(s)` lies between the least and the largest of them (convex hull property).
+    /// What the solver compares is not `F` but its Horner evaluation [`SegmentCubic::eval`]
+    /// (and `c0` itself), whose error at `s` in `[0, len]` is at most
+    /// `gamma_6 sum |c_i| s^i <= 6.01 u M`, `M = sum |a_i|`, `u = 2^-53` (Higham, *Accuracy
+    /// and Stability*, eq. 5.3); the `b_i` computed here are off their exact values by
+    /// under `8 u M`. So the least computed `b_i` exceeding `1e-14 M` (about `90 u M`, a
+    /// margin of 6x) proves every Horner value on the segment positive; `1e-290` covers
+    /// the absolute error of results in the subnormal range. Mirror image below the
+    /// iso-value. An overflow or a NaN makes the comparison false: no reject.
+    #[inline(always)]
+    pub fn stays_on(&self, len: f64, side: StartSide) -> bool {
+        let c = &self.c;
+        let l2 = len * len;
+        let a1 = c[1] * len;
+        let a2 = c[2] * l2;
+        let a3 = c[3] * (l2 * len);
+        const THIRD: f64 = 1.0 / 3.0;
+        let b1 = c[0] + a1 * THIRD;
+        let b2 = c[0] + (2.0 * a1 + a2) * THIRD;
+        let b3 = c[0] + a1 + a2 + a3;
+        let margin = 1e-14 * (c[0].abs() + a1.abs() + a2.abs() + a3.abs()) + 1e-290;
+        if side.is_above() {
+            c[0].min(b1).min(b2).min(b3) > margin
+        } else {
+            c[0].max(b1).max(b2).max(b3) < -margin
+        }
+    }
+
     /// First `s` in `[0, len]` where `F` leaves `side`, or `None`.
+    #[inline]
     pub fn first_crossing(&self, len: f64, side: StartSide) -> Option<f64> {
+        // No value that the full solve computes can leave the side: it would find nothing
+        // ([`SegmentCubic::stays_on`]).
+        if len > 0.0 && !side.crossed(self.c[0]) && self.stays_on(len, side) {
+            return None;
+        }
+        self.first_crossing_exhaustive(len, side)
+    }
+
+    /// [`SegmentCubic::first_crossing`] without the [`SegmentCubic::stays_on`] reject:
+    /// every piece end evaluated. The reference the reject is tested against.
+    #[doc(hidden)]
+    pub fn first_crossing_exhaustive(&self, len: f64, side: StartSide) -> Option<f64> {
         if side.crossed(self.c[0]) {
             return Some(0.0);
         }
@@ -254,6 +307,69 @@ pub fn test_cell_with_corners(
 }
 
 /// The field along the ray's full segment in one cell, without the iso-value:
+/// `G(s) = f(p(t_in + s))` for `s` in `[0, len]`. The first half of [`CellCubic`]: what a
+/// cell's [`SegmentCubic::stays_on`] reject needs, before the critical points.
+#[derive(Clone, Copy, Debug)]
+pub struct CellSegment {
+    pub t_in: f64,
+    pub t_out: f64,
+    /// `G` (iso-value 0).
+    pub base: SegmentCubic,
+    /// `max(t_out - t_in, 0)`.
+    pub len: f64,
+}
+
+impl CellSegment {
+    #[inline(always)]
+    pub fn new(ray: &IndexRay, c: [i64; 3], corners: &[f64; 8]) -> CellSegment {
+        let (t_in, t_out) = ray.box_interval(c, [c[0] + 1, c[1] + 1, c[2] + 1]);
+        let p = ray.at(t_in);
+        let local = [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64];
+        CellSegment {
+            t_in,
+            t_out,
+            base: SegmentCubic::new(corners, local, ray.d, 0.0),
+            len: (t_out - t_in).max(0.0),
+        }
+    }
+
+    /// `F = G - iso`, with the constant term rounded as [`SegmentCubic::new`] rounds it.
+    #[inline(always)]
+    pub fn for_iso(&self, iso: f64) -> SegmentCubic {
+        let c = self.base.c;
+        SegmentCubic {
+            c: [c[0] - iso, c[1], c[2], c[3]],
+        }
+    }
+
+    /// The segment with the ends of its monotone pieces.
+    #[inline(always)]
+    pub fn pieces(self) -> CellCubic {
+        let CellSegment {
+            t_in,
+            t_out,
+            base,
+            len,
+        } = self;
+        let mut ends = [0.0; 4];
+        let mut n_ends = 1;
+        if len > 0.0 {
+            let (crit, n) = base.critical_points(len);
+            ends[1..1 + n].copy_from_slice(&crit[..n]);
+            ends[1 + n] = len;
+            n_ends = n + 2;
+        }
+        CellCubic {
+            t_in,
+            t_out,
+            base,
+            ends,
+            n_ends,
+        }
+    }
+}
+
+/// The field along the ray's full segment in one cell, without the iso-value:
 /// `G(s) = f(p(t_in + s))` for `s` in `[0, len]`, and the ends of its monotone pieces
 /// (the roots of `G'`, which does not depend on the iso-value). Every iso-value of a query
 /// shares it; `G - T` is built exactly as [`SegmentCubic::new`] builds it for `T`, so a
@@ -272,26 +388,7 @@ pub struct CellCubic {
 impl CellCubic {
     #[inline]
     pub fn new(ray: &IndexRay, c: [i64; 3], corners: &[f64; 8]) -> CellCubic {
-        let (t_in, t_out) = ray.box_interval(c, [c[0] + 1, c[1] + 1, c[2] + 1]);
-        let p = ray.at(t_in);
-        let local = [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64];
-        let base = SegmentCubic::new(corners, local, ray.d, 0.0);
-        let len = (t_out - t_in).max(0.0);
-        let mut ends = [0.0; 4];
-        let mut n_ends = 1;
-        if len > 0.0 {
-            let (crit, n) = base.critical_points(len);
-            ends[1..1 + n].copy_from_slice(&crit[..n]);
-            ends[1 + n] = len;
-            n_ends = n + 2;
-        }
-        CellCubic {
-            t_in,
-            t_out,
-            base,
-            ends,
-            n_ends,
-        }
+        CellSegment::new(ray, c, corners).pieces()
     }
 
     /// `F = G - iso`, with the constant term rounded as [`SegmentCubic::new`] rounds it.
@@ -313,4 +410,63 @@ pub fn corner_range(corners: &[f64; 8]) -> (f64, f64) {
         hi = if v > hi { v } else { hi };
     }
     (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The values the full solve compares with the side: `c0`, and Horner at `s`.
+    fn on_side(f: &SegmentCubic, s: f64, side: StartSide) -> bool {
+        !side.crossed(if s == 0.0 { f.c[0] } else { f.eval(s) })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4000))]
+        /// Where `stays_on` rejects, the full solve finds no crossing and every Horner
+        /// value on a dense grid of the segment (its ends included) is strictly on the
+        /// side. The cubics are built to sit on the edge: `c0` is shifted by the least
+        /// (or largest) Horner value over the grid, plus a few ulps either way, so the
+        /// curve touches the iso-value within rounding at an end or inside (a margin too
+        /// small, or a hull coefficient wrong, is caught here). Also: the reject fires on
+        /// clearly one-sided cubics (it is not vacuous).
+        #[test]
+        fn stays_on_implies_no_value_leaves_the_side(
+            c in (-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0),
+            scale in prop_oneof![Just(1.0), Just(1e-3), Just(1e5), Just(1e-300)],
+            len in prop_oneof![Just(1.0), 0.01f64..2.0],
+            above in any::<bool>(),
+            edge in any::<bool>(),
+            ulps in -8i64..8,
+        ) {
+            let side = StartSide::from_above(above);
+            let mut f = SegmentCubic { c: [c.0 * scale, c.1 * scale, c.2 * scale, c.3 * scale] };
+            let n = 400;
+            let grid: Vec<f64> = (0..=n).map(|i| if i == n { len } else { len * i as f64 / n as f64 }).collect();
+            if edge {
+                // Shift so that the extreme grid value sits at 0 (then nudge by ulps).
+                let vals: Vec<f64> = grid.iter().map(|&s| f.eval(s)).collect();
+                let ext = if above {
+                    vals.iter().cloned().fold(f64::INFINITY, f64::min)
+                } else {
+                    vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                };
+                let c0 = f.c[0] - ext;
+                let bits = c0.to_bits() as i64 + ulps;
+                f.c[0] = f64::from_bits(bits as u64);
+            }
+            if f.stays_on(len, side) {
+                prop_assert_eq!(f.first_crossing_exhaustive(len, side), None);
+                for &s in &grid {
+                    prop_assert!(on_side(&f, s, side), "s = {}: F = {}", s, f.eval(s));
+                }
+            }
+            // A constant well on the side is rejected.
+            let k = SegmentCubic { c: [if above { 1.0 } else { -1.0 }, 0.0, 0.0, 0.0] };
+            prop_assert!(k.stays_on(len, side));
+            // `first_crossing` is the exhaustive solve.
+            prop_assert_eq!(f.first_crossing(len, side), f.first_crossing_exhaustive(len, side));
+        }
+    }
 }

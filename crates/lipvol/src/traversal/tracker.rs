@@ -20,7 +20,7 @@
 //! crossings after it, and never the crossing itself.
 
 use super::{Probe, Walker};
-use crate::cell::{CellCubic, StartSide, corner_range};
+use crate::cell::{CellCubic, CellSegment, StartSide, corner_range};
 use crate::crossing::{Crossing, Flow, IsoSet, MAX_ISOS, Segment, Sink};
 use crate::field::{Field, trilinear_gradient};
 use crate::ray::IndexRay;
@@ -194,12 +194,43 @@ impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
     /// crossings in order. `Stop` when the sink stopped or the segment ends in this cell.
     #[inline]
     pub fn solve_cell(&mut self, ray: &IndexRay, c: [i64; 3], corners: &[f64; 8]) -> Flow {
+        self.solve_cell_with::<true>(ray, c, corners)
+    }
+
+    /// [`Tracker::solve_cell`], with (`REJECT`) or without the [`SegmentCubic::stays_on`](crate::cell::SegmentCubic::stays_on)
+    /// reject of a single value's cell; without it is the reference the reject is tested
+    /// against.
+    #[inline(always)]
+    fn solve_cell_with<const REJECT: bool>(
+        &mut self,
+        ray: &IndexRay,
+        c: [i64; 3],
+        corners: &[f64; 8],
+    ) -> Flow {
         let (lo, hi) = corner_range(corners);
         if !self.isos.any_in(lo, hi) {
             return Flow::Continue;
         }
-        let cubic = CellCubic::new(ray, c, corners);
+        let seg = CellSegment::new(ray, c, corners);
         let values = self.isos.values();
+        if values.len() == 1 {
+            // A ray on a known side of the one value whose cubic stays strictly on it
+            // (every value `solve_iso` would compute, [`SegmentCubic::stays_on`](crate::cell::SegmentCubic::stays_on)): no
+            // crossing and no change of state, so the pieces are not formed.
+            if REJECT
+                && let Some(above) = self.state[0].above
+                && seg
+                    .for_iso(values[0])
+                    .stays_on(seg.len, StartSide::from_above(above))
+            {
+                return if seg.t_out > self.t1 {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                };
+            }
+        }
+        let cubic = seg.pieces();
         if values.len() == 1 {
             let sink = &mut *self.sink;
             if solve_iso(
@@ -347,4 +378,143 @@ fn solve_iso(
         j += 1;
     }
     Flow::Continue
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::crossing::{AllCrossings, OnSurface};
+    use crate::ray::Ray;
+    use crate::volume::{Grid, Volume};
+    use proptest::prelude::*;
+
+    /// `dda`'s walk (every cell in order), solving with or without the reject; the
+    /// crossings and the number of cells the reject took.
+    fn walk<const REJECT: bool>(
+        field: &Field<'_, u16>,
+        ray: &IndexRay,
+        isos: &IsoSet,
+        seg: &Segment,
+    ) -> (Vec<Crossing>, Vec<(Option<bool>, f64)>, usize) {
+        let mut sink = AllCrossings::default();
+        let mut log = RayLog::new();
+        let mut w = Walker::start_at(ray, seg.t0, field.cell_dims());
+        let mut rejected = 0;
+        let states = {
+            let Some((mut q, mut probe)) =
+                Tracker::begin(field, ray, &w, isos, seg, &mut sink, &mut log)
+            else {
+                return (Vec::new(), Vec::new(), 0);
+            };
+            loop {
+                let (lo, hi) = corner_range(&probe.corners);
+                if isos.len() == 1 && isos.any_in(lo, hi) {
+                    let s = CellSegment::new(ray, w.cell(), &probe.corners);
+                    if let Some(above) = q.state[0].above
+                        && s.for_iso(isos.values()[0])
+                            .stays_on(s.len, StartSide::from_above(above))
+                    {
+                        rejected += 1;
+                    }
+                }
+                if q.solve_cell_with::<REJECT>(ray, w.cell(), &probe.corners) == Flow::Stop {
+                    break;
+                }
+                if !w.leave_node(ray, 0) || q.past_end(w.t()) {
+                    break;
+                }
+                probe = Probe::take(field, ray, &w, &mut log);
+            }
+            q.states()
+        };
+        (sink.crossings, states, rejected)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// The tracker's solve with the `stays_on` reject is the solve without it: the same
+        /// crossings bit for bit (parameter, value, direction) and the same final state, on
+        /// whole walks over random fields — small integer ranges (exact zeros, touches and
+        /// crossings on cell faces), integer and half-integer iso-values, rays from faces
+        /// and along axes, segments that start inside a cell or on the surface — and the
+        /// reject does take cells (the test is not vacuous).
+        #[test]
+        fn reject_changes_no_crossing(
+            dims in (2usize..7, 2usize..7, 2usize..7),
+            range in prop_oneof![Just(3u64), Just(5u64), Just(1000u64)],
+            seed in any::<u64>(),
+            iso2 in 0u32..12,
+            rays in proptest::collection::vec(
+                (
+                    (-2.0f64..8.0, -2.0f64..8.0, -2.0f64..8.0),
+                    (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+                    0u8..4,
+                    0.0f64..6.0,
+                ),
+                30,
+            ),
+        ) {
+            let dims = [dims.0, dims.1, dims.2];
+            let n = dims[0] * dims[1] * dims[2];
+            let mut x = seed | 1;
+            let samples: Vec<u16> = (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x % range) as u16
+                })
+                .collect();
+            let grid = Grid::new(dims, [1.0, 1.0, 1.0], [0.0; 3]).unwrap();
+            let vol = Volume::new(grid, samples).unwrap();
+            let field = Field::new(&vol);
+            let iso = if range == 1000 { 100.0 * f64::from(iso2) + 0.5 } else { f64::from(iso2) * 0.5 };
+            let isos = IsoSet::single(iso).unwrap();
+            let mut rejected = 0;
+            for &((ox, oy, oz), (dx, dy, dz), kind, t0) in &rays {
+                // kind 0: any; 1: axis-parallel from a face; 2: diagonal; 3: in-cell start.
+                let (o, d) = match kind {
+                    1 => ([ox.round(), oy, oz], [dx.signum(), 0.0, 0.0]),
+                    2 => ([ox, oy.round(), oz.round()], [1.0, dy.signum(), -1.0]),
+                    // Towards a point inside the volume, so that most rays meet it.
+                    _ => {
+                        let at = |v: f64, k: usize| (v + 1.0) / 2.0 * (dims[k] - 1) as f64;
+                        let p = [at(dx, 0), at(dy, 1), at(dz, 2)];
+                        ([ox, oy, oz], [p[0] - ox, p[1] - oy, p[2] - oz])
+                    }
+                };
+                let Some(ray) = Ray::new(o, d) else { continue };
+                let Some(iray) = IndexRay::new(&grid, &ray) else { continue };
+                let mut segs = vec![Segment::WHOLE];
+                if kind == 3 {
+                    segs.push(Segment::new(iray.t_min + t0, iray.t_min + 2.0 * t0 + 0.3));
+                    segs.push(Segment {
+                        t0: iray.t_min + t0,
+                        t1: f64::INFINITY,
+                        on_surface: Some(OnSurface { iso: 0, side: None }),
+                    });
+                }
+                for seg in &segs {
+                    let (fast, fast_states, r) = walk::<true>(&field, &iray, &isos, seg);
+                    let (full, full_states, _) = walk::<false>(&field, &iray, &isos, seg);
+                    rejected += r;
+                    prop_assert_eq!(fast.len(), full.len());
+                    for (a, b) in fast.iter().zip(&full) {
+                        prop_assert_eq!(a.t.to_bits(), b.t.to_bits());
+                        prop_assert_eq!((a.iso, a.rising), (b.iso, b.rising));
+                    }
+                    prop_assert_eq!(fast_states.len(), full_states.len());
+                    for (a, b) in fast_states.iter().zip(&full_states) {
+                        prop_assert_eq!(a.0, b.0);
+                        prop_assert_eq!(a.1.to_bits(), b.1.to_bits());
+                    }
+                }
+            }
+            // Over the cases the reject fires (checked where it is likely: a non-trivial
+            // field and a threshold inside its range).
+            if range == 1000 && iso2 > 0 && iso2 < 9 && dims.iter().all(|&d| d >= 4) {
+                prop_assert!(rejected > 0, "the reject took no cell");
+            }
+        }
+    }
 }
