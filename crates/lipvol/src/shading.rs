@@ -70,15 +70,44 @@ impl Shading {
         Ok(())
     }
 
-    /// RGBA of a surface point with world gradient `grad`, seen along world `dir`.
+    /// RGBA of a surface point with world gradient `grad`, seen along world `dir`: the
+    /// quantised [`Shading::shade_linear`], bit for bit.
+    #[inline]
     pub fn shade(&self, grad: [f64; 3], dir: [f64; 3]) -> [u8; 4] {
-        let c = self.shade_linear(grad, dir, self.base);
-        let mut out = [0u8; 4];
-        for k in 0..3 {
-            out[k] = quantize(c[k]);
+        let v = [-dir[0], -dir[1], -dir[2]];
+        match normalize(grad) {
+            Some(n) => self.shade_facing(dot(n, v).abs()),
+            None => rgba(self.channels(self.base, 1.0, 1.0)),
         }
-        out[3] = 255;
-        out
+    }
+
+    /// [`Shading::shade`] at `|n.v| = c`, without `powf` where the bytes do not depend on
+    /// it. For an integer shininess `n` (1 to 1024), `p = c^n` by repeated squaring is
+    /// within `(n - 1) u (1 + 1e-13)` of `c^n` relatively (`u = 2^-53`: each of the
+    /// product's multiplications adds one rounding, and the relative errors of the
+    /// factors add), and `powf` within one ulp (`2 u`), so `powf(c, n)` lies in
+    /// `[lo, hi] = p (1 -+ 4 (n + 2) u) -+ 1e-300` (the absolute term for results in
+    /// the subnormal range). Each channel `base (ambient + diffuse c) + specular spec`,
+    /// then [`quantize`], is a chain of rounded additions and of multiplications by
+    /// factors `>= 0` (`specular >= 0`), each non-decreasing in `spec`: so the bytes at
+    /// `spec = powf(c, n)` lie between those at `lo` and at `hi`, and where those agree
+    /// they are the bytes of `powf` itself. Elsewhere (a channel within about `1e-13`
+    /// of a rounding edge, or any other shininess) `powf` decides.
+    #[inline]
+    pub(crate) fn shade_facing(&self, c: f64) -> [u8; 4] {
+        let n = self.shininess;
+        if c.is_finite() && self.specular >= 0.0 && n.fract() == 0.0 && (1.0..=1024.0).contains(&n)
+        {
+            let p = int_power(c, n as u32);
+            let m = 4.0 * (n + 2.0) * f64::EPSILON * 0.5;
+            let lo = (p * (1.0 - m) - 1e-300).max(0.0);
+            let hi = p * (1.0 + m) + 1e-300;
+            let low = rgba(self.channels(self.base, c, lo));
+            if low == rgba(self.channels(self.base, c, hi)) {
+                return low;
+            }
+        }
+        rgba(self.channels(self.base, c, c.powf(n)))
     }
 
     /// The headlight colour before quantisation, for surface colour `base`.
@@ -93,6 +122,12 @@ impl Shading {
             // A flat spot (zero gradient): light it as if facing the viewer.
             None => (1.0, 1.0),
         };
+        self.channels(base, diff, spec)
+    }
+
+    /// `base * (ambient + diffuse * diff) + specular * spec` per channel.
+    #[inline(always)]
+    fn channels(&self, base: [f64; 3], diff: f64, spec: f64) -> [f64; 3] {
         std::array::from_fn(|k| {
             base[k] * (self.ambient + self.diffuse * diff) + self.specular * spec
         })
@@ -143,8 +178,120 @@ impl Shading {
     }
 }
 
+/// Opaque RGBA of linear channels.
+#[inline(always)]
+fn rgba(c: [f64; 3]) -> [u8; 4] {
+    [quantize(c[0]), quantize(c[1]), quantize(c[2]), 255]
+}
+
+/// `c^n` by repeated squaring (`n >= 1`).
+#[inline(always)]
+fn int_power(c: f64, mut n: u32) -> f64 {
+    let mut sq = c;
+    let mut acc = 1.0;
+    loop {
+        if n & 1 == 1 {
+            acc *= sq;
+        }
+        n >>= 1;
+        if n == 0 {
+            return acc;
+        }
+        sq *= sq;
+    }
+}
+
 /// A linear 0..1 channel as 0..255, rounded.
 #[inline(always)]
 pub fn quantize(c: f64) -> u8 {
     (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// What `shade` computed before its `powf`-free path: the quantised `shade_linear`.
+    fn reference(s: &Shading, grad: [f64; 3], dir: [f64; 3]) -> [u8; 4] {
+        rgba(s.shade_linear(grad, dir, s.base))
+    }
+
+    /// The bytes at the cosine `c` through `powf`.
+    fn reference_facing(s: &Shading, c: f64) -> [u8; 4] {
+        rgba(s.channels(s.base, c, c.powf(s.shininess)))
+    }
+
+    /// Every cosine within `k` ulps of a place where a byte of the default look changes:
+    /// where the `powf`-free bytes could differ from `powf`'s, if anywhere.
+    fn edges(s: &Shading, k: u64) -> Vec<f64> {
+        let mut out = Vec::new();
+        let steps = 20_000;
+        let mut prev = reference_facing(s, 0.0);
+        for i in 1..=steps {
+            let hi0 = i as f64 / steps as f64;
+            let now = reference_facing(s, hi0);
+            if now != prev {
+                // Bisect to the first cosine with the new bytes.
+                let (mut lo, mut hi) = ((i - 1) as f64 / steps as f64, hi0);
+                while lo.next_up() < hi {
+                    let mid = 0.5 * (lo + hi);
+                    let mid = if mid <= lo || mid >= hi {
+                        lo.next_up()
+                    } else {
+                        mid
+                    };
+                    if reference_facing(s, mid) == prev {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                let b = hi.to_bits();
+                out.extend((b - k..=b + k).map(f64::from_bits));
+            }
+            prev = now;
+        }
+        out
+    }
+
+    #[test]
+    fn facing_bytes_are_powf_bytes_at_every_edge() {
+        for shininess in [32.0, 1.0, 7.0, 100.0] {
+            let s = Shading {
+                shininess,
+                ..Shading::DEFAULT
+            };
+            let cs = edges(&s, 40);
+            assert!(cs.len() > 1000, "{} cosines", cs.len());
+            for c in cs {
+                assert_eq!(
+                    s.shade_facing(c),
+                    reference_facing(&s, c),
+                    "shininess {shininess}, c = {c:e}"
+                );
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(20_000))]
+        /// `shade` is the quantised `shade_linear`, bit for bit, for any gradient and
+        /// direction (zero gradients included) and integer or other shininess.
+        #[test]
+        fn shade_is_the_quantised_linear_colour(
+            g in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+            g_scale in prop_oneof![Just(0.0), Just(1e-200), Just(1.0), Just(1e6)],
+            d in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+            shininess in prop_oneof![Just(32.0), Just(1.0), Just(5.0), Just(1024.0), Just(2000.0), Just(0.0), 0.0f64..200.0],
+            specular in prop_oneof![Just(0.25), Just(0.0), Just(1.0), 0.0f64..2.0],
+        ) {
+            let len = (d.0 * d.0 + d.1 * d.1 + d.2 * d.2).sqrt();
+            prop_assume!(len > 1e-3);
+            let dir = [d.0 / len, d.1 / len, d.2 / len];
+            let grad = [g.0 * g_scale, g.1 * g_scale, g.2 * g_scale];
+            let s = Shading { shininess, specular, ..Shading::DEFAULT };
+            prop_assert_eq!(s.shade(grad, dir), reference(&s, grad, dir));
+        }
+    }
 }
