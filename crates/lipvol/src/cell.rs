@@ -15,6 +15,12 @@
 //! Tracking it, rather than looking for a sign change inside each cell alone, makes a
 //! crossing that falls exactly on a shared face (where two cells' cubics may round to
 //! opposite sides) a hit at the entry of the second cell instead of a hole.
+//!
+//! Before the pieces are formed, the tracker asks [`SegmentCubic::stays_on`] whether the
+//! cubic provably stays on the ray's side over the whole segment (its Bernstein
+//! coefficients, with a margin for the rounding of every evaluation the solve would make):
+//! such a cell holds no crossing and leaves the ray's state as it was, so it is done after
+//! the cubic's four coefficients.
 
 use crate::ray::IndexRay;
 
@@ -143,7 +149,7 @@ impl SegmentCubic {
 
     /// Whether every value this solver computes for `F` on `[0, len]` lies strictly on
     /// `side`: then the segment holds no crossing, and [`SegmentCubic::first_crossing`]
-    /// (or the tracker's solve) would find none and change nothing. A cheap, exact reject
+    /// or the tracker's solve would find none and change nothing. A cheap, exact reject
     /// before the critical points and the evaluations at the piece ends.
     ///
     /// With `s = len x`, `a_i = c_i len^i`, the cubic on `x` in `[0, 1]` has the Bernstein
@@ -181,21 +187,11 @@ impl SegmentCubic {
         }
     }
 
-    /// First `s` in `[0, len]` where `F` leaves `side`, or `None`.
-    #[inline]
+    /// First `s` in `[0, len]` where `F` leaves `side`, or `None`. (No
+    /// [`SegmentCubic::stays_on`] reject here: its callers, `march` and `macrocell`,
+    /// solve a cell only between two samples on opposite sides, where it seldom fires and
+    /// measured a net cost.)
     pub fn first_crossing(&self, len: f64, side: StartSide) -> Option<f64> {
-        // No value that the full solve computes can leave the side: it would find nothing
-        // ([`SegmentCubic::stays_on`]).
-        if len > 0.0 && !side.crossed(self.c[0]) && self.stays_on(len, side) {
-            return None;
-        }
-        self.first_crossing_exhaustive(len, side)
-    }
-
-    /// [`SegmentCubic::first_crossing`] without the [`SegmentCubic::stays_on`] reject:
-    /// every piece end evaluated. The reference the reject is tested against.
-    #[doc(hidden)]
-    pub fn first_crossing_exhaustive(&self, len: f64, side: StartSide) -> Option<f64> {
         if side.crossed(self.c[0]) {
             return Some(0.0);
         }
@@ -457,7 +453,7 @@ mod tests {
                 f.c[0] = f64::from_bits(bits as u64);
             }
             if f.stays_on(len, side) {
-                prop_assert_eq!(f.first_crossing_exhaustive(len, side), None);
+                prop_assert_eq!(f.first_crossing(len, side), None);
                 for &s in &grid {
                     prop_assert!(on_side(&f, s, side), "s = {}: F = {}", s, f.eval(s));
                 }
@@ -465,8 +461,6 @@ mod tests {
             // A constant well on the side is rejected.
             let k = SegmentCubic { c: [if above { 1.0 } else { -1.0 }, 0.0, 0.0, 0.0] };
             prop_assert!(k.stays_on(len, side));
-            // `first_crossing` is the exhaustive solve.
-            prop_assert_eq!(f.first_crossing(len, side), f.first_crossing_exhaustive(len, side));
         }
     }
 }
