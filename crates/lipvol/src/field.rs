@@ -25,17 +25,6 @@ pub struct Field<'a, T: Voxel> {
     spacing: [f64; 3],
     /// The grid's own spacing, for gradients.
     axis_spacing: [f64; 3],
-    /// Per axis, `1 / (2 s)` where `2 s` is a power of two (then `x / (2 s)` and
-    /// `x * (1 / (2 s))` are the same number, bit for bit: the reciprocal is exact, and
-    /// both operations round the same real product); `None` elsewhere.
-    exact_inv_den: [Option<f64>; 3],
-}
-
-/// `1 / d` when `d` is a power of two whose reciprocal is a normal number (then `x / d ==
-/// x * (1 / d)` for every `x`, bit for bit), else `None`.
-fn exact_reciprocal(d: f64) -> Option<f64> {
-    let r = 1.0 / d;
-    (d.is_normal() && r.is_normal() && d.to_bits() & ((1u64 << 52) - 1) == 0).then_some(r)
 }
 
 impl<'a, T: Voxel> Field<'a, T> {
@@ -54,7 +43,6 @@ impl<'a, T: Voxel> Field<'a, T> {
             stride_z: d[0] * d[1],
             spacing: grid.bound_spacing(),
             axis_spacing: grid.spacing,
-            exact_inv_den: grid.spacing.map(|s| exact_reciprocal(2.0 * s)),
         }
     }
 
@@ -155,49 +143,30 @@ impl<'a, T: Voxel> Field<'a, T> {
 
     /// [`smooth_gradient_of`] for a cell `c` whose corners all have both neighbours along
     /// every axis (`1 <= c` and `c + 2 <= n - 1`; every primary hit of a surface inside
-    /// the volume, not on its outer cells): the same numbers, bit for bit, from the 32
-    /// samples of the cell's 4 x 4 x 4 block that the eight central differences read,
-    /// instead of 48 clamped look-ups through a closure.
+    /// the volume, not on its outer cells): the same numbers, bit for bit, from the cell's
+    /// 4 x 4 x 4 block of samples read as 16 rows of 4, instead of 48 clamped look-ups
+    /// through a closure.
     ///
     /// Why bit for bit: there the one-sided clamps of [`sample_gradient_of`] never bite, so
     /// each corner's difference is `V[i + e_k] - V[i - e_k]` over `(2 as f64) * s_k` — the
     /// same operands and operations — and the corner weights and the sum over the eight
     /// corners are formed in the same order (Rust contracts nothing into fused
-    /// multiply-adds). Where `2 s_k` is a power of two the division is a multiplication by
-    /// its exact reciprocal, the same number (`exact_inv_den`). Tested against the
-    /// general path on every cell, outer ones included, for such spacings and others.
+    /// multiply-adds). Tested against the general path on every cell, outer ones included.
     #[inline]
     fn smooth_gradient_inside(&self, p: [f64; 3], c: [usize; 3]) -> [f64; 3] {
         let [u, v, w] = local_coords(p, c);
         let (sy, sz) = (self.stride_y, self.stride_z);
-        // The block of samples around the cell, from sample `c - 1`, `b[x + 4 y + 16 z]`.
-        // Corner `(1 + a, 1 + b, 1 + c)` reads its neighbours along x in the rows
-        // `y, z in {1, 2}` (whole rows of 4), along y the middle two samples of the rows
-        // `y in {0, 3}, z in {1, 2}`, along z those of `y in {1, 2}, z in {0, 3}`: 32
-        // samples. The other 32 (the block's edges and corners) are never read.
+        // The 4 x 4 x 4 block of samples around the cell, from sample `c - 1`, as 16 rows
+        // of 4 (one bounds check a row), `b[x + 4 y + 16 z]`.
         let mut b = [0.0f64; 64];
-        let origin = (c[0] - 1) + sy * (c[1] - 1) + sz * (c[2] - 1);
-        for (y, z) in [(1, 1), (2, 1), (1, 2), (2, 2)] {
-            let start = origin + sy * y + sz * z;
-            let row = &self.samples[start..start + 4];
-            for x in 0..4 {
-                b[x + 4 * y + 16 * z] = row[x].to_f64();
+        for z in 0..4 {
+            for y in 0..4 {
+                let start = (c[0] - 1) + sy * (c[1] + y - 1) + sz * (c[2] + z - 1);
+                let row = &self.samples[start..start + 4];
+                for x in 0..4 {
+                    b[x + 4 * y + 16 * z] = row[x].to_f64();
+                }
             }
-        }
-        for (y, z) in [
-            (0, 1),
-            (3, 1),
-            (0, 2),
-            (3, 2),
-            (1, 0),
-            (2, 0),
-            (1, 3),
-            (2, 3),
-        ] {
-            let start = origin + 1 + sy * y + sz * z;
-            let pair = &self.samples[start..start + 2];
-            b[1 + 4 * y + 16 * z] = pair[0].to_f64();
-            b[2 + 4 * y + 16 * z] = pair[1].to_f64();
         }
         let strides = [1, 4, 16];
         let den = [
@@ -205,7 +174,6 @@ impl<'a, T: Voxel> Field<'a, T> {
             2.0 * self.axis_spacing[1],
             2.0 * self.axis_spacing[2],
         ];
-        let inv = self.exact_inv_den;
         let mut g = [0.0; 3];
         for corner in 0..8 {
             let (a, bb, cc) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
@@ -214,11 +182,7 @@ impl<'a, T: Voxel> Field<'a, T> {
                 * (if cc == 1 { w } else { 1.0 - w });
             let i = (1 + a) + 4 * (1 + bb) + 16 * (1 + cc);
             for k in 0..3 {
-                let diff = b[i + strides[k]] - b[i - strides[k]];
-                let gs = match inv[k] {
-                    Some(r) => diff * r,
-                    None => diff / den[k],
-                };
+                let gs = (b[i + strides[k]] - b[i - strides[k]]) / den[k];
                 g[k] += wt * gs;
             }
         }
@@ -325,31 +289,6 @@ mod tests {
     use crate::volume::Volume;
     use proptest::prelude::*;
 
-    /// A grid spacing: often one whose double is a power of two (the gradient divides by
-    /// multiplying there), otherwise any.
-    fn spacing() -> impl Strategy<Value = f64> {
-        prop_oneof![
-            Just(1.0),
-            Just(0.5),
-            Just(2.0),
-            Just(0.125),
-            Just(1.4),
-            0.3f64..3.0
-        ]
-    }
-
-    #[test]
-    fn exact_reciprocals_are_those_of_powers_of_two() {
-        assert_eq!(exact_reciprocal(2.0), Some(0.5));
-        assert_eq!(exact_reciprocal(0.25), Some(4.0));
-        assert_eq!(exact_reciprocal(2.8), None);
-        assert_eq!(exact_reciprocal(3.0), None);
-        // 2^1023: its reciprocal is subnormal.
-        assert_eq!(exact_reciprocal(2f64.powi(1023)), None);
-        assert_eq!(exact_reciprocal(f64::MIN_POSITIVE), Some(2f64.powi(1022)));
-        assert_eq!(exact_reciprocal(f64::INFINITY), None);
-    }
-
     proptest! {
         /// The interior shortcut of `smooth_gradient` equals the general clamped path bit
         /// for bit, on points all over the volume (outer cells, faces and corners
@@ -358,7 +297,7 @@ mod tests {
         fn smooth_gradient_inside_equals_the_general_path(
             dims in (4usize..9, 4usize..9, 4usize..9),
             seed in any::<u64>(),
-            spacing in (spacing(), spacing(), spacing()),
+            spacing in (0.3f64..3.0, 0.3f64..3.0, 0.3f64..3.0),
             points in proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), 40),
         ) {
             let dims = [dims.0, dims.1, dims.2];
