@@ -388,14 +388,17 @@ mod tests {
     use crate::volume::{Grid, Volume};
     use proptest::prelude::*;
 
+    /// A test walk's crossings, final per-value states and cells the reject took.
+    type Walked = (Vec<Crossing>, Vec<(Option<bool>, f64)>, usize);
+
     /// `dda`'s walk (every cell in order), solving with or without the reject; the
-    /// crossings and the number of cells the reject took.
+    /// crossings, the final states and the number of cells the reject took.
     fn walk<const REJECT: bool>(
         field: &Field<'_, u16>,
         ray: &IndexRay,
         isos: &IsoSet,
         seg: &Segment,
-    ) -> (Vec<Crossing>, Vec<(Option<bool>, f64)>, usize) {
+    ) -> Walked {
         let mut sink = AllCrossings::default();
         let mut log = RayLog::new();
         let mut w = Walker::start_at(ray, seg.t0, field.cell_dims());
