@@ -41,7 +41,16 @@ fn main() {
     let mut rows = Vec::new();
     println!(
         "{:>5} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "frame", "iso", "az", "frame ms", "prep ms", "spans ms", "rend ms", "traced", "culled", "hits"
+        "frame",
+        "iso",
+        "az",
+        "frame ms",
+        "prep ms",
+        "spans ms",
+        "rend ms",
+        "traced",
+        "culled",
+        "hits"
     );
     for frame in 0..36 {
         if only.as_ref().is_some_and(|o| !o.contains(&frame)) {

@@ -201,13 +201,9 @@ impl Camera {
     /// The ray through image position `(fx, fy)` in pixels from the top-left corner
     /// (`(px + 0.5, py + 0.5)` is pixel `(px, py)`'s centre), for sub-pixel samples.
     pub fn ray_at(&self, fx: f64, fy: f64, width: usize, height: usize) -> Ray {
-        let aspect = width as f64 / height as f64;
-        let x = 2.0 * fx / width as f64 - 1.0;
-        let y = 1.0 - 2.0 * fy / height as f64;
+        let (sx, sy) = self.screen(fx, fy, width, height);
         match self.projection {
             Projection::Perspective { .. } => {
-                let h = self.tan_half;
-                let (sx, sy) = (x * h * aspect, y * h);
                 let d = [
                     self.forward[0] + sx * self.right[0] + sy * self.up[0],
                     self.forward[1] + sx * self.right[1] + sy * self.up[1],
@@ -219,22 +215,67 @@ impl Camera {
                     dir: [d[0] / n, d[1] / n, d[2] / n],
                 }
             }
-            Projection::Orthographic { height } => {
-                let (sx, sy) = (0.5 * x * height * aspect, 0.5 * y * height);
-                Ray {
-                    origin: [
-                        self.eye[0] + sx * self.right[0] + sy * self.up[0],
-                        self.eye[1] + sx * self.right[1] + sy * self.up[1],
-                        self.eye[2] + sx * self.right[2] + sy * self.up[2],
-                    ],
-                    dir: self.forward,
-                }
-            }
+            Projection::Orthographic { .. } => Ray {
+                origin: [
+                    self.eye[0] + sx * self.right[0] + sy * self.up[0],
+                    self.eye[1] + sx * self.right[1] + sy * self.up[1],
+                    self.eye[2] + sx * self.right[2] + sy * self.up[2],
+                ],
+                dir: self.forward,
+            },
         }
     }
 }
 
 impl Camera {
+    /// The offsets `(sx, sy)` of image position `(fx, fy)` along `right` and `up` in
+    /// [`Camera::ray_at`]: perspective, per unit of `forward`; orthographic, in world units
+    /// from the eye. `sx` depends on `fx` alone and `sy` on `fy` alone ([`PixelRays`]
+    /// relies on it).
+    #[inline(always)]
+    fn screen(&self, fx: f64, fy: f64, width: usize, height: usize) -> (f64, f64) {
+        let aspect = width as f64 / height as f64;
+        let x = 2.0 * fx / width as f64 - 1.0;
+        let y = 1.0 - 2.0 * fy / height as f64;
+        match self.projection {
+            Projection::Perspective { .. } => {
+                let h = self.tan_half;
+                (x * h * aspect, y * h)
+            }
+            Projection::Orthographic { height } => (0.5 * x * height * aspect, 0.5 * y * height),
+        }
+    }
+
+    /// The rays through every pixel centre of a `width x height` image, for a render loop
+    /// ([`PixelRays`]).
+    pub fn pixel_rays(&self, width: usize, height: usize) -> PixelRays {
+        let centre = |p: usize| p as f64 + 0.5;
+        let (e, f, r, u) = (self.eye, self.forward, self.right, self.up);
+        let perspective = matches!(self.projection, Projection::Perspective { .. });
+        // The part of `ray_at`'s `base[k] + sx * right[k] + sy * up[k]` (evaluated left to
+        // right) that one image column fixes, and the part one row fixes.
+        let base = if perspective { f } else { e };
+        let cols = (0..width)
+            .map(|px| {
+                let (sx, _) = self.screen(centre(px), 0.5, width, height);
+                [0, 1, 2].map(|k| base[k] + sx * r[k])
+            })
+            .collect();
+        let rows = (0..height)
+            .map(|py| {
+                let (_, sy) = self.screen(0.5, centre(py), width, height);
+                [0, 1, 2].map(|k| sy * u[k])
+            })
+            .collect();
+        PixelRays {
+            cols,
+            rows,
+            perspective,
+            eye: e,
+            forward: f,
+        }
+    }
+
     /// Where world point `p` appears in a `width x height` image: `(fx, fy)` in pixels
     /// from the top-left corner, the inverse of [`Camera::ray_at`] (the ray through
     /// `(fx, fy)` passes through `p`), and the point's depth `(p - eye) . forward`.
@@ -271,6 +312,52 @@ impl Camera {
             0.5 * (1.0 - y) * height as f64,
             z,
         ))
+    }
+}
+
+/// The primary rays of one image ([`Camera::pixel_rays`]): [`PixelRays::ray`]`(px, py)` is
+/// [`Camera::ray`]`(px, py, width, height)` bit for bit, at a fraction of its arithmetic.
+///
+/// `ray_at` computes each component as `(base + sx right) + sy up` (Rust evaluates `a + b
+/// + c` as `(a + b) + c` and never fuses a multiply into an add), with `base` the forward
+/// axis (perspective) or the eye (orthographic), `sx` a function of the column alone and
+/// `sy` of the row alone. The column's `base + sx right` and the row's `sy up` are each
+/// computed once here, by the same operations on the same operands, so their sum per pixel
+/// is the same double; the perspective direction is then normalised as `ray_at` does it.
+/// Per pixel that saves the two divisions and the multiplications that map the pixel to
+/// `(sx, sy)`, and six of the nine multiply-adds.
+#[derive(Clone, Debug)]
+pub struct PixelRays {
+    cols: Vec<[f64; 3]>,
+    rows: Vec<[f64; 3]>,
+    perspective: bool,
+    eye: [f64; 3],
+    forward: [f64; 3],
+}
+
+impl PixelRays {
+    /// Whether every ray leaves the eye (a perspective camera).
+    pub fn shared_origin(&self) -> Option<[f64; 3]> {
+        self.perspective.then_some(self.eye)
+    }
+
+    /// The ray through the centre of pixel `(px, py)`.
+    #[inline(always)]
+    pub fn ray(&self, px: usize, py: usize) -> Ray {
+        let (c, r) = (self.cols[px], self.rows[py]);
+        let v = [c[0] + r[0], c[1] + r[1], c[2] + r[2]];
+        if self.perspective {
+            let n = norm(v);
+            Ray {
+                origin: self.eye,
+                dir: [v[0] / n, v[1] / n, v[2] / n],
+            }
+        } else {
+            Ray {
+                origin: v,
+                dir: self.forward,
+            }
+        }
     }
 }
 

@@ -61,24 +61,57 @@ pub struct IndexRay {
 
 impl IndexRay {
     /// Transforms and clips `ray` to the grid's box. `None` when the ray misses the box.
+    #[inline]
     pub fn new(grid: &Grid, ray: &Ray) -> Option<IndexRay> {
-        let mut o = [0.0; 3];
+        let aligned = grid.is_axis_aligned();
+        let o = IndexRay::origin_in(grid, aligned, ray.origin);
+        IndexRay::from_origin_in(grid, aligned, o, ray.dir)
+    }
+
+    /// The index point `o' = S^-1 D^-1 (origin - grid origin)` of a world origin, as
+    /// [`IndexRay::new`] computes it: rays that share an origin (a perspective camera's)
+    /// can share it ([`IndexRay::from_index_origin`]).
+    #[inline(always)]
+    pub fn index_origin(grid: &Grid, origin: [f64; 3]) -> [f64; 3] {
+        IndexRay::origin_in(grid, grid.is_axis_aligned(), origin)
+    }
+
+    /// [`IndexRay::index_origin`] with `grid.is_axis_aligned()` given.
+    #[inline(always)]
+    fn origin_in(grid: &Grid, aligned: bool, origin: [f64; 3]) -> [f64; 3] {
+        // D^-1 first, then S^-1: for D = I the product is exact, so axis-aligned grids see
+        // the same bits as a plain per-axis division.
+        let rel = [0, 1, 2].map(|a| origin[a] - grid.origin[a]);
+        let rel = if aligned {
+            rel
+        } else {
+            mul(grid.inverse_direction(), rel)
+        };
+        [0, 1, 2].map(|a| rel[a] / grid.spacing[a])
+    }
+
+    /// [`IndexRay::new`] of the ray from the world origin whose index point is `o` (its
+    /// [`IndexRay::index_origin`]) along the unit world direction `dir`: the same bits,
+    /// since `new` is exactly this after computing `o`.
+    #[inline(always)]
+    pub fn from_index_origin(grid: &Grid, o: [f64; 3], dir: [f64; 3]) -> Option<IndexRay> {
+        IndexRay::from_origin_in(grid, grid.is_axis_aligned(), o, dir)
+    }
+
+    /// [`IndexRay::from_index_origin`] with `grid.is_axis_aligned()` given.
+    #[inline(always)]
+    fn from_origin_in(grid: &Grid, aligned: bool, o: [f64; 3], dir: [f64; 3]) -> Option<IndexRay> {
         let mut d = [0.0; 3];
         let mut inv_d = [0.0; 3];
         let mut abs_d = [0.0; 3];
         let mut t_min: f64 = 0.0;
         let mut t_max = f64::INFINITY;
-        // D^-1 first, then S^-1: for D = I the product is exact, so axis-aligned grids see
-        // the same bits as a plain per-axis division.
-        let rel = [0, 1, 2].map(|a| ray.origin[a] - grid.origin[a]);
-        let (rel, dir) = if grid.is_axis_aligned() {
-            (rel, ray.dir)
+        let dir = if aligned {
+            dir
         } else {
-            let inv = grid.inverse_direction();
-            (mul(inv, rel), mul(inv, ray.dir))
+            mul(grid.inverse_direction(), dir)
         };
         for a in 0..3 {
-            o[a] = rel[a] / grid.spacing[a];
             d[a] = dir[a] / grid.spacing[a];
             if !(1.0 / d[a]).is_finite() {
                 // A subnormal component moves the ray by far less than one ulp of any cell

@@ -1,19 +1,19 @@
-//! The render loop (the tile scheduler): image tiles in parallel (rayon), each pixel's
+//! The render loop (the band scheduler): bands of image rows in parallel (rayon), each pixel's
 //! colour from an integrator ([`crate::integrator::Look`]); and the batch tracers for
 //! explicit rays (first hits, or every crossing).
 //!
-//! Nothing is allocated per ray: each tile owns its output rows and its statistics, and the
-//! traversals keep their state on the stack.
+//! Nothing is allocated per ray: each band writes its own rows of the frame and keeps its
+//! own statistics, and the traversals keep their state on the stack.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::camera::{Camera, Projection, add, dot, normalize};
+use crate::camera::{Camera, PixelRays, Projection, add, dot, normalize};
 use crate::clip::Clip;
 use crate::crossing::{AllCrossings, Crossing, Segment};
-use crate::cull::{MAX_BOXES, Span, TileSpans};
+use crate::cull::{CULL_TILE, MAX_BOXES, Span, TileSpans};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
@@ -21,8 +21,9 @@ use crate::scene::Prepared;
 use crate::shading::Shading;
 use crate::stats::{RayLog, RenderStats, StepHistogram};
 
-/// Tile side in pixels.
-pub const TILE: usize = 32;
+/// Rows of a band, the render loop's unit of work (a multiple of [`CULL_TILE`]).
+pub const BAND: usize = 8;
+const _: () = assert!(BAND.is_multiple_of(CULL_TILE));
 
 /// Largest image side accepted.
 pub const MAX_IMAGE_SIDE: usize = 32768;
@@ -82,18 +83,6 @@ pub fn check_image_size(width: usize, height: usize) -> Result<()> {
     Ok(())
 }
 
-struct TileOut {
-    x0: usize,
-    y0: usize,
-    w: usize,
-    h: usize,
-    rgba: Vec<u8>,
-    depth: Vec<f32>,
-    work: Vec<u32>,
-    stats: RenderStats,
-    steps: Option<StepHistogram>,
-}
-
 /// Casts one ray: its hit parameter (if any), the samples it took, and its statistics
 /// (and its steps, into `steps` when given).
 #[inline]
@@ -116,7 +105,26 @@ pub fn cast_within(
     stats: &mut RenderStats,
     steps: Option<&mut StepHistogram>,
 ) -> (Option<(f64, IndexRay)>, u32) {
-    let Some(iray) = IndexRay::new(&prepared.grid, ray) else {
+    cast_index_ray(
+        prepared,
+        IndexRay::new(&prepared.grid, ray),
+        span,
+        stats,
+        steps,
+    )
+}
+
+/// [`cast_within`] of a ray already in index space ([`IndexRay::new`]'s answer: `None`
+/// when it misses the volume).
+#[inline(always)]
+fn cast_index_ray(
+    prepared: &Prepared<'_>,
+    iray: Option<IndexRay>,
+    span: Span,
+    stats: &mut RenderStats,
+    steps: Option<&mut StepHistogram>,
+) -> (Option<(f64, IndexRay)>, u32) {
+    let Some(iray) = iray else {
         stats.add(&RayLog::new(), false, false, 0.0);
         return (None, 0);
     };
@@ -158,6 +166,12 @@ pub fn render(
 }
 
 /// Renders `width x height` pixels, each coloured by `look`.
+///
+/// The frame is cut into bands of [`BAND`] rows, traced in parallel; each band writes its
+/// own rows of the frame's buffers (disjoint slices), so nothing is copied after the
+/// last band and no buffer is allocated per band. Inside a band the pixels go by culling
+/// tile ([`CULL_TILE`] square, [`crate::cull`]): an empty tile of the default integrator
+/// is filled with the background in one go.
 pub fn render_look(
     prepared: &Prepared<'_>,
     camera: &Camera,
@@ -169,16 +183,22 @@ pub fn render_look(
     check_image_size(width, height)?;
     look.check(prepared)?;
     let start = Instant::now();
-    // Per 8 x 8 tile, the interval its primary rays are cut to (or none: empty).
+    // Per culling tile, the interval its primary rays are cut to (or none: empty).
     let spans = match &prepared.cull_boxes {
         Some(boxes) if !control.no_culling => {
             Some(TileSpans::new(boxes, &prepared.grid, camera, width, height))
         }
         _ => None,
     };
-    let tiles_x = width.div_ceil(TILE);
-    let tiles_y = height.div_ceil(TILE);
-    let total = tiles_x * tiles_y;
+    let plain = look.is_plain();
+    // The plain path's rays, per column and row ([`PixelRays`]), and a perspective eye's
+    // index point, shared by every ray ([`IndexRay::from_index_origin`]).
+    let pixel_rays = plain.then(|| camera.pixel_rays(width, height));
+    let eye_index = pixel_rays
+        .as_ref()
+        .and_then(PixelRays::shared_origin)
+        .map(|e| IndexRay::index_origin(&prepared.grid, e));
+    let total = height.div_ceil(BAND);
     let done = AtomicUsize::new(0);
     let cancelled = || {
         control
@@ -187,74 +207,96 @@ pub fn render_look(
             .unwrap_or(false)
     };
 
-    let tiles: Vec<Option<TileOut>> = (0..total)
-        .into_par_iter()
-        .map(|tile| {
+    // Zeroed buffers come from the allocator's zeroed pages, so only the depths that stay
+    // +inf and the pixels that stay background are written, each once, by its band.
+    let mut rgba = vec![0u8; width * height * 4];
+    let mut depth = vec![0f32; width * height];
+    let mut work = vec![0u32; width * height];
+    let parts: Vec<Option<(RenderStats, Option<StepHistogram>)>> = rgba
+        .par_chunks_mut(4 * width * BAND)
+        .zip(depth.par_chunks_mut(width * BAND))
+        .zip(work.par_chunks_mut(width * BAND))
+        .enumerate()
+        .map(|(band, ((rgba, depth), work))| {
             if cancelled() {
                 return None;
             }
-            let (x0, y0) = ((tile % tiles_x) * TILE, (tile / tiles_x) * TILE);
-            let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
-            let mut out = TileOut {
-                x0,
-                y0,
-                w,
-                h,
-                rgba: vec![0; w * h * 4],
-                depth: vec![f32::INFINITY; w * h],
-                work: vec![0; w * h],
-                stats: RenderStats::default(),
-                steps: control.step_histogram.then(StepHistogram::default),
-            };
-            let plain = look.is_plain();
-            for y in 0..h {
-                for x in 0..w {
-                    let i = y * w + x;
-                    let span = spans.as_ref().map_or(Span::ALL, |s| s.span(x0 + x, y0 + y));
-                    if plain {
-                        // The default integrator, inlined: the first hit, headlight-shaded
-                        // (what `Look::pixel` computes for it, without the general path's
-                        // per-ray bookkeeping). A pixel of an empty tile is the background
-                        // with no ray cast at all (depth and work stay +inf and 0).
-                        if span.is_empty() {
-                            out.stats.add_culled();
-                            out.rgba[4 * i..4 * i + 4].copy_from_slice(&look.shading.background);
-                            continue;
-                        }
-                        let ray = camera.ray(x0 + x, y0 + y, width, height);
-                        let (hit, samples) =
-                            cast_within(prepared, &ray, span, &mut out.stats, out.steps.as_mut());
-                        out.work[i] = samples;
-                        let shading = &look.shading;
-                        let px = match hit {
-                            Some((t, iray)) => {
-                                out.depth[i] = t as f32;
-                                shading.shade(prepared.gradient(iray.at(t)), ray.dir)
+            let mut stats = RenderStats::default();
+            let mut steps = control.step_histogram.then(StepHistogram::default);
+            let y0 = band * BAND;
+            let h = depth.len() / width;
+            for ty in (0..h).step_by(CULL_TILE) {
+                let ys = ty..(ty + CULL_TILE).min(h);
+                for tx in (0..width).step_by(CULL_TILE) {
+                    let xs = tx..(tx + CULL_TILE).min(width);
+                    let span = spans.as_ref().map_or(Span::ALL, |s| s.span(tx, y0 + ty));
+                    if plain && span.is_empty() {
+                        // The default integrator's background, with no ray cast at all
+                        // (depth +inf, work 0).
+                        for y in ys.clone() {
+                            let row = y * width;
+                            for i in row + xs.start..row + xs.end {
+                                stats.add_culled();
+                                rgba[4 * i..4 * i + 4].copy_from_slice(&look.shading.background);
+                                depth[i] = f32::INFINITY;
                             }
-                            None => shading.background,
-                        };
-                        out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                        }
                         continue;
                     }
-                    let (px, depth, work) = look.pixel(
-                        prepared,
-                        camera,
-                        (x0 + x, y0 + y),
-                        (width, height),
-                        span,
-                        &mut out.stats,
-                        out.steps.as_mut(),
-                    );
-                    out.work[i] = work;
-                    out.depth[i] = depth;
-                    out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                    for y in ys.clone() {
+                        for x in xs.clone() {
+                            let i = y * width + x;
+                            let (px, d, samples) = match &pixel_rays {
+                                // The default integrator, inlined: the first hit,
+                                // headlight-shaded (what `Look::pixel` computes for it,
+                                // without the general path's per-ray bookkeeping).
+                                Some(rays) => {
+                                    let ray = rays.ray(x, y0 + y);
+                                    let iray = match eye_index {
+                                        Some(o) => {
+                                            IndexRay::from_index_origin(&prepared.grid, o, ray.dir)
+                                        }
+                                        None => IndexRay::new(&prepared.grid, &ray),
+                                    };
+                                    let (hit, samples) = cast_index_ray(
+                                        prepared,
+                                        iray,
+                                        span,
+                                        &mut stats,
+                                        steps.as_mut(),
+                                    );
+                                    let shading = &look.shading;
+                                    match hit {
+                                        Some((t, iray)) => (
+                                            shading.shade(prepared.gradient(iray.at(t)), ray.dir),
+                                            t as f32,
+                                            samples,
+                                        ),
+                                        None => (shading.background, f32::INFINITY, samples),
+                                    }
+                                }
+                                None => look.pixel(
+                                    prepared,
+                                    camera,
+                                    (x, y0 + y),
+                                    (width, height),
+                                    span,
+                                    &mut stats,
+                                    steps.as_mut(),
+                                ),
+                            };
+                            work[i] = samples;
+                            depth[i] = d;
+                            rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                        }
+                    }
                 }
             }
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = control.progress {
                 p(n, total);
             }
-            Some(out)
+            Some((stats, steps))
         })
         .collect();
     if cancelled() {
@@ -264,23 +306,16 @@ pub fn render_look(
     let mut frame = Frame {
         width,
         height,
-        rgba: vec![0; width * height * 4],
-        depth: vec![f32::INFINITY; width * height],
-        work: vec![0; width * height],
+        rgba,
+        depth,
+        work,
         stats: RenderStats::default(),
         steps: control.step_histogram.then(StepHistogram::default),
         render_seconds: 0.0,
     };
-    for t in tiles.into_iter().flatten() {
-        for y in 0..t.h {
-            let dst = (t.y0 + y) * width + t.x0;
-            let src = y * t.w;
-            frame.rgba[4 * dst..4 * (dst + t.w)].copy_from_slice(&t.rgba[4 * src..4 * (src + t.w)]);
-            frame.depth[dst..dst + t.w].copy_from_slice(&t.depth[src..src + t.w]);
-            frame.work[dst..dst + t.w].copy_from_slice(&t.work[src..src + t.w]);
-        }
-        frame.stats.merge(&t.stats);
-        if let (Some(all), Some(part)) = (frame.steps.as_mut(), t.steps.as_ref()) {
+    for (stats, steps) in parts.into_iter().flatten() {
+        frame.stats.merge(&stats);
+        if let (Some(all), Some(part)) = (frame.steps.as_mut(), steps.as_ref()) {
             all.merge(part);
         }
     }
