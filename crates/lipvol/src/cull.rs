@@ -1,4 +1,4 @@
-//! Frame-level culling: before a frame is traced, every 8 x 8-pixel tile gets an interval
+//! Frame-level culling: before a frame is traced, every 4 x 4-pixel tile gets an interval
 //! `[t_near, t_far]` of the ray parameter outside which none of its primary rays can meet
 //! a crossing of the prepared iso-set, or is found empty (no ray of it can). Empty tiles
 //! get the background with no traversal; the other rays are cut to the interval before
@@ -70,8 +70,11 @@ use crate::crossing::IsoSet;
 use crate::hierarchy::Hierarchy;
 use crate::volume::Grid;
 
-/// Tile side in pixels (a tile of the render loop, [`crate::render::TILE`], holds 4 x 4).
-pub const CULL_TILE: usize = 8;
+/// Tile side in pixels (a band of the render loop, [`crate::render::BAND`] rows, holds two
+/// rows of tiles). 4 rather than 8 (session 7): on the lobster's interactive frames it
+/// traces 4-7% fewer rays for 0.6 M more instructions of projection, -1 to -2.5% of the
+/// frame's instructions (docs/PERFORMANCE.md, "the interactive frame").
+pub const CULL_TILE: usize = 4;
 
 /// The most nodes of the level whose active boxes are projected (the finest level with at
 /// most this many nodes is used).

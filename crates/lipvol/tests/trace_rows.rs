@@ -372,7 +372,7 @@ fn a_cameras_rays_are_culled_and_trace_to_the_same_bits_and_the_render_depth() {
             let rows = camera_rows(cam, w, h);
             let (culled, hit) = culled_same(&scene, &[50.0], &rows, &Clip::none());
             assert!(hit);
-            // The render's depth, pixel for pixel (the render culls per 8 x 8 tile).
+            // The render's depth, pixel for pixel (the render culls per 4 x 4 tile).
             let p = scene.prepare(Method::LipschitzPlus, 50.0).unwrap();
             let frame =
                 render::render(&p, cam, w, h, &Default::default(), &Control::default()).unwrap();
