@@ -61,8 +61,8 @@
 //! and go in any direction); caps, which are drawn where a clip plane meets the solid,
 //! possibly deep inside it where no node is active (a tile's rays are still cut after
 //! their caps test, never skipped); the explicit rays of [`crate::render::trace`], except
-//! a batch that shares one origin, which `render.rs` culls through a synthetic camera at
-//! it (`PinholeSpans`). Clip planes cut a ray before the interval does; both only narrow
+//! a batch that shares one origin or one direction, which `render.rs` culls through a
+//! synthetic perspective or orthographic camera (`PinholeSpans`). Clip planes cut a ray before the interval does; both only narrow
 //! it.
 
 use crate::camera::{Camera, Projection, dot, norm, sub};

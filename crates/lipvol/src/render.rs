@@ -602,8 +602,9 @@ pub fn trace_rows_clipped(
 /// [`MAX_BOXES`] of them, on one thread) costs about what culling saves on fewer rays.
 pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
 
-/// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point:
-/// every perspective camera's primary rays, or any batch given one origin row. Such rays
+/// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point
+/// (every perspective camera's primary rays, or any batch given one origin row) or share one
+/// direction (below). Rays of one point
 /// are the primary rays of a pinhole camera at that point, whatever produced them, so the
 /// same tiles and the same proof serve: a synthetic camera looks along the rays' mean
 /// direction with a field of view just wider than the widest ray (every ray within 60
@@ -620,6 +621,18 @@ pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
 /// `e + d` rather than from the exact direction. Rays go forward of the camera (`d .
 /// forward >= 0.5`), so boxes behind the eye are rightly dropped. A position outside the
 /// image (rounding at its rim) is not culled.
+///
+/// **Rays of one direction** (an orthographic camera's primary rays, or any batch given
+/// one direction row) are culled through a synthetic orthographic camera looking along
+/// that direction, its image plane through row 0's origin, tall and wide enough to hold
+/// every origin's projection. The orthographic camera's ray through the projection
+/// `(fx, fy)` of an origin `o` is the line of the ray `o + t d`, with the camera's
+/// parameter `t_c = (x - eye) . d = t + s`, `s = (o - eye) . d`, so the ray's interval is
+/// its tile's `[t_near - s, t_far - s]`: [`crate::cull`]'s argument for that primary ray,
+/// the parameter shifted by a constant. The rounding of `s` and of the projection (relative
+/// `1e-16` of the distances involved) is again absorbed by the one-cell margin of the
+/// padded boxes; the camera's intervals cover boxes on both sides of its image plane
+/// (orthographic: no box is dropped), and a ray only searches `t >= 0` of its own.
 struct PinholeSpans {
     camera: Camera,
     side: usize,
@@ -628,7 +641,8 @@ struct PinholeSpans {
 
 impl PinholeSpans {
     /// `None` (no culling) for the sampling methods, fewer than [`TRACE_CULL_MIN_RAYS`]
-    /// rays, rays of more than one origin, or rays not within 60 degrees of their mean.
+    /// rays neither of one origin nor of one direction, or rays of one origin not within 60
+    /// degrees of their mean.
     fn new<S: RaySource + ?Sized>(prepared: &Prepared<'_>, rays: &S) -> Option<PinholeSpans> {
         let boxes = prepared.cull_boxes.as_ref()?;
         let n = rays.count();
@@ -650,12 +664,25 @@ impl PinholeSpans {
     #[inline]
     fn span(&self, ray: &Ray) -> Span {
         let side = self.side as f64;
-        match self
-            .camera
-            .project(add(self.camera.eye, ray.dir), self.side, self.side)
-        {
-            Some((fx, fy, _)) if fx >= 0.0 && fy >= 0.0 && fx < side && fy < side => {
-                self.spans.span(fx as usize, fy as usize)
+        let parallel = matches!(self.camera.projection, Projection::Orthographic { .. });
+        // A pinhole ray's position is that of `eye + d`; a parallel ray's, its origin's
+        // (the camera's `project` returns `depth = (p - eye) . forward`: the shift `s`).
+        let p = if parallel {
+            ray.origin
+        } else {
+            add(self.camera.eye, ray.dir)
+        };
+        match self.camera.project(p, self.side, self.side) {
+            Some((fx, fy, s)) if fx >= 0.0 && fy >= 0.0 && fx < side && fy < side => {
+                let span = self.spans.span(fx as usize, fy as usize);
+                if parallel && !span.is_empty() {
+                    Span {
+                        t0: span.t0 - s,
+                        t1: span.t1 - s,
+                    }
+                } else {
+                    span
+                }
             }
             _ => Span::ALL,
         }
@@ -668,21 +695,33 @@ impl PinholeSpans {
 struct Bundle {
     /// At row 0's origin, looking along the mean of up to 4096 evenly spaced rows' unit
     /// directions (any direction inside the bundle will do: every ray is checked against
-    /// it); `right` and `up` span the image plane.
+    /// it); `right` and `up` span the image plane. For a parallel bundle, looking along
+    /// row 0's unit direction (the direction of every ray).
     basis: Camera,
     hint: [f64; 3],
+    /// Row 0's direction as given, when the sampled rows all have it (and origins that
+    /// differ): a parallel bundle, whose every row must then have it.
+    parallel: Option<[f64; 3]>,
 }
 
 impl Bundle {
     /// `None` when a sampled row is not a ray or the sampled directions cancel out.
     fn sample(n: usize, row: impl Fn(usize) -> ([f64; 3], [f64; 3])) -> Option<Bundle> {
-        let (eye, _) = row(0);
+        let (eye, d0) = row(0);
         let mut sum = [0.0; 3];
+        let (mut one_origin, mut one_direction) = (true, true);
         for i in (0..n).step_by(n.div_ceil(4096).max(1)) {
             let (o, d) = row(i);
             sum = add(sum, Ray::new(o, d)?.dir);
+            one_origin &= o == eye;
+            one_direction &= d == d0;
         }
-        let forward = normalize(sum)?;
+        let parallel = (!one_origin && one_direction).then_some(d0);
+        let forward = match parallel {
+            // The traced rays' own unit direction, the same bits as `Ray::new`'s.
+            Some(d) => Ray::new(eye, d)?.dir,
+            None => normalize(sum)?,
+        };
         // Up: the world axis least along the view (never parallel to it).
         let a = (0..3)
             .min_by(|&i, &j| forward[i].abs().total_cmp(&forward[j].abs()))
@@ -695,16 +734,31 @@ impl Bundle {
             Projection::Perspective { fov_deg: 90.0 },
         )
         .ok()?;
-        Some(Bundle { basis, hint })
+        Some(Bundle {
+            basis,
+            hint,
+            parallel,
+        })
     }
 
     /// The tangent a square view must reach to hold the ray `o + t d`:
     /// `max(|d . right|, |d . up|) / (d . forward)`, invariant to `|d|` (so rows are read
     /// as given); `+inf` when the ray leaves another point or is more than 60 degrees off
     /// the view (`d . f >= |d| / 2`, squared: no square root).
+    ///
+    /// For a parallel bundle, the half-side a square view must reach to hold the ray's
+    /// origin, `max(|(o - eye) . right|, |(o - eye) . up|)`, and `+inf` when the ray has
+    /// another direction.
     #[inline]
     fn tangent(&self, o: [f64; 3], d: [f64; 3]) -> f64 {
         let b = &self.basis;
+        if let Some(d0) = self.parallel {
+            if d != d0 {
+                return f64::INFINITY;
+            }
+            let r = [o[0] - b.eye[0], o[1] - b.eye[1], o[2] - b.eye[2]];
+            return dot(r, b.right).abs().max(dot(r, b.up).abs());
+        }
         let z = dot(d, b.forward);
         if o != b.eye || !(z > 0.0 && 4.0 * z * z >= dot(d, d)) {
             return f64::INFINITY;
@@ -716,6 +770,21 @@ impl Bundle {
     fn camera(&self, widest: f64) -> Option<Camera> {
         if !widest.is_finite() {
             return None;
+        }
+        if self.parallel.is_some() {
+            // A square orthographic view `height` tall holds every origin's projection.
+            let b = &self.basis;
+            if widest <= 0.0 {
+                return None; // every origin on one line along the rays: nothing to bin
+            }
+            let height = 2.0 * widest * (1.0 + 1e-6);
+            return Camera::look_at(
+                b.eye,
+                add(b.eye, b.forward),
+                self.hint,
+                Projection::Orthographic { height },
+            )
+            .ok();
         }
         let tan_half = (widest * (1.0 + 1e-6)).max(1e-9);
         let fov_deg = 2.0 * tan_half.atan().to_degrees();

@@ -431,3 +431,88 @@ fn one_origin_rays_in_any_order_are_culled_exactly_and_others_are_not_culled() {
         0
     );
 }
+
+// --- Culling of rays that share a direction (`render.rs`, a parallel `PinholeSpans`) ----
+
+#[test]
+fn an_orthographic_cameras_rays_are_culled_and_trace_to_the_same_bits_and_the_render_depth() {
+    use lipvol::{Camera, Projection};
+    let mut rng = Rng(0x0a7_4c0);
+    let (w, h) = (160, 128); // 20480 rays: above TRACE_CULL_MIN_RAYS
+    for v in 0..3 {
+        let scene = blobs([24, 21, 17], &mut rng, 2 + v);
+        let g = *scene.grid();
+        let framing = Camera::framing_height(&g);
+        let cams = [
+            Camera::orbit(
+                &g,
+                rng.range(-180.0, 180.0),
+                rng.range(-80.0, 80.0),
+                None,
+                Projection::Orthographic { height: framing },
+            )
+            .unwrap(),
+            // A close-up, its image plane through the volume.
+            Camera::look_at(
+                [12.0, 10.0, 11.0],
+                [30.0, 14.0, 5.0],
+                [0.0, 0.0, 1.0],
+                Projection::Orthographic {
+                    height: 0.5 * framing,
+                },
+            )
+            .unwrap(),
+        ];
+        for cam in &cams {
+            let rows = camera_rows(cam, w, h);
+            let (culled, hit) = culled_same(&scene, &[50.0], &rows, &Clip::none());
+            assert!(hit);
+            assert!(culled > 0, "nothing culled: the comparison proves nothing");
+            let p = scene.prepare(Method::LipschitzPlus, 50.0).unwrap();
+            let frame =
+                render::render(&p, cam, w, h, &Default::default(), &Control::default()).unwrap();
+            let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+            let rays = RayRows::interleaved(&flat).unwrap().check().unwrap();
+            let (t, _) =
+                render::trace_rows_clipped(&p, &rays, &Clip::none(), &Control::default()).unwrap();
+            let depth: Vec<u32> = t.iter().map(|&x| (x as f32).to_bits()).collect();
+            let want: Vec<u32> = frame.depth.iter().map(|x| x.to_bits()).collect();
+            assert_eq!(depth, want);
+        }
+        let rows = camera_rows(&cams[0], w, h);
+        let mut clip = Clip::none();
+        clip.add_plane([0.2, 1.0, -0.3], 9.0).unwrap();
+        culled_same(&scene, &[20.0, 50.0, 80.0], &rows, &clip);
+    }
+}
+
+#[test]
+fn one_direction_rays_from_anywhere_are_culled_exactly_and_others_are_not_culled() {
+    let mut rng = Rng(1234);
+    let scene = blobs([20, 22, 18], &mut rng, 3);
+    let n = 20000;
+    // Origins scattered in and around the volume (not on one plane), in random order, one
+    // direction row for all, not of unit length.
+    let d: [f64; 3] = [0.7, -0.3, 0.45];
+    let rows: Vec<[f64; 6]> = (0..n)
+        .map(|_| {
+            let o: [f64; 3] = [
+                rng.range(-40.0, 10.0),
+                rng.range(-5.0, 30.0),
+                rng.range(-8.0, 25.0),
+            ];
+            [o[0], o[1], o[2], 3.0 * d[0], 3.0 * d[1], 3.0 * d[2]]
+        })
+        .collect();
+    let (culled, hit) = culled_same(&scene, &[50.0], &rows, &Clip::none());
+    assert!(culled > 0 && hit);
+    // One ray of another direction: not a parallel bundle, traced whole (and the same).
+    let mut other = rows.clone();
+    other[n / 2][5] += 1e-12;
+    assert_eq!(culled_same(&scene, &[50.0], &other, &Clip::none()).0, 0);
+    // Too few rays to be worth culling.
+    assert_eq!(
+        culled_same(&scene, &[50.0], &rows[..1000], &Clip::none()).0,
+        0
+    );
+}
