@@ -641,8 +641,8 @@ struct PinholeSpans {
 
 impl PinholeSpans {
     /// `None` (no culling) for the sampling methods, fewer than [`TRACE_CULL_MIN_RAYS`]
-    /// rays neither of one origin nor of one direction, or rays of one origin not within 60
-    /// degrees of their mean.
+    /// rays, rays neither of one origin nor of one direction, or rays of one origin not within
+    /// 60 degrees of their mean.
     fn new<S: RaySource + ?Sized>(prepared: &Prepared<'_>, rays: &S) -> Option<PinholeSpans> {
         let boxes = prepared.cull_boxes.as_ref()?;
         let n = rays.count();
