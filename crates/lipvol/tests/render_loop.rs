@@ -214,7 +214,7 @@ fn blobs(dims: [usize; 3], rng: &mut Rng, grid: Grid) -> AnyVolume {
 
 #[test]
 fn the_banded_frame_is_the_per_pixel_frame() {
-    let mut rng = Rng(0x5eed_7b);
+    let mut rng = Rng(0x005e_ed7b);
     let mut culled = 0;
     for case in 0..12 {
         let dims = [4 + rng.below(28), 4 + rng.below(28), 4 + rng.below(20)];

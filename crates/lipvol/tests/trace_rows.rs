@@ -437,7 +437,7 @@ fn one_origin_rays_in_any_order_are_culled_exactly_and_others_are_not_culled() {
 #[test]
 fn an_orthographic_cameras_rays_are_culled_and_trace_to_the_same_bits_and_the_render_depth() {
     use lipvol::{Camera, Projection};
-    let mut rng = Rng(0x0a7_4c0);
+    let mut rng = Rng(0x000a_74c0);
     let (w, h) = (160, 128); // 20480 rays: above TRACE_CULL_MIN_RAYS
     for v in 0..3 {
         let scene = blobs([24, 21, 17], &mut rng, 2 + v);
