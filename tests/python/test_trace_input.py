@@ -189,3 +189,25 @@ def test_culling_false_traces_every_ray_with_the_same_results(renderer, method):
     np.testing.assert_array_equal(on.image, off.image)
     np.testing.assert_array_equal(on.depth, off.depth)
     assert on.stats["culled_rays"] > 0 and off.stats["culled_rays"] == 0
+
+
+@pytest.mark.parametrize("method", ["lipschitz+", "minmax", "dda"])
+def test_an_orthographic_views_rays_are_culled_like_its_render(renderer, method):
+    # 160 x 128 rays of one direction from distinct origins (an orthographic camera's):
+    # culled through a synthetic orthographic camera (exact methods), the distances the
+    # render's depth and the same bits as unculled, the direction given per ray or once.
+    w, h = 160, 128
+    cam = lipvol.Camera.orbit_ortho(30, 20)
+    res = renderer.render(60.0, camera=cam, width=w, height=h, method=method)
+    origins, dirs = cam.rays(renderer.volume, w, h, iso=60.0)
+    t, stats = renderer.trace(origins, dirs, 60.0, method=method, return_stats=True)
+    np.testing.assert_array_equal(t.astype(np.float32).reshape(h, w), res.depth)
+    t_off, s_off = renderer.trace(origins, dirs, 60.0, method=method, return_stats=True, culling=False)
+    same_bits(t_off, t)
+    assert s_off["culled_rays"] == 0
+    same_bits(renderer.trace(origins, dirs[0], 60.0, method=method), t)
+    assert stats["culled_rays"] > 0
+    # Shuffled: each ray finds its own tile from its origin; the same distances.
+    rng = np.random.default_rng(2)
+    perm = rng.permutation(len(dirs))
+    same_bits(renderer.trace(origins[perm], dirs[0], 60.0, method=method), t[perm])
