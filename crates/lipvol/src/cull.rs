@@ -1,4 +1,4 @@
-//! Frame-level culling: before a frame is traced, every 8 x 8-pixel tile gets an interval
+//! Frame-level culling: before a frame is traced, every 4 x 4-pixel tile gets an interval
 //! `[t_near, t_far]` of the ray parameter outside which none of its primary rays can meet
 //! a crossing of the prepared iso-set, or is found empty (no ray of it can). Empty tiles
 //! get the background with no traversal; the other rays are cut to the interval before
@@ -61,8 +61,8 @@
 //! and go in any direction); caps, which are drawn where a clip plane meets the solid,
 //! possibly deep inside it where no node is active (a tile's rays are still cut after
 //! their caps test, never skipped); the explicit rays of [`crate::render::trace`], except
-//! a batch that shares one origin, which `render.rs` culls through a synthetic camera at
-//! it (`PinholeSpans`). Clip planes cut a ray before the interval does; both only narrow
+//! a batch that shares one origin or one direction, which `render.rs` culls through a
+//! synthetic perspective or orthographic camera (`PinholeSpans`). Clip planes cut a ray before the interval does; both only narrow
 //! it.
 
 use crate::camera::{Camera, Projection, dot, norm, sub};
@@ -70,8 +70,11 @@ use crate::crossing::IsoSet;
 use crate::hierarchy::Hierarchy;
 use crate::volume::Grid;
 
-/// Tile side in pixels (a tile of the render loop, [`crate::render::TILE`], holds 4 x 4).
-pub const CULL_TILE: usize = 8;
+/// Tile side in pixels (a band of the render loop, [`crate::render::BAND`] rows, holds two
+/// rows of tiles). 4 rather than 8 (session 7): on the lobster's interactive frames it
+/// traces 4-7% fewer rays for 0.6 M more instructions of projection, -1 to -2.5% of the
+/// frame's instructions (docs/PERFORMANCE.md, "the interactive frame").
+pub const CULL_TILE: usize = 4;
 
 /// The most nodes of the level whose active boxes are projected (the finest level with at
 /// most this many nodes is used).

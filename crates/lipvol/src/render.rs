@@ -1,19 +1,19 @@
-//! The render loop (the tile scheduler): image tiles in parallel (rayon), each pixel's
+//! The render loop (the band scheduler): bands of image rows in parallel (rayon), each pixel's
 //! colour from an integrator ([`crate::integrator::Look`]); and the batch tracers for
 //! explicit rays (first hits, or every crossing).
 //!
-//! Nothing is allocated per ray: each tile owns its output rows and its statistics, and the
-//! traversals keep their state on the stack.
+//! Nothing is allocated per ray: each band writes its own rows of the frame and keeps its
+//! own statistics, and the traversals keep their state on the stack.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::camera::{Camera, Projection, add, dot, normalize};
+use crate::camera::{Camera, PixelRays, Projection, add, dot, normalize};
 use crate::clip::Clip;
 use crate::crossing::{AllCrossings, Crossing, Segment};
-use crate::cull::{MAX_BOXES, Span, TileSpans};
+use crate::cull::{CULL_TILE, MAX_BOXES, Span, TileSpans};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
@@ -21,8 +21,9 @@ use crate::scene::Prepared;
 use crate::shading::Shading;
 use crate::stats::{RayLog, RenderStats, StepHistogram};
 
-/// Tile side in pixels.
-pub const TILE: usize = 32;
+/// Rows of a band, the render loop's unit of work (a multiple of [`CULL_TILE`]).
+pub const BAND: usize = 8;
+const _: () = assert!(BAND.is_multiple_of(CULL_TILE));
 
 /// Largest image side accepted.
 pub const MAX_IMAGE_SIDE: usize = 32768;
@@ -82,18 +83,6 @@ pub fn check_image_size(width: usize, height: usize) -> Result<()> {
     Ok(())
 }
 
-struct TileOut {
-    x0: usize,
-    y0: usize,
-    w: usize,
-    h: usize,
-    rgba: Vec<u8>,
-    depth: Vec<f32>,
-    work: Vec<u32>,
-    stats: RenderStats,
-    steps: Option<StepHistogram>,
-}
-
 /// Casts one ray: its hit parameter (if any), the samples it took, and its statistics
 /// (and its steps, into `steps` when given).
 #[inline]
@@ -116,7 +105,26 @@ pub fn cast_within(
     stats: &mut RenderStats,
     steps: Option<&mut StepHistogram>,
 ) -> (Option<(f64, IndexRay)>, u32) {
-    let Some(iray) = IndexRay::new(&prepared.grid, ray) else {
+    cast_index_ray(
+        prepared,
+        IndexRay::new(&prepared.grid, ray),
+        span,
+        stats,
+        steps,
+    )
+}
+
+/// [`cast_within`] of a ray already in index space ([`IndexRay::new`]'s answer: `None`
+/// when it misses the volume).
+#[inline(always)]
+fn cast_index_ray(
+    prepared: &Prepared<'_>,
+    iray: Option<IndexRay>,
+    span: Span,
+    stats: &mut RenderStats,
+    steps: Option<&mut StepHistogram>,
+) -> (Option<(f64, IndexRay)>, u32) {
+    let Some(iray) = iray else {
         stats.add(&RayLog::new(), false, false, 0.0);
         return (None, 0);
     };
@@ -158,6 +166,12 @@ pub fn render(
 }
 
 /// Renders `width x height` pixels, each coloured by `look`.
+///
+/// The frame is cut into bands of [`BAND`] rows, traced in parallel; each band writes its
+/// own rows of the frame's buffers (disjoint slices), so nothing is copied after the
+/// last band and no buffer is allocated per band. Inside a band the pixels go by culling
+/// tile ([`CULL_TILE`] square, [`crate::cull`]): an empty tile of the default integrator
+/// is filled with the background in one go.
 pub fn render_look(
     prepared: &Prepared<'_>,
     camera: &Camera,
@@ -169,16 +183,22 @@ pub fn render_look(
     check_image_size(width, height)?;
     look.check(prepared)?;
     let start = Instant::now();
-    // Per 8 x 8 tile, the interval its primary rays are cut to (or none: empty).
+    // Per culling tile, the interval its primary rays are cut to (or none: empty).
     let spans = match &prepared.cull_boxes {
         Some(boxes) if !control.no_culling => {
             Some(TileSpans::new(boxes, &prepared.grid, camera, width, height))
         }
         _ => None,
     };
-    let tiles_x = width.div_ceil(TILE);
-    let tiles_y = height.div_ceil(TILE);
-    let total = tiles_x * tiles_y;
+    let plain = look.is_plain();
+    // The plain path's rays, per column and row ([`PixelRays`]), and a perspective eye's
+    // index point, shared by every ray ([`IndexRay::from_index_origin`]).
+    let pixel_rays = plain.then(|| camera.pixel_rays(width, height));
+    let eye_index = pixel_rays
+        .as_ref()
+        .and_then(PixelRays::shared_origin)
+        .map(|e| IndexRay::index_origin(&prepared.grid, e));
+    let total = height.div_ceil(BAND);
     let done = AtomicUsize::new(0);
     let cancelled = || {
         control
@@ -187,74 +207,96 @@ pub fn render_look(
             .unwrap_or(false)
     };
 
-    let tiles: Vec<Option<TileOut>> = (0..total)
-        .into_par_iter()
-        .map(|tile| {
+    // Zeroed buffers come from the allocator's zeroed pages, so only the depths that stay
+    // +inf and the pixels that stay background are written, each once, by its band.
+    let mut rgba = vec![0u8; width * height * 4];
+    let mut depth = vec![0f32; width * height];
+    let mut work = vec![0u32; width * height];
+    let parts: Vec<Option<(RenderStats, Option<StepHistogram>)>> = rgba
+        .par_chunks_mut(4 * width * BAND)
+        .zip(depth.par_chunks_mut(width * BAND))
+        .zip(work.par_chunks_mut(width * BAND))
+        .enumerate()
+        .map(|(band, ((rgba, depth), work))| {
             if cancelled() {
                 return None;
             }
-            let (x0, y0) = ((tile % tiles_x) * TILE, (tile / tiles_x) * TILE);
-            let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
-            let mut out = TileOut {
-                x0,
-                y0,
-                w,
-                h,
-                rgba: vec![0; w * h * 4],
-                depth: vec![f32::INFINITY; w * h],
-                work: vec![0; w * h],
-                stats: RenderStats::default(),
-                steps: control.step_histogram.then(StepHistogram::default),
-            };
-            let plain = look.is_plain();
-            for y in 0..h {
-                for x in 0..w {
-                    let i = y * w + x;
-                    let span = spans.as_ref().map_or(Span::ALL, |s| s.span(x0 + x, y0 + y));
-                    if plain {
-                        // The default integrator, inlined: the first hit, headlight-shaded
-                        // (what `Look::pixel` computes for it, without the general path's
-                        // per-ray bookkeeping). A pixel of an empty tile is the background
-                        // with no ray cast at all (depth and work stay +inf and 0).
-                        if span.is_empty() {
-                            out.stats.add_culled();
-                            out.rgba[4 * i..4 * i + 4].copy_from_slice(&look.shading.background);
-                            continue;
-                        }
-                        let ray = camera.ray(x0 + x, y0 + y, width, height);
-                        let (hit, samples) =
-                            cast_within(prepared, &ray, span, &mut out.stats, out.steps.as_mut());
-                        out.work[i] = samples;
-                        let shading = &look.shading;
-                        let px = match hit {
-                            Some((t, iray)) => {
-                                out.depth[i] = t as f32;
-                                shading.shade(prepared.gradient(iray.at(t)), ray.dir)
+            let mut stats = RenderStats::default();
+            let mut steps = control.step_histogram.then(StepHistogram::default);
+            let y0 = band * BAND;
+            let h = depth.len() / width;
+            for ty in (0..h).step_by(CULL_TILE) {
+                let ys = ty..(ty + CULL_TILE).min(h);
+                for tx in (0..width).step_by(CULL_TILE) {
+                    let xs = tx..(tx + CULL_TILE).min(width);
+                    let span = spans.as_ref().map_or(Span::ALL, |s| s.span(tx, y0 + ty));
+                    if plain && span.is_empty() {
+                        // The default integrator's background, with no ray cast at all
+                        // (depth +inf, work 0).
+                        for y in ys.clone() {
+                            let row = y * width;
+                            for i in row + xs.start..row + xs.end {
+                                stats.add_culled();
+                                rgba[4 * i..4 * i + 4].copy_from_slice(&look.shading.background);
+                                depth[i] = f32::INFINITY;
                             }
-                            None => shading.background,
-                        };
-                        out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                        }
                         continue;
                     }
-                    let (px, depth, work) = look.pixel(
-                        prepared,
-                        camera,
-                        (x0 + x, y0 + y),
-                        (width, height),
-                        span,
-                        &mut out.stats,
-                        out.steps.as_mut(),
-                    );
-                    out.work[i] = work;
-                    out.depth[i] = depth;
-                    out.rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                    for y in ys.clone() {
+                        for x in xs.clone() {
+                            let i = y * width + x;
+                            let (px, d, samples) = match &pixel_rays {
+                                // The default integrator, inlined: the first hit,
+                                // headlight-shaded (what `Look::pixel` computes for it,
+                                // without the general path's per-ray bookkeeping).
+                                Some(rays) => {
+                                    let ray = rays.ray(x, y0 + y);
+                                    let iray = match eye_index {
+                                        Some(o) => {
+                                            IndexRay::from_index_origin(&prepared.grid, o, ray.dir)
+                                        }
+                                        None => IndexRay::new(&prepared.grid, &ray),
+                                    };
+                                    let (hit, samples) = cast_index_ray(
+                                        prepared,
+                                        iray,
+                                        span,
+                                        &mut stats,
+                                        steps.as_mut(),
+                                    );
+                                    let shading = &look.shading;
+                                    match hit {
+                                        Some((t, iray)) => (
+                                            shading.shade(prepared.gradient(iray.at(t)), ray.dir),
+                                            t as f32,
+                                            samples,
+                                        ),
+                                        None => (shading.background, f32::INFINITY, samples),
+                                    }
+                                }
+                                None => look.pixel(
+                                    prepared,
+                                    camera,
+                                    (x, y0 + y),
+                                    (width, height),
+                                    span,
+                                    &mut stats,
+                                    steps.as_mut(),
+                                ),
+                            };
+                            work[i] = samples;
+                            depth[i] = d;
+                            rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+                        }
+                    }
                 }
             }
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = control.progress {
                 p(n, total);
             }
-            Some(out)
+            Some((stats, steps))
         })
         .collect();
     if cancelled() {
@@ -264,23 +306,16 @@ pub fn render_look(
     let mut frame = Frame {
         width,
         height,
-        rgba: vec![0; width * height * 4],
-        depth: vec![f32::INFINITY; width * height],
-        work: vec![0; width * height],
+        rgba,
+        depth,
+        work,
         stats: RenderStats::default(),
         steps: control.step_histogram.then(StepHistogram::default),
         render_seconds: 0.0,
     };
-    for t in tiles.into_iter().flatten() {
-        for y in 0..t.h {
-            let dst = (t.y0 + y) * width + t.x0;
-            let src = y * t.w;
-            frame.rgba[4 * dst..4 * (dst + t.w)].copy_from_slice(&t.rgba[4 * src..4 * (src + t.w)]);
-            frame.depth[dst..dst + t.w].copy_from_slice(&t.depth[src..src + t.w]);
-            frame.work[dst..dst + t.w].copy_from_slice(&t.work[src..src + t.w]);
-        }
-        frame.stats.merge(&t.stats);
-        if let (Some(all), Some(part)) = (frame.steps.as_mut(), t.steps.as_ref()) {
+    for (stats, steps) in parts.into_iter().flatten() {
+        frame.stats.merge(&stats);
+        if let (Some(all), Some(part)) = (frame.steps.as_mut(), steps.as_ref()) {
             all.merge(part);
         }
     }
@@ -567,8 +602,9 @@ pub fn trace_rows_clipped(
 /// [`MAX_BOXES`] of them, on one thread) costs about what culling saves on fewer rays.
 pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
 
-/// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point:
-/// every perspective camera's primary rays, or any batch given one origin row. Such rays
+/// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point
+/// (every perspective camera's primary rays, or any batch given one origin row) or share one
+/// direction (below). Rays of one point
 /// are the primary rays of a pinhole camera at that point, whatever produced them, so the
 /// same tiles and the same proof serve: a synthetic camera looks along the rays' mean
 /// direction with a field of view just wider than the widest ray (every ray within 60
@@ -585,6 +621,18 @@ pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
 /// `e + d` rather than from the exact direction. Rays go forward of the camera (`d .
 /// forward >= 0.5`), so boxes behind the eye are rightly dropped. A position outside the
 /// image (rounding at its rim) is not culled.
+///
+/// **Rays of one direction** (an orthographic camera's primary rays, or any batch given
+/// one direction row) are culled through a synthetic orthographic camera looking along
+/// that direction, its image plane through row 0's origin, tall and wide enough to hold
+/// every origin's projection. The orthographic camera's ray through the projection
+/// `(fx, fy)` of an origin `o` is the line of the ray `o + t d`, with the camera's
+/// parameter `t_c = (x - eye) . d = t + s`, `s = (o - eye) . d`, so the ray's interval is
+/// its tile's `[t_near - s, t_far - s]`: [`crate::cull`]'s argument for that primary ray,
+/// the parameter shifted by a constant. The rounding of `s` and of the projection (relative
+/// `1e-16` of the distances involved) is again absorbed by the one-cell margin of the
+/// padded boxes; the camera's intervals cover boxes on both sides of its image plane
+/// (orthographic: no box is dropped), and a ray only searches `t >= 0` of its own.
 struct PinholeSpans {
     camera: Camera,
     side: usize,
@@ -593,7 +641,8 @@ struct PinholeSpans {
 
 impl PinholeSpans {
     /// `None` (no culling) for the sampling methods, fewer than [`TRACE_CULL_MIN_RAYS`]
-    /// rays, rays of more than one origin, or rays not within 60 degrees of their mean.
+    /// rays, rays neither of one origin nor of one direction, or rays of one origin not within
+    /// 60 degrees of their mean.
     fn new<S: RaySource + ?Sized>(prepared: &Prepared<'_>, rays: &S) -> Option<PinholeSpans> {
         let boxes = prepared.cull_boxes.as_ref()?;
         let n = rays.count();
@@ -615,12 +664,25 @@ impl PinholeSpans {
     #[inline]
     fn span(&self, ray: &Ray) -> Span {
         let side = self.side as f64;
-        match self
-            .camera
-            .project(add(self.camera.eye, ray.dir), self.side, self.side)
-        {
-            Some((fx, fy, _)) if fx >= 0.0 && fy >= 0.0 && fx < side && fy < side => {
-                self.spans.span(fx as usize, fy as usize)
+        let parallel = matches!(self.camera.projection, Projection::Orthographic { .. });
+        // A pinhole ray's position is that of `eye + d`; a parallel ray's, its origin's
+        // (the camera's `project` returns `depth = (p - eye) . forward`: the shift `s`).
+        let p = if parallel {
+            ray.origin
+        } else {
+            add(self.camera.eye, ray.dir)
+        };
+        match self.camera.project(p, self.side, self.side) {
+            Some((fx, fy, s)) if fx >= 0.0 && fy >= 0.0 && fx < side && fy < side => {
+                let span = self.spans.span(fx as usize, fy as usize);
+                if parallel && !span.is_empty() {
+                    Span {
+                        t0: span.t0 - s,
+                        t1: span.t1 - s,
+                    }
+                } else {
+                    span
+                }
             }
             _ => Span::ALL,
         }
@@ -633,21 +695,33 @@ impl PinholeSpans {
 struct Bundle {
     /// At row 0's origin, looking along the mean of up to 4096 evenly spaced rows' unit
     /// directions (any direction inside the bundle will do: every ray is checked against
-    /// it); `right` and `up` span the image plane.
+    /// it); `right` and `up` span the image plane. For a parallel bundle, looking along
+    /// row 0's unit direction (the direction of every ray).
     basis: Camera,
     hint: [f64; 3],
+    /// Row 0's direction as given, when the sampled rows all have it (and origins that
+    /// differ): a parallel bundle, whose every row must then have it.
+    parallel: Option<[f64; 3]>,
 }
 
 impl Bundle {
     /// `None` when a sampled row is not a ray or the sampled directions cancel out.
     fn sample(n: usize, row: impl Fn(usize) -> ([f64; 3], [f64; 3])) -> Option<Bundle> {
-        let (eye, _) = row(0);
+        let (eye, d0) = row(0);
         let mut sum = [0.0; 3];
+        let (mut one_origin, mut one_direction) = (true, true);
         for i in (0..n).step_by(n.div_ceil(4096).max(1)) {
             let (o, d) = row(i);
             sum = add(sum, Ray::new(o, d)?.dir);
+            one_origin &= o == eye;
+            one_direction &= d == d0;
         }
-        let forward = normalize(sum)?;
+        let parallel = (!one_origin && one_direction).then_some(d0);
+        let forward = match parallel {
+            // The traced rays' own unit direction, the same bits as `Ray::new`'s.
+            Some(d) => Ray::new(eye, d)?.dir,
+            None => normalize(sum)?,
+        };
         // Up: the world axis least along the view (never parallel to it).
         let a = (0..3)
             .min_by(|&i, &j| forward[i].abs().total_cmp(&forward[j].abs()))
@@ -660,16 +734,31 @@ impl Bundle {
             Projection::Perspective { fov_deg: 90.0 },
         )
         .ok()?;
-        Some(Bundle { basis, hint })
+        Some(Bundle {
+            basis,
+            hint,
+            parallel,
+        })
     }
 
     /// The tangent a square view must reach to hold the ray `o + t d`:
     /// `max(|d . right|, |d . up|) / (d . forward)`, invariant to `|d|` (so rows are read
     /// as given); `+inf` when the ray leaves another point or is more than 60 degrees off
     /// the view (`d . f >= |d| / 2`, squared: no square root).
+    ///
+    /// For a parallel bundle, the half-side a square view must reach to hold the ray's
+    /// origin, `max(|(o - eye) . right|, |(o - eye) . up|)`, and `+inf` when the ray has
+    /// another direction.
     #[inline]
     fn tangent(&self, o: [f64; 3], d: [f64; 3]) -> f64 {
         let b = &self.basis;
+        if let Some(d0) = self.parallel {
+            if d != d0 {
+                return f64::INFINITY;
+            }
+            let r = [o[0] - b.eye[0], o[1] - b.eye[1], o[2] - b.eye[2]];
+            return dot(r, b.right).abs().max(dot(r, b.up).abs());
+        }
         let z = dot(d, b.forward);
         if o != b.eye || !(z > 0.0 && 4.0 * z * z >= dot(d, d)) {
             return f64::INFINITY;
@@ -681,6 +770,21 @@ impl Bundle {
     fn camera(&self, widest: f64) -> Option<Camera> {
         if !widest.is_finite() {
             return None;
+        }
+        if self.parallel.is_some() {
+            // A square orthographic view `height` tall holds every origin's projection.
+            let b = &self.basis;
+            if widest <= 0.0 {
+                return None; // every origin on one line along the rays: nothing to bin
+            }
+            let height = 2.0 * widest * (1.0 + 1e-6);
+            return Camera::look_at(
+                b.eye,
+                add(b.eye, b.forward),
+                self.hint,
+                Projection::Orthographic { height },
+            )
+            .ok();
         }
         let tan_half = (widest * (1.0 + 1e-6)).max(1e-9);
         let fov_deg = 2.0 * tan_half.atan().to_degrees();
