@@ -59,6 +59,81 @@ impl<'a, T: Voxel> LipschitzPlus<'a, T> {
     }
 }
 
+// S7 EXPERIMENT (not for merge): runtime switches and counters.
+pub mod s7 {
+    use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
+    pub static FLAGS: AtomicU8 = AtomicU8::new(255);
+    pub const STATS: u8 = 1;
+    pub const FWD: u8 = 2;
+    pub const NOPROBE: u8 = 4;
+    pub const FUSE: u8 = 8;
+    pub const GATE: u8 = 16;
+    pub static C: [AtomicU64; 12] = [const { AtomicU64::new(0) }; 12];
+    pub const NAMES: [&str; 12] = [
+        "rays", "leaps", "node_entries", "clear_moves", "fwd_leaves", "probes",
+        "probe_leaves", "solves", "fwd_skippable_clear", "fwd_skippable_set", "walk_exits", "node_leave_cells",
+    ];
+    pub fn flags() -> u8 {
+        let f = FLAGS.load(Ordering::Relaxed);
+        if f != 255 {
+            return f;
+        }
+        let g = |n: &str| std::env::var_os(n).is_some();
+        let f = (g("LIPVOL_S7_STATS") as u8) | (g("LIPVOL_S7_FWD") as u8) << 1 | (g("LIPVOL_S7_NOPROBE") as u8) << 2 | (g("LIPVOL_S7_FUSE") as u8) << 3 | (g("LIPVOL_S7_GATE") as u8) << 4;
+        FLAGS.store(f, Ordering::Relaxed);
+        f
+    }
+    #[inline(always)]
+    pub fn inc(on: bool, i: usize) {
+        if on {
+            C[i].fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    pub fn dump() {
+        if flags() & STATS != 0 {
+            let v: Vec<String> = (0..12).map(|i| format!("{}={}", NAMES[i], C[i].swap(0, Ordering::Relaxed))).collect();
+            eprintln!("S7STATS {}", v.join(" "));
+        }
+    }
+}
+
+impl<T: Voxel> Drop for LipschitzPlus<'_, T> {
+    fn drop(&mut self) {
+        s7::dump();
+    }
+}
+
+/// The cells of a 4^3-cell node (bits `x + 4 y + 16 z`) from which some set cell of `m`
+/// lies in the forward box: for each axis, the cells at or ahead of the cell along the
+/// ray's direction on that axis (the cell's own coordinate where the ray does not move
+/// along it).
+#[inline(always)]
+fn forward_any(m: u64, d: [f64; 3]) -> u64 {
+    let mut r = m;
+    if d[0] > 0.0 {
+        r |= (r >> 1) & 0x7777_7777_7777_7777;
+        r |= (r >> 2) & 0x3333_3333_3333_3333;
+    } else if d[0] < 0.0 {
+        r |= (r << 1) & 0xEEEE_EEEE_EEEE_EEEE;
+        r |= (r << 2) & 0xCCCC_CCCC_CCCC_CCCC;
+    }
+    if d[1] > 0.0 {
+        r |= (r >> 4) & 0x0FFF_0FFF_0FFF_0FFF;
+        r |= (r >> 8) & 0x00FF_00FF_00FF_00FF;
+    } else if d[1] < 0.0 {
+        r |= (r << 4) & 0xFFF0_FFF0_FFF0_FFF0;
+        r |= (r << 8) & 0xFF00_FF00_FF00_FF00;
+    }
+    if d[2] > 0.0 {
+        r |= r >> 16;
+        r |= r >> 32;
+    } else if d[2] < 0.0 {
+        r |= r << 16;
+        r |= r << 32;
+    }
+    r
+}
+
 /// Bit of cell `c` in its 4^3-cell node's mask ([`LeapMap::cell_mask`]).
 #[inline(always)]
 fn cell_bit(c: [i64; 3]) -> usize {
@@ -74,6 +149,7 @@ struct ActiveNode {
     /// A cell of the node (the first the walk met in it); `[-1; 3]` for none.
     cell: [i64; 3],
     mask: u64,
+    fwd: u64,
     /// `min(directional, isotropic)` bound of the node along the ray, and the ray's
     /// parameter where it leaves the node (or the volume): from the node's first probe.
     step: Option<(f64, f64)>,
@@ -83,6 +159,7 @@ impl ActiveNode {
     const NONE: ActiveNode = ActiveNode {
         cell: [-1; 3],
         mask: 0,
+        fwd: 0,
         step: None,
     };
 }
@@ -97,6 +174,13 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
     ) {
         let map = &*self.map;
         let shift = map.shift();
+        let fl = s7::flags();
+        let st = fl & s7::STATS != 0;
+        let use_fwd = fl & s7::FWD != 0;
+        let noprobe = fl & s7::NOPROBE != 0;
+        let fuse = fl & s7::FUSE != 0;
+        let gate = fl & s7::GATE != 0;
+        s7::inc(st, 0);
         // Only the part of the ray that meets the box of active nodes can hold a crossing.
         let seg = &map.clip(ray, seg);
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
@@ -120,24 +204,90 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                 let c = w.cell_usize();
                 let k = map.get(c);
                 if k > 0 {
-                    let (lo, hi) = map.empty_box(cell, k);
-                    if !w.leave_box(ray, lo, hi) || q.past_end(w.t()) {
+                    s7::inc(st, 1);
+                    let moved = if fuse {
+                        w.leave_node_cube(ray, shift, k as i64 - 1)
+                    } else {
+                        let (lo, hi) = map.empty_box(cell, k);
+                        w.leave_box(ray, lo, hi)
+                    };
+                    if !moved || q.past_end(w.t()) {
                         log.exit(q.end());
                         return;
                     }
                     probe = None;
                     continue;
                 }
+                s7::inc(st, 2);
+                let mask = map.cell_mask(&self.field, c);
                 here = ActiveNode {
                     cell,
-                    mask: map.cell_mask(&self.field, c),
+                    mask,
+                    fwd: if use_fwd || st { forward_any(mask, ray.d) } else { 0 },
                     step: None,
                 };
             }
-            let moved = if here.mask >> cell_bit(cell) & 1 == 0 {
+            let bit = cell_bit(cell);
+            if st && here.fwd >> bit & 1 == 0 {
+                s7::inc(st, 8);
+            }
+            let moved = if use_fwd && here.fwd >> bit & 1 == 0 {
+                s7::inc(st, 4);
+                w.leave_node(ray, shift)
+            } else if here.mask >> bit & 1 == 0 {
                 // A cell of an active node whose corner range holds no value of the set.
+                s7::inc(st, 3);
+                w.leave_cell(ray)
+            } else if gate {
+                // The probe's step can reach past the node's exit only if the largest
+                // possible gap in this cell, `hi - lo` (the cell's range holds a `T_i`, and
+                // the field stays inside the range), over the bound does.
+                let (corners, value) = match probe {
+                    Some(p) => (p.corners, Some(p.value)),
+                    None => {
+                        log.sample(w.t());
+                        (self.field.corners(w.cell_usize()), None)
+                    }
+                };
+                let range = crate::cell::corner_range(&corners);
+                let (bound, exit) = *here.step.get_or_insert_with(|| {
+                    let i = self.level.index_of_cell(w.cell_usize());
+                    let bound =
+                        directional_bound(self.level.axis(i), ray.abs_d).min(self.level.iso(i));
+                    (bound, w.node_exit(ray, shift))
+                });
+                let leave = if w.t() + safe_step(range.1 - range.0, bound) > exit {
+                    s7::inc(st, 5);
+                    let value = value.unwrap_or_else(|| Probe::read(&self.field, ray, &w).value);
+                    w.t() + safe_step(q.gap(value), bound) > exit
+                } else {
+                    false
+                };
+                if leave {
+                    s7::inc(st, 6);
+                    w.leave_node(ray, shift)
+                } else {
+                    s7::inc(st, 7);
+                    if q.solve_cell_in(ray, cell, &corners, range) == Flow::Stop {
+                        return;
+                    }
+                    w.leave_cell(ray)
+                }
+            } else if noprobe {
+                let corners = match probe {
+                    Some(p) => p.corners,
+                    None => {
+                        log.sample(w.t());
+                        self.field.corners(w.cell_usize())
+                    }
+                };
+                s7::inc(st, 7);
+                if q.solve_cell(ray, cell, &corners) == Flow::Stop {
+                    return;
+                }
                 w.leave_cell(ray)
             } else {
+                s7::inc(st, 5);
                 let p = match probe {
                     Some(p) => p,
                     None => Probe::take(&self.field, ray, &w, log),
@@ -150,8 +300,10 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                 });
                 let step = safe_step(q.gap(p.value), bound);
                 if w.t() + step > exit {
+                    s7::inc(st, 6);
                     w.leave_node(ray, shift)
                 } else {
+                    s7::inc(st, 7);
                     if q.solve_cell(ray, cell, &p.corners) == Flow::Stop {
                         return;
                     }
@@ -159,6 +311,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                 }
             };
             if !moved || q.past_end(w.t()) {
+                s7::inc(st, 10);
                 log.exit(q.end());
                 return;
             }

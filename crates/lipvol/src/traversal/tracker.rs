@@ -194,7 +194,19 @@ impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
     /// crossings in order. `Stop` when the sink stopped or the segment ends in this cell.
     #[inline]
     pub fn solve_cell(&mut self, ray: &IndexRay, c: [i64; 3], corners: &[f64; 8]) -> Flow {
-        let (lo, hi) = corner_range(corners);
+        self.solve_cell_in(ray, c, corners, corner_range(corners))
+    }
+
+    /// [`Tracker::solve_cell`] with the cell's corner range `(lo, hi)` already formed
+    /// (`corner_range(corners)`, which a caller may have needed first).
+    #[inline]
+    pub fn solve_cell_in(
+        &mut self,
+        ray: &IndexRay,
+        c: [i64; 3],
+        corners: &[f64; 8],
+        (lo, hi): (f64, f64),
+    ) -> Flow {
         if !self.isos.any_in(lo, hi) {
             return Flow::Continue;
         }

@@ -209,6 +209,59 @@ impl Walker {
         true
     }
 
+    /// Moves to where the ray leaves the cube of nodes of shift `s` within `r` nodes of
+    /// the current cell's node (Chebyshev), clipped to the grid: exactly [`Walker::leave_box`]
+    /// of the box `lo = ((n - r) << s).max(0)`, `hi = ((n + r + 1) << s).min(dims)` per axis
+    /// (`n = c >> s`; `LeapMap::empty_box` of `D = r + 1`), written for that box.
+    ///
+    /// Why it is the same move, bit for bit: per axis only the far face along the ray is
+    /// formed (`hi` moving up, `lo` moving down; `leave_box`'s `far_face` reads no other),
+    /// with the same expression, and the minimum is taken in the same order. An exit axis
+    /// steps to `hi` or `lo - 1` and refuses a cell outside the grid as there. A non-exit
+    /// axis that moves follows the point: `leave_box` takes `clamp(v, lo, hi - 1)` and then
+    /// the monotone `max(old, .)` (moving up); since `lo <= old <= hi - 1`,
+    /// `max(old, clamp(v, lo, hi - 1)) = max(old, min(v, hi - 1))`, so the near clamp is
+    /// dropped (mirrored moving down: `min(old, max(v, lo))`). A one-cell-wide axis
+    /// (`hi - lo = 1`, where `leave_box` keeps the cell) gives `old` the same way, since then
+    /// `old = lo = hi - 1`. Tested against `leave_box` on random rays, cells and radii.
+    #[inline(always)]
+    pub fn leave_node_cube(&mut self, ray: &IndexRay, s: u32, r: i64) -> bool {
+        let mut far = [0i64; 3];
+        let mut axis_t = [f64::INFINITY; 3];
+        for a in 0..3 {
+            let n = self.cell[a] >> s;
+            if ray.d[a] > 0.0 {
+                far[a] = ((n + r + 1) << s).min(self.cell_dims[a]);
+                axis_t[a] = (far[a] as f64 - ray.o[a]) * ray.inv_d[a];
+            } else if ray.d[a] < 0.0 {
+                far[a] = ((n - r) << s).max(0);
+                axis_t[a] = (far[a] as f64 - ray.o[a]) * ray.inv_d[a];
+            }
+        }
+        let t_exit = axis_t[0].min(axis_t[1]).min(axis_t[2]);
+        if t_exit >= ray.t_max {
+            return false;
+        }
+        let mut cell = self.cell;
+        for a in 0..3 {
+            if axis_t[a] == t_exit {
+                cell[a] = if ray.d[a] > 0.0 { far[a] } else { far[a] - 1 };
+                if cell[a] < 0 || cell[a] >= self.cell_dims[a] {
+                    return false;
+                }
+            } else if ray.d[a] > 0.0 {
+                let p = ray.o[a] + t_exit * ray.d[a];
+                cell[a] = cell[a].max((p.floor() as i64).min(far[a] - 1));
+            } else if ray.d[a] < 0.0 {
+                let p = ray.o[a] + t_exit * ray.d[a];
+                cell[a] = cell[a].min(((p.ceil() - 1.0) as i64).max(far[a]));
+            }
+        }
+        self.cell = cell;
+        self.t = self.t.max(t_exit);
+        true
+    }
+
     /// Moves to where the ray leaves the box of cells `lo..hi`, which holds the current
     /// cell: the axes whose face is hit step past the box, the others follow the point
     /// (inside the box's extent, never backwards; an axis one cell wide stays). Returns
@@ -308,6 +361,54 @@ mod tests {
                 let mut b = w;
                 let ma = a.leave_cell(&iray);
                 let mb = b.leave_node(&iray, 0);
+                prop_assert_eq!(ma, mb);
+                prop_assert_eq!(a.cell(), b.cell());
+                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
+                if !ma {
+                    break;
+                }
+                w = a;
+            }
+        }
+
+        /// `leave_node_cube(ray, s, r)` is `leave_box` of the cube of nodes within `r` of
+        /// the current node, clipped to the grid (`LeapMap::empty_box`'s box): the same
+        /// cell, the same `t` bits, the same refusal, at every step of whole walks, on
+        /// grids whose sides are not multiples of the node side (clipped, one-cell-wide
+        /// boxes) and rays from faces and near-ties.
+        #[test]
+        fn leave_node_cube_is_leave_box(
+            dims in (2usize..19, 2usize..19, 2usize..19),
+            o in (coordinate(), coordinate(), coordinate()),
+            d in (component(), component(), component()),
+            spacing in prop_oneof![Just([1.0, 1.0, 1.0]), Just([0.7, 1.3, 2.0])],
+            start in 0.0f64..1.0,
+            s in 0u32..3,
+            radii in proptest::collection::vec(0i64..3, 32),
+        ) {
+            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
+            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
+                return Ok(());
+            };
+            let Some(iray) = IndexRay::new(&grid, &ray) else {
+                return Ok(());
+            };
+            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
+            let t = iray.t_min + start * (iray.t_max - iray.t_min);
+            let mut w = Walker::start_at(&iray, t, cells);
+            for &r in &radii {
+                let mut a = w;
+                let mut b = w;
+                let ma = a.leave_node_cube(&iray, s, r);
+                let c = w.cell();
+                let mut lo = [0i64; 3];
+                let mut hi = [0i64; 3];
+                for k in 0..3 {
+                    let n = c[k] >> s;
+                    lo[k] = ((n - r) << s).max(0);
+                    hi[k] = ((n + r + 1) << s).min(cells[k] as i64);
+                }
+                let mb = b.leave_box(&iray, lo, hi);
                 prop_assert_eq!(ma, mb);
                 prop_assert_eq!(a.cell(), b.cell());
                 prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
