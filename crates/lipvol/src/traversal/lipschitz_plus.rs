@@ -17,9 +17,21 @@
 //!    position: with `B = min(|d'x| Lx + |d'y| Ly + |d'z| Lz, L_iso)` over the node (NOTES.md
 //!    section 2; the per-axis maxima of a node may come from different cells, so the
 //!    isotropic bound can be the smaller), no crossing lies within `min_i |f - T_i| / B`; if
-//!    that reaches past the node's exit the node is left;
-//! 4. otherwise solves the cell exactly ([`super::tracker`]), reusing step 3's sample, and
-//!    moves to the next cell, where steps 1-3 are asked again.
+//!    that reaches past the node's exit the node is left. The step is formed only where it
+//!    can reach that far: the cell's corner range `[lo, hi]` holds some `T_i` (else its mask
+//!    bit would be clear) and the field inside the cell stays in that range, so
+//!    `min_i |f - T_i| <= hi - lo` at the position (plus the interpolation's rounding,
+//!    [`max_gap`]), and where that over `B` falls short of the exit the field value is not
+//!    interpolated at all (the walk is the same, cell for cell, as with the value always
+//!    formed: `safe_step` and `t + .` are monotone in the gap, also in floating point;
+//!    checked by a `debug_assert` on every such cell in the test builds);
+//! 4. otherwise solves the cell exactly ([`super::tracker`]), reusing the corners read for
+//!    step 3, and moves to the next cell, where steps 1-3 are asked again.
+//!
+//! On the CT volumes of `--suite all` the step of 3 leaves the node from 4-7% of the cells
+//! it is asked at (13% on the sphere), and the gate of 3 lets 14-50% of them form it
+//! (docs/PERFORMANCE.md, "the gap to `distance`"): the method stays the Lipschitz hybrid,
+//! with the step taken wherever it could pay.
 //!
 //! Before issue 10 the method walked the octree top-down (the [`super::skeleton`], still
 //! `minmax`): a miss ray descended and climbed the levels node by node, and those visits
@@ -32,6 +44,7 @@ use super::leap::LeapMap;
 use super::tracker::Tracker;
 use super::{Probe, Walk, Walker};
 use crate::bounds::{directional_bound, safe_step};
+use crate::cell::corner_range;
 use crate::crossing::{Flow, Segment, Sink};
 use crate::field::Field;
 use crate::hierarchy::{Hierarchy, Level};
@@ -59,79 +72,16 @@ impl<'a, T: Voxel> LipschitzPlus<'a, T> {
     }
 }
 
-// S7 EXPERIMENT (not for merge): runtime switches and counters.
-pub mod s7 {
-    use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
-    pub static FLAGS: AtomicU8 = AtomicU8::new(255);
-    pub const STATS: u8 = 1;
-    pub const FWD: u8 = 2;
-    pub const NOPROBE: u8 = 4;
-    pub const FUSE: u8 = 8;
-    pub const GATE: u8 = 16;
-    pub static C: [AtomicU64; 12] = [const { AtomicU64::new(0) }; 12];
-    pub const NAMES: [&str; 12] = [
-        "rays", "leaps", "node_entries", "clear_moves", "fwd_leaves", "probes",
-        "probe_leaves", "solves", "fwd_skippable_clear", "fwd_skippable_set", "walk_exits", "node_leave_cells",
-    ];
-    pub fn flags() -> u8 {
-        let f = FLAGS.load(Ordering::Relaxed);
-        if f != 255 {
-            return f;
-        }
-        let g = |n: &str| std::env::var_os(n).is_some();
-        let f = (g("LIPVOL_S7_STATS") as u8) | (g("LIPVOL_S7_FWD") as u8) << 1 | (g("LIPVOL_S7_NOPROBE") as u8) << 2 | (g("LIPVOL_S7_FUSE") as u8) << 3 | (g("LIPVOL_S7_GATE") as u8) << 4;
-        FLAGS.store(f, Ordering::Relaxed);
-        f
-    }
-    #[inline(always)]
-    pub fn inc(on: bool, i: usize) {
-        if on {
-            C[i].fetch_add(1, Ordering::Relaxed);
-        }
-    }
-    pub fn dump() {
-        if flags() & STATS != 0 {
-            let v: Vec<String> = (0..12).map(|i| format!("{}={}", NAMES[i], C[i].swap(0, Ordering::Relaxed))).collect();
-            eprintln!("S7STATS {}", v.join(" "));
-        }
-    }
-}
-
-impl<T: Voxel> Drop for LipschitzPlus<'_, T> {
-    fn drop(&mut self) {
-        s7::dump();
-    }
-}
-
-/// The cells of a 4^3-cell node (bits `x + 4 y + 16 z`) from which some set cell of `m`
-/// lies in the forward box: for each axis, the cells at or ahead of the cell along the
-/// ray's direction on that axis (the cell's own coordinate where the ray does not move
-/// along it).
+/// The largest `min_i |f - T_i|` a probe can find in a cell of corner range `[lo, hi]`
+/// that holds some `T_i`: `hi - lo` (the trilinear field stays in the range), plus the
+/// rounding of the interpolated `f` (seven lerps `a + u (b - a)`, `u` in `[0, 1]`, each
+/// within a few ulps of `max(|a|, |b|)`; `16 eps max(|lo|, |hi|)` covers them with room).
+/// Where a cell's range holds no `T_i` (the "cell 0" of a node whose mask found none) this
+/// is not a bound, and the gate may skip a step that would have left: the cell is then
+/// solved, which is exact in any case.
 #[inline(always)]
-fn forward_any(m: u64, d: [f64; 3]) -> u64 {
-    let mut r = m;
-    if d[0] > 0.0 {
-        r |= (r >> 1) & 0x7777_7777_7777_7777;
-        r |= (r >> 2) & 0x3333_3333_3333_3333;
-    } else if d[0] < 0.0 {
-        r |= (r << 1) & 0xEEEE_EEEE_EEEE_EEEE;
-        r |= (r << 2) & 0xCCCC_CCCC_CCCC_CCCC;
-    }
-    if d[1] > 0.0 {
-        r |= (r >> 4) & 0x0FFF_0FFF_0FFF_0FFF;
-        r |= (r >> 8) & 0x00FF_00FF_00FF_00FF;
-    } else if d[1] < 0.0 {
-        r |= (r << 4) & 0xFFF0_FFF0_FFF0_FFF0;
-        r |= (r << 8) & 0xFF00_FF00_FF00_FF00;
-    }
-    if d[2] > 0.0 {
-        r |= r >> 16;
-        r |= r >> 32;
-    } else if d[2] < 0.0 {
-        r |= r << 16;
-        r |= r << 32;
-    }
-    r
+fn max_gap((lo, hi): (f64, f64)) -> f64 {
+    (hi - lo) + 16.0 * f64::EPSILON * lo.abs().max(hi.abs())
 }
 
 /// Bit of cell `c` in its 4^3-cell node's mask ([`LeapMap::cell_mask`]).
@@ -149,7 +99,6 @@ struct ActiveNode {
     /// A cell of the node (the first the walk met in it); `[-1; 3]` for none.
     cell: [i64; 3],
     mask: u64,
-    fwd: u64,
     /// `min(directional, isotropic)` bound of the node along the ray, and the ray's
     /// parameter where it leaves the node (or the volume): from the node's first probe.
     step: Option<(f64, f64)>,
@@ -159,7 +108,6 @@ impl ActiveNode {
     const NONE: ActiveNode = ActiveNode {
         cell: [-1; 3],
         mask: 0,
-        fwd: 0,
         step: None,
     };
 }
@@ -174,13 +122,6 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
     ) {
         let map = &*self.map;
         let shift = map.shift();
-        let fl = s7::flags();
-        let st = fl & s7::STATS != 0;
-        let use_fwd = fl & s7::FWD != 0;
-        let noprobe = fl & s7::NOPROBE != 0;
-        let fuse = fl & s7::FUSE != 0;
-        let gate = fl & s7::GATE != 0;
-        s7::inc(st, 0);
         // Only the part of the ray that meets the box of active nodes can hold a crossing.
         let seg = &map.clip(ray, seg);
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
@@ -204,44 +145,27 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                 let c = w.cell_usize();
                 let k = map.get(c);
                 if k > 0 {
-                    s7::inc(st, 1);
-                    let moved = if fuse {
-                        w.leave_node_cube(ray, shift, k as i64 - 1)
-                    } else {
-                        let (lo, hi) = map.empty_box(cell, k);
-                        w.leave_box(ray, lo, hi)
-                    };
-                    if !moved || q.past_end(w.t()) {
+                    // `leave_box` of `map.empty_box(cell, k)`, the box of nodes within
+                    // `k - 1`, written for that box (bit for bit the same move).
+                    if !w.leave_node_cube(ray, shift, k as i64 - 1) || q.past_end(w.t()) {
                         log.exit(q.end());
                         return;
                     }
                     probe = None;
                     continue;
                 }
-                s7::inc(st, 2);
-                let mask = map.cell_mask(&self.field, c);
                 here = ActiveNode {
                     cell,
-                    mask,
-                    fwd: if use_fwd || st { forward_any(mask, ray.d) } else { 0 },
+                    mask: map.cell_mask(&self.field, c),
                     step: None,
                 };
             }
-            let bit = cell_bit(cell);
-            if st && here.fwd >> bit & 1 == 0 {
-                s7::inc(st, 8);
-            }
-            let moved = if use_fwd && here.fwd >> bit & 1 == 0 {
-                s7::inc(st, 4);
-                w.leave_node(ray, shift)
-            } else if here.mask >> bit & 1 == 0 {
+            let moved = if here.mask >> cell_bit(cell) & 1 == 0 {
                 // A cell of an active node whose corner range holds no value of the set.
-                s7::inc(st, 3);
                 w.leave_cell(ray)
-            } else if gate {
-                // The probe's step can reach past the node's exit only if the largest
-                // possible gap in this cell, `hi - lo` (the cell's range holds a `T_i`, and
-                // the field stays inside the range), over the bound does.
+            } else {
+                // The corners (one field sample at this position), and the value there
+                // where the start sample already formed it.
                 let (corners, value) = match probe {
                     Some(p) => (p.corners, Some(p.value)),
                     None => {
@@ -249,73 +173,87 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                         (self.field.corners(w.cell_usize()), None)
                     }
                 };
-                let range = crate::cell::corner_range(&corners);
+                let range = corner_range(&corners);
                 let (bound, exit) = *here.step.get_or_insert_with(|| {
                     let i = self.level.index_of_cell(w.cell_usize());
                     let bound =
                         directional_bound(self.level.axis(i), ray.abs_d).min(self.level.iso(i));
                     (bound, w.node_exit(ray, shift))
                 });
-                let leave = if w.t() + safe_step(range.1 - range.0, bound) > exit {
-                    s7::inc(st, 5);
-                    let value = value.unwrap_or_else(|| Probe::read(&self.field, ray, &w).value);
+                // Step 3's gate (module docs): where even the largest gap the cell allows
+                // cannot step past the exit, the value's step cannot either.
+                let can_leave = w.t() + safe_step(max_gap(range), bound) > exit;
+                let leave = can_leave && {
+                    let value =
+                        value.unwrap_or_else(|| Probe::from_corners(corners, ray, &w).value);
                     w.t() + safe_step(q.gap(value), bound) > exit
-                } else {
-                    false
                 };
+                #[cfg(debug_assertions)]
+                if !can_leave && map.isos.any_in(range.0, range.1) {
+                    // The step the gate did not form would not have left the node: the
+                    // walk is the ungated one, cell for cell.
+                    let v = value.unwrap_or_else(|| Probe::from_corners(corners, ray, &w).value);
+                    debug_assert!(w.t() + safe_step(q.gap(v), bound) <= exit);
+                }
                 if leave {
-                    s7::inc(st, 6);
                     w.leave_node(ray, shift)
                 } else {
-                    s7::inc(st, 7);
                     if q.solve_cell_in(ray, cell, &corners, range) == Flow::Stop {
-                        return;
-                    }
-                    w.leave_cell(ray)
-                }
-            } else if noprobe {
-                let corners = match probe {
-                    Some(p) => p.corners,
-                    None => {
-                        log.sample(w.t());
-                        self.field.corners(w.cell_usize())
-                    }
-                };
-                s7::inc(st, 7);
-                if q.solve_cell(ray, cell, &corners) == Flow::Stop {
-                    return;
-                }
-                w.leave_cell(ray)
-            } else {
-                s7::inc(st, 5);
-                let p = match probe {
-                    Some(p) => p,
-                    None => Probe::take(&self.field, ray, &w, log),
-                };
-                let (bound, exit) = *here.step.get_or_insert_with(|| {
-                    let i = self.level.index_of_cell(w.cell_usize());
-                    let bound =
-                        directional_bound(self.level.axis(i), ray.abs_d).min(self.level.iso(i));
-                    (bound, w.node_exit(ray, shift))
-                });
-                let step = safe_step(q.gap(p.value), bound);
-                if w.t() + step > exit {
-                    s7::inc(st, 6);
-                    w.leave_node(ray, shift)
-                } else {
-                    s7::inc(st, 7);
-                    if q.solve_cell(ray, cell, &p.corners) == Flow::Stop {
                         return;
                     }
                     w.leave_cell(ray)
                 }
             };
             if !moved || q.past_end(w.t()) {
-                s7::inc(st, 10);
                 log.exit(q.end());
                 return;
             }
             probe = None;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::crossing::IsoSet;
+    use crate::field::trilinear;
+    use proptest::prelude::*;
+
+    /// A corner value: integer codes (CT data, where ranges are often 0 or 1 wide), large
+    /// floats, small floats.
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            (-1000i32..1000).prop_map(f64::from),
+            (0i32..3).prop_map(f64::from),
+            -1e4f64..1e4,
+            -1.0f64..1.0,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(5000))]
+        /// The gate of step 3 stands for the step it skips: at any point of a cell whose
+        /// corner range holds the threshold (at either end of the range or inside), the
+        /// interpolated value's gap is at most `max_gap`, so a step the gate refuses to
+        /// form would not have reached past the node's exit.
+        #[test]
+        fn max_gap_bounds_the_gap_of_every_probe(
+            corners in prop::array::uniform8(value()),
+            s in prop_oneof![Just(0.0), Just(1.0), 0.0f64..=1.0],
+            u in prop::array::uniform3(prop_oneof![Just(0.0), Just(1.0), 0.0f64..=1.0]),
+            bound in prop_oneof![Just(0.0), 1e-3f64..1e3],
+            t in 0.0f64..100.0,
+            exit in 0.0f64..120.0,
+        ) {
+            let (lo, hi) = corner_range(&corners);
+            let iso = (lo + s * (hi - lo)).clamp(lo, hi);
+            let isos = IsoSet::one(iso);
+            let f = trilinear(&corners, u);
+            prop_assert!(isos.gap(f) <= max_gap((lo, hi)), "gap {} > {}", isos.gap(f), max_gap((lo, hi)));
+            if t + safe_step(max_gap((lo, hi)), bound) <= exit {
+                prop_assert!(t + safe_step(isos.gap(f), bound) <= exit);
+            }
         }
     }
 }

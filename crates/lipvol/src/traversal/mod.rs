@@ -150,7 +150,12 @@ impl Probe {
     /// Reads the field at the walker's position without recording a sample.
     #[inline(always)]
     pub fn read<T: Voxel>(field: &Field<'_, T>, ray: &IndexRay, w: &Walker) -> Probe {
-        let corners = field.corners(w.cell_usize());
+        Probe::from_corners(field.corners(w.cell_usize()), ray, w)
+    }
+
+    /// The probe at the walker's position from its cell's corners, already read.
+    #[inline(always)]
+    pub fn from_corners(corners: [f64; 8], ray: &IndexRay, w: &Walker) -> Probe {
         let p = ray.at(w.t());
         let c = w.cell();
         let local = [p[0] - c[0] as f64, p[1] - c[1] as f64, p[2] - c[2] as f64];
