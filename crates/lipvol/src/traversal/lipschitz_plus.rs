@@ -137,14 +137,16 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
         // and, from the node's first probe, its directional bound and the ray's exit.
         let mut here = ActiveNode::NONE;
         loop {
-            let cell = w.cell();
+            let mut cell = w.cell();
             // Same node as `here.cell` exactly when no coordinate differs above the low
             // `shift` bits (cells are >= 0; `here.cell` is -1, all bits set, for none).
             let h = here.cell;
             if ((cell[0] ^ h[0]) | (cell[1] ^ h[1]) | (cell[2] ^ h[2])) >> shift != 0 {
-                let c = w.cell_usize();
-                let k = map.get(c);
-                if k > 0 {
+                let mut c = w.cell_usize();
+                let mut k = map.get(c);
+                // Leaps follow one another without the same-node test: a leap leaves a
+                // box of whole nodes, so the walker is in another node after each.
+                while k > 0 {
                     // `leave_box` of `map.empty_box(cell, k)`, the box of nodes within
                     // `k - 1`, written for that box (bit for bit the same move).
                     if !w.leave_node_cube(ray, shift, k as i64 - 1) || q.past_end(w.t()) {
@@ -152,8 +154,10 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                         return;
                     }
                     probe = None;
-                    continue;
+                    c = w.cell_usize();
+                    k = map.get(c);
                 }
+                cell = w.cell();
                 here = ActiveNode {
                     cell,
                     mask: map.cell_mask(&self.field, c),
