@@ -194,10 +194,23 @@ impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
     /// crossings in order. `Stop` when the sink stopped or the segment ends in this cell.
     #[inline]
     pub fn solve_cell(&mut self, ray: &IndexRay, c: [i64; 3], corners: &[f64; 8]) -> Flow {
-        self.solve_cell_with::<true>(ray, c, corners)
+        self.solve_cell_in(ray, c, corners, corner_range(corners))
     }
 
-    /// [`Tracker::solve_cell`], with (`REJECT`) or without the [`SegmentCubic::stays_on`](crate::cell::SegmentCubic::stays_on)
+    /// [`Tracker::solve_cell`] with the cell's corner range `(lo, hi)` already formed
+    /// (`corner_range(corners)`, which a caller may have needed first).
+    #[inline]
+    pub fn solve_cell_in(
+        &mut self,
+        ray: &IndexRay,
+        c: [i64; 3],
+        corners: &[f64; 8],
+        range: (f64, f64),
+    ) -> Flow {
+        self.solve_cell_with::<true>(ray, c, corners, range)
+    }
+
+    /// [`Tracker::solve_cell_in`], with (`REJECT`) or without the [`SegmentCubic::stays_on`](crate::cell::SegmentCubic::stays_on)
     /// reject of a single value's cell; without it is the reference the reject is tested
     /// against.
     #[inline(always)]
@@ -206,8 +219,8 @@ impl<'q, S: Sink + ?Sized> Tracker<'q, S> {
         ray: &IndexRay,
         c: [i64; 3],
         corners: &[f64; 8],
+        (lo, hi): (f64, f64),
     ) -> Flow {
-        let (lo, hi) = corner_range(corners);
         if !self.isos.any_in(lo, hi) {
             return Flow::Continue;
         }
@@ -420,7 +433,9 @@ mod tests {
                         rejected += 1;
                     }
                 }
-                if q.solve_cell_with::<REJECT>(ray, w.cell(), &probe.corners) == Flow::Stop {
+                if q.solve_cell_with::<REJECT>(ray, w.cell(), &probe.corners, (lo, hi))
+                    == Flow::Stop
+                {
                     break;
                 }
                 if !w.leave_node(ray, 0) || q.past_end(w.t()) {
