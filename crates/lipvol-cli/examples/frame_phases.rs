@@ -12,10 +12,9 @@
 //! `FRAMES` (e.g. `0,7,20`) renders only those frames of the orbit (for a callgrind run).
 use std::time::Instant;
 
-use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_FOV};
 use lipvol::cull::TileSpans;
 use lipvol::render::{self, Control};
-use lipvol::{Camera, Method, Projection, Scene, Shading};
+use lipvol::{Method, Scene, Shading};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -56,18 +55,11 @@ fn main() {
         if only.as_ref().is_some_and(|o| !o.contains(&frame)) {
             continue;
         }
-        let iso = from + (to - from) * frame as f64 / 35.0;
-        let az = DEFAULT_AZIMUTH + 10.0 * frame as f64;
-        let camera = Camera::orbit(
-            &grid,
-            az,
-            35.0,
-            None,
-            Projection::Perspective {
-                fov_deg: DEFAULT_FOV,
-            },
-        )
-        .expect("camera");
+        let lipvol::camera::DragFrame {
+            iso,
+            azimuth: az,
+            camera,
+        } = lipvol::camera::drag_frame(&grid, from, to, frame, 35.0).expect("camera");
         let (mut best, mut prep, mut spans_ms, mut rend) = (f64::INFINITY, 0.0, 0.0, 0.0);
         let mut stats = lipvol::RenderStats::default();
         for _ in 0..repeat {

@@ -14,9 +14,8 @@
 use std::sync::Mutex;
 use std::time::Instant;
 
-use lipvol::camera::{DEFAULT_AZIMUTH, DEFAULT_FOV};
 use lipvol::render::{self, Control};
-use lipvol::{Camera, Method, Projection, Scene, Shading};
+use lipvol::{Method, Scene, Shading};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -35,18 +34,8 @@ fn main() {
     let grid = *scene.grid();
     let (mut idle_shares, mut tail_shares, mut wall_ms) = (Vec::new(), Vec::new(), Vec::new());
     for frame in 0..36 {
-        let iso = from + (to - from) * frame as f64 / 35.0;
-        let az = DEFAULT_AZIMUTH + 10.0 * frame as f64;
-        let camera = Camera::orbit(
-            &grid,
-            az,
-            35.0,
-            None,
-            Projection::Perspective {
-                fov_deg: DEFAULT_FOV,
-            },
-        )
-        .expect("camera");
+        let lipvol::camera::DragFrame { iso, camera, .. } =
+            lipvol::camera::drag_frame(&grid, from, to, frame, 35.0).expect("camera");
         let prepared = scene.prepare(Method::LipschitzPlus, iso).expect("prepare");
         let last: Mutex<Vec<Option<Instant>>> = Mutex::new(vec![None; threads + 1]);
         let progress = |_: usize, _: usize| {

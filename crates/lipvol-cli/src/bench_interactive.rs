@@ -7,21 +7,19 @@
 
 use std::time::Instant;
 
-use lipvol::camera::DEFAULT_AZIMUTH;
 use lipvol::render;
 use lipvol::{AnyVolume, Method, Shading, generate};
 use serde::Serialize;
 
 use crate::bench_cmd::{
-    BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, orbit_camera,
-    read, scene_for, scenes, variants,
+    BenchArgs, DEPTH_TOLERANCE_CELLS, data_dir, dda_reference, differing_pixels, read, scene_for,
+    scenes, variants,
 };
 use crate::error::CliError;
 use crate::output::{check_writable, write_json};
 
-/// Frames per volume, and the orbit step between them.
-pub const FRAMES: usize = 36;
-pub const DEGREES_PER_FRAME: f64 = 10.0;
+/// Frames per volume (the orbit and drag of [`lipvol::camera::drag_frame`]).
+pub const FRAMES: usize = lipvol::camera::DRAG_FRAMES;
 
 /// Methods timed when `--methods` is not given: the default and the structures it is
 /// measured against (`dda` is the untimed reference).
@@ -137,9 +135,12 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             DEPTH_TOLERANCE_CELLS * grid.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
         let first = records.len();
         for frame in 0..FRAMES {
-            let iso = case.from + (case.to - case.from) * frame as f64 / (FRAMES - 1) as f64;
-            let azimuth = DEFAULT_AZIMUTH + DEGREES_PER_FRAME * frame as f64;
-            let camera = orbit_camera(&grid, azimuth, a.elevation)?;
+            let lipvol::camera::DragFrame {
+                iso,
+                azimuth,
+                camera,
+            } = lipvol::camera::drag_frame(&grid, case.from, case.to, frame, a.elevation)
+                .map_err(|e| CliError::core("camera", e))?;
             let reference =
                 dda_reference(scene, iso, &camera, (width, height), &shading, &case.name)?;
             for variant in &variants {

@@ -38,6 +38,43 @@ pub const DEFAULT_ELEVATION: f64 = 55.0;
 /// Default image side in pixels.
 pub const DEFAULT_IMAGE_SIZE: usize = 512;
 
+/// Frames of the interactive suite's slider drag (`lipvol bench --suite interactive`), and
+/// the orbit step between them.
+pub const DRAG_FRAMES: usize = 36;
+pub const DRAG_DEGREES_PER_FRAME: f64 = 10.0;
+
+/// One frame of that drag: its threshold, its azimuth (degrees) and its camera.
+#[derive(Clone, Copy, Debug)]
+pub struct DragFrame {
+    pub iso: f64,
+    pub azimuth: f64,
+    pub camera: Camera,
+}
+
+/// Frame `frame` (of [`DRAG_FRAMES`]) of that drag: a slider moved linearly from `from`
+/// to `to` while the camera orbits from [`DEFAULT_AZIMUTH`], [`DRAG_DEGREES_PER_FRAME`]
+/// a frame, at `elevation`, with the default perspective. The bench and the profiling
+/// examples share it, so they time the same frames.
+pub fn drag_frame(
+    grid: &Grid,
+    from: f64,
+    to: f64,
+    frame: usize,
+    elevation: f64,
+) -> Result<DragFrame> {
+    let iso = from + (to - from) * frame as f64 / (DRAG_FRAMES - 1) as f64;
+    let azimuth = DEFAULT_AZIMUTH + DRAG_DEGREES_PER_FRAME * frame as f64;
+    let projection = Projection::Perspective {
+        fov_deg: DEFAULT_FOV,
+    };
+    let camera = Camera::orbit(grid, azimuth, elevation, None, projection)?;
+    Ok(DragFrame {
+        iso,
+        azimuth,
+        camera,
+    })
+}
+
 impl Camera {
     /// A camera at `eye` looking at `target`, with `up` giving the roll.
     pub fn look_at(

@@ -147,6 +147,16 @@ impl SegmentCubic {
         (out, n)
     }
 
+    /// `F - iso` (for a base `G` with iso-value 0: `G - iso`), with the constant term
+    /// rounded as [`SegmentCubic::new`] rounds it.
+    #[inline(always)]
+    pub fn minus(&self, iso: f64) -> SegmentCubic {
+        let c = self.c;
+        SegmentCubic {
+            c: [c[0] - iso, c[1], c[2], c[3]],
+        }
+    }
+
     /// Whether every value this solver computes for `F` on `[0, len]` lies strictly on
     /// `side`: then the segment holds no crossing, and [`SegmentCubic::first_crossing`]
     /// or the tracker's solve would find none and change nothing. A cheap, exact reject
@@ -332,10 +342,7 @@ impl CellSegment {
     /// `F = G - iso`, with the constant term rounded as [`SegmentCubic::new`] rounds it.
     #[inline(always)]
     pub fn for_iso(&self, iso: f64) -> SegmentCubic {
-        let c = self.base.c;
-        SegmentCubic {
-            c: [c[0] - iso, c[1], c[2], c[3]],
-        }
+        self.base.minus(iso)
     }
 
     /// The segment with the ends of its monotone pieces.
@@ -390,10 +397,7 @@ impl CellCubic {
     /// `F = G - iso`, with the constant term rounded as [`SegmentCubic::new`] rounds it.
     #[inline(always)]
     pub fn for_iso(&self, iso: f64) -> SegmentCubic {
-        let c = self.base.c;
-        SegmentCubic {
-            c: [c[0] - iso, c[1], c[2], c[3]],
-        }
+        self.base.minus(iso)
     }
 }
 
