@@ -75,7 +75,9 @@ def test_a_python_thread_runs_during_a_render(lobster_renderer):
 
 def _slow_render_setup(renderer):
     """A camera, iso and size that make a dda render walk every cell of every ray (the iso
-    is above every sample, so nothing is hit), sized to take >= ~30 s uninterrupted."""
+    is above every sample, so nothing is hit; culling off, or every tile would be proved
+    empty and filled with the background in a fraction of a second), sized to take >= ~30 s
+    uninterrupted."""
     vol = renderer.volume
     (x0, y0, z0), (x1, y1, z1) = vol.bounds
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
@@ -84,7 +86,7 @@ def _slow_render_setup(renderer):
     )
     iso = vol.value_range[1] + 1000.0
     t0 = time.perf_counter()
-    renderer.render(iso, camera=cam, width=128, height=128, method="dda")
+    renderer.render(iso, camera=cam, width=128, height=128, method="dda", culling=False)
     per_pixel = (time.perf_counter() - t0) / (128 * 128)
     side = 1024
     while side < 8192 and per_pixel * side * side < 30.0:
@@ -112,7 +114,7 @@ def test_ctrl_c_interrupts_a_long_render(lobster_renderer):
         start = time.perf_counter()
         fired = _interrupt_soon()
         with pytest.raises(KeyboardInterrupt):
-            r.render(iso, camera=cam, width=side, height=side, method="dda")
+            r.render(iso, camera=cam, width=side, height=side, method="dda", culling=False)
         elapsed = time.perf_counter() - start
         fired.join()
     finally:
@@ -145,7 +147,7 @@ def test_signal_handler_exceptions_propagate(lobster_renderer):
     try:
         fired = _interrupt_soon()
         with pytest.raises(Stop, match="stopped by the handler"):
-            r.render(iso, camera=cam, width=side, height=side, method="dda")
+            r.render(iso, camera=cam, width=side, height=side, method="dda", culling=False)
         fired.join()
     finally:
         signal.signal(signal.SIGINT, old)
