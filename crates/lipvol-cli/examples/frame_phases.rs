@@ -51,7 +51,7 @@ fn main() {
         "culled",
         "hits"
     );
-    for frame in 0..36 {
+    for frame in 0..lipvol::camera::DRAG_FRAMES {
         if only.as_ref().is_some_and(|o| !o.contains(&frame)) {
             continue;
         }

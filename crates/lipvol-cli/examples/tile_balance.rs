@@ -33,7 +33,7 @@ fn main() {
     let scene = Scene::new(volume).expect("scene");
     let grid = *scene.grid();
     let (mut idle_shares, mut tail_shares, mut wall_ms) = (Vec::new(), Vec::new(), Vec::new());
-    for frame in 0..36 {
+    for frame in 0..lipvol::camera::DRAG_FRAMES {
         let lipvol::camera::DragFrame { iso, camera, .. } =
             lipvol::camera::drag_frame(&grid, from, to, frame, 35.0).expect("camera");
         let prepared = scene.prepare(Method::LipschitzPlus, iso).expect("prepare");
