@@ -82,6 +82,52 @@ pub(crate) fn transform(
     boxes.into_iter().flatten().reduce(ActiveBox::hull)
 }
 
+/// [`transform`]'s first part alone: fills `d` with the occupancy (0 at the active points,
+/// [`CAP`] elsewhere; `occupancy(z, plane)` as there, in parallel over the planes when
+/// `parallel`) and returns the active points' box, without the distances (the leap map
+/// keeps only the active bits and builds its forward distances per octant from them).
+pub(crate) fn occupancy_box(
+    d: &mut [u8],
+    dims: [usize; 3],
+    occupancy: impl Fn(usize, &mut [u8]) + Sync,
+    parallel: bool,
+) -> Option<ActiveBox> {
+    let [nx, ny, _] = dims;
+    let plane = nx * ny;
+    if d.is_empty() {
+        return None;
+    }
+    let one = |(z, p): (usize, &mut [u8])| {
+        occupancy(z, p);
+        // The plane's box: its rows holding a 0, and over them the columns (a min per
+        // column, vectorised), as in `plane_transform`.
+        let mut cols = vec![CAP; nx];
+        let mut rows: Option<(usize, usize)> = None;
+        for (y, row) in p.chunks(nx).enumerate() {
+            if row.iter().fold(CAP, |m, &v| m.min(v)) != 0 {
+                continue;
+            }
+            rows = Some(rows.map_or((y, y), |(a, _)| (a, y)));
+            for (c, &v) in cols.iter_mut().zip(row) {
+                *c = (*c).min(v);
+            }
+        }
+        let (y0, y1) = rows?;
+        let x0 = cols.iter().position(|&c| c == 0).unwrap_or(0);
+        let x1 = cols.iter().rposition(|&c| c == 0).unwrap_or(0);
+        Some(ActiveBox {
+            lo: [x0, y0, z],
+            hi: [x1 + 1, y1 + 1, z + 1],
+        })
+    };
+    let boxes: Vec<Option<ActiveBox>> = if parallel {
+        d.par_chunks_mut(plane).enumerate().map(one).collect()
+    } else {
+        d.chunks_mut(plane).enumerate().map(one).collect()
+    };
+    boxes.into_iter().flatten().reduce(ActiveBox::hull)
+}
+
 /// One thread's buffers of [`plane_transform`].
 struct Scratch {
     rows: RowBuffers,
@@ -327,6 +373,139 @@ fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
     }
 }
 
+/// Fills `d` (`dims` points, x fastest, every byte written) with the capped *forward*
+/// chessboard distance of the octant of signs `s` (`s_a = -1` where `neg[a]`, else `+1`):
+///
+/// ```text
+/// F_s(m) = min over active a with s_a (a_a - m_a) >= 0 on every axis of max_a s_a (a_a - m_a)
+/// ```
+///
+/// (capped at [`CAP`]; `CAP` when no active point lies in the forward orthant of `m`).
+/// Equivalently, `F_s(m)` is the largest `r >= 0` such that the cube of points `a` with
+/// `a_a` in `[m_a, m_a + s_a (r - 1)]` on every axis holds no active point: that cube is
+/// exactly the forward orthant's points at forward distance `<= r - 1`. (So the "largest
+/// empty cube" recurrence `F(m) = active(m) ? 0 : 1 + min over e in {0,1}^3 \ {0} of
+/// F(m + s.e)` gives the same numbers — the cube of side `r` at `m` is `m` and the seven
+/// cubes of side `r - 1` at the `m + s.e` — and is the oracle the tests compare with.)
+///
+/// `occupancy(z, plane)` writes plane `z`: 0 at its active points, [`CAP`] elsewhere.
+///
+/// **Separable, as [`transform`].** Write `u_a = s_a (a_a - m_a) >= 0` for an active `a`
+/// of the forward orthant. (1) *Rows:* `D1(x) = min(occ(x), D1(x + s_x) + 1)` is the
+/// distance to the nearest active point ahead in the row (a sequential scan against
+/// `s_x`). (2) *Rows to the plane:* for a point `a` of a row beyond `y` (`u_y >= 1`),
+/// `max(u_x, u_y) = 1 + max(u_x - [u_x >= 1], u_y - 1)`, its forward distance from
+/// `(x + s_x [u_x >= 1], y + s_y)`, whose forward quadrant holds it; and every point of
+/// the quadrants of `(x, y + s_y)` and `(x + s_x, y + s_y)` lies in that of `(x, y)` at a
+/// distance at most one more. So `F2(x, y) = min(D1(x, y), 1 + min(F2(x, y + s_y),
+/// F2(x + s_x, y + s_y)))`, each row a vectorised pass over the finished row behind it.
+/// (3) *Planes:* the same one dimension up, over the four points `(x + e_x, y + e_y, z +
+/// s_z)`, `e_a` in `{0, s_a}`: `F(z) = min(F2(z), 1 + min of those four in F(z + s_z))`, a
+/// pass over the whole plane per plane, sequential against `s_z`. A neighbour off the grid
+/// has no active point ahead (distance `CAP`, which the saturating `+ 1` keeps), so it is
+/// left out; `min(., CAP)` commutes with `min` and with a saturating `+ 1`, so every value
+/// is the distance capped at `CAP`.
+pub(crate) fn forward_transform(
+    d: &mut [u8],
+    dims: [usize; 3],
+    neg: [bool; 3],
+    occupancy: impl Fn(usize, &mut [u8]) + Sync,
+    parallel: bool,
+) {
+    let [nx, ny, nz] = dims;
+    let plane = nx * ny;
+    debug_assert_eq!(d.len(), plane * nz);
+    if d.is_empty() {
+        return;
+    }
+    // Steps (1) and (2), independent per plane.
+    let one = |(z, p): (usize, &mut [u8])| {
+        occupancy(z, p);
+        let mut any = false;
+        for row in p.chunks_mut(nx) {
+            // A row without an active point stays CAP, its `D1`.
+            if row.iter().fold(CAP, |m, &v| m.min(v)) != 0 {
+                continue;
+            }
+            any = true;
+            if neg[0] {
+                for x in 1..nx {
+                    row[x] = row[x].min(row[x - 1].saturating_add(1));
+                }
+            } else {
+                for x in (0..nx - 1).rev() {
+                    row[x] = row[x].min(row[x + 1].saturating_add(1));
+                }
+            }
+        }
+        // A plane without an active point stays CAP (no step of (2) can lower it).
+        if !any {
+            return;
+        }
+        if neg[1] {
+            for y in 1..ny {
+                let (done, rest) = p.split_at_mut(y * nx);
+                forward_relax(&mut rest[..nx], &done[(y - 1) * nx..], neg[0]);
+            }
+        } else {
+            for y in (0..ny.saturating_sub(1)).rev() {
+                let (head, tail) = p.split_at_mut((y + 1) * nx);
+                forward_relax(&mut head[y * nx..], &tail[..nx], neg[0]);
+            }
+        }
+    };
+    if parallel {
+        d.par_chunks_mut(plane).enumerate().for_each(one);
+    } else {
+        d.chunks_mut(plane).enumerate().for_each(one);
+    }
+    // Step (3): plane `z` from the finished plane `z + s_z`.
+    let mut rows = vec![CAP; nx];
+    let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
+        for y in 0..ny {
+            let a = &src[y * nx..(y + 1) * nx];
+            let next = if neg[1] { y.checked_sub(1) } else { Some(y + 1).filter(|&v| v < ny) };
+            match next {
+                Some(yn) => {
+                    let b = &src[yn * nx..(yn + 1) * nx];
+                    for ((r, &u), &v) in rows.iter_mut().zip(a).zip(b) {
+                        *r = u.min(v);
+                    }
+                }
+                None => rows.copy_from_slice(a),
+            }
+            forward_relax(&mut cur[y * nx..(y + 1) * nx], rows, neg[0]);
+        }
+    };
+    if neg[2] {
+        for z in 1..nz {
+            let (done, rest) = d.split_at_mut(z * plane);
+            step(&done[(z - 1) * plane..], &mut rest[..plane], &mut rows);
+        }
+    } else {
+        for z in (0..nz.saturating_sub(1)).rev() {
+            let (head, tail) = d.split_at_mut((z + 1) * plane);
+            step(&tail[..plane], &mut head[z * plane..], &mut rows);
+        }
+    }
+}
+
+/// `cur[x] = min(cur[x], min(src[x], src[x + s]) + 1)` (`s = -1` when `neg`, else `+1`;
+/// `src[x + s]` left out where it does not exist), the `+ 1` saturating: one pass of
+/// [`relax3`] over the row and its end apart.
+#[inline]
+fn forward_relax(cur: &mut [u8], src: &[u8], neg: bool) {
+    let n = src.len();
+    debug_assert_eq!(cur.len(), n);
+    if neg {
+        cur[0] = cur[0].min(src[0].saturating_add(1));
+        relax3(&mut cur[1..], &src[1..], &src[..n - 1], &src[..n - 1]);
+    } else {
+        cur[n - 1] = cur[n - 1].min(src[n - 1].saturating_add(1));
+        relax3(&mut cur[..n - 1], &src[..n - 1], &src[1..], &src[1..]);
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::super::distance::chessboard_transform;
@@ -422,6 +601,172 @@ pub(crate) mod tests {
                 Some(b.map_or(nb, |o| o.hull(nb)))
             });
             prop_assert_eq!(b, want);
+            // The occupancy and box alone.
+            let plane = dims[0] * dims[1];
+            for parallel in [false, true] {
+                let mut o = vec![7u8; occ.len()];
+                let ob = occupancy_box(&mut o, dims, |z, out| {
+                    for (v, &a) in out.iter_mut().zip(&occ[z * plane..]) {
+                        *v = if a { 0 } else { CAP };
+                    }
+                }, parallel);
+                prop_assert_eq!(ob, want);
+                prop_assert!(o.iter().zip(&occ).all(|(&v, &a)| v == if a { 0 } else { CAP }));
+            }
+        }
+    }
+
+    /// The forward distance of octant `neg` by its definition: the largest `r` whose
+    /// cube `[m, m + s (r - 1)]` (per axis, clipped to the grid) holds no active point,
+    /// found by growing `r` one step at a time (capped at 255; once the cube reaches the
+    /// grid's faces on every axis it cannot take in more points). Slow: small grids only.
+    pub(crate) fn forward_cube_brute_force(occ: &[bool], dims: [usize; 3], neg: [bool; 3]) -> Vec<u8> {
+        let idx = |c: [usize; 3]| c[0] + dims[0] * (c[1] + dims[1] * c[2]);
+        (0..occ.len())
+            .map(|i| {
+                let m = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+                let mut r = 0usize;
+                // Does the cube of side r + 1 hold an active point?
+                'grow: while r < 255 {
+                    let span = |a: usize| {
+                        if neg[a] {
+                            m[a].saturating_sub(r)..=m[a]
+                        } else {
+                            m[a]..=(m[a] + r).min(dims[a] - 1)
+                        }
+                    };
+                    for z in span(2) {
+                        for y in span(1) {
+                            for x in span(0) {
+                                if occ[idx([x, y, z])] {
+                                    break 'grow;
+                                }
+                            }
+                        }
+                    }
+                    let whole = (0..3).all(|a| if neg[a] { m[a] <= r } else { m[a] + r >= dims[a] - 1 });
+                    r = if whole { 255 } else { r + 1 };
+                }
+                r as u8
+            })
+            .collect()
+    }
+
+    /// The same as the nearest active point of the forward orthant (`F_s`'s first form):
+    /// `min max_a s_a (a_a - m_a)` over the active `a` with every term `>= 0`.
+    pub(crate) fn forward_brute_force(occ: &[bool], dims: [usize; 3], neg: [bool; 3]) -> Vec<u8> {
+        let at = |i: usize| [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+        let active: Vec<[usize; 3]> = (0..occ.len()).filter(|&i| occ[i]).map(at).collect();
+        (0..occ.len())
+            .map(|i| {
+                let m = at(i);
+                active
+                    .iter()
+                    .filter_map(|q| {
+                        (0..3)
+                            .map(|a| if neg[a] { m[a].checked_sub(q[a]) } else { q[a].checked_sub(m[a]) })
+                            .try_fold(0usize, |acc, u| u.map(|u| acc.max(u)))
+                    })
+                    .min()
+                    .unwrap_or(255)
+                    .min(255) as u8
+            })
+            .collect()
+    }
+
+    /// The forward transform of an occupancy grid from a buffer of garbage.
+    pub(crate) fn forward(occ: &[bool], dims: [usize; 3], neg: [bool; 3], parallel: bool) -> Vec<u8> {
+        let plane = dims[0] * dims[1];
+        let mut d = vec![7u8; occ.len()];
+        forward_transform(
+            &mut d,
+            dims,
+            neg,
+            |z, out| {
+                for (o, &a) in out.iter_mut().zip(&occ[z * plane..]) {
+                    *o = if a { 0 } else { CAP };
+                }
+            },
+            parallel,
+        );
+        d
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// The separable forward transform is the largest empty forward cube of its
+        /// definition, in every octant, on one thread and in parallel (empty and full
+        /// grids, sides of 1 included); and it is never below the centred distance `D`
+        /// (the centred cube of radius `D - 1` holds the forward cube of side `D`), and 0
+        /// exactly where `D` is.
+        #[test]
+        fn forward_transform_is_the_largest_empty_forward_cube((dims, occ) in occupancy()) {
+            let centred = brute_force(&occ, dims);
+            for o in 0..8 {
+                let neg = [o & 1 != 0, o & 2 != 0, o & 4 != 0];
+                let f = forward(&occ, dims, neg, false);
+                prop_assert_eq!(&f, &forward_brute_force(&occ, dims, neg), "octant {:?}", neg);
+                if occ.len() <= 1000 {
+                    prop_assert_eq!(&f, &forward_cube_brute_force(&occ, dims, neg), "octant {:?}", neg);
+                }
+                prop_assert_eq!(&forward(&occ, dims, neg, true), &f);
+                for (i, (&a, &b)) in f.iter().zip(&centred).enumerate() {
+                    prop_assert!(a >= b, "point {}: forward {} < centred {}", i, a, b);
+                    prop_assert_eq!(a == 0, b == 0);
+                }
+            }
+        }
+    }
+
+    /// Forward distances past the cap, and the largest-empty-cube recurrence on a grid
+    /// too large for the brute force: the transform against the seven-neighbour DP.
+    #[test]
+    fn forward_transform_saturates_and_is_the_cube_recurrence() {
+        let dims = [270usize, 3, 262];
+        let n = dims[0] * dims[1] * dims[2];
+        let mut occ = vec![false; n];
+        for c in [[3usize, 1, 2], [269, 2, 140], [200, 0, 261]] {
+            occ[c[0] + dims[0] * (c[1] + dims[1] * c[2])] = true;
+        }
+        for o in 0..8 {
+            let neg = [o & 1 != 0, o & 2 != 0, o & 4 != 0];
+            let f = forward(&occ, dims, neg, true);
+            // The recurrence, visiting points against the direction on every axis.
+            let mut g = vec![0u8; n];
+            let order = |a: usize| -> Vec<usize> {
+                if neg[a] { (0..dims[a]).collect() } else { (0..dims[a]).rev().collect() }
+            };
+            for &z in &order(2) {
+                for &y in &order(1) {
+                    for &x in &order(0) {
+                        let i = x + dims[0] * (y + dims[1] * z);
+                        if occ[i] {
+                            continue;
+                        }
+                        let mut m = CAP;
+                        for e in 1..8usize {
+                            let c = [x, y, z];
+                            let mut q = [0usize; 3];
+                            let mut inside = true;
+                            for a in 0..3 {
+                                let step = (e >> a) & 1;
+                                let v = if neg[a] { c[a].checked_sub(step) } else { Some(c[a] + step) };
+                                match v.filter(|&v| v < dims[a]) {
+                                    Some(v) => q[a] = v,
+                                    None => inside = false,
+                                }
+                            }
+                            if inside {
+                                m = m.min(g[q[0] + dims[0] * (q[1] + dims[1] * q[2])]);
+                            }
+                        }
+                        g[i] = m.saturating_add(1);
+                    }
+                }
+            }
+            assert_eq!(f, g, "octant {neg:?}");
+            assert!(f.contains(&255) && f.iter().any(|&v| v > 200 && v < 255), "octant {neg:?}");
         }
     }
 

@@ -23,14 +23,38 @@
 //! the box by integer arithmetic), so every cell the ray crosses is either inside a box
 //! proven empty or visited.
 //!
-//! Cost and memory: one byte per node (1/64 byte per cell, 1.6% of a `u8` volume); the build
-//! is the separable transform of [`super::chessboard`] (shared with `distance`): one
-//! parallel pass over the planes of node ranges (the range test, in integer codes, and the
-//! exact 2-D distance inside each plane) and one sweep each way over the planes, each step
-//! of it a vectorisable pass over a whole plane.
+//! **Forward (octant) leaps** (session 8, after Deakin & Knackstedt 2020). A ray's cell
+//! coordinates never move backwards, so for a ray of direction signs `s` (per axis `+1` or
+//! `-1`; a zero component takes `+1`, any sign being safe along an axis the ray does not
+//! move along) the empty box only needs to reach forward. Per octant the map keeps
+//!
+//! ```text
+//! F_s(m) = largest r >= 0 such that every node a with a_i in [m_i, m_i + s_i (r - 1)]
+//!          (per axis) is inactive                    (0 when m is active; capped at 255)
+//! ```
+//!
+//! ([`super::chessboard::forward_transform`], with its proof), and the walk leaves that
+//! forward box of nodes in one move ([`super::Walker::leave_forward_box`]). It is never
+//! shorter than the centred leap: the cube of nodes within `D(m) - 1` of `m` holds the
+//! forward cube of side `D(m)`, so `F_s(m) >= D(m)` (and `F_s(m) = 0` exactly where
+//! `D(m) = 0`); tested. The forward box also holds the walker's cell (its near faces are
+//! the faces of `m`), so the argument above applies to it unchanged.
+//!
+//! An octant's map is built the first time a ray of that octant asks for it
+//! ([`LeapMap::forward`]): a view needs 1-2 octants (at most 4 for an orbit camera outside
+//! the volume), shadow rays may need others. The centred map `D` itself is not kept — its
+//! zeros are the active nodes, which the cell masks' bits already hold, and the octant
+//! maps are built from those bits.
+//!
+//! Cost and memory: the build per threshold is the separable transform of
+//! [`super::chessboard`] (shared with `distance`) — one parallel pass over the planes of
+//! node ranges (the range test, in integer codes, and the exact 2-D distance inside each
+//! plane) and one sweep each way over the planes, each step of it a vectorisable pass
+//! over a whole plane — of which only the active bits are kept; then one byte per node
+//! (1/64 byte per cell, 1.6% of a `u8` volume) for each octant built, in its first frame.
 
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -45,7 +69,8 @@ use crate::hierarchy::Hierarchy;
 use crate::ray::IndexRay;
 use crate::volume::Voxel;
 
-/// Distances to the nearest active finest-level node, one byte per node, x fastest.
+/// The active finest-level nodes of a threshold set, and per octant of ray direction the
+/// forward distances to them (one byte per node, x fastest, built on first use).
 #[derive(Clone, Debug)]
 pub struct LeapMap {
     pub isos: IsoSet,
@@ -55,24 +80,33 @@ pub struct LeapMap {
     dims: [usize; 3],
     /// Cells per axis (the box a leap is clipped to).
     cell_dims: [i64; 3],
-    dist: Vec<u8>,
+    /// `F_s` per octant `o` (bit `a` of `o` set where `s_a = -1`), built on first use.
+    octants: [OnceLock<Octant>; 8],
     /// The box of cells `[lo, hi)` holding every active node, padded by one cell (see
     /// [`LeapMap::clip`]); `None` when no node is active.
     active_box: Option<([i64; 3], [i64; 3])>,
     /// Which cells of each active node may hold a crossing, found on a ray's first visit.
     masks: CellMasks,
-    /// Wall-clock time of the build.
+    /// Wall-clock time of the build (the octants' maps not included: see
+    /// [`LeapMap::octant_build_seconds`]).
     pub build_seconds: f64,
+}
+
+/// One octant's forward distances, and how long they took to build.
+#[derive(Clone, Debug)]
+struct Octant {
+    dist: Vec<u8>,
+    build_seconds: f64,
 }
 
 impl LeapMap {
     /// Builds the map for `isos` from the finest stored level of `hierarchy`.
     ///
-    /// [`chessboard::transform`] with the range test of [`Level::holds_any`] as its
-    /// occupancy: one parallel pass per plane of nodes finds the active nodes, the plane's
-    /// box of them, and the plane's exact 2-D chessboard distance; one sequential sweep each
-    /// way over the planes makes it 3-D. The active bits of the cell masks come from the
-    /// finished map (`D = 0` exactly at the active nodes) in parallel.
+    /// [`chessboard::occupancy_box`] with the range test of [`Level::holds_any`] as its
+    /// occupancy: one parallel pass per plane of nodes finds the active nodes and the
+    /// plane's box of them; the active bits of the cell masks come from those bytes in
+    /// parallel. No distance is formed here: each octant's forward distances are built
+    /// from the active bits when a ray first needs them ([`LeapMap::octant`]).
     ///
     /// [`Level::holds_any`]: crate::hierarchy::Level::holds_any The result equals [`LeapMap::build_reference`]'s bit for bit.
     pub fn build(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
@@ -87,7 +121,7 @@ impl LeapMap {
         // pages are first touched by the threads that write them).
         let mut dist = vec![0u8; level.len()];
         let parallel = level.len() >= chessboard::PARALLEL_POINTS;
-        let nodes = chessboard::transform(
+        let nodes = chessboard::occupancy_box(
             &mut dist,
             level.dims,
             |z, out| level.holds_any(&isos, z * out.len(), out),
@@ -95,14 +129,13 @@ impl LeapMap {
         );
         let active_box = nodes.map(|b| padded_cells(b, level.shift, hierarchy.cell_dims));
         let masks = CellMasks::from_zeros(&dist, parallel);
-        LeapMap::assemble(hierarchy, isos, dist, active_box, masks, start)
+        LeapMap::assemble(hierarchy, isos, active_box, masks, start)
     }
 
     /// The map of finished parts, timed from `start`.
     fn assemble(
         hierarchy: &Hierarchy,
         isos: IsoSet,
-        dist: Vec<u8>,
         active_box: Option<([i64; 3], [i64; 3])>,
         masks: CellMasks,
         start: Instant,
@@ -113,7 +146,7 @@ impl LeapMap {
             shift: hierarchy.levels[0].shift,
             dims: hierarchy.levels[0].dims,
             cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
-            dist,
+            octants: Default::default(),
             active_box,
             masks,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -122,8 +155,9 @@ impl LeapMap {
 
     /// The build before the separable transform (issue 10's first leap map): occupancy in
     /// parallel, then the active box, the masks' bits and the 3-D two-pass chamfer of
-    /// `distance`, each sequential. Kept as the oracle [`LeapMap::build`] is tested against
-    /// and for timing the two in one run (`examples/leap_build.rs`).
+    /// `distance` (the centred map, formed and no longer kept), each sequential. Kept as
+    /// the oracle [`LeapMap::build`] is tested against and for timing the two in one run
+    /// (`examples/leap_build.rs`).
     #[doc(hidden)]
     pub fn build_reference(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
         let start = Instant::now();
@@ -149,7 +183,7 @@ impl LeapMap {
         let active_box = padded_active_box(&dist, dims, level.shift, hierarchy.cell_dims);
         let masks = CellMasks::new(&dist);
         chessboard_transform(&mut dist, dims);
-        LeapMap::assemble(hierarchy, isos, dist, active_box, masks, start)
+        LeapMap::assemble(hierarchy, isos, active_box, masks, start)
     }
 
     /// `seg` cut to the part of the ray that can hold a crossing: the padded box of active
@@ -198,27 +232,90 @@ impl LeapMap {
         self.shift
     }
 
-    /// `D` of the node holding cell `c` (inside the grid): 0 when that node is active.
+    /// Index of the node holding cell `c` (inside the grid) in the octants' maps.
     #[inline(always)]
-    pub fn get(&self, c: [usize; 3]) -> u8 {
+    pub fn node_index(&self, c: [usize; 3]) -> usize {
         let s = self.shift;
-        self.dist[(c[0] >> s) + self.dims[0] * ((c[1] >> s) + self.dims[1] * (c[2] >> s))]
+        (c[0] >> s) + self.dims[0] * ((c[1] >> s) + self.dims[1] * (c[2] >> s))
     }
 
-    /// The cell box `[lo, hi)` proven empty around cell `c` when its node has `D = k > 0`:
-    /// the nodes within `k - 1` of it, clipped to the grid.
+    /// Whether the node holding cell `c` (inside the grid) is active.
+    #[inline]
+    pub fn is_active(&self, c: [usize; 3]) -> bool {
+        let i = self.node_index(c);
+        self.masks.active[i >> 6] >> (i & 63) & 1 == 1
+    }
+
+    /// The octant of `ray`'s direction: bit `a` set where `d_a < 0` (a zero component
+    /// takes `+1`).
     #[inline(always)]
-    pub fn empty_box(&self, c: [i64; 3], k: u8) -> ([i64; 3], [i64; 3]) {
-        let s = self.shift;
-        let r = k as i64 - 1;
-        let mut lo = [0i64; 3];
-        let mut hi = [0i64; 3];
-        for a in 0..3 {
-            let node = c[a] >> s;
-            lo[a] = ((node - r) << s).max(0);
-            hi[a] = ((node + r + 1) << s).min(self.cell_dims[a]);
+    pub fn octant_of(ray: &IndexRay) -> usize {
+        (ray.d[0] < 0.0) as usize | ((ray.d[1] < 0.0) as usize) << 1 | ((ray.d[2] < 0.0) as usize) << 2
+    }
+
+    /// `F_s` of `ray`'s octant (module docs), indexed by [`LeapMap::node_index`]: 0 at
+    /// the active nodes, else the side in nodes of the forward cube proven empty.
+    #[inline]
+    pub fn forward(&self, ray: &IndexRay) -> &[u8] {
+        self.octant(LeapMap::octant_of(ray))
+    }
+
+    /// `F_s` of octant `o` (bit `a` set where `s_a = -1`), built on the first call.
+    ///
+    /// Built without holding a lock (two threads that both find it missing both build it;
+    /// the bytes are the same, the first stored is kept): a build may run on the thread
+    /// pool, and a pool thread waiting inside it could otherwise take up another ray of
+    /// the same octant and wait on itself.
+    pub fn octant(&self, o: usize) -> &[u8] {
+        let cell = &self.octants[o & 7];
+        if let Some(oct) = cell.get() {
+            return &oct.dist;
         }
-        (lo, hi)
+        let built = self.build_octant(o & 7);
+        &cell.get_or_init(|| built).dist
+    }
+
+    /// [`chessboard::forward_transform`] of the active bits for octant `o`.
+    fn build_octant(&self, o: usize) -> Octant {
+        let start = Instant::now();
+        let plane = self.dims[0] * self.dims[1];
+        let n = plane * self.dims[2];
+        let active = &self.masks.active;
+        let mut dist = vec![0u8; n];
+        chessboard::forward_transform(
+            &mut dist,
+            self.dims,
+            [o & 1 != 0, o & 2 != 0, o & 4 != 0],
+            |z, out| {
+                let base = z * plane;
+                for (j, v) in out.iter_mut().enumerate() {
+                    let i = base + j;
+                    *v = if active[i >> 6] >> (i & 63) & 1 == 1 {
+                        0
+                    } else {
+                        CAP
+                    };
+                }
+            },
+            n >= chessboard::PARALLEL_POINTS,
+        );
+        Octant {
+            dist,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Octants whose map has been built, and the seconds their builds took (summed).
+    pub fn octant_build_seconds(&self) -> (usize, f64) {
+        self.octants
+            .iter()
+            .filter_map(OnceLock::get)
+            .fold((0, 0.0), |(k, t), o| (k + 1, t + o.build_seconds))
+    }
+
+    /// Bytes one octant's map takes once built (one per node).
+    pub fn octant_bytes(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
     }
 
     /// The cells of the active node holding cell `c` whose corner range holds a value of
@@ -338,8 +435,11 @@ impl LeapMap {
         if m == UNKNOWN { 1 } else { m }
     }
 
+    /// Bytes held now: the cell masks and active bits, and the octants built so far (so
+    /// a map grows by [`LeapMap::octant_bytes`] with each octant its rays first need).
     pub fn memory_bytes(&self) -> usize {
-        self.dist.len() + self.masks.memory_bytes()
+        let octants = self.octants.iter().filter_map(OnceLock::get);
+        self.masks.memory_bytes() + octants.map(|o| o.dist.len()).sum::<usize>()
     }
 }
 
@@ -570,7 +670,7 @@ impl LeapCache {
 
 #[cfg(test)]
 mod tests {
-    use super::super::chessboard::tests::occupancy;
+    use super::super::chessboard::tests::{forward_brute_force, occupancy};
     use super::*;
     use crate::field::Field;
     use crate::volume::{Grid, Volume, Voxel};
@@ -648,12 +748,27 @@ mod tests {
                 }
                 let a = LeapMap::build(&h, set.clone());
                 let b = LeapMap::build_reference(&h, set.clone());
-                prop_assert_eq!(&a.dist, &b.dist);
                 prop_assert_eq!(a.active_box, b.active_box);
                 prop_assert_eq!(&a.masks.active, &b.masks.active);
                 prop_assert_eq!(&a.masks.ranks, &b.masks.ranks);
                 prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
                 prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
+                // Every octant's map is the forward distance of the finest level's active
+                // nodes by its definition, and the map grows by one byte per node each.
+                let level = &h.levels[0];
+                let occ: Vec<bool> = (0..level.len())
+                    .map(|i| {
+                        let (lo, hi) = level.range(i);
+                        set.any_in(lo, hi)
+                    })
+                    .collect();
+                let bare = a.memory_bytes();
+                for o in 0..8 {
+                    let neg = [o & 1 != 0, o & 2 != 0, o & 4 != 0];
+                    prop_assert_eq!(a.octant(o), &forward_brute_force(&occ, level.dims, neg)[..]);
+                    prop_assert_eq!(a.memory_bytes(), bare + (o + 1) * a.octant_bytes());
+                }
+                prop_assert_eq!(a.octant_build_seconds().0, 8);
                 Ok(())
             }
             match dtype {
@@ -716,7 +831,25 @@ mod tests {
                             .unwrap_or(255)
                             .min(255);
                         let cell = [x << 2, y << 2, z << 2];
-                        assert_eq!(map.get(cell) as usize, want, "iso {iso} node {x},{y},{z}");
+                        assert_eq!(map.is_active(cell), want == 0, "iso {iso} node {x},{y},{z}");
+                        // Each octant's forward distance, by its definition (the nearest
+                        // active node of the forward orthant), never below the centred one.
+                        for o in 0..8 {
+                            let s = [o & 1, o & 2, o & 4].map(|b| if b != 0 { -1i64 } else { 1 });
+                            let m = [x as i64, y as i64, z as i64];
+                            let fwd = active
+                                .iter()
+                                .filter_map(|a| {
+                                    let u = [0, 1, 2].map(|k| s[k] * (a[k] as i64 - m[k]));
+                                    u.iter().all(|&v| v >= 0).then(|| u[0].max(u[1]).max(u[2]))
+                                })
+                                .min()
+                                .unwrap_or(255)
+                                .min(255);
+                            let got = map.octant(o)[map.node_index(cell)];
+                            assert_eq!(got as i64, fwd, "iso {iso} octant {o} node {x},{y},{z}");
+                            assert!(got as usize >= want, "iso {iso} octant {o}: F < D");
+                        }
                     }
                 }
             }
@@ -769,7 +902,7 @@ mod tests {
                 for y in 0..cd[1] {
                     for x in 0..cd[0] {
                         let c = [x, y, z];
-                        if map.get(c) != 0 {
+                        if !map.is_active(c) {
                             continue;
                         }
                         let (lo, hi) = corner_range(&field.corners(c));
@@ -834,8 +967,10 @@ mod tests {
         }
     }
 
+    /// Nothing active: no cell mask, every octant at the cap, and the map's bytes grow by
+    /// an octant's only when a ray of that octant asks for it.
     #[test]
-    fn empty_box_is_clipped_and_holds_the_cell() {
+    fn octants_are_built_on_first_use() {
         let v = Volume::new(
             Grid::new([10, 9, 30], [1.0; 3], [0.0; 3]).unwrap(),
             vec![0u8; 10 * 9 * 30],
@@ -843,12 +978,22 @@ mod tests {
         .unwrap();
         let h = Hierarchy::build(&Field::new(&v));
         let map = LeapMap::build(&h, IsoSet::one(100.0));
-        // Nothing is active: every node is at the cap.
-        assert_eq!(map.get([0, 0, 0]), CAP);
-        let (lo, hi) = map.empty_box([5, 3, 17], 2);
-        assert_eq!(lo, [0, 0, 12]);
-        assert_eq!(hi, [9, 8, 24]);
-        let (lo, hi) = map.empty_box([5, 3, 17], 1);
-        assert_eq!((lo, hi), ([4, 0, 16], [8, 4, 20]));
+        assert!(!map.is_active([0, 0, 0]));
+        let bare = map.memory_bytes();
+        assert_eq!(map.octant_build_seconds().0, 0);
+        let ray = IndexRay::new(
+            v.grid(),
+            &crate::ray::Ray::new([-1.0, 20.0, 3.0], [1.0, -0.5, 0.0]).unwrap(),
+        )
+        .unwrap();
+        // x moves up, y down, z not at all (taken as +1): octant 0b010.
+        assert_eq!(LeapMap::octant_of(&ray), 2);
+        assert!(map.forward(&ray).iter().all(|&d| d == CAP));
+        assert_eq!(map.octant_bytes(), 3 * 2 * 8);
+        assert_eq!(map.memory_bytes(), bare + map.octant_bytes());
+        assert_eq!(map.octant_build_seconds().0, 1);
+        // The same octant again: nothing new.
+        map.octant(2);
+        assert_eq!(map.memory_bytes(), bare + map.octant_bytes());
     }
 }

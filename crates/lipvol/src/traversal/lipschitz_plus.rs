@@ -4,13 +4,15 @@
 //!
 //! Every node of the threshold-independent hierarchy stores its value range and per-axis
 //! Lipschitz bounds (issue 5). For a threshold set the [`LeapMap`] (built from those ranges
-//! alone: 0.8 ms for the lobster, 301 x 324 x 56; 53 ms for 512^3) gives each 4^3-cell node its Chebyshev
-//! distance `k` in nodes to the nearest node whose range holds a value of the set. The ray:
+//! alone) marks the 4^3-cell nodes whose range holds a value of the set (*active*), and per
+//! octant of ray direction gives each node its forward Chebyshev distance `k` in nodes to
+//! the nearest active node ahead of it (built on the first ray of that octant). The ray:
 //!
 //! 0. is cut to the padded box of active nodes ([`LeapMap::clip`]): a ray that misses it
 //!    ends before its first sample;
-//! 1. in a node with `k > 0`, leaves the box of nodes within `k - 1` of it, which no
-//!    surface enters (proof in [`super::leap`]), unsampled, in one move;
+//! 1. in a node with forward distance `k > 0` for the ray's octant of direction, leaves the
+//!    forward box of `k` nodes a side from it (the nodes ahead of the ray along every
+//!    axis), which no surface enters (proof in [`super::leap`]), unsampled, in one move;
 //! 2. in an *active* node (`k = 0`), skips a cell whose bit in the node's cell mask is
 //!    clear ([`LeapMap::cell_mask`]: its corner range holds no `T_i`), unsampled;
 //! 3. at a cell that may hold a crossing, takes one directional Lipschitz step from its
@@ -122,6 +124,9 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
     ) {
         let map = &*self.map;
         let shift = map.shift();
+        // The forward distances of this ray's octant (built by the first ray that needs
+        // them): the boxes below reach only ahead of the ray.
+        let fwd = map.forward(ray);
         // Only the part of the ray that meets the box of active nodes can hold a crossing.
         let seg = &map.clip(ray, seg);
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
@@ -143,19 +148,19 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             let h = here.cell;
             if ((cell[0] ^ h[0]) | (cell[1] ^ h[1]) | (cell[2] ^ h[2])) >> shift != 0 {
                 let mut c = w.cell_usize();
-                let mut k = map.get(c);
+                let mut k = fwd[map.node_index(c)];
                 // Leaps follow one another without the same-node test: a leap leaves a
                 // box of whole nodes, so the walker is in another node after each.
                 while k > 0 {
-                    // `leave_box` of `map.empty_box(cell, k)`, the box of nodes within
-                    // `k - 1`, written for that box (bit for bit the same move).
-                    if !w.leave_node_cube(ray, shift, k as i64 - 1) || q.past_end(w.t()) {
+                    // `leave_box` of the forward box of `k` nodes a side, proven empty
+                    // (leap.rs), written for that box (bit for bit the same move).
+                    if !w.leave_forward_box(ray, shift, k as i64) || q.past_end(w.t()) {
                         log.exit(q.end());
                         return;
                     }
                     probe = None;
                     c = w.cell_usize();
-                    k = map.get(c);
+                    k = fwd[map.node_index(c)];
                 }
                 cell = w.cell();
                 here = ActiveNode {

@@ -262,6 +262,28 @@ impl Walker {
         true
     }
 
+    /// Moves to where the ray leaves the *forward* box of `r >= 1` nodes of shift `s` per
+    /// side from the current cell's node `n` (`LeapMap`'s `F_s` leap): per axis the nodes
+    /// `n .. n + r - 1` where the ray's coordinate rises, `n - r + 1 .. n` where it falls
+    /// (and either where it stays), clipped to the grid — exactly [`Walker::leave_box`] of
+    /// the cells `lo = (n << s)`, `hi = ((n + r) << s).min(dims)` (rising; mirrored
+    /// falling).
+    ///
+    /// Why it is [`Walker::leave_node_cube`]`(ray, s, r - 1)`, bit for bit: that move forms
+    /// only the far face along the ray of each axis the ray moves along — `(n + r) << s`
+    /// rising, `(n - r + 1) << s` falling, the forward box's own far faces — and never its
+    /// near faces: a non-exit axis follows the point with `max(old, min(v, hi - 1))`
+    /// (mirrored falling), which equals `leave_box`'s `max(old, clamp(v, lo, hi - 1))` for
+    /// any `lo <= old`, the forward box's `lo = (n << s) <= old` included; an axis the ray
+    /// does not move along keeps its cell in both. So the centred cube of radius `r - 1`
+    /// and the forward box of side `r` give the same move. Tested against `leave_box` of
+    /// the forward box on random rays, cells and sides.
+    #[inline(always)]
+    pub fn leave_forward_box(&mut self, ray: &IndexRay, s: u32, r: i64) -> bool {
+        debug_assert!(r >= 1);
+        self.leave_node_cube(ray, s, r - 1)
+    }
+
     /// Moves to where the ray leaves the box of cells `lo..hi`, which holds the current
     /// cell: the axes whose face is hit step past the box, the others follow the point
     /// (inside the box's extent, never backwards; an axis one cell wide stays). Returns
@@ -407,6 +429,56 @@ mod tests {
                     let n = c[k] >> s;
                     lo[k] = ((n - r) << s).max(0);
                     hi[k] = ((n + r + 1) << s).min(cells[k] as i64);
+                }
+                let mb = b.leave_box(&iray, lo, hi);
+                prop_assert_eq!(ma, mb);
+                prop_assert_eq!(a.cell(), b.cell());
+                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
+                if !ma {
+                    break;
+                }
+                w = a;
+            }
+        }
+
+        /// `leave_forward_box(ray, s, r)` is `leave_box` of the forward box of `r` nodes
+        /// per side (rising axes `n .. n + r - 1`, falling `n - r + 1 .. n`, an axis the
+        /// ray does not move along either way), clipped to the grid: the same cell, the
+        /// same `t` bits, the same refusal, at every step of whole walks.
+        #[test]
+        fn leave_forward_box_is_leave_box(
+            dims in (2usize..19, 2usize..19, 2usize..19),
+            o in (coordinate(), coordinate(), coordinate()),
+            d in (component(), component(), component()),
+            spacing in prop_oneof![Just([1.0, 1.0, 1.0]), Just([0.7, 1.3, 2.0])],
+            start in 0.0f64..1.0,
+            s in 0u32..3,
+            sides in proptest::collection::vec(1i64..5, 32),
+            zero_down in any::<bool>(),
+        ) {
+            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
+            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
+                return Ok(());
+            };
+            let Some(iray) = IndexRay::new(&grid, &ray) else {
+                return Ok(());
+            };
+            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
+            let t = iray.t_min + start * (iray.t_max - iray.t_min);
+            let mut w = Walker::start_at(&iray, t, cells);
+            for &r in &sides {
+                let mut a = w;
+                let mut b = w;
+                let ma = a.leave_forward_box(&iray, s, r);
+                let c = w.cell();
+                let mut lo = [0i64; 3];
+                let mut hi = [0i64; 3];
+                for k in 0..3 {
+                    let n = c[k] >> s;
+                    let falling = iray.d[k] < 0.0 || (iray.d[k] == 0.0 && zero_down);
+                    let (first, last) = if falling { (n - r + 1, n) } else { (n, n + r - 1) };
+                    lo[k] = (first << s).max(0);
+                    hi[k] = ((last + 1) << s).min(cells[k] as i64);
                 }
                 let mb = b.leave_box(&iray, lo, hi);
                 prop_assert_eq!(ma, mb);
