@@ -611,7 +611,8 @@ pub(crate) mod tests {
                     }
                 }, parallel);
                 prop_assert_eq!(ob, want);
-                prop_assert!(o.iter().zip(&occ).all(|(&v, &a)| v == if a { 0 } else { CAP }));
+                let want_o: Vec<u8> = occ.iter().map(|&a| if a { 0 } else { CAP }).collect();
+                prop_assert_eq!(&o, &want_o);
             }
         }
     }

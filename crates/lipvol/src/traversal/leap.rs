@@ -983,7 +983,7 @@ mod tests {
         assert_eq!(map.octant_build_seconds().0, 0);
         let ray = IndexRay::new(
             v.grid(),
-            &crate::ray::Ray::new([-1.0, 20.0, 3.0], [1.0, -0.5, 0.0]).unwrap(),
+            &crate::ray::Ray::new([-1.0, 5.0, 3.0], [1.0, -0.5, 0.0]).unwrap(),
         )
         .unwrap();
         // x moves up, y down, z not at all (taken as +1): octant 0b010.
