@@ -82,8 +82,6 @@ pub struct LeapMap {
     cell_dims: [i64; 3],
     /// `F_s` per octant `o` (bit `a` of `o` set where `s_a = -1`), built on first use.
     octants: [OnceLock<Octant>; 8],
-    /// EXPERIMENT (s8): the centred map, for comparison in one binary.
-    centred_exp: OnceLock<Vec<u8>>,
     /// The box of cells `[lo, hi)` holding every active node, padded by one cell (see
     /// [`LeapMap::clip`]); `None` when no node is active.
     active_box: Option<([i64; 3], [i64; 3])>,
@@ -149,7 +147,6 @@ impl LeapMap {
             dims: hierarchy.levels[0].dims,
             cell_dims: [cd[0] as i64, cd[1] as i64, cd[2] as i64],
             octants: Default::default(),
-            centred_exp: OnceLock::new(),
             active_box,
             masks,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -306,18 +303,6 @@ impl LeapMap {
             dist,
             build_seconds: start.elapsed().as_secs_f64(),
         }
-    }
-
-    /// EXPERIMENT (s8): the centred map `D` from the active bits.
-    #[doc(hidden)]
-    pub fn centred_exp(&self) -> &[u8] {
-        self.centred_exp.get_or_init(|| {
-            let n = self.dims[0] * self.dims[1] * self.dims[2];
-            let a = &self.masks.active;
-            let mut d: Vec<u8> = (0..n).map(|i| if a[i >> 6] >> (i & 63) & 1 == 1 { 0 } else { CAP }).collect();
-            chessboard_transform(&mut d, self.dims);
-            d
-        })
     }
 
     /// Octants whose map has been built, and the seconds their builds took (summed).

@@ -54,55 +54,6 @@ use crate::ray::IndexRay;
 use crate::stats::RayLog;
 use crate::volume::Voxel;
 
-/// EXPERIMENT (s8): counters and the centred/forward switch.
-pub mod s8 {
-    use std::sync::OnceLock;
-    use std::sync::atomic::{AtomicU64, Ordering};
-    pub static C: [AtomicU64; 6] = [const { AtomicU64::new(0) }; 6];
-    static MODE: OnceLock<(bool, bool)> = OnceLock::new();
-    pub fn mode() -> (bool, bool) {
-        *MODE.get_or_init(|| {
-            let g = |k: &str| std::env::var(k).is_ok_and(|v| v == "1");
-            (g("LIPVOL_S8_CENTRED"), g("LIPVOL_S8_STATS"))
-        })
-    }
-    pub struct Guard {
-        pub n: [u64; 6],
-        pub on: bool,
-    }
-    impl Drop for Guard {
-        fn drop(&mut self) {
-            if self.on {
-                for (c, &v) in C.iter().zip(&self.n) {
-                    c.fetch_add(v, Ordering::Relaxed);
-                }
-            }
-        }
-    }
-    pub fn report() {
-        if !mode().1 {
-            return;
-        }
-        let v: Vec<u64> = C.iter().map(|c| c.swap(0, Ordering::Relaxed)).collect();
-        let r = v[0].max(1) as f64;
-        eprintln!(
-            "S8STATS centred={} rays={} leaps={:.3} cleared={:.3} solved={:.3} exits={:.3} total={:.3} per ray",
-            mode().0, v[0], v[1] as f64 / r, v[2] as f64 / r, v[3] as f64 / r, v[4] as f64 / r,
-            (v[1] + v[2] + v[3] + v[4]) as f64 / r
-        );
-    }
-}
-
-impl<T: Voxel> Drop for LipschitzPlus<'_, T> {
-    fn drop(&mut self) {
-        if s8::mode().1 {
-            let (k, t) = self.map.octant_build_seconds();
-            eprintln!("S8OCT octants={k} build_ms={:.3} map_bytes={} octant_bytes={}", 1e3 * t, self.map.memory_bytes(), self.map.octant_bytes());
-        }
-        s8::report();
-    }
-}
-
 pub struct LipschitzPlus<'a, T: Voxel> {
     field: Field<'a, T>,
     /// The finest stored level: its bounds give the Lipschitz steps.
@@ -175,10 +126,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
         let shift = map.shift();
         // The forward distances of this ray's octant (built by the first ray that needs
         // them): the boxes below reach only ahead of the ray.
-        let (centred, stats) = s8::mode();
-        let fwd = if centred { map.centred_exp() } else { map.forward(ray) };
-        let mut g = s8::Guard { n: [0; 6], on: stats };
-        g.n[0] = 1;
+        let fwd = map.forward(ray);
         // Only the part of the ray that meets the box of active nodes can hold a crossing.
         let seg = &map.clip(ray, seg);
         let mut w = Walker::start_at(ray, seg.t0, self.field.cell_dims());
@@ -206,7 +154,6 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                 while k > 0 {
                     // `leave_box` of the forward box of `k` nodes a side, proven empty
                     // (leap.rs), written for that box (bit for bit the same move).
-                    g.n[1] += 1;
                     if !w.leave_forward_box(ray, shift, k as i64) || q.past_end(w.t()) {
                         log.exit(q.end());
                         return;
@@ -224,7 +171,6 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             }
             let moved = if here.mask >> cell_bit(cell) & 1 == 0 {
                 // A cell of an active node whose corner range holds no value of the set.
-                g.n[2] += 1;
                 w.leave_cell(ray)
             } else {
                 // The corners (one field sample at this position), and the value there
@@ -259,10 +205,8 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     debug_assert!(w.t() + safe_step(q.gap(v), bound) <= exit);
                 }
                 if leave {
-                    g.n[4] += 1;
                     w.leave_node(ray, shift)
                 } else {
-                    g.n[3] += 1;
                     if q.solve_cell_in(ray, cell, &corners, range) == Flow::Stop {
                         return;
                     }
