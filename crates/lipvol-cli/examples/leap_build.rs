@@ -1,5 +1,6 @@
 //! Times `lipschitz+`'s per-threshold build: the leap map (the build and, in the same run,
-//! alternating with it, the build it replaced, `LeapMap::build_reference`), the culling
+//! alternating with it, the build it replaced, `LeapMap::build_reference`; then one
+//! octant's forward distances, which the first frame that needs them builds), the culling
 //! boxes, and `Scene::prepare` as a whole (what `build_per_iso_ms` reports), over a slider
 //! drag of COUNT thresholds FROM -> TO, as `lipvol bench --suite interactive` does.
 //!
@@ -92,7 +93,8 @@ fn main() {
         .collect();
     let (mut new_ms, mut ref_ms, mut box_ms) = (Vec::new(), Vec::new(), Vec::new());
     let (mut new_cpu, mut ref_cpu) = (Vec::new(), Vec::new());
-    for &iso in &isos {
+    let (mut oct_ms, mut oct_cpu) = (Vec::new(), Vec::new());
+    for (i, &iso) in isos.iter().enumerate() {
         let set = IsoSet::one(iso);
         // The old build and the new one alternate, so that both see the same load.
         let old = timed(&mut ref_ms, &mut ref_cpu, || {
@@ -102,6 +104,10 @@ fn main() {
             LeapMap::build(&hierarchy, set.clone())
         });
         assert_eq!(map.memory_bytes(), old.memory_bytes());
+        // One octant's forward distances (what the first frame of a view pays per octant
+        // its rays need), a different octant each threshold.
+        let f = timed(&mut oct_ms, &mut oct_cpu, || map.octant(i % 8).len());
+        assert_eq!(f, map.octant_bytes());
         std::hint::black_box((&map, &old));
         let t = Instant::now();
         let boxes = ActiveBoxes::build(&hierarchy, &set);
@@ -138,6 +144,13 @@ fn main() {
         p50(&mut box_ms),
         p50(&mut prep_ms),
         prep_ms[0],
+    );
+    println!(
+        "one octant's forward map (built on first use, in the first frame): p50 (min) {:.2} ({:.2}) ms wall, {:.2} ({:.2}) ms CPU",
+        p50(&mut oct_ms.clone()),
+        oct_ms.iter().copied().fold(f64::INFINITY, f64::min),
+        p50(&mut oct_cpu.clone()),
+        oct_cpu.iter().copied().fold(f64::INFINITY, f64::min),
     );
     println!(
         "CPU ms (all threads) p50 (min): build_reference {rc:.2} ({:.2}), build {nc:.2} ({:.2}), ratio {:.2}",

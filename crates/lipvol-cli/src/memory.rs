@@ -33,8 +33,12 @@ pub struct Memory {
     pub per_threshold_iso: f64,
     pub levoy_occupancy_bytes: u64,
     pub distance_map_bytes: u64,
-    /// `lipschitz+`'s leap map for this iso-value.
+    /// `lipschitz+`'s leap map for this iso-value with one octant's forward distances built
+    /// (a view whose rays all go one way; each further octant its rays need adds
+    /// `leap_octant_bytes`, at most 8 in all).
     pub leap_map_bytes: u64,
+    /// One octant's forward distances: a byte per 4^3-cell node.
+    pub leap_octant_bytes: u64,
     /// The most the scene's cache of leap maps holds (one map, when that is larger).
     pub leap_cache_limit_bytes: u64,
     pub macrocell_bytes: u64,
@@ -61,9 +65,13 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64, max_memory: Option<u64>) -
     let image_bytes = image_part((side, side)).1;
     let samples_bytes = v.byte_size() as u64;
     let hierarchy_bytes = scene.hierarchy().memory_bytes() as u64;
-    let leap = IsoSet::new(&[iso])
-        .map(|isos| LeapMap::build(scene.hierarchy(), isos).memory_bytes())
-        .unwrap_or(0) as u64;
+    let (leap, octant) = IsoSet::new(&[iso])
+        .map(|isos| {
+            let map = LeapMap::build(scene.hierarchy(), isos);
+            (map.memory_bytes() + map.octant_bytes(), map.octant_bytes())
+        })
+        .unwrap_or((0, 0));
+    let (leap, octant) = (leap as u64, octant as u64);
     let default_render_resident_bytes =
         if mapped { 0 } else { samples_bytes } + hierarchy_bytes + leap + image_bytes;
     Memory {
@@ -74,6 +82,7 @@ pub fn measure(scene: &Scene, mapped: bool, iso: f64, max_memory: Option<u64>) -
         levoy_occupancy_bytes: levoy,
         distance_map_bytes: (cells[0] * cells[1] * cells[2]) as u64,
         leap_map_bytes: leap,
+        leap_octant_bytes: octant,
         leap_cache_limit_bytes: ((LEAP_CACHE_SHARE * samples_bytes as f64) as u64).max(leap),
         macrocell_bytes: scene.macrocells().memory_bytes() as u64,
         image_side: side,
@@ -99,9 +108,10 @@ pub fn print(m: &Memory) {
         mib(m.hierarchy_bytes)
     );
     println!(
-        "            per threshold (built for iso {}): lipschitz+ (default) {:.2} MiB leap map (cached up to {:.1} MiB), levoy {:.1} MiB, distance {:.1} MiB; lipschitz, minmax, global, dda: none",
+        "            per threshold (built for iso {}): lipschitz+ (default) {:.2} MiB leap map (one octant of ray directions; {:.2} MiB per further octant; cached up to {:.1} MiB), levoy {:.1} MiB, distance {:.1} MiB; lipschitz, minmax, global, dda: none",
         m.per_threshold_iso,
         mib(m.leap_map_bytes),
+        mib(m.leap_octant_bytes),
         mib(m.leap_cache_limit_bytes),
         mib(m.levoy_occupancy_bytes),
         mib(m.distance_map_bytes)
