@@ -389,11 +389,17 @@ fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
 /// cubes of side `r - 1` at the `m + s.e` — and is the oracle the tests compare with.)
 ///
 /// `occupancy(z, plane)` writes plane `z`: 0 at its active points, [`CAP`] elsewhere.
+/// Every value is exact up to `cap` (the result is `min(F_s, cap)`, `1 <= cap <= CAP`):
+/// the leap map keeps a nibble per node (`cap = 15`), so its rows need only the doubling
+/// steps up to a radius of 15.
 ///
 /// **Separable, as [`transform`].** Write `u_a = s_a (a_a - m_a) >= 0` for an active `a`
 /// of the forward orthant. (1) *Rows:* `D1(x) = min(occ(x), D1(x + s_x) + 1)` is the
 /// distance to the nearest active point ahead in the row (a sequential scan against
-/// `s_x`). (2) *Rows to the plane:* for a point `a` of a row beyond `y` (`u_y >= 1`),
+/// `s_x`; done by doubling steps over the whole row, vectorised: after the steps with
+/// shifts `1, 2, ..., k`, `v[x] = min over 0 <= j <= 2k - 1 of v0[x + j s_x] + j`, since
+/// every such `j` is a sum of distinct shifts, so once `2k - 1 >= cap` (or spans the row)
+/// every `D1 <= cap` is exact and every larger one is above `cap`). (2) *Rows to the plane:* for a point `a` of a row beyond `y` (`u_y >= 1`),
 /// `max(u_x, u_y) = 1 + max(u_x - [u_x >= 1], u_y - 1)`, its forward distance from
 /// `(x + s_x [u_x >= 1], y + s_y)`, whose forward quadrant holds it; and every point of
 /// the quadrants of `(x, y + s_y)` and `(x + s_x, y + s_y)` lies in that of `(x, y)` at a
@@ -403,15 +409,21 @@ fn sweep_planes(d: &mut [u8], dims: [usize; 3]) {
 /// s_z)`, `e_a` in `{0, s_a}`: `F(z) = min(F2(z), 1 + min of those four in F(z + s_z))`, a
 /// pass over the whole plane per plane, sequential against `s_z`. A neighbour off the grid
 /// has no active point ahead (distance `CAP`, which the saturating `+ 1` keeps), so it is
-/// left out; `min(., CAP)` commutes with `min` and with a saturating `+ 1`, so every value
-/// is the distance capped at `CAP`.
+/// left out. Capping: a value whose distance is at most `cap` is formed from terms of which
+/// the least is exact (each of (2) and (3) takes a `min` of exact-or-larger terms, and a
+/// term whose true value is at most `cap` is exact by induction), and one whose distance
+/// is above `cap` stays above it (every stored value is at least its true one, or at
+/// least `cap + 1`); so `min(., cap)` of the result, taken last, is `min(F_s, cap)`. With
+/// `cap = CAP` that is the saturating arithmetic of [`transform`].
 pub(crate) fn forward_transform(
     d: &mut [u8],
     dims: [usize; 3],
     neg: [bool; 3],
     occupancy: impl Fn(usize, &mut [u8]) + Sync,
     parallel: bool,
+    cap: u8,
 ) {
+    debug_assert!(cap >= 1);
     let [nx, ny, nz] = dims;
     let plane = nx * ny;
     debug_assert_eq!(d.len(), plane * nz);
@@ -419,7 +431,7 @@ pub(crate) fn forward_transform(
         return;
     }
     // Steps (1) and (2), independent per plane.
-    let one = |(z, p): (usize, &mut [u8])| {
+    let one = |tmp: &mut Vec<u8>, (z, p): (usize, &mut [u8])| {
         occupancy(z, p);
         let mut any = false;
         for row in p.chunks_mut(nx) {
@@ -428,14 +440,23 @@ pub(crate) fn forward_transform(
                 continue;
             }
             any = true;
-            if neg[0] {
-                for x in 1..nx {
-                    row[x] = row[x].min(row[x - 1].saturating_add(1));
+            let mut k = 1usize;
+            while k < nx && k <= cap as usize {
+                // v[x] = min(v[x], v[x + k s_x] + k), from a copy of the row (so that
+                // the loop is a zip of two slices, vectorised).
+                tmp.clear();
+                tmp.extend_from_slice(row);
+                let add = k.min(CAP as usize) as u8;
+                if neg[0] {
+                    for (v, &a) in row[k..].iter_mut().zip(&tmp[..nx - k]) {
+                        *v = (*v).min(a.saturating_add(add));
+                    }
+                } else {
+                    for (v, &a) in row[..nx - k].iter_mut().zip(&tmp[k..]) {
+                        *v = (*v).min(a.saturating_add(add));
+                    }
                 }
-            } else {
-                for x in (0..nx - 1).rev() {
-                    row[x] = row[x].min(row[x + 1].saturating_add(1));
-                }
+                k *= 2;
             }
         }
         // A plane without an active point stays CAP (no step of (2) can lower it).
@@ -455,9 +476,14 @@ pub(crate) fn forward_transform(
         }
     };
     if parallel {
-        d.par_chunks_mut(plane).enumerate().for_each(one);
+        d.par_chunks_mut(plane)
+            .enumerate()
+            .for_each_init(|| Vec::with_capacity(nx), one);
     } else {
-        d.chunks_mut(plane).enumerate().for_each(one);
+        let mut tmp = Vec::with_capacity(nx);
+        d.chunks_mut(plane)
+            .enumerate()
+            .for_each(|zp| one(&mut tmp, zp));
     }
     // Step (3): plane `z` from the finished plane `z + s_z`.
     let mut rows = vec![CAP; nx];
@@ -486,6 +512,11 @@ pub(crate) fn forward_transform(
         for z in (0..nz.saturating_sub(1)).rev() {
             let (head, tail) = d.split_at_mut((z + 1) * plane);
             step(&tail[..plane], &mut head[z * plane..], &mut rows);
+        }
+    }
+    if cap < CAP {
+        for v in d.iter_mut() {
+            *v = (*v).min(cap);
         }
     }
 }
@@ -677,6 +708,16 @@ pub(crate) mod tests {
 
     /// The forward transform of an occupancy grid from a buffer of garbage.
     pub(crate) fn forward(occ: &[bool], dims: [usize; 3], neg: [bool; 3], parallel: bool) -> Vec<u8> {
+        forward_capped(occ, dims, neg, parallel, CAP)
+    }
+
+    pub(crate) fn forward_capped(
+        occ: &[bool],
+        dims: [usize; 3],
+        neg: [bool; 3],
+        parallel: bool,
+        cap: u8,
+    ) -> Vec<u8> {
         let plane = dims[0] * dims[1];
         let mut d = vec![7u8; occ.len()];
         forward_transform(
@@ -689,6 +730,7 @@ pub(crate) mod tests {
                 }
             },
             parallel,
+            cap,
         );
         d
     }
@@ -715,6 +757,12 @@ pub(crate) mod tests {
                 for (i, (&a, &b)) in f.iter().zip(&centred).enumerate() {
                     prop_assert!(a >= b, "point {}: forward {} < centred {}", i, a, b);
                     prop_assert_eq!(a == 0, b == 0);
+                }
+                // Capped (the leap map's nibbles, and small caps whose doubling stops
+                // short of the row): exactly `min(F, cap)`.
+                for cap in [15u8, 1, 2, 3, 5] {
+                    let want: Vec<u8> = f.iter().map(|&v| v.min(cap)).collect();
+                    prop_assert_eq!(&forward_capped(&occ, dims, neg, o % 2 == 0, cap), &want, "cap {}", cap);
                 }
             }
         }

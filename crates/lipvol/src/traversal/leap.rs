@@ -253,11 +253,19 @@ impl LeapMap {
         (ray.d[0] < 0.0) as usize | ((ray.d[1] < 0.0) as usize) << 1 | ((ray.d[2] < 0.0) as usize) << 2
     }
 
-    /// `F_s` of `ray`'s octant (module docs), indexed by [`LeapMap::node_index`]: 0 at
-    /// the active nodes, else the side in nodes of the forward cube proven empty.
+    /// `min(F_s, 15)` of `ray`'s octant (module docs), packed two nodes a byte; read node
+    /// [`LeapMap::node_index`]'s with [`LeapMap::step`]: 0 at the active nodes, else the
+    /// side in nodes of a forward cube proven empty.
     #[inline]
     pub fn forward(&self, ray: &IndexRay) -> &[u8] {
         self.octant(LeapMap::octant_of(ray))
+    }
+
+    /// Node `i`'s value in a packed octant map ([`LeapMap::forward`]): the low nibble of
+    /// byte `i / 2` for even `i`, the high one for odd.
+    #[inline(always)]
+    pub fn step(packed: &[u8], i: usize) -> u8 {
+        (packed[i >> 1] >> ((i & 1) << 2)) & 0x0f
     }
 
     /// `F_s` of octant `o` (bit `a` set where `s_a = -1`), built on the first call.
@@ -275,30 +283,36 @@ impl LeapMap {
         &cell.get_or_init(|| built).dist
     }
 
-    /// [`chessboard::forward_transform`] of the active bits for octant `o`.
+    /// [`chessboard::forward_transform`] of the active bits for octant `o`, capped at
+    /// [`OCTANT_CAP`] and packed two nodes a byte.
     fn build_octant(&self, o: usize) -> Octant {
         let start = Instant::now();
         let plane = self.dims[0] * self.dims[1];
         let n = plane * self.dims[2];
         let active = &self.masks.active;
-        let mut dist = vec![0u8; n];
+        let parallel = n >= chessboard::PARALLEL_POINTS;
+        let mut full = vec![0u8; n];
         chessboard::forward_transform(
-            &mut dist,
+            &mut full,
             self.dims,
             [o & 1 != 0, o & 2 != 0, o & 4 != 0],
-            |z, out| {
-                let base = z * plane;
-                for (j, v) in out.iter_mut().enumerate() {
-                    let i = base + j;
-                    *v = if active[i >> 6] >> (i & 63) & 1 == 1 {
-                        0
-                    } else {
-                        CAP
-                    };
-                }
-            },
-            n >= chessboard::PARALLEL_POINTS,
+            |z, out| expand_bits(active, z * plane, out),
+            parallel,
+            OCTANT_CAP,
         );
+        let mut dist = vec![0u8; n.div_ceil(2)];
+        let pack = |(d, f): (&mut [u8], &[u8])| {
+            for (b, pair) in d.iter_mut().zip(f.chunks(2)) {
+                *b = pair[0] | pair.get(1).map_or(0, |&h| h << 4);
+            }
+        };
+        if parallel {
+            dist.par_chunks_mut(1 << 14)
+                .zip(full.par_chunks(1 << 15))
+                .for_each(pack);
+        } else {
+            pack((&mut dist, &full));
+        }
         Octant {
             dist,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -313,9 +327,9 @@ impl LeapMap {
             .fold((0, 0.0), |(k, t), o| (k + 1, t + o.build_seconds))
     }
 
-    /// Bytes one octant's map takes once built (one per node).
+    /// Bytes one octant's map takes once built (a nibble per node).
     pub fn octant_bytes(&self) -> usize {
-        self.dims[0] * self.dims[1] * self.dims[2]
+        (self.dims[0] * self.dims[1] * self.dims[2]).div_ceil(2)
     }
 
     /// The cells of the active node holding cell `c` whose corner range holds a value of
@@ -471,6 +485,52 @@ fn zero_bits(c: &[u8]) -> u64 {
         m |= bits(u64::from_le_bytes(b)) << (8 * k);
     }
     m
+}
+
+/// The largest forward distance an octant's map stores (a nibble per node). A leap over
+/// `min(F_s, 15)` nodes a side leaves a part of the forward box proven empty that holds
+/// the walker's cell, so it is as exact as the whole box; it is shorter only where
+/// `F_s > 15` (60 cells a side ahead of the ray).
+pub const OCTANT_CAP: u8 = 15;
+
+/// `out[j] = 0` where bit `base + j` of `bits` is set, [`CAP`] where it is clear: eight
+/// bytes at a time from a table of the 256 byte patterns (an unaligned head and tail bit
+/// by bit).
+fn expand_bits(bits: &[u64], base: usize, out: &mut [u8]) {
+    const TABLE: [u64; 256] = {
+        let mut t = [0u64; 256];
+        let mut b = 0;
+        while b < 256 {
+            let mut k = 0;
+            while k < 8 {
+                if b >> k & 1 == 0 {
+                    t[b] |= 0xff << (8 * k);
+                }
+                k += 1;
+            }
+            b += 1;
+        }
+        t
+    };
+    let bit = |i: usize| bits[i >> 6] >> (i & 63) & 1 == 1;
+    let len = out.len();
+    let head = ((8 - base % 8) % 8).min(len);
+    let (h, rest) = out.split_at_mut(head);
+    for (j, v) in h.iter_mut().enumerate() {
+        *v = if bit(base + j) { 0 } else { CAP };
+    }
+    let start = base + head;
+    let mut chunks = rest.chunks_exact_mut(8);
+    for (k, c) in (&mut chunks).enumerate() {
+        let i = start + 8 * k;
+        let byte = (bits[i >> 6] >> (i & 63)) & 0xff;
+        c.copy_from_slice(&TABLE[byte as usize].to_le_bytes());
+    }
+    let tail = chunks.into_remainder();
+    let t0 = base + len - tail.len();
+    for (j, v) in tail.iter_mut().enumerate() {
+        *v = if bit(t0 + j) { 0 } else { CAP };
+    }
 }
 
 /// "Not computed yet" in [`CellMasks`].
@@ -677,6 +737,11 @@ mod tests {
 
     use proptest::prelude::*;
 
+    /// A packed octant map's values, one per node.
+    fn unpack(packed: &[u8], n: usize) -> Vec<u8> {
+        (0..n).map(|i| LeapMap::step(packed, i)).collect()
+    }
+
     /// The old build's input: 0 at the active nodes, CAP elsewhere.
     fn old_input(occ: &[bool]) -> Vec<u8> {
         occ.iter().map(|&o| if o { 0 } else { CAP }).collect()
@@ -765,7 +830,11 @@ mod tests {
                 let bare = a.memory_bytes();
                 for o in 0..8 {
                     let neg = [o & 1 != 0, o & 2 != 0, o & 4 != 0];
-                    prop_assert_eq!(a.octant(o), &forward_brute_force(&occ, level.dims, neg)[..]);
+                    let want: Vec<u8> = forward_brute_force(&occ, level.dims, neg)
+                        .iter()
+                        .map(|&v| v.min(OCTANT_CAP))
+                        .collect();
+                    prop_assert_eq!(unpack(a.octant(o), occ.len()), want);
                     prop_assert_eq!(a.memory_bytes(), bare + (o + 1) * a.octant_bytes());
                 }
                 prop_assert_eq!(a.octant_build_seconds().0, 8);
@@ -782,6 +851,23 @@ mod tests {
     }
 
     proptest! {
+        /// The table expansion of the active bits against the bit-by-bit one, at every
+        /// alignment and length.
+        #[test]
+        fn expand_bits_is_bit_by_bit(
+            bits in prop::collection::vec(any::<u64>(), 1..5),
+            base in 0usize..64,
+            len in 0usize..190,
+        ) {
+            let len = len.min(64 * bits.len() - base);
+            let mut out = vec![7u8; len];
+            expand_bits(&bits, base, &mut out);
+            for (j, &v) in out.iter().enumerate() {
+                let i = base + j;
+                prop_assert_eq!(v, if bits[i >> 6] >> (i & 63) & 1 == 1 { 0 } else { CAP });
+            }
+        }
+
         /// The bit trick against the obvious loop.
         #[test]
         fn zero_bits_marks_the_zero_bytes(
@@ -845,10 +931,10 @@ mod tests {
                                 })
                                 .min()
                                 .unwrap_or(255)
-                                .min(255);
-                            let got = map.octant(o)[map.node_index(cell)];
+                                .min(OCTANT_CAP as i64);
+                            let got = LeapMap::step(map.octant(o), map.node_index(cell));
                             assert_eq!(got as i64, fwd, "iso {iso} octant {o} node {x},{y},{z}");
-                            assert!(got as usize >= want, "iso {iso} octant {o}: F < D");
+                            assert!(got as usize >= want.min(15), "iso {iso} octant {o}: F < D");
                         }
                     }
                 }
@@ -988,8 +1074,9 @@ mod tests {
         .unwrap();
         // x moves up, y down, z not at all (taken as +1): octant 0b010.
         assert_eq!(LeapMap::octant_of(&ray), 2);
-        assert!(map.forward(&ray).iter().all(|&d| d == CAP));
-        assert_eq!(map.octant_bytes(), 3 * 2 * 8);
+        let n = 3 * 2 * 8;
+        assert!(unpack(map.forward(&ray), n).iter().all(|&d| d == OCTANT_CAP));
+        assert_eq!(map.octant_bytes(), n / 2);
         assert_eq!(map.memory_bytes(), bare + map.octant_bytes());
         assert_eq!(map.octant_build_seconds().0, 1);
         // The same octant again: nothing new.

@@ -148,7 +148,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             let h = here.cell;
             if ((cell[0] ^ h[0]) | (cell[1] ^ h[1]) | (cell[2] ^ h[2])) >> shift != 0 {
                 let mut c = w.cell_usize();
-                let mut k = fwd[map.node_index(c)];
+                let mut k = LeapMap::step(fwd, map.node_index(c));
                 // Leaps follow one another without the same-node test: a leap leaves a
                 // box of whole nodes, so the walker is in another node after each.
                 while k > 0 {
@@ -160,7 +160,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     }
                     probe = None;
                     c = w.cell_usize();
-                    k = fwd[map.node_index(c)];
+                    k = LeapMap::step(fwd, map.node_index(c));
                 }
                 cell = w.cell();
                 here = ActiveNode {
