@@ -5,8 +5,9 @@
 //! - hierarchy: the stored levels' bytes (threshold-independent, built once or loaded);
 //! - per-threshold structures, measured by building them for one iso-value: `levoy`'s
 //!   occupancy pyramid (bits per node per level), `distance`'s map (one byte per cell),
-//!   the default `lipschitz+`'s leap map (one byte per 4^3-cell node, plus 8 bytes per
-//!   active node for its cell mask; the scene caches the newest maps up to
+//!   the default `lipschitz+`'s leap map (a nibble per 4^3-cell node for each octant of
+//!   ray directions a view needs, counted here for one, plus 8 bytes per active node for
+//!   its cell mask and a bit per node; the scene caches the newest maps up to
 //!   `lipvol::scene::LEAP_CACHE_SHARE` of the volume's bytes); `lipschitz`, `minmax`,
 //!   `global` and `dda` build none;
 //!   `macrocell`'s block ranges are threshold-independent but built on first use;
@@ -37,7 +38,7 @@ pub struct Memory {
     /// (a view whose rays all go one way; each further octant its rays need adds
     /// `leap_octant_bytes`, at most 8 in all).
     pub leap_map_bytes: u64,
-    /// One octant's forward distances: a byte per 4^3-cell node.
+    /// One octant's forward distances: a nibble per 4^3-cell node.
     pub leap_octant_bytes: u64,
     /// The most the scene's cache of leap maps holds (one map, when that is larger).
     pub leap_cache_limit_bytes: u64,

@@ -50,7 +50,9 @@ pub struct Scene {
 }
 
 /// The share of the volume's bytes the cached leap maps may hold (one map is always kept):
-/// a map takes 1/64 byte per cell, so 5% holds three maps of a `u8` volume, twelve of `f32`.
+/// a map takes 1/128 byte per cell for each octant of ray directions built (1-2 for most
+/// views) plus its cell masks (8 bytes per active node), so 5% holds two or three maps of a
+/// `u8` volume viewed from one side.
 pub const LEAP_CACHE_SHARE: f64 = 0.05;
 
 impl Scene {

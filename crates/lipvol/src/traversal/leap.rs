@@ -33,12 +33,15 @@
 //!          (per axis) is inactive                    (0 when m is active; capped at 255)
 //! ```
 //!
-//! ([`super::chessboard::forward_transform`], with its proof), and the walk leaves that
-//! forward box of nodes in one move ([`super::Walker::leave_forward_box`]). It is never
-//! shorter than the centred leap: the cube of nodes within `D(m) - 1` of `m` holds the
+//! ([`super::chessboard::forward_transform`], with its proof), capped at
+//! [`OCTANT_CAP`] = 15 and stored as a nibble per node, and the walk leaves that forward
+//! box of nodes in one move ([`super::Walker::leave_forward_box`]). The forward box holds
+//! the walker's cell (its near faces are the faces of `m`) and lies inside the cube of
+//! inactive nodes, so the argument above applies to it unchanged; so does it to the box
+//! of side `min(F_s, 15)`, a part of it holding the same cell. It is never shorter than
+//! the centred leap below the cap: the cube of nodes within `D(m) - 1` of `m` holds the
 //! forward cube of side `D(m)`, so `F_s(m) >= D(m)` (and `F_s(m) = 0` exactly where
-//! `D(m) = 0`); tested. The forward box also holds the walker's cell (its near faces are
-//! the faces of `m`), so the argument above applies to it unchanged.
+//! `D(m) = 0`); tested, and `min(F_s, 15) >= min(D, 15)`.
 //!
 //! An octant's map is built the first time a ray of that octant asks for it
 //! ([`LeapMap::forward`]): a view needs 1-2 octants (at most 4 for an orbit camera outside
@@ -50,8 +53,8 @@
 //! [`super::chessboard`] (shared with `distance`) — one parallel pass over the planes of
 //! node ranges (the range test, in integer codes, and the exact 2-D distance inside each
 //! plane) and one sweep each way over the planes, each step of it a vectorisable pass
-//! over a whole plane — of which only the active bits are kept; then one byte per node
-//! (1/64 byte per cell, 1.6% of a `u8` volume) for each octant built, in its first frame.
+//! over a whole plane — of which only the active bits are kept; then half a byte per node
+//! (1/128 byte per cell, 0.8% of a `u8` volume) for each octant built, in its first frame.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -70,7 +73,7 @@ use crate::ray::IndexRay;
 use crate::volume::Voxel;
 
 /// The active finest-level nodes of a threshold set, and per octant of ray direction the
-/// forward distances to them (one byte per node, x fastest, built on first use).
+/// forward distances to them (a nibble per node, x fastest, built on first use).
 #[derive(Clone, Debug)]
 pub struct LeapMap {
     pub isos: IsoSet,
@@ -80,7 +83,8 @@ pub struct LeapMap {
     dims: [usize; 3],
     /// Cells per axis (the box a leap is clipped to).
     cell_dims: [i64; 3],
-    /// `F_s` per octant `o` (bit `a` of `o` set where `s_a = -1`), built on first use.
+    /// `min(F_s, 15)` per octant `o` (bit `a` of `o` set where `s_a = -1`), two nodes a
+    /// byte, built on first use.
     octants: [OnceLock<Octant>; 8],
     /// The box of cells `[lo, hi)` holding every active node, padded by one cell (see
     /// [`LeapMap::clip`]); `None` when no node is active.
@@ -268,7 +272,8 @@ impl LeapMap {
         (packed[i >> 1] >> ((i & 1) << 2)) & 0x0f
     }
 
-    /// `F_s` of octant `o` (bit `a` set where `s_a = -1`), built on the first call.
+    /// `min(F_s, 15)` of octant `o` (bit `a` set where `s_a = -1`), packed as in
+    /// [`LeapMap::forward`], built on the first call.
     ///
     /// Built without holding a lock (two threads that both find it missing both build it;
     /// the bytes are the same, the first stored is kept): a build may run on the thread
@@ -819,7 +824,7 @@ mod tests {
                 prop_assert_eq!(a.masks.masks.len(), b.masks.masks.len());
                 prop_assert_eq!(a.memory_bytes(), b.memory_bytes());
                 // Every octant's map is the forward distance of the finest level's active
-                // nodes by its definition, and the map grows by one byte per node each.
+                // nodes by its definition (capped), and the map grows by a nibble per node each.
                 let level = &h.levels[0];
                 let occ: Vec<bool> = (0..level.len())
                     .map(|i| {
