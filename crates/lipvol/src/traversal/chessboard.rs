@@ -490,7 +490,11 @@ pub(crate) fn forward_transform(
     let step = |src: &[u8], cur: &mut [u8], rows: &mut [u8]| {
         for y in 0..ny {
             let a = &src[y * nx..(y + 1) * nx];
-            let next = if neg[1] { y.checked_sub(1) } else { Some(y + 1).filter(|&v| v < ny) };
+            let next = if neg[1] {
+                y.checked_sub(1)
+            } else {
+                Some(y + 1).filter(|&v| v < ny)
+            };
             match next {
                 Some(yn) => {
                     let b = &src[yn * nx..(yn + 1) * nx];
@@ -652,11 +656,19 @@ pub(crate) mod tests {
     /// cube `[m, m + s (r - 1)]` (per axis, clipped to the grid) holds no active point,
     /// found by growing `r` one step at a time (capped at 255; once the cube reaches the
     /// grid's faces on every axis it cannot take in more points). Slow: small grids only.
-    pub(crate) fn forward_cube_brute_force(occ: &[bool], dims: [usize; 3], neg: [bool; 3]) -> Vec<u8> {
+    pub(crate) fn forward_cube_brute_force(
+        occ: &[bool],
+        dims: [usize; 3],
+        neg: [bool; 3],
+    ) -> Vec<u8> {
         let idx = |c: [usize; 3]| c[0] + dims[0] * (c[1] + dims[1] * c[2]);
         (0..occ.len())
             .map(|i| {
-                let m = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+                let m = [
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                ];
                 let mut r = 0usize;
                 // Does the cube of side r + 1 hold an active point?
                 'grow: while r < 255 {
@@ -676,7 +688,13 @@ pub(crate) mod tests {
                             }
                         }
                     }
-                    let whole = (0..3).all(|a| if neg[a] { m[a] <= r } else { m[a] + r >= dims[a] - 1 });
+                    let whole = (0..3).all(|a| {
+                        if neg[a] {
+                            m[a] <= r
+                        } else {
+                            m[a] + r >= dims[a] - 1
+                        }
+                    });
                     r = if whole { 255 } else { r + 1 };
                 }
                 r as u8
@@ -687,7 +705,13 @@ pub(crate) mod tests {
     /// The same as the nearest active point of the forward orthant (`F_s`'s first form):
     /// `min max_a s_a (a_a - m_a)` over the active `a` with every term `>= 0`.
     pub(crate) fn forward_brute_force(occ: &[bool], dims: [usize; 3], neg: [bool; 3]) -> Vec<u8> {
-        let at = |i: usize| [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
+        let at = |i: usize| {
+            [
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            ]
+        };
         let active: Vec<[usize; 3]> = (0..occ.len()).filter(|&i| occ[i]).map(at).collect();
         (0..occ.len())
             .map(|i| {
@@ -696,7 +720,13 @@ pub(crate) mod tests {
                     .iter()
                     .filter_map(|q| {
                         (0..3)
-                            .map(|a| if neg[a] { m[a].checked_sub(q[a]) } else { q[a].checked_sub(m[a]) })
+                            .map(|a| {
+                                if neg[a] {
+                                    m[a].checked_sub(q[a])
+                                } else {
+                                    q[a].checked_sub(m[a])
+                                }
+                            })
                             .try_fold(0usize, |acc, u| u.map(|u| acc.max(u)))
                     })
                     .min()
@@ -707,7 +737,12 @@ pub(crate) mod tests {
     }
 
     /// The forward transform of an occupancy grid from a buffer of garbage.
-    pub(crate) fn forward(occ: &[bool], dims: [usize; 3], neg: [bool; 3], parallel: bool) -> Vec<u8> {
+    pub(crate) fn forward(
+        occ: &[bool],
+        dims: [usize; 3],
+        neg: [bool; 3],
+        parallel: bool,
+    ) -> Vec<u8> {
         forward_capped(occ, dims, neg, parallel, CAP)
     }
 
@@ -784,7 +819,11 @@ pub(crate) mod tests {
             // The recurrence, visiting points against the direction on every axis.
             let mut g = vec![0u8; n];
             let order = |a: usize| -> Vec<usize> {
-                if neg[a] { (0..dims[a]).collect() } else { (0..dims[a]).rev().collect() }
+                if neg[a] {
+                    (0..dims[a]).collect()
+                } else {
+                    (0..dims[a]).rev().collect()
+                }
             };
             for &z in &order(2) {
                 for &y in &order(1) {
@@ -800,7 +839,11 @@ pub(crate) mod tests {
                             let mut inside = true;
                             for a in 0..3 {
                                 let step = (e >> a) & 1;
-                                let v = if neg[a] { c[a].checked_sub(step) } else { Some(c[a] + step) };
+                                let v = if neg[a] {
+                                    c[a].checked_sub(step)
+                                } else {
+                                    Some(c[a] + step)
+                                };
                                 match v.filter(|&v| v < dims[a]) {
                                     Some(v) => q[a] = v,
                                     None => inside = false,
@@ -815,7 +858,10 @@ pub(crate) mod tests {
                 }
             }
             assert_eq!(f, g, "octant {neg:?}");
-            assert!(f.contains(&255) && f.iter().any(|&v| v > 200 && v < 255), "octant {neg:?}");
+            assert!(
+                f.contains(&255) && f.iter().any(|&v| v > 200 && v < 255),
+                "octant {neg:?}"
+            );
         }
     }
 

@@ -254,7 +254,9 @@ impl LeapMap {
     /// takes `+1`).
     #[inline(always)]
     pub fn octant_of(ray: &IndexRay) -> usize {
-        (ray.d[0] < 0.0) as usize | ((ray.d[1] < 0.0) as usize) << 1 | ((ray.d[2] < 0.0) as usize) << 2
+        (ray.d[0] < 0.0) as usize
+            | ((ray.d[1] < 0.0) as usize) << 1
+            | ((ray.d[2] < 0.0) as usize) << 2
     }
 
     /// `min(F_s, 15)` of `ray`'s octant (module docs), packed two nodes a byte; read node
@@ -1080,7 +1082,11 @@ mod tests {
         // x moves up, y down, z not at all (taken as +1): octant 0b010.
         assert_eq!(LeapMap::octant_of(&ray), 2);
         let n = 3 * 2 * 8;
-        assert!(unpack(map.forward(&ray), n).iter().all(|&d| d == OCTANT_CAP));
+        assert!(
+            unpack(map.forward(&ray), n)
+                .iter()
+                .all(|&d| d == OCTANT_CAP)
+        );
         assert_eq!(map.octant_bytes(), n / 2);
         assert_eq!(map.memory_bytes(), bare + map.octant_bytes());
         assert_eq!(map.octant_build_seconds().0, 1);
