@@ -159,7 +159,8 @@ pub fn image_part((width, height): (usize, usize)) -> (&'static str, u64) {
 /// The per-threshold structures a preparation holds, named for [`OverBudget::describe`].
 fn prepared_parts(scene: &Scene, prepared: &Prepared<'_>) -> Option<(&'static str, u64)> {
     let (name, bytes) = match prepared.method {
-        Method::LipschitzPlus => ("leap maps", scene.leap_cache_usage().1),
+        // With the newest map's reserved octants, built by the rays that follow.
+        Method::LipschitzPlus => ("leap maps", scene.leap_cache_counted_bytes()),
         Method::Distance => ("distance map", prepared.held_bytes()),
         Method::Levoy => ("occupancy bits", prepared.held_bytes()),
         _ => return None,

@@ -123,6 +123,13 @@ impl Scene {
         self.leap_maps.usage()
     }
 
+    /// The bytes the cache of leap maps counts against its budget: its usage, with the
+    /// newest map's reserved octants ([`crate::traversal::leap::RESERVED_OCTANTS`]) that
+    /// its frames build (a memory budget checks these before any ray is cast).
+    pub fn leap_cache_counted_bytes(&self) -> usize {
+        self.leap_maps.counted_bytes()
+    }
+
     /// Build time of the macrocell grid, or `None` while it has not been built. It is
     /// threshold-independent, like [`Hierarchy::build_seconds`], so it is not part of any
     /// [`Prepared::build_seconds`].

@@ -679,6 +679,10 @@ fn padded_cells(b: ActiveBox, shift: u32, cell_dims: [usize; 3]) -> ([i64; 3], [
     (l, h)
 }
 
+/// Octants the cache reserves room for in its newest map: a view's rays take 1-2 (2 in
+/// every view of the bench's orbit), an orbit camera outside the volume at most 4.
+pub const RESERVED_OCTANTS: usize = 2;
+
 /// The leap maps of the iso-sets used last, kept by a scene so that returning to a
 /// threshold (a slider dragged back, the next frame of an orbit) rebuilds nothing. The
 /// bytes held are bounded: at most `budget_bytes` of maps (but always the newest one),
@@ -699,12 +703,20 @@ impl LeapCache {
     }
 
     /// The map of `isos`: the cached one, or one built now (and cached).
+    ///
+    /// A map grows after it is cached (each octant its rays first need), so the budget is
+    /// enforced on every call, hit or miss, with the newest map counted at no less than
+    /// [`RESERVED_OCTANTS`] octants ([`LeapCache::counted`]): the older maps are dropped
+    /// before the frame that builds the newest one's octants, not after it. Only a view
+    /// needing more octants than that can take the cache past its budget, by the extra
+    /// octants of the newest map, until the next call.
     pub fn get_or_build(&self, hierarchy: &Hierarchy, isos: &IsoSet) -> Arc<LeapMap> {
         {
             let mut maps = self.lock();
             if let Some(i) = maps.iter().position(|m| &m.isos == isos) {
                 let m = maps.remove(i);
                 maps.push(m.clone());
+                self.trim(&mut maps);
                 return m;
             }
         }
@@ -715,12 +727,39 @@ impl LeapCache {
         if !maps.iter().any(|m| &m.isos == isos) {
             maps.push(map.clone());
         }
-        while maps.len() > 1
-            && maps.iter().map(|m| m.memory_bytes()).sum::<usize>() > self.budget_bytes
-        {
+        self.trim(&mut maps);
+        map
+    }
+
+    /// Drops the least recently used maps while the bytes counted exceed the budget
+    /// (never the newest).
+    fn trim(&self, maps: &mut Vec<Arc<LeapMap>>) {
+        while maps.len() > 1 && LeapCache::counted(maps) > self.budget_bytes {
             maps.remove(0);
         }
-        map
+    }
+
+    /// The bytes the budget counts: every map as held now, the newest (last) at least as
+    /// it will be with [`RESERVED_OCTANTS`] octants built.
+    fn counted(maps: &[Arc<LeapMap>]) -> usize {
+        let n = maps.len();
+        maps.iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let now = m.memory_bytes();
+                if i + 1 == n {
+                    now.max(m.masks.memory_bytes() + RESERVED_OCTANTS * m.octant_bytes())
+                } else {
+                    now
+                }
+            })
+            .sum()
+    }
+
+    /// The bytes the budget counts now: [`LeapCache::usage`]'s, with the newest map's
+    /// reserved octants (what its frames will hold once they have built them).
+    pub fn counted_bytes(&self) -> usize {
+        LeapCache::counted(&self.lock())
     }
 
     /// Maps held now, and their bytes.
@@ -959,9 +998,12 @@ mod tests {
         let h = Hierarchy::build(&Field::new(&v));
         let size = |t: f64| LeapMap::build(&h, IsoSet::one(t)).memory_bytes();
         let (s10, s20, s30) = (size(10.0), size(20.0), size(30.0));
-        // Room for the two newest maps, not for all three.
-        let cache = LeapCache::new(s20 + s30);
-        assert!(s10 + s20 + s30 > s20 + s30);
+        let oct = LeapMap::build(&h, IsoSet::one(10.0)).octant_bytes();
+        let reserve = RESERVED_OCTANTS * oct;
+        // Room for the two newest maps (the newest with its reserved octants), not for
+        // all three.
+        let cache = LeapCache::new(s20 + s30 + reserve);
+        assert!(s10 + s20 + s30 > s20 + s30 + reserve);
         let a = cache.get_or_build(&h, &IsoSet::one(10.0));
         let b = cache.get_or_build(&h, &IsoSet::one(10.0));
         assert!(Arc::ptr_eq(&a, &b));
@@ -971,6 +1013,17 @@ mod tests {
         // 10 was the least recently used: dropped, so asking again builds a new map.
         let c = cache.get_or_build(&h, &IsoSet::one(10.0));
         assert!(!Arc::ptr_eq(&a, &c));
+        // Octants built after caching count at the next call, a hit included: with the
+        // newest map's octants built, the older map no longer fits and is dropped.
+        let cache = LeapCache::new(s20 + s30 + reserve);
+        cache.get_or_build(&h, &IsoSet::one(20.0));
+        let m30 = cache.get_or_build(&h, &IsoSet::one(30.0));
+        assert_eq!(cache.usage().0, 2);
+        for o in 0..4 {
+            m30.octant(o);
+        }
+        cache.get_or_build(&h, &IsoSet::one(30.0));
+        assert_eq!(cache.usage(), (1, s30 + 4 * oct));
         // A budget below one map still keeps the newest.
         let tiny = LeapCache::new(0);
         tiny.get_or_build(&h, &IsoSet::one(10.0));
