@@ -24,7 +24,7 @@
 //! | [`dda`] | nothing (every cell in order; the exact reference) | none | yes |
 //! | [`global`] | one global Lipschitz bound (paper section 4.1) | none | yes |
 //! | [`lipschitz`] | the Lipschitz octree, isotropic bounds (paper Fig. 5, NOTES.md section 5) | none | yes |
-//! | `lipschitz+` ([`lipschitz_plus`]) | the same octree's finest nodes: leaps of a per-threshold Chebyshev distance between 4^3-cell nodes ([`leap`]), directional Lipschitz steps in the nodes that may hold the surface, exact cells | the leap map, from the node ranges (1/64 of the cells), cached per threshold | yes |
+//! | `lipschitz+` ([`lipschitz_plus`]) | the same octree's finest nodes: leaps over forward boxes of a per-threshold, per-octant Chebyshev distance between 4^3-cell nodes ([`leap`]), directional Lipschitz steps in the nodes that may hold the surface, exact cells | the leap map, from the node ranges (1/64 of the cells), cached per threshold | yes |
 //! | [`march`] | nothing: uniform samples every `step` cells, cells solved exactly only between samples on opposite sides (the paper's ray-marching baseline) | none | no |
 //! | [`minmax`] | the same octree's value ranges only: min-max octree, top-down hierarchical DDA (Wilhelms & Van Gelder 1992; paper section 2.1.2) | none | yes |
 //! | [`levoy`] | a binary pyramid of occupied cells (Levoy 1990; paper section 2.1.1) | the occupancy pyramid | yes |
