@@ -282,7 +282,9 @@ pub struct Record {
     pub threads: usize,
     /// Threshold-independent preprocessing this method needs (hierarchy, macrocells).
     pub build_once_ms: f64,
-    /// Per-threshold preprocessing (Levoy's pyramid, the distance map).
+    /// Per-threshold preprocessing (Levoy's pyramid, the distance map, the leap map and
+    /// the forward distances of the octants the view's rays need, which its first frame
+    /// builds before any ray: `Frame::view_build_seconds`).
     pub build_per_iso_ms: f64,
     /// Median render time.
     pub render_ms: f64,
@@ -636,11 +638,14 @@ fn bench_look(
     // during the run falls on every method alike.
     let mut times = vec![Vec::with_capacity(a.repeat); variants.len()];
     let mut frames: Vec<Option<Frame>> = vec![None; variants.len()];
+    // Per-threshold work a view leaves to its first frame (`Frame::view_build_seconds`).
+    let mut view_build = vec![0.0; variants.len()];
     for _ in 0..a.repeat {
         for (i, p) in prepared.iter().enumerate() {
             let f = render::render_look(p, camera, width, height, &look, &variants[i].control())
                 .map_err(|e| CliError::core(&case.name, e))?;
             times[i].push(1e3 * f.render_seconds);
+            view_build[i] += f.view_build_seconds;
             frames[i] = Some(f);
         }
     }
@@ -686,10 +691,10 @@ fn bench_look(
             height,
             threads: rayon::current_num_threads(),
             build_once_ms: build_once_ms(method, scene),
-            build_per_iso_ms: 1e3 * prepared.build_seconds,
+            build_per_iso_ms: 1e3 * (prepared.build_seconds + view_build[i]),
             render_ms: median(times),
             render_ms_all: times.clone(),
-            first_image_ms: 1e3 * prepared.build_seconds + times[0],
+            first_image_ms: 1e3 * (prepared.build_seconds + view_build[i]) + times[0],
             rays: st.rays,
             hit_rays: st.hit_rays,
             samples_per_ray_hit: st.samples_per_ray_hit(),

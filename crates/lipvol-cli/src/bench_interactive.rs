@@ -51,7 +51,9 @@ pub struct FrameRecord {
     pub width: usize,
     pub height: usize,
     pub threads: usize,
-    /// The per-threshold build inside `prepare` (leap map, distance map, ...).
+    /// The per-threshold build: inside `prepare` (leap map, distance map, ...) and what the
+    /// frame builds for its view before its rays (`Frame::view_build_seconds`: the forward
+    /// distances of its rays' octants).
     pub build_per_iso_ms: f64,
     pub render_ms: f64,
     /// Wall clock of prepare + render: the wait for this frame after its threshold
@@ -170,7 +172,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                     width,
                     height,
                     threads: rayon::current_num_threads(),
-                    build_per_iso_ms: 1e3 * prepared.build_seconds,
+                    build_per_iso_ms: 1e3 * (prepared.build_seconds + f.view_build_seconds),
                     render_ms: 1e3 * f.render_seconds,
                     frame_ms,
                     pixels_differing_from_dda: differing_pixels(&f, &reference, tolerance),

@@ -188,6 +188,8 @@ pub struct RenderRecord {
     pub height: usize,
     pub threads: usize,
     pub build_once_ms: f64,
+    /// `prepare`'s per-threshold build and what the frame built for its view before its
+    /// rays (`Frame::view_build_seconds`).
     pub build_per_iso_ms: f64,
     pub render_ms: f64,
     /// The resolved camera, as the options that repeat it.
@@ -298,7 +300,7 @@ pub fn run(a: RenderArgs) -> Result<(), CliError> {
         height,
         threads: rayon::current_num_threads(),
         build_once_ms: 1e3 * build_once,
-        build_per_iso_ms: 1e3 * prepared.build_seconds,
+        build_per_iso_ms: 1e3 * (prepared.build_seconds + frame.view_build_seconds),
         render_ms: 1e3 * frame.render_seconds,
         camera: view.repeat_options(),
         stats: frame.stats.summary(),

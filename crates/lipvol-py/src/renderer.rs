@@ -384,7 +384,8 @@ impl PyRenderer {
                             ..Control::default()
                         },
                     )?;
-                    Ok(Ok((frame, prepared.build_seconds, start, Instant::now())))
+                    let per_iso = prepared.build_seconds + frame.view_build_seconds;
+                    Ok(Ok((frame, per_iso, start, Instant::now())))
                 })
             },
             core_err,

@@ -119,7 +119,7 @@ pub fn render_request(
             width: w,
             height: h,
             render_ms: 1e3 * frame.render_seconds,
-            prepare_ms,
+            prepare_ms: prepare_ms + 1e3 * frame.view_build_seconds,
             encode_ms: 0.0,
             method: o.method.name(),
             iso: req.iso,

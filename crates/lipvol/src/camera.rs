@@ -7,7 +7,7 @@
 //! that is `height` world units tall.
 
 use crate::error::{Error, Result};
-use crate::ray::Ray;
+use crate::ray::{IndexRay, Ray};
 use crate::volume::Grid;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -265,6 +265,38 @@ impl Camera {
 }
 
 impl Camera {
+    /// The octants of the index-space directions of a `width x height` image's primary
+    /// rays on `grid`: bit `o` for octant `o`, bit `a` of `o` set where component `a` is
+    /// negative (as [`crate::traversal::leap::LeapMap::octant_of`] numbers them, a
+    /// subnormal component counting as 0 like [`IndexRay::new`]'s).
+    ///
+    /// A ray's direction before normalising is affine in its screen offsets `(sx, sy)`
+    /// (perspective `f + sx r + sy u`; orthographic `f` for every ray), its index direction
+    /// is linear in that (`S^-1 D^-1`), and dividing by a positive length keeps every sign.
+    /// So over the image each component lies between its values at the four corner
+    /// pixels, and the rays' octants are among the products of each axis's signs there.
+    /// Rounding can give a ray whose component is within an ulp of 0 the other sign: a
+    /// structure built per octant is then built lazily for it, as for any ray — the set
+    /// decides only what is built ahead ([`crate::render::render_look`]).
+    pub fn octants(&self, grid: &Grid, width: usize, height: usize) -> u8 {
+        let (w, h) = (width.max(1), height.max(1));
+        let corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1)];
+        let (mut neg, mut other) = ([false; 3], [false; 3]);
+        for (px, py) in corners {
+            let d = IndexRay::index_direction(grid, self.ray(px, py, w, h).dir);
+            for a in 0..3 {
+                if d[a] < 0.0 && (1.0 / d[a]).is_finite() {
+                    neg[a] = true;
+                } else {
+                    other[a] = true;
+                }
+            }
+        }
+        (0..8u8)
+            .filter(|o| (0..3).all(|a| if o >> a & 1 == 1 { neg[a] } else { other[a] }))
+            .fold(0, |set, o| set | 1 << o)
+    }
+
     /// The offsets `(sx, sy)` of image position `(fx, fy)` along `right` and `up` in
     /// [`Camera::ray_at`]: perspective, per unit of `forward`; orthographic, in world units
     /// from the eye. `sx` depends on `fx` alone and `sy` on `fy` alone ([`PixelRays`]

@@ -98,6 +98,24 @@ impl IndexRay {
         IndexRay::from_origin_in(grid, grid.is_axis_aligned(), o, dir)
     }
 
+    /// The index-space direction `d' = S^-1 D^-1 dir` of a world direction: what the rays
+    /// of [`IndexRay::new`] carry, except that they flush a subnormal component to 0.
+    #[inline(always)]
+    pub fn index_direction(grid: &Grid, dir: [f64; 3]) -> [f64; 3] {
+        IndexRay::direction_in(grid, grid.is_axis_aligned(), dir)
+    }
+
+    /// [`IndexRay::index_direction`] with `grid.is_axis_aligned()` given.
+    #[inline(always)]
+    fn direction_in(grid: &Grid, aligned: bool, dir: [f64; 3]) -> [f64; 3] {
+        let dir = if aligned {
+            dir
+        } else {
+            mul(grid.inverse_direction(), dir)
+        };
+        [0, 1, 2].map(|a| dir[a] / grid.spacing[a])
+    }
+
     /// [`IndexRay::from_index_origin`] with `grid.is_axis_aligned()` given.
     #[inline(always)]
     fn from_origin_in(grid: &Grid, aligned: bool, o: [f64; 3], dir: [f64; 3]) -> Option<IndexRay> {
@@ -106,13 +124,9 @@ impl IndexRay {
         let mut abs_d = [0.0; 3];
         let mut t_min: f64 = 0.0;
         let mut t_max = f64::INFINITY;
-        let dir = if aligned {
-            dir
-        } else {
-            mul(grid.inverse_direction(), dir)
-        };
+        let dir = IndexRay::direction_in(grid, aligned, dir);
         for a in 0..3 {
-            d[a] = dir[a] / grid.spacing[a];
+            d[a] = dir[a];
             if !(1.0 / d[a]).is_finite() {
                 // A subnormal component moves the ray by far less than one ulp of any cell
                 // coordinate over the whole volume; treat it as 0 so that `0 * inf` never

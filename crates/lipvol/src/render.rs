@@ -47,6 +47,12 @@ pub struct Frame {
     pub stats: RenderStats,
     /// Step lengths of every ray, when [`Control::step_histogram`] asked for them.
     pub steps: Option<StepHistogram>,
+    /// Time spent before the rays on per-threshold structures the view needed that the
+    /// preparation leaves to the first frame of a threshold (`lipschitz+`'s forward
+    /// distances of the rays' octants, [`Camera::octants`]); 0 once they exist. Not part
+    /// of `render_seconds`: a bench counts it as per-threshold work, with
+    /// [`Prepared::build_seconds`].
+    pub view_build_seconds: f64,
     pub render_seconds: f64,
 }
 
@@ -182,6 +188,11 @@ pub fn render_look(
 ) -> Result<Frame> {
     check_image_size(width, height)?;
     look.check(prepared)?;
+    // What the primary rays' octants need, built side by side before any ray asks for it
+    // (a ray would build it alone, the other thread waiting for nothing).
+    let view_start = Instant::now();
+    prepared.prepare_octants(camera.octants(&prepared.grid, width, height));
+    let view_build_seconds = view_start.elapsed().as_secs_f64();
     let start = Instant::now();
     // Per culling tile, the interval its primary rays are cut to (or none: empty).
     let spans = match &prepared.cull_boxes {
@@ -311,6 +322,7 @@ pub fn render_look(
         work,
         stats: RenderStats::default(),
         steps: control.step_histogram.then(StepHistogram::default),
+        view_build_seconds,
         render_seconds: 0.0,
     };
     for (stats, steps) in parts.into_iter().flatten() {

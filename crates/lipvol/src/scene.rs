@@ -292,6 +292,13 @@ impl Prepared<'_> {
         self.traversal.held_bytes()
     }
 
+    /// Builds what the traversal would otherwise build lazily for the first ray of each
+    /// octant in `octants` (`lipschitz+`'s forward distances,
+    /// [`crate::traversal::Traversal::prepare_octants`]); the same results either way.
+    pub fn prepare_octants(&self, octants: u8) {
+        self.traversal.prepare_octants(octants);
+    }
+
     /// First hit of a clipped index-space ray.
     #[inline]
     pub fn first_hit(&self, ray: &IndexRay, log: &mut RayLog) -> Option<f64> {

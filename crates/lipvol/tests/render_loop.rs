@@ -12,6 +12,10 @@
 //!    over the pixel's tile interval (or the whole ray), headlight shading — colour, depth,
 //!    work and the ray counts, culled and unculled, for every exact method, on image sizes
 //!    that are not multiples of the band or the tile.
+//! 4. `Camera::octants`, the set of octants whose forward distances a frame builds before
+//!    its rays (`lipschitz+`, session 8), holds the octant of every pixel's index-space
+//!    direction; and a frame builds exactly those octants' maps before any ray, so that a
+//!    second frame of the same view builds nothing.
 
 mod common;
 
@@ -293,4 +297,100 @@ fn the_banded_frame_is_the_per_pixel_frame() {
     }
     // Culling did remove rays, so the culled comparisons compared something.
     assert!(culled > 0);
+}
+
+/// The octant [`lipvol::traversal::leap::LeapMap::octant_of`] gives a ray of index
+/// direction `d` (a subnormal component is 0 for [`IndexRay::new`]), or `None` where a
+/// component is so close to 0 against the others that rounding may give either sign
+/// (`Camera::octants` leaves such rays to the lazy build).
+fn octant_of_direction(d: [f64; 3]) -> Option<u8> {
+    let len = d.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    if d.iter().any(|v| *v != 0.0 && v.abs() < 1e-12 * len) {
+        return None;
+    }
+    Some((0..3).fold(0u8, |o, a| {
+        o | (((d[a] < 0.0) && (1.0 / d[a]).is_finite()) as u8) << a
+    }))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn camera_octants_hold_every_pixel_rays_octant(
+        seed in any::<u64>(),
+        w in 1usize..40,
+        h in 1usize..40,
+    ) {
+        let mut rng = Rng(seed | 1);
+        let g = grid_of(rng.below(3), [9, 7, 5], &mut rng);
+        let cam = camera(&g, &mut rng);
+        let set = cam.octants(&g, w, h);
+        prop_assert!(set != 0);
+        for py in 0..h {
+            for px in 0..w {
+                let d = IndexRay::index_direction(&g, cam.ray(px, py, w, h).dir);
+                if let Some(o) = octant_of_direction(d) {
+                    prop_assert!(set >> o & 1 == 1, "pixel ({}, {}) of {}x{}: octant {} not in {:08b}", px, py, w, h, o, set);
+                }
+            }
+        }
+        // An orthographic camera's rays share one direction, so one octant.
+        if matches!(cam.projection, Projection::Orthographic { .. }) {
+            prop_assert_eq!(set.count_ones(), 1);
+        }
+    }
+}
+
+#[test]
+fn a_frame_builds_its_views_octants_before_its_rays() {
+    use lipvol::traversal::leap::LeapMap;
+    let mut rng = Rng(0x5eed_0c7a);
+    let volume = noise_u8([24, 20, 16], &mut rng);
+    let (w, h) = (48, 40);
+    let one_octant = {
+        let scene = Scene::new(volume.clone()).unwrap();
+        LeapMap::build(scene.hierarchy(), lipvol::IsoSet::one(128.0)).octant_bytes()
+    };
+    for (azimuth, elevation) in [(30.0, 35.0), (0.0, 0.0), (90.0, 89.0), (200.0, -40.0)] {
+        for away in [false, true] {
+            // A fresh scene per frame: its cache holds no octant yet.
+            let scene = Scene::new(volume.clone()).unwrap();
+            let orbit = Camera::orbit(
+                scene.grid(),
+                azimuth,
+                elevation,
+                None,
+                Projection::Perspective { fov_deg: 40.0 },
+            )
+            .unwrap();
+            // Looking away from the volume, no ray enters it, so whatever is built is
+            // built ahead of the rays.
+            let cam = if away {
+                let e = orbit.eye;
+                let target = [0, 1, 2].map(|a| e[a] - orbit.forward[a]);
+                Camera::look_at(e, target, [0.3, 0.2, 1.0], orbit.projection).unwrap()
+            } else {
+                orbit
+            };
+            let set = cam.octants(scene.grid(), w, h);
+            let p = scene.prepare(Method::LipschitzPlus, 128.0).unwrap();
+            let (_, before) = scene.leap_cache_usage();
+            let f =
+                render::render(&p, &cam, w, h, &Shading::default(), &Control::default()).unwrap();
+            let (_, after) = scene.leap_cache_usage();
+            let what = format!("view ({azimuth}, {elevation}) away {away}: octants {set:08b}");
+            // Exactly the view's octants: none left to a ray, none a ray needed besides.
+            assert_eq!(
+                after - before,
+                set.count_ones() as usize * one_octant,
+                "{what}"
+            );
+            if away {
+                assert_eq!(f.stats.hit_rays, 0, "{what}");
+            } else {
+                assert!(f.stats.hit_rays > 0, "{what}");
+            }
+        }
+    }
 }

@@ -290,6 +290,20 @@ impl LeapMap {
         &cell.get_or_init(|| built).dist
     }
 
+    /// Builds the maps of the octants in the bit set `octants` not built yet, side by side
+    /// on the thread pool (each build is itself parallel over a plane's rows only in part:
+    /// two octants at once keep both cores busy). The same bytes [`LeapMap::octant`] would
+    /// build on first use: a frame calls this before its rays ([`crate::render`]), so that
+    /// the work is done in parallel and timed as the view's per-threshold work.
+    pub fn prepare_octants(&self, octants: u8) {
+        let todo: Vec<usize> = (0..8)
+            .filter(|&o| octants >> o & 1 == 1 && self.octants[o].get().is_none())
+            .collect();
+        todo.par_iter().for_each(|&o| {
+            self.octant(o);
+        });
+    }
+
     /// [`chessboard::forward_transform`] of the active bits for octant `o`, capped at
     /// [`OCTANT_CAP`] and packed two nodes a byte.
     fn build_octant(&self, o: usize) -> Octant {

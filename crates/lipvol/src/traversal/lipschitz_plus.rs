@@ -220,6 +220,10 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             probe = None;
         }
     }
+
+    fn prepare_octants(&self, octants: u8) {
+        self.map.prepare_octants(octants);
+    }
 }
 
 #[cfg(test)]

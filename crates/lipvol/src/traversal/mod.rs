@@ -86,6 +86,12 @@ pub trait Traversal: Sync {
     fn held_bytes(&self) -> usize {
         0
     }
+
+    /// Builds now, in parallel, what this traversal would otherwise build lazily for the
+    /// first ray whose direction lies in one of `octants` (bit `o` for octant `o`, as
+    /// [`leap::LeapMap::octant_of`] numbers them): `lipschitz+`'s forward distances. Only
+    /// where the work happens changes, not any result; a no-op for the other methods.
+    fn prepare_octants(&self, _octants: u8) {}
 }
 
 /// An exact method's walk along one ray, generic over the sink: every exact method is a
@@ -99,6 +105,9 @@ pub(crate) trait Walk: Sync {
     fn held_bytes(&self) -> usize {
         0
     }
+
+    /// [`Traversal::prepare_octants`].
+    fn prepare_octants(&self, _octants: u8) {}
 }
 
 impl<W: Walk> Traversal for W {
@@ -123,6 +132,10 @@ impl<W: Walk> Traversal for W {
 
     fn held_bytes(&self) -> usize {
         Walk::held_bytes(self)
+    }
+
+    fn prepare_octants(&self, octants: u8) {
+        Walk::prepare_octants(self, octants)
     }
 }
 
