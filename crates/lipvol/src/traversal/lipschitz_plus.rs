@@ -42,7 +42,7 @@ use std::sync::Arc;
 
 use super::leap::LeapMap;
 use super::tracker::Tracker;
-use super::{Probe, Walk, Walker};
+use super::{CellFaces, Probe, Walk, Walker};
 use crate::bounds::{directional_bound, safe_step};
 use crate::cell::corner_range;
 use crate::crossing::{Flow, Segment, Sink};
@@ -136,6 +136,9 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
         // map look-up and the mask's rank look-up): the node (cell >> shift), its mask,
         // and, from the node's first probe, its directional bound and the ray's exit.
         let mut here = ActiveNode::NONE;
+        // The faces of the current cell and of the cells beyond it, for the one-cell moves
+        // (`Walker::leave_cell_in`): formed afresh after every other move.
+        let mut faces = CellFaces::new(ray, &w);
         loop {
             let mut cell = w.cell();
             // Same node as `here.cell` exactly when no coordinate differs above the low
@@ -144,6 +147,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             if ((cell[0] ^ h[0]) | (cell[1] ^ h[1]) | (cell[2] ^ h[2])) >> shift != 0 {
                 let mut c = w.cell_usize();
                 let mut k = map.get(c);
+                let leaped = k > 0;
                 // Leaps follow one another without the same-node test: a leap leaves a
                 // box of whole nodes, so the walker is in another node after each.
                 while k > 0 {
@@ -157,6 +161,9 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     c = w.cell_usize();
                     k = map.get(c);
                 }
+                if leaped {
+                    faces = CellFaces::new(ray, &w);
+                }
                 cell = w.cell();
                 here = ActiveNode {
                     cell,
@@ -166,7 +173,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             }
             let moved = if here.mask >> cell_bit(cell) & 1 == 0 {
                 // A cell of an active node whose corner range holds no value of the set.
-                w.leave_cell(ray)
+                w.leave_cell_in(ray, &mut faces)
             } else {
                 // The corners (one field sample at this position), and the value there
                 // where the start sample already formed it.
@@ -200,12 +207,14 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     debug_assert!(w.t() + safe_step(q.gap(v), bound) <= exit);
                 }
                 if leave {
-                    w.leave_node(ray, shift)
+                    let moved = w.leave_node(ray, shift);
+                    faces = CellFaces::new(ray, &w);
+                    moved
                 } else {
                     if q.solve_cell_in(ray, cell, &corners, range) == Flow::Stop {
                         return;
                     }
-                    w.leave_cell(ray)
+                    w.leave_cell_in(ray, &mut faces)
                 }
             };
             if !moved || q.past_end(w.t()) {
