@@ -409,7 +409,7 @@ impl CellFaces {
 /// to a jump (two, `jne` and `jp`, for an `==`), also when written with
 /// `std::hint::select_unpredictable` or as a select of the bits (it folds those back into
 /// the same select). In the walker's one-cell moves the condition is which axis exits,
-/// data-dependent, and the jump mispredicted at about one move in three (callgrind,
+/// data-dependent, and the jump mispredicted at about one move in four (callgrind,
 /// docs/PERFORMANCE.md, session 8). Written as SSE2 mask arithmetic (`cmpeqsd`, and,
 /// andnot, or; x86-64 always has SSE2) it stays branch-free; the result is `a` or `b`
 /// bit for bit, as `cmpeqsd` is `==` (false on NaN, true for `+0 == -0`).
