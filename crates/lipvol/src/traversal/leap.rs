@@ -244,7 +244,25 @@ impl LeapMap {
     }
 
     /// The mask of the node whose first cell is `lo`: bit `x + 4 y + 16 z` set where the
-    /// corner range of that cell holds a value of the set.
+    /// corner range of that cell holds a value of the set. Kept out of the walk's loop
+    /// (a node's first visit in a frame pays it, every later one reads the stored bits).
+    ///
+    /// One value `t` (the slider's case): [`LeapMap::mask_one`]; several:
+    /// [`LeapMap::mask_separable`]. An active node whose outward-rounded range holds a
+    /// value no cell's corner range holds has no bit set; that mask is stored as "cell 0
+    /// may hold it" (the exact solve then rejects it), keeping 0 free to mean "not
+    /// computed yet".
+    #[cold]
+    #[inline(never)]
+    fn compute_mask<T: Voxel>(&self, field: &Field<'_, T>, lo: [usize; 3]) -> u64 {
+        let m = match self.isos.values() {
+            &[t] => mask_one(field, lo, self.cell_dims, t),
+            _ => self.mask_separable(field, lo),
+        };
+        if m == UNKNOWN { 1 } else { m }
+    }
+
+    /// [`LeapMap::compute_mask`] for any set, before the mapping of 0 to 1.
     ///
     /// The corner ranges of the node's (up to) 4^3 cells are formed separably from its
     /// (up to) 5^3 samples: the min and max of each pair along x, then of those pairs along
@@ -254,7 +272,7 @@ impl LeapMap {
     /// the order, and the range test compares, where they are equal), so every cell's
     /// `(lo, hi)` is that of [`corner_range`] and so is its bit (tested against
     /// [`LeapMap::compute_mask_direct`], the cell-by-cell form).
-    fn compute_mask<T: Voxel>(&self, field: &Field<'_, T>, lo: [usize; 3]) -> u64 {
+    fn mask_separable<T: Voxel>(&self, field: &Field<'_, T>, lo: [usize; 3]) -> u64 {
         let cd = self.cell_dims;
         // Cells of this node per axis (the grid may end inside it).
         let n = [0, 1, 2].map(|a| (cd[a] as usize - lo[a]).min(4));
@@ -313,10 +331,7 @@ impl LeapMap {
                 }
             }
         }
-        // An active node whose outward-rounded range holds a value no cell's corner range
-        // holds has no bit set; that mask is stored as "cell 0 may hold it" (the exact
-        // solve then rejects it), keeping 0 free to mean "not computed yet".
-        if m == UNKNOWN { 1 } else { m }
+        m
     }
 
     /// [`LeapMap::compute_mask`] cell by cell, through [`corner_range`] (the oracle it is
@@ -341,6 +356,60 @@ impl LeapMap {
     pub fn memory_bytes(&self) -> usize {
         self.dist.len() + self.masks.memory_bytes()
     }
+}
+
+/// The cell mask of the node whose first cell is `lo` for the one value `t`, bit
+/// `x + 4 y + 16 z` set where the cell's corner range `[lo, hi]` holds `t`, from two bits
+/// per sample in place of a range per cell.
+///
+/// The samples are finite (`Scene::new` refuses others), so `lo <= t` exactly when not
+/// every corner is `> t`, and `t <= hi` exactly when not every corner is `< t`: the cell's
+/// bit is `!(all 8 corners below t) & !(all 8 above t)`, which is [`IsoSet::any_in`]'s
+/// `lo <= t && t <= hi` for a one-value set (the same comparisons, so also at ties and for
+/// either zero). Per row `(y, z)` of the node's (up to) 5 x 5 x 5 samples, `below` and
+/// `above` hold bit `x` for sample `x`; a cell row's "all below" is the AND of its four
+/// sample rows `(y..=y+1, z..=z+1)` with itself shifted by one (samples `x` and `x + 1`),
+/// four cells at a time. 125 reads and compares and 16 x 8 word operations in place of
+/// the separable form's 250 min/max pairs and 64 range tests (tested against both
+/// [`LeapMap::mask_separable`] and [`LeapMap::compute_mask_direct`]).
+#[inline]
+fn mask_one<T: Voxel>(field: &Field<'_, T>, lo: [usize; 3], cell_dims: [i64; 3], t: f64) -> u64 {
+    // Cells of this node per axis (the grid may end inside it).
+    let n = [0, 1, 2].map(|a| (cell_dims[a] as usize - lo[a]).min(4));
+    let bits = |row: &[T]| {
+        row.iter().enumerate().fold((0u32, 0u32), |(b, a), (x, s)| {
+            let v = s.to_f64();
+            (b | (((v < t) as u32) << x), a | (((v > t) as u32) << x))
+        })
+    };
+    // Sample rows y + 5 z; rows past the grid's end stay 0 and are never read below.
+    let (mut below, mut above) = ([0u32; 25], [0u32; 25]);
+    for z in 0..=n[2] {
+        for y in 0..=n[1] {
+            let row = field.row(lo[1] + y, lo[2] + z);
+            // A whole node's 5 samples as a constant-length slice (unrolled), else the
+            // grid's last ones.
+            let (b, a) = if n[0] == 4 {
+                bits(&row[lo[0]..lo[0] + 5])
+            } else {
+                bits(&row[lo[0]..=lo[0] + n[0]])
+            };
+            below[y + 5 * z] = b;
+            above[y + 5 * z] = a;
+        }
+    }
+    let xs = (1u32 << n[0]) - 1;
+    let mut m = 0u64;
+    for z in 0..n[2] {
+        for y in 0..n[1] {
+            let i = y + 5 * z;
+            let b = below[i] & below[i + 1] & below[i + 5] & below[i + 6];
+            let a = above[i] & above[i + 1] & above[i + 5] & above[i + 6];
+            let cells = !((b & (b >> 1)) | (a & (a >> 1))) & xs;
+            m |= u64::from(cells) << (4 * y + 16 * z);
+        }
+    }
+    m
 }
 
 /// Bit `i` set where byte `i` of `c` (at most 64 bytes) is 0, eight bytes at a time: in
@@ -823,11 +892,14 @@ mod tests {
                 for y in (0..cd[1]).step_by(4) {
                     for x in (0..cd[0]).step_by(4) {
                         let lo = [x, y, z];
-                        prop_assert_eq!(
-                            map.compute_mask(&field, lo),
-                            map.compute_mask_direct(&field, lo),
-                            "node at {:?}", lo
-                        );
+                        let direct = map.compute_mask_direct(&field, lo);
+                        prop_assert_eq!(map.compute_mask(&field, lo), direct, "node at {:?}", lo);
+                        // Both forms, whichever `compute_mask` chose (0 is stored as 1).
+                        let sep = map.mask_separable(&field, lo);
+                        prop_assert_eq!(if sep == 0 { 1 } else { sep }, direct, "node at {:?}", lo);
+                        if let &[t] = map.isos.values() {
+                            prop_assert_eq!(mask_one(&field, lo, map.cell_dims, t), sep, "node at {:?}", lo);
+                        }
                     }
                 }
             }
