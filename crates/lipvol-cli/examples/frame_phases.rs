@@ -4,7 +4,9 @@
 //! the culling boxes alone (`TileSpans::new`, timed apart on the calling thread), the
 //! render, and the rays it traced, culled and hit; sorted by frame time at the end, so the
 //! p95 frames (views and thresholds) can be read off. `REPEAT` renders per frame (the
-//! minimum is kept: the load of a shared machine only adds).
+//! minimum is kept: the load of a shared machine only adds), each on a scene of its own,
+//! so that every one pays what a new threshold costs (the build and the cell masks the
+//! render computes; before session 8 a repeat reused the first one's map and masks).
 //!
 //! ```text
 //! cargo run --release -p lipvol-cli --example frame_phases -- VOLUME FROM TO [THREADS] [REPEAT] [FRAMES]
@@ -35,7 +37,7 @@ fn main() {
     let volume = lipvol_io::read_volume(name, &lipvol_io::ReadOptions::default())
         .expect("a volume lipvol reads")
         .volume;
-    let scene = Scene::new(volume).expect("scene");
+    let scene = Scene::new(volume.clone()).expect("scene");
     let grid = *scene.grid();
     let mut rows = Vec::new();
     println!(
@@ -62,10 +64,18 @@ fn main() {
         } = lipvol::camera::drag_frame(&grid, from, to, frame, 35.0).expect("camera");
         let (mut best, mut prep, mut spans_ms, mut rend) = (f64::INFINITY, 0.0, 0.0, 0.0);
         let mut stats = lipvol::RenderStats::default();
-        for _ in 0..repeat {
-            // A new threshold set each repeat would hit the leap-map cache; a repeat here
-            // re-prepares the same threshold (a cache hit), so only the first one pays the
-            // build: the minimum frame is then a render plus a cache look-up.
+        for r in 0..repeat {
+            // A repeat on the same scene would find this threshold's leap map in the cache,
+            // its cell masks already computed by the first render (7% of frame 0's
+            // instructions before session 8): a fresh scene (built untimed) makes every
+            // repeat the first frame after the change, as in `bench --suite interactive`.
+            let fresh;
+            let scene = if r == 0 {
+                &scene
+            } else {
+                fresh = Scene::new(volume.clone()).expect("scene");
+                &fresh
+            };
             let start = Instant::now();
             let prepared = scene.prepare(Method::LipschitzPlus, iso).expect("prepare");
             let p = start.elapsed().as_secs_f64();

@@ -77,7 +77,9 @@ fn main() {
     let scene = Scene::new(volume).expect("scene");
     let grid = *scene.grid();
     let f = lipvol::camera::drag_frame(&grid, from, to, frame, 35.0).expect("camera");
-    let prepared = scene.prepare(Method::LipschitzPlus, f.iso).expect("prepare");
+    let prepared = scene
+        .prepare(Method::LipschitzPlus, f.iso)
+        .expect("prepare");
     let spans = TileSpans::new(
         prepared.cull_boxes.as_ref().expect("boxes"),
         &grid,

@@ -265,6 +265,13 @@ impl Camera {
 }
 
 impl Camera {
+    /// `tan(fov / 2)` of a perspective camera (the cached value [`Camera::project`] and
+    /// the rays use; for frame culling's projection of many points, `crate::cull`).
+    #[inline]
+    pub fn tan_half(&self) -> f64 {
+        self.tan_half
+    }
+
     /// The offsets `(sx, sy)` of image position `(fx, fy)` along `right` and `up` in
     /// [`Camera::ray_at`]: perspective, per unit of `forward`; orthographic, in world units
     /// from the eye. `sx` depends on `fx` alone and `sy` on `fy` alone ([`PixelRays`]

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::camera::{Camera, PixelRays, Projection, add, dot, normalize};
 use crate::clip::Clip;
 use crate::crossing::{AllCrossings, Crossing, Segment};
-use crate::cull::{CULL_TILE, MAX_BOXES, Span, TileSpans};
+use crate::cull::{CULL_TILE, Span, TileSpans};
 use crate::error::{Error, Result};
 use crate::integrator::Look;
 use crate::ray::{IndexRay, Ray};
@@ -598,9 +598,12 @@ pub fn trace_rows_clipped(
     trace_source(prepared, rays, clip, control)
 }
 
-/// The fewest explicit rays that [`PinholeSpans`] culls: projecting the active boxes (up to
-/// [`MAX_BOXES`] of them, on one thread) costs about what culling saves on fewer rays.
-pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
+/// The fewest explicit rays that [`PinholeSpans`] culls: projecting the active boxes (on
+/// one thread) costs about what culling saves on fewer rays. 2^14, the value of
+/// [`MAX_BOXES`](crate::cull::MAX_BOXES) when this was set (session 7); the finer boxes of session 8 project in
+/// about 4x the instructions on the lobster (still under 5% of a 512^2 frame), and a batch
+/// this small gains less from them, so it is kept apart from `MAX_BOXES`.
+pub const TRACE_CULL_MIN_RAYS: usize = 1 << 14;
 
 /// Frame culling ([`crate::cull`]) for a batch of explicit rays that all leave one point
 /// (every perspective camera's primary rays, or any batch given one origin row) or share one
@@ -616,8 +619,8 @@ pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
 /// position every point of it projects to; [`crate::cull`]'s argument holds for a primary
 /// ray through any position inside a tile's pixels (it covers sub-pixel samples), with
 /// the ray parameter the world distance from the eye along the unit direction, which is
-/// the traced `t`. That argument's margin (the one-cell padding of each active box, next
-/// to rounding of relative `1e-15`) also absorbs that `(fx, fy)` is computed from
+/// the traced `t`. That argument's margin (the padding of each active box, `BOX_PAD` of a
+/// cell, next to rounding of relative `1e-15`) also absorbs that `(fx, fy)` is computed from
 /// `e + d` rather than from the exact direction. Rays go forward of the camera (`d .
 /// forward >= 0.5`), so boxes behind the eye are rightly dropped. A position outside the
 /// image (rounding at its rim) is not culled.
@@ -630,8 +633,8 @@ pub const TRACE_CULL_MIN_RAYS: usize = MAX_BOXES;
 /// parameter `t_c = (x - eye) . d = t + s`, `s = (o - eye) . d`, so the ray's interval is
 /// its tile's `[t_near - s, t_far - s]`: [`crate::cull`]'s argument for that primary ray,
 /// the parameter shifted by a constant. The rounding of `s` and of the projection (relative
-/// `1e-16` of the distances involved) is again absorbed by the one-cell margin of the
-/// padded boxes; the camera's intervals cover boxes on both sides of its image plane
+/// `1e-16` of the distances involved) is again absorbed by the margin of the padded
+/// boxes; the camera's intervals cover boxes on both sides of its image plane
 /// (orthographic: no box is dropped), and a ray only searches `t >= 0` of its own.
 struct PinholeSpans {
     camera: Camera,

@@ -286,7 +286,8 @@ fn a_single_active_node_at_tile_edges() {
     let mut data = vec![0f32; g.sample_count()];
     let at = |x: usize, y: usize, z: usize| x + dims[0] * (y + dims[1] * z);
     // Sample (10, 10, 10) lies inside node (2, 2, 2) (cells 8..12); its cells 9..10 hold
-    // the bump. The node's padded box is [7, 13]^3.
+    // the bump. The node's padded box is [8 - pad, 12 + pad]^3 (`cull::BOX_PAD`).
+    let (lo, hi) = (8.0 - lipvol::cull::BOX_PAD, 12.0 + lipvol::cull::BOX_PAD);
     data[at(10, 10, 10)] = 1.0;
     let scene = Scene::new(AnyVolume::F32(Volume::new(g, data).unwrap())).unwrap();
     let boxes = scene
@@ -301,14 +302,14 @@ fn a_single_active_node_at_tile_edges() {
     let mut culled = 0;
     for step in 0..12 {
         let shift = step as f64 / 4.0;
-        // 40 x 32 pixels, 32 world units tall: world x = 13 (the box's padded high
+        // 40 x 32 pixels, 32 world units tall: world x = hi (the box's padded high
         // face) at pixel 16 (a tile edge) for shift 0.
-        let eye = [13.0 - 16.0 + 20.0 + shift, 7.0 + 16.0 - 8.0 - shift, 60.0];
+        let eye = [hi - 16.0 + 20.0 + shift, lo + 16.0 - 8.0 - shift, 60.0];
         let cams = [
             ortho_down(eye, 32.0),
             Camera::look_at(
                 [10.0 + shift, 10.0 - 0.5 * shift, 40.0],
-                [13.0, 13.0, 10.0],
+                [hi, hi, 10.0],
                 [0.0, 1.0, 0.0],
                 Projection::Perspective { fov_deg: 30.0 },
             )
