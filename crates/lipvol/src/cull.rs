@@ -15,8 +15,7 @@
 //!
 //! **Per frame** ([`TileSpans::new`], the boxes in one part per thread, joined by hulls),
 //! each padded box `P` is projected into the image
-//! ([`Camera::project`]'s projection of its 8 corners, their offsets from the eye formed
-//! separably; the bounding rectangle of the projections)
+//! ([`Camera::project`] of its 8 world corners; the bounding rectangle of the projections)
 //! and gives every tile its rectangle meets the parameter range `[t_lo(P), t_hi(P)]`:
 //! perspective, `t_lo` a lower bound on the distance from the eye to `P` (per index axis
 //! the gap between the eye and the box, scaled by [`Grid::bound_spacing`]: exact for
@@ -117,43 +116,19 @@ impl ActiveBoxes {
     /// `isos.any_in(level.range(i))`, tested in `traversal::leap`), then a box is made for
     /// each node it marks — [`ActiveBoxes::of_level_reference`]'s boxes in its order.
     ///
-    /// A level of [`PARALLEL_NODES`] nodes or more goes by planes in parallel, their boxes
-    /// concatenated in plane order (the same list).
-    ///
     /// [`Level::holds_any`]: crate::hierarchy::Level::holds_any
     pub fn of_level(hierarchy: &Hierarchy, k: usize, isos: &IsoSet) -> ActiveBoxes {
-        let parallel = hierarchy.levels[k].len() >= PARALLEL_NODES;
-        ActiveBoxes::of_level_in(hierarchy, k, isos, parallel)
-    }
-
-    fn of_level_in(hierarchy: &Hierarchy, k: usize, isos: &IsoSet, parallel: bool) -> ActiveBoxes {
         let level = &hierarchy.levels[k];
         let (s, d, cd) = (level.shift, level.dims, hierarchy.cell_dims);
-        // The boxes of plane `z`, appended to `boxes`.
-        let plane = |z: usize, boxes: &mut Vec<([f64; 3], [f64; 3])>| {
-            let mut held = vec![0u8; d[0]];
-            for y in 0..d[1] {
-                level.holds_any(isos, (y + d[1] * z) * d[0], &mut held);
-                for (x, _) in held.iter().enumerate().filter(|(_, h)| **h == 0) {
-                    boxes.push(node_box([x, y, z], s, cd));
-                }
+        let mut boxes = Vec::new();
+        let mut held = vec![0u8; d[0]];
+        for row in 0..d[1] * d[2] {
+            level.holds_any(isos, row * d[0], &mut held);
+            for (x, _) in held.iter().enumerate().filter(|(_, h)| **h == 0) {
+                let n = [x, row % d[1], row / d[1]];
+                boxes.push(node_box(n, s, cd));
             }
-        };
-        let boxes = if parallel {
-            (0..d[2])
-                .into_par_iter()
-                .map(|z| {
-                    let mut boxes = Vec::new();
-                    plane(z, &mut boxes);
-                    boxes
-                })
-                .collect::<Vec<_>>()
-                .concat()
-        } else {
-            let mut boxes = Vec::new();
-            (0..d[2]).for_each(|z| plane(z, &mut boxes));
-            boxes
-        };
+        }
         ActiveBoxes { boxes, shift: s }
     }
 
@@ -204,10 +179,6 @@ fn node_box(n: [usize; 3], s: u32, cd: [usize; 3]) -> ([f64; 3], [f64; 3]) {
     let hi = std::array::from_fn(|a| (((n[a] + 1) << s).min(cd[a])) as f64 + BOX_PAD);
     (lo, hi)
 }
-
-/// The fewest nodes of a level whose boxes [`ActiveBoxes::of_level`] finds in parallel
-/// (the lobster's 4^3-cell level has 85 k).
-const PARALLEL_NODES: usize = 1 << 14;
 
 /// The fewest boxes per part when [`TileSpans::new`] projects in parallel (fewer boxes in
 /// all: on the calling thread).
@@ -524,12 +495,10 @@ mod tests {
                 let v = Volume::new(grid, data).unwrap();
                 let h = Hierarchy::build(&Field::new(&v));
                 for k in 0..h.levels.len() {
+                    let a = ActiveBoxes::of_level(&h, k, set);
                     let b = ActiveBoxes::of_level_reference(&h, k, set);
-                    for parallel in [false, true] {
-                        let a = ActiveBoxes::of_level_in(&h, k, set, parallel);
-                        prop_assert_eq!(a.shift, b.shift);
-                        prop_assert_eq!(a.boxes(), b.boxes(), "level {} parallel {}", k, parallel);
-                    }
+                    prop_assert_eq!(a.shift, b.shift);
+                    prop_assert_eq!(a.boxes(), b.boxes(), "level {}", k);
                 }
                 Ok(())
             }
