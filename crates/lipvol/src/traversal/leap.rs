@@ -323,8 +323,13 @@ impl LeapMap {
         );
         let mut dist = vec![0u8; n.div_ceil(2)];
         let pack = |(d, f): (&mut [u8], &[u8])| {
-            for (b, pair) in d.iter_mut().zip(f.chunks(2)) {
-                *b = pair[0] | pair.get(1).map_or(0, |&h| h << 4);
+            // Whole pairs by `chunks_exact` (a loop LLVM vectorises), then an odd last node.
+            let pairs = f.chunks_exact(2);
+            if let ([.., last], [odd]) = (&mut *d, pairs.remainder()) {
+                *last = *odd;
+            }
+            for (b, pair) in d.iter_mut().zip(pairs) {
+                *b = pair[0] | pair[1] << 4;
             }
         };
         if parallel {

@@ -44,7 +44,7 @@ use std::sync::Arc;
 
 use super::leap::LeapMap;
 use super::tracker::Tracker;
-use super::{CellFaces, Probe, Walk, Walker};
+use super::{Probe, Walk, Walker};
 use crate::bounds::{directional_bound, safe_step};
 use crate::cell::corner_range;
 use crate::crossing::{Flow, Segment, Sink};
@@ -141,9 +141,6 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
         // map look-up and the mask's rank look-up): the node (cell >> shift), its mask,
         // and, from the node's first probe, its directional bound and the ray's exit.
         let mut here = ActiveNode::NONE;
-        // The faces of the current cell and of the cells beyond it, for the one-cell moves
-        // (`Walker::leave_cell_in`): formed afresh after every other move.
-        let mut faces = CellFaces::new(ray, &w);
         loop {
             let mut cell = w.cell();
             // Same node as `here.cell` exactly when no coordinate differs above the low
@@ -152,7 +149,6 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             if ((cell[0] ^ h[0]) | (cell[1] ^ h[1]) | (cell[2] ^ h[2])) >> shift != 0 {
                 let mut c = w.cell_usize();
                 let mut k = LeapMap::step(fwd, map.node_index(c));
-                let leaped = k > 0;
                 // Leaps follow one another without the same-node test: a leap leaves a
                 // box of whole nodes, so the walker is in another node after each.
                 while k > 0 {
@@ -166,9 +162,6 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     c = w.cell_usize();
                     k = LeapMap::step(fwd, map.node_index(c));
                 }
-                if leaped {
-                    faces = CellFaces::new(ray, &w);
-                }
                 cell = w.cell();
                 here = ActiveNode {
                     cell,
@@ -178,7 +171,7 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
             }
             let moved = if here.mask >> cell_bit(cell) & 1 == 0 {
                 // A cell of an active node whose corner range holds no value of the set.
-                w.leave_cell_in(ray, &mut faces)
+                w.leave_cell(ray)
             } else {
                 // The corners (one field sample at this position), and the value there
                 // where the start sample already formed it.
@@ -212,14 +205,12 @@ impl<T: Voxel> Walk for LipschitzPlus<'_, T> {
                     debug_assert!(w.t() + safe_step(q.gap(v), bound) <= exit);
                 }
                 if leave {
-                    let moved = w.leave_node(ray, shift);
-                    faces = CellFaces::new(ray, &w);
-                    moved
+                    w.leave_node(ray, shift)
                 } else {
                     if q.solve_cell_in(ray, cell, &corners, range) == Flow::Stop {
                         return;
                     }
-                    w.leave_cell_in(ray, &mut faces)
+                    w.leave_cell(ray)
                 }
             };
             if !moved || q.past_end(w.t()) {

@@ -53,7 +53,7 @@ use crate::field::{Field, trilinear};
 use crate::ray::IndexRay;
 use crate::stats::RayLog;
 use crate::volume::Voxel;
-pub use walker::{CellFaces, Walker};
+pub use walker::Walker;
 
 /// A method that answers only first hits (the sampling baselines) was asked for crossings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

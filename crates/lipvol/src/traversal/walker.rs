@@ -209,57 +209,6 @@ impl Walker {
         true
     }
 
-    /// [`Walker::leave_cell`] for a run of one-cell moves, from the faces `f` holds
-    /// ([`CellFaces::new`] of this walker, kept up to date by every earlier call of this
-    /// move and by no other): the same cell, the same `t` bits, the same refusal.
-    ///
-    /// Why: in `leave_cell` each move's exit test waits for the faces of the cell the
-    /// previous move produced (`c` -> `c + 1 - o` as f64 -> `* inv_d` -> min -> compare
-    /// -> `c`), a loop-carried chain of about 25 cycles that no other work of a cleared
-    /// cell hides. Here the faces of the cell beyond (`f.next`, one more cell along each
-    /// axis) are formed one move ahead, so a move only selects them: the chain is the
-    /// two minima, the compare and the select, and the next faces' conversion runs
-    /// beside it.
-    ///
-    /// Why bit for bit: `f.here[a]` is `far_face(a, c, c + 1)` of the current cell, the
-    /// operand `leave_cell` forms; a stepped axis's new `here` is the old `next`, which is
-    /// `far_face` of the cell `c +- 1` it steps into formed from the same integer face
-    /// (`c + 2` moving up, `c - 1` moving down) by the same expression; an axis that did
-    /// not step keeps its cell, so its faces are those already held. Tested against
-    /// `leave_cell` on whole walks.
-    #[inline(always)]
-    pub fn leave_cell_in(&mut self, ray: &IndexRay, f: &mut CellFaces) -> bool {
-        let axis_t = f.here;
-        let t_exit = axis_t[0].min(axis_t[1]).min(axis_t[2]);
-        if t_exit >= ray.t_max {
-            return false;
-        }
-        let c = self.cell;
-        let mut cell = c;
-        let mut here = axis_t;
-        let mut inside = true;
-        for a in 0..3 {
-            // As in `leave_cell`: which axes exit is data-dependent, so no branch on it.
-            let step = (axis_t[a] == t_exit) as i64;
-            let next = if ray.d[a] > 0.0 {
-                c[a] + step
-            } else {
-                c[a] - step
-            };
-            inside &= next >= 0 && next < self.cell_dims[a];
-            cell[a] = next;
-            here[a] = select_eq(axis_t[a], t_exit, f.next[a], axis_t[a]);
-        }
-        if !inside {
-            return false;
-        }
-        self.cell = cell;
-        self.t = self.t.max(t_exit);
-        f.here = here;
-        f.next = f.beyond(ray, cell);
-        true
-    }
-
     /// Moves to where the ray leaves the cube of nodes of shift `s` within `r` nodes of
     /// the current cell's node (Chebyshev), clipped to the grid: exactly [`Walker::leave_box`]
     /// of the box `lo = ((n - r) << s).max(0)`, `hi = ((n + r + 1) << s).min(dims)` per axis
@@ -368,96 +317,6 @@ impl Walker {
     }
 }
 
-/// The far faces of a walker's cell along each axis and those of the next cell along
-/// each axis, for [`Walker::leave_cell_in`]: `here[a] = ray.far_face(a, c[a], c[a] + 1)`,
-/// `next[a]` the same for `c[a] + 1` (moving up) or `c[a] - 1` (moving down); +inf on an
-/// axis the ray does not move along.
-#[derive(Clone, Copy, Debug)]
-pub struct CellFaces {
-    here: [f64; 3],
-    next: [f64; 3],
-    /// The integer face `next` is formed from, less the cell: `c + 2` moving up, `c - 1`
-    /// moving down (the far face of the next cell along the ray).
-    beyond: [i64; 3],
-    /// All bits set on an axis the ray moves along, none where `next` stays +inf.
-    moves: [u64; 3],
-}
-
-impl CellFaces {
-    /// The faces of `w`'s current cell (after any move but [`Walker::leave_cell_in`], which
-    /// keeps them itself).
-    #[inline(always)]
-    pub fn new(ray: &IndexRay, w: &Walker) -> CellFaces {
-        let c = w.cell;
-        let mut f = CellFaces {
-            here: [f64::INFINITY; 3],
-            next: [f64::INFINITY; 3],
-            beyond: [-1; 3],
-            moves: [0; 3],
-        };
-        for a in 0..3 {
-            f.here[a] = ray.far_face(a, c[a], c[a] + 1);
-            if ray.d[a] > 0.0 {
-                f.beyond[a] = 2;
-            }
-            if ray.d[a] != 0.0 {
-                f.moves[a] = u64::MAX;
-            }
-        }
-        f.next = f.beyond(ray, c);
-        f
-    }
-
-    /// `far_face` of the cell after `c` along each axis, in the ray's direction: the same
-    /// expression, `(face as f64 - o) * inv_d` for the face `c + 2` (moving up) or `c - 1`
-    /// (moving down), and +inf on an axis the ray does not move along, chosen in the bits
-    /// (per axis the ray's sign is fixed, but across the rays of a frame a jump on it
-    /// mispredicts).
-    #[inline(always)]
-    fn beyond(&self, ray: &IndexRay, c: [i64; 3]) -> [f64; 3] {
-        let mut next = [0.0; 3];
-        for a in 0..3 {
-            let t = ((c[a] + self.beyond[a]) as f64 - ray.o[a]) * ray.inv_d[a];
-            let m = self.moves[a];
-            next[a] = f64::from_bits(t.to_bits() & m | f64::INFINITY.to_bits() & !m);
-        }
-        next
-    }
-}
-
-/// `if x == y { a } else { b }` without a jump.
-///
-/// x86 has no conditional move between SSE registers: LLVM lowers a scalar `f64` select
-/// to a jump (two, `jne` and `jp`, for an `==`), also when written with
-/// `std::hint::select_unpredictable` or as a select of the bits (it folds those back into
-/// the same select). In the walker's one-cell moves the condition is which axis exits,
-/// data-dependent, and the jump mispredicted at about one move in four (callgrind,
-/// docs/PERFORMANCE.md, session 8). Written as SSE2 mask arithmetic (`cmpeqsd`, and,
-/// andnot, or; x86-64 always has SSE2) it stays branch-free; the result is `a` or `b`
-/// bit for bit, as `cmpeqsd` is `==` (false on NaN, true for `+0 == -0`).
-#[inline(always)]
-fn select_eq(x: f64, y: f64, a: f64, b: f64) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{
-            _mm_and_pd, _mm_andnot_pd, _mm_cmpeq_sd, _mm_cvtsd_f64, _mm_or_pd, _mm_set_sd,
-        };
-        // SAFETY: these are SSE2 intrinsics without memory operands, and SSE2 is part of
-        // the x86-64 baseline: every x86_64 target has it enabled.
-        unsafe {
-            let m = _mm_cmpeq_sd(_mm_set_sd(x), _mm_set_sd(y));
-            _mm_cvtsd_f64(_mm_or_pd(
-                _mm_and_pd(m, _mm_set_sd(a)),
-                _mm_andnot_pd(m, _mm_set_sd(b)),
-            ))
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        if x == y { a } else { b }
-    }
-}
-
 /// `new` along an axis the ray moves along, but never behind `old`.
 #[inline(always)]
 fn monotone(d: f64, old: i64, new: i64) -> i64 {
@@ -529,48 +388,6 @@ mod tests {
                 prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
                 if !ma {
                     break;
-                }
-                w = a;
-            }
-        }
-
-        /// `leave_cell_in` with faces kept from `CellFaces::new` is `leave_cell`: the same
-        /// cell, the same `t` bits, the same refusal at every step of whole walks, and the
-        /// faces it keeps are those `CellFaces::new` forms afresh for the new cell.
-        #[test]
-        fn leave_cell_in_is_leave_cell(
-            dims in (2usize..10, 2usize..10, 2usize..10),
-            o in (coordinate(), coordinate(), coordinate()),
-            d in (component(), component(), component()),
-            spacing in prop_oneof![Just([1.0, 1.0, 1.0]), Just([0.7, 1.3, 2.0])],
-            start in 0.0f64..1.0,
-        ) {
-            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
-            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
-                return Ok(());
-            };
-            let Some(iray) = IndexRay::new(&grid, &ray) else {
-                return Ok(());
-            };
-            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
-            let t = iray.t_min + start * (iray.t_max - iray.t_min);
-            let mut w = Walker::start_at(&iray, t, cells);
-            let mut f = CellFaces::new(&iray, &w);
-            for _ in 0..64 {
-                let mut a = w;
-                let mut b = w;
-                let ma = a.leave_cell_in(&iray, &mut f);
-                let mb = b.leave_cell(&iray);
-                prop_assert_eq!(ma, mb);
-                prop_assert_eq!(a.cell(), b.cell());
-                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
-                if !ma {
-                    break;
-                }
-                let fresh = CellFaces::new(&iray, &a);
-                for k in 0..3 {
-                    prop_assert_eq!(f.here[k].to_bits(), fresh.here[k].to_bits());
-                    prop_assert_eq!(f.next[k].to_bits(), fresh.next[k].to_bits());
                 }
                 w = a;
             }
