@@ -468,27 +468,7 @@ mod tests {
             dtype in 0usize..5,
             picks in prop::collection::vec((any::<prop::sample::Index>(), -1.0f64..1.0), 1..4),
         ) {
-            let mut r = seed | 1;
-            let n = dims[0] * dims[1] * dims[2];
-            let (scale, shift) = [(1.0, 0.0), (1.0, -100.0), (400.0, 7.0), (300.0, -20000.0), (0.37, -3.1)][dtype];
-            let vals: Vec<f64> = (0..n)
-                .map(|i| {
-                    r ^= r << 13;
-                    r ^= r >> 7;
-                    r ^= r << 17;
-                    (((i / (dims[0] * dims[1])) as u64 * 3 + r % 8) as f64) * scale + shift
-                })
-                .collect();
-            let mut isos: Vec<f64> = picks
-                .iter()
-                .map(|(ix, frac)| {
-                    let v = vals[ix.index(n)];
-                    if *frac > 0.3 { v } else { v + frac * scale }
-                })
-                .collect();
-            isos.sort_by(f64::total_cmp);
-            isos.dedup();
-            let set = IsoSet::new(&isos).unwrap();
+            let (vals, set) = crate::traversal::leap::fixtures::rising_noise(dims, seed, dtype, &picks);
             let grid = Grid::new(dims, [1.0; 3], [0.0; 3]).unwrap();
             fn check<T: Voxel>(grid: Grid, vals: &[f64], set: &IsoSet) -> Result<(), TestCaseError> {
                 let data: Vec<T> = vals.iter().map(|&v| T::from_f64(v)).collect();
