@@ -356,6 +356,44 @@ mod tests {
         ]
     }
 
+    /// Walks the ray from `o` along `d` on a grid of `dims` samples from the fraction
+    /// `start` of its way through the box, one move per entry of `steps`: at each, `fast`
+    /// and `reference` (the move it stands for) from the same walker give the same
+    /// refusal, cell and `t` bits; the walk goes on from `fast`'s result until a move
+    /// refuses (the volume's exit). `reference` also gets the cells per axis.
+    fn same_moves<P: Copy>(
+        (dims, spacing): ([usize; 3], [f64; 3]),
+        (o, d, start): ([f64; 3], [f64; 3], f64),
+        steps: &[P],
+        fast: impl Fn(&mut Walker, &IndexRay, P) -> bool,
+        reference: impl Fn(&mut Walker, &IndexRay, P, [usize; 3]) -> bool,
+    ) -> Result<(), TestCaseError> {
+        let grid = Grid::new(dims, spacing, [0.0; 3]).unwrap();
+        let Some(ray) = Ray::new(o, d) else {
+            return Ok(());
+        };
+        let Some(iray) = IndexRay::new(&grid, &ray) else {
+            return Ok(());
+        };
+        let cells = dims.map(|n| n - 1);
+        let t = iray.t_min + start * (iray.t_max - iray.t_min);
+        let mut w = Walker::start_at(&iray, t, cells);
+        for &p in steps {
+            let mut a = w;
+            let mut b = w;
+            let ma = fast(&mut a, &iray, p);
+            let mb = reference(&mut b, &iray, p, cells);
+            prop_assert_eq!(ma, mb);
+            prop_assert_eq!(a.cell(), b.cell());
+            prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
+            if !ma {
+                break;
+            }
+            w = a;
+        }
+        Ok(())
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
         /// `leave_cell` is `leave_node(ray, 0)`: the same cell, the same `t` bits, the same
@@ -368,29 +406,13 @@ mod tests {
             spacing in prop_oneof![Just([1.0, 1.0, 1.0]), Just([0.7, 1.3, 2.0])],
             start in 0.0f64..1.0,
         ) {
-            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
-            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
-                return Ok(());
-            };
-            let Some(iray) = IndexRay::new(&grid, &ray) else {
-                return Ok(());
-            };
-            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
-            let t = iray.t_min + start * (iray.t_max - iray.t_min);
-            let mut w = Walker::start_at(&iray, t, cells);
-            for _ in 0..64 {
-                let mut a = w;
-                let mut b = w;
-                let ma = a.leave_cell(&iray);
-                let mb = b.leave_node(&iray, 0);
-                prop_assert_eq!(ma, mb);
-                prop_assert_eq!(a.cell(), b.cell());
-                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
-                if !ma {
-                    break;
-                }
-                w = a;
-            }
+            same_moves(
+                ([dims.0, dims.1, dims.2], spacing),
+                ([o.0, o.1, o.2], [d.0, d.1, d.2], start),
+                &[(); 64],
+                |w, ray, ()| w.leave_cell(ray),
+                |w, ray, (), _| w.leave_node(ray, 0),
+            )?;
         }
 
         /// `leave_node_cube(ray, s, r)` is `leave_box` of the cube of nodes within `r` of
@@ -408,37 +430,23 @@ mod tests {
             s in 0u32..3,
             radii in proptest::collection::vec(0i64..3, 32),
         ) {
-            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
-            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
-                return Ok(());
-            };
-            let Some(iray) = IndexRay::new(&grid, &ray) else {
-                return Ok(());
-            };
-            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
-            let t = iray.t_min + start * (iray.t_max - iray.t_min);
-            let mut w = Walker::start_at(&iray, t, cells);
-            for &r in &radii {
-                let mut a = w;
-                let mut b = w;
-                let ma = a.leave_node_cube(&iray, s, r);
-                let c = w.cell();
-                let mut lo = [0i64; 3];
-                let mut hi = [0i64; 3];
-                for k in 0..3 {
-                    let n = c[k] >> s;
-                    lo[k] = ((n - r) << s).max(0);
-                    hi[k] = ((n + r + 1) << s).min(cells[k] as i64);
-                }
-                let mb = b.leave_box(&iray, lo, hi);
-                prop_assert_eq!(ma, mb);
-                prop_assert_eq!(a.cell(), b.cell());
-                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
-                if !ma {
-                    break;
-                }
-                w = a;
-            }
+            same_moves(
+                ([dims.0, dims.1, dims.2], spacing),
+                ([o.0, o.1, o.2], [d.0, d.1, d.2], start),
+                &radii,
+                |w, ray, r| w.leave_node_cube(ray, s, r),
+                |w, ray, r, cells| {
+                    let c = w.cell();
+                    let mut lo = [0i64; 3];
+                    let mut hi = [0i64; 3];
+                    for k in 0..3 {
+                        let n = c[k] >> s;
+                        lo[k] = ((n - r) << s).max(0);
+                        hi[k] = ((n + r + 1) << s).min(cells[k] as i64);
+                    }
+                    w.leave_box(ray, lo, hi)
+                },
+            )?;
         }
 
         /// `leave_forward_box(ray, s, r)` is `leave_box` of the forward box of `r` nodes
@@ -456,39 +464,25 @@ mod tests {
             sides in proptest::collection::vec(1i64..5, 32),
             zero_down in any::<bool>(),
         ) {
-            let grid = Grid::new([dims.0, dims.1, dims.2], spacing, [0.0; 3]).unwrap();
-            let Some(ray) = Ray::new([o.0, o.1, o.2], [d.0, d.1, d.2]) else {
-                return Ok(());
-            };
-            let Some(iray) = IndexRay::new(&grid, &ray) else {
-                return Ok(());
-            };
-            let cells = [dims.0 - 1, dims.1 - 1, dims.2 - 1];
-            let t = iray.t_min + start * (iray.t_max - iray.t_min);
-            let mut w = Walker::start_at(&iray, t, cells);
-            for &r in &sides {
-                let mut a = w;
-                let mut b = w;
-                let ma = a.leave_forward_box(&iray, s, r);
-                let c = w.cell();
-                let mut lo = [0i64; 3];
-                let mut hi = [0i64; 3];
-                for k in 0..3 {
-                    let n = c[k] >> s;
-                    let falling = iray.d[k] < 0.0 || (iray.d[k] == 0.0 && zero_down);
-                    let (first, last) = if falling { (n - r + 1, n) } else { (n, n + r - 1) };
-                    lo[k] = (first << s).max(0);
-                    hi[k] = ((last + 1) << s).min(cells[k] as i64);
-                }
-                let mb = b.leave_box(&iray, lo, hi);
-                prop_assert_eq!(ma, mb);
-                prop_assert_eq!(a.cell(), b.cell());
-                prop_assert_eq!(a.t().to_bits(), b.t().to_bits());
-                if !ma {
-                    break;
-                }
-                w = a;
-            }
+            same_moves(
+                ([dims.0, dims.1, dims.2], spacing),
+                ([o.0, o.1, o.2], [d.0, d.1, d.2], start),
+                &sides,
+                |w, ray, r| w.leave_forward_box(ray, s, r),
+                |w, ray, r, cells| {
+                    let c = w.cell();
+                    let mut lo = [0i64; 3];
+                    let mut hi = [0i64; 3];
+                    for k in 0..3 {
+                        let n = c[k] >> s;
+                        let falling = ray.d[k] < 0.0 || (ray.d[k] == 0.0 && zero_down);
+                        let (first, last) = if falling { (n - r + 1, n) } else { (n, n + r - 1) };
+                        lo[k] = (first << s).max(0);
+                        hi[k] = ((last + 1) << s).min(cells[k] as i64);
+                    }
+                    w.leave_box(ray, lo, hi)
+                },
+            )?;
         }
     }
 }
