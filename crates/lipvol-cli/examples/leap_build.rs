@@ -1,8 +1,9 @@
 //! Times `lipschitz+`'s per-threshold build: the leap map (the build and, in the same run,
 //! alternating with it, the build it replaced, `LeapMap::build_reference`; then one
 //! octant's forward distances, which the first frame that needs them builds), the culling
-//! boxes, and `Scene::prepare` as a whole (what `build_per_iso_ms` reports), over a slider
-//! drag of COUNT thresholds FROM -> TO, as `lipvol bench --suite interactive` does.
+//! boxes, and `Scene::prepare` as a whole (what `build_per_iso_ms` reports, before the
+//! view's octants are added to it), over a slider drag of COUNT thresholds FROM -> TO, as
+//! `lipvol bench --suite interactive` does.
 //!
 //! ```text
 //! cargo run --release -p lipvol-cli --example leap_build -- [VOLUME [FROM TO [COUNT [DCOUNT]]]]

@@ -1,18 +1,18 @@
-//! The per-threshold leap map: for every node of the hierarchy's finest stored level
-//! (4^3 cells), the Chebyshev distance in nodes to the nearest node that may hold a
-//! crossing of the iso-set. It is derived from the threshold-independent hierarchy, never
-//! from the samples, so building it reads 1/64 as many numbers as the volume has cells.
+//! The per-threshold leap map: which nodes of the hierarchy's finest stored level (4^3
+//! cells) may hold a crossing of the iso-set, and per octant of ray direction how far
+//! ahead of each node no such node lies. It is derived from the threshold-independent
+//! hierarchy, never from the samples, so building it reads 1/64 as many numbers as the
+//! volume has cells.
 //!
 //! A node is *active* for a set `T_0 < ... < T_{n-1}` when its stored value range
 //! `[lo, hi]` (rounded outward, over every corner of its cells) holds some `T_i` — the one
-//! range test of [`IsoSet::any_in`]. The map stores, for every node `m`,
+//! range test of [`IsoSet::any_in`]. The leaps below rest on the centred Chebyshev
+//! distance of a node `m` to the active nodes (issue 10's first map kept it; it is no
+//! longer stored),
 //!
 //! ```text
 //! D(m) = min over active nodes a of max(|m_x - a_x|, |m_y - a_y|, |m_z - a_z|)
 //! ```
-//!
-//! capped at 255, computed by the exact two-pass chamfer of `distance`
-//! ([`super::distance::chessboard_transform`]) on the node grid.
 //!
 //! **Why a leap is safe.** If `D(m) = k > 0`, every node `a` with `|a - m|_inf <= k - 1`
 //! is inactive: no value of the set lies in its range, so no cell of it has a corner range
@@ -43,18 +43,20 @@
 //! forward cube of side `D(m)`, so `F_s(m) >= D(m)` (and `F_s(m) = 0` exactly where
 //! `D(m) = 0`); tested, and `min(F_s, 15) >= min(D, 15)`.
 //!
-//! An octant's map is built the first time a ray of that octant asks for it
-//! ([`LeapMap::forward`]): a view needs 1-2 octants (at most 4 for an orbit camera outside
-//! the volume), shadow rays may need others. The centred map `D` itself is not kept — its
+//! An octant's map is built once per threshold: a frame builds the octants of its primary
+//! rays before tracing them, side by side ([`LeapMap::prepare_octants`], from
+//! `Camera::octants`), and any other ray (a shadow's, an explicit batch's) builds its own
+//! octant's the first time it asks ([`LeapMap::forward`]); a view needs 1-2 octants (at
+//! most 4 for an orbit camera outside the volume). The centred map `D` itself is not kept — its
 //! zeros are the active nodes, which the cell masks' bits already hold, and the octant
 //! maps are built from those bits.
 //!
-//! Cost and memory: the build per threshold is the separable transform of
-//! [`super::chessboard`] (shared with `distance`) — one parallel pass over the planes of
-//! node ranges (the range test, in integer codes, and the exact 2-D distance inside each
-//! plane) and one sweep each way over the planes, each step of it a vectorisable pass
-//! over a whole plane — of which only the active bits are kept; then half a byte per node
-//! (1/128 byte per cell, 0.8% of a `u8` volume) for each octant built, in its first frame.
+//! Cost and memory: the build per threshold is one parallel pass over the planes of node
+//! ranges ([`super::chessboard::occupancy_box`]: the range test in integer codes, and each
+//! plane's box of active nodes), of which the active bits are kept (3/16 byte per node
+//! with their ranks); then half a byte per node (1/128 byte per cell, 0.8% of a `u8`
+//! volume) for each octant built, by [`super::chessboard::forward_transform`] (a pass
+//! per row, then vectorised passes per row and per plane), in the threshold's first frame.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -63,7 +65,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::chessboard::{self, ActiveBox};
-use super::distance::{CAP, chessboard_transform};
+use super::distance::CAP;
 #[cfg(test)]
 use crate::cell::corner_range;
 use crate::crossing::{IsoSet, Segment};
@@ -157,10 +159,10 @@ impl LeapMap {
         }
     }
 
-    /// The build before the separable transform (issue 10's first leap map): occupancy in
-    /// parallel, then the active box, the masks' bits and the 3-D two-pass chamfer of
-    /// `distance` (the centred map, formed and no longer kept), each sequential. Kept as
-    /// the oracle [`LeapMap::build`] is tested against and for timing the two in one run
+    /// The build before the separable transform (issue 10's first leap map, without its
+    /// centred distances, which are no longer kept): the range test node by node in
+    /// parallel, then the active box and the masks' bits, each sequential. Kept as the
+    /// oracle [`LeapMap::build`] is tested against and for timing the two in one run
     /// (`examples/leap_build.rs`).
     #[doc(hidden)]
     pub fn build_reference(hierarchy: &Hierarchy, isos: IsoSet) -> LeapMap {
@@ -186,7 +188,6 @@ impl LeapMap {
             });
         let active_box = padded_active_box(&dist, dims, level.shift, hierarchy.cell_dims);
         let masks = CellMasks::new(&dist);
-        chessboard_transform(&mut dist, dims);
         LeapMap::assemble(hierarchy, isos, active_box, masks, start)
     }
 
@@ -911,6 +912,7 @@ pub(crate) mod fixtures {
 #[cfg(test)]
 mod tests {
     use super::super::chessboard::tests::{forward_brute_force, occupancy};
+    use super::super::distance::chessboard_transform;
     use super::*;
     use crate::field::Field;
     use crate::volume::{Grid, Volume, Voxel};
